@@ -1,0 +1,37 @@
+"""spiralctl: flight dynamics and control analysis of the spiral dive.
+
+The package walks the seed paper in order (one module per concept):
+
+- :mod:`spiralctl.aircraft`  the aircraft data, loaded from a TOML file
+- :mod:`spiralctl.symbolic`  the one sympy model, Eqs. (1)-(10)
+- :mod:`spiralctl.model`     the numeric model generated from it
+- :mod:`spiralctl.trim`      the equilibrium gliding turn
+- :mod:`spiralctl.simulate`  nonlinear responses to an elevator step
+- :mod:`spiralctl.plotting`  figures (the only module importing matplotlib)
+- :mod:`spiralctl.cli`       the ``spiralctl`` command
+
+Submodules are imported on first use so that ``import spiralctl`` is cheap.
+"""
+
+from importlib import import_module
+
+from .aircraft import Aircraft, default_aircraft, load_aircraft
+from .errors import (AircraftFileError, InputError, NumericalError, SpiralctlError,
+                     StallError, TrimError)
+from .trim import GlidingTurn, trim
+
+__all__ = [
+    "Aircraft", "default_aircraft", "load_aircraft",
+    "SpiralctlError", "InputError", "AircraftFileError", "TrimError", "StallError",
+    "NumericalError",
+    "GlidingTurn", "trim", "simulate",
+]
+
+_LAZY = {"simulate": ("spiralctl.simulate", "simulate")}
+
+
+def __getattr__(name):
+    if name in _LAZY:
+        mod, attr = _LAZY[name]
+        return getattr(import_module(mod), attr)
+    raise AttributeError(f"module 'spiralctl' has no attribute {name!r}")

@@ -1,0 +1,451 @@
+"""Aircraft data: the :class:`Aircraft`, loaded from a TOML data file.
+
+The file format is the contract with users (model-spec section 8). A
+dimensional value is a string ``"number unit"`` in any unit pint knows
+(``"121.4 kgf*m*s**2"``, ``"1048 slug*ft**2"``, ``"15 deg"``); a bare number
+means SI (radians for angles). An aerodynamic derivative is a number or a
+list of polynomial coefficients in alpha [rad], lowest order first
+(``Clr = [0.1, 1.2]``). Nothing read from a file is ever evaluated as code:
+numbers are parsed with :func:`float`, units with pint's unit parser.
+
+The package ships the aircraft of Appendix A of the seed paper [1]_ as
+:func:`default_aircraft`, each value with its provenance note.
+
+References
+----------
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a
+   Spiral Dive (seed paper, ``shared/seed``), Appendix A.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import difflib
+import math
+import re
+import tomllib
+import warnings
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, Mapping
+
+import numpy as np
+
+from .errors import AircraftFileError
+
+__all__ = [
+    "Aircraft",
+    "AircraftWarning",
+    "AERO_NAMES",
+    "OPTIONAL_AERO",
+    "MAX_POLY_TERMS",
+    "PHYSICAL_NAMES",
+    "PARAM_NAMES",
+    "MAX_FILE_BYTES",
+    "load_aircraft",
+    "default_aircraft",
+    "default_aircraft_path",
+]
+
+#: Aerodynamic derivatives, in the order of model-spec section 8.
+AERO_NAMES = (
+    "CL0", "CLa", "CLq", "CLde", "CLadot",
+    "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
+    "Cyb", "Cyp", "Cyr", "Cydr",
+    "Clb", "Clp", "Clr", "Clda", "Cldr",
+    "Cnb", "Cnp", "Cnr", "Cnda", "Cndr",
+)
+#: Derivatives the seed aircraft does not have; they default to 0.
+OPTIONAL_AERO = ("CLadot", "Cmadot", "Cyp", "Cyr")
+#: Longest polynomial in alpha accepted for a derivative (cubic).
+MAX_POLY_TERMS = 4
+#: Physical parameters of the model, SI.
+PHYSICAL_NAMES = ("m", "Ix", "Iy", "Iz", "S", "b", "cbar", "rho", "g")
+#: Order of the numeric parameter vector fed to the generated model:
+#: the physical parameters, then coefficient k of derivative D as ``D_k``.
+PARAM_NAMES = PHYSICAL_NAMES + tuple(
+    f"{name}_{k}" for name in AERO_NAMES for k in range(MAX_POLY_TERMS)
+)
+#: Larger files are refused before they are parsed.
+MAX_FILE_BYTES = 1 << 20
+
+
+class AircraftWarning(UserWarning):
+    """Data that loads but deserves a second look (e.g. unstable in pitch)."""
+
+
+# (table, key) -> (pint dimensionality or "angle"/"angular rate", required,
+#                  default as a string, check, description of the check)
+def _positive(v):
+    return v > 0
+
+
+_DIMENSIONAL = {
+    ("mass", "m"): ("[mass]", True, None, _positive, "must be > 0"),
+    ("mass", "Ix"): ("[mass]*[length]**2", True, None, _positive, "must be > 0"),
+    ("mass", "Iy"): ("[mass]*[length]**2", True, None, _positive, "must be > 0"),
+    ("mass", "Iz"): ("[mass]*[length]**2", True, None, _positive, "must be > 0"),
+    ("geometry", "S"): ("[length]**2", True, None, _positive, "must be > 0"),
+    ("geometry", "b"): ("[length]", True, None, _positive, "must be > 0"),
+    ("geometry", "cbar"): ("[length]", True, None, _positive, "must be > 0"),
+    ("environment", "rho"): ("[mass]/[length]**3", True, None, _positive, "must be > 0"),
+    ("environment", "g"): ("[length]/[time]**2", True, None, _positive, "must be > 0"),
+    ("limits", "alpha_stall"): (
+        "angle", True, None, lambda v: 0 < v < math.pi / 2, "must be in (0, 90) deg"),
+    ("limits", "delta_e_min"): (
+        "angle", False, "-28 deg", lambda v: -math.pi / 2 < v < 0, "must be in (-90, 0) deg"),
+    ("limits", "delta_e_max"): (
+        "angle", False, "23 deg", lambda v: 0 < v < math.pi / 2, "must be in (0, 90) deg"),
+    ("limits", "delta_a_max"): (
+        "angle", False, "20 deg", lambda v: 0 < v < math.pi / 2, "must be in (0, 90) deg"),
+    ("limits", "delta_r_max"): (
+        "angle", False, "25 deg", lambda v: 0 < v < math.pi / 2, "must be in (0, 90) deg"),
+    ("limits", "surface_rate_max"): (
+        "angular rate", False, "60 deg/s", _positive, "must be > 0"),
+}
+_TEXT = {("aircraft", "name"): True, ("aircraft", "source"): True}
+_TABLES = ("aircraft", "mass", "geometry", "environment", "limits", "aero", "notes")
+
+_NUMBER_UNIT = re.compile(
+    r"^\s*([-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d{1,3})?)\s*([A-Za-z_][A-Za-z0-9_ */().^-]*)?\s*$"
+)
+_UNIT_MAX_LEN = 80
+
+_UREG = None
+
+
+def _ureg():
+    """The pint registry, made on first use (it costs ~0.3 s to build)."""
+    global _UREG
+    if _UREG is None:
+        import pint
+
+        _UREG = pint.UnitRegistry()
+    return _UREG
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """Mass, geometry, environment, limits and aerodynamics of one aircraft.
+
+    All values SI and radians. Each aerodynamic derivative is a tuple of
+    polynomial coefficients in alpha [rad], lowest order first. Make variants
+    with :func:`dataclasses.replace` or :meth:`with_derivatives`.
+    """
+
+    name: str
+    source: str
+    m: float  #: Mass [kg].
+    Ix: float  #: Roll moment of inertia, principal axes [kg m^2].
+    Iy: float  #: Pitch moment of inertia [kg m^2].
+    Iz: float  #: Yaw moment of inertia [kg m^2].
+    S: float  #: Wing area [m^2].
+    b: float  #: Wing span [m].
+    cbar: float  #: Mean aerodynamic chord [m].
+    rho: float  #: Air density [kg/m^3].
+    g: float  #: Acceleration of gravity [m/s^2].
+    alpha_stall: float  #: Stall angle of attack [rad].
+    delta_e_min: float  #: Elevator travel, nose-up end [rad] (negative).
+    delta_e_max: float  #: Elevator travel, nose-down end [rad].
+    delta_a_max: float  #: Aileron travel, +- [rad].
+    delta_r_max: float  #: Rudder travel, +- [rad].
+    surface_rate_max: float  #: Control-surface rate limit [rad/s].
+    aero: Mapping[str, tuple[float, ...]] = field(repr=False)
+    notes: Mapping[str, str] = field(default_factory=dict, repr=False, compare=False)
+    path: str | None = field(default=None, compare=False)
+
+    def __post_init__(self):
+        object.__setattr__(self, "aero", MappingProxyType(dict(self.aero)))
+        object.__setattr__(self, "notes", MappingProxyType(dict(self.notes)))
+
+    # -- derivatives as functions of alpha ---------------------------------
+    def deriv(self, name: str, alpha=0.0):
+        """Value of derivative `name` at angle of attack `alpha` [rad]."""
+        c = self.aero[name]
+        return np.polynomial.polynomial.polyval(alpha, c)
+
+    def deriv_dalpha(self, name: str, alpha=0.0):
+        """d(derivative)/d(alpha) at `alpha` [rad] [1/rad]."""
+        c = np.polynomial.polynomial.polyder(np.asarray(self.aero[name], float))
+        return np.polynomial.polynomial.polyval(alpha, c) if c.size else 0.0 * alpha
+
+    def spiral_coefficient(self, alpha=0.0):
+        """Spiral stability coefficient Cs = Clb Cnr - Cnb Clr, Eq. (17) in [1]_.
+
+        Negative means a divergent spiral. Evaluated at `alpha` [rad] since
+        the derivatives may depend on it.
+        """
+        d = lambda n: self.deriv(n, alpha)  # noqa: E731
+        return d("Clb") * d("Cnr") - d("Cnb") * d("Clr")  # [1] Eq. (17)
+
+    def cross_coupling(self, alpha, r, V):
+        """Cross-coupling derivative Cl_alpha = (dClr/dalpha)_0 r_0 b / 2V, Eq. (13).
+
+        Parameters
+        ----------
+        alpha : float
+            Reference angle of attack [rad].
+        r : float
+            Reference yaw rate [rad/s].
+        V : float
+            Speed [m/s].
+
+        Returns
+        -------
+        float
+            Cl_alpha [1/rad].
+        """
+        return self.deriv_dalpha("Clr", alpha) * r * self.b / (2 * V)  # [1] Eq. (13)
+
+    def param_vector(self) -> np.ndarray:
+        """Numeric parameters in the order of :data:`PARAM_NAMES`, shape (P,)."""
+        out = [getattr(self, n) for n in PHYSICAL_NAMES]
+        for n in AERO_NAMES:
+            c = list(self.aero[n]) + [0.0] * (MAX_POLY_TERMS - len(self.aero[n]))
+            out.extend(c)
+        return np.array(out, dtype=float)
+
+    def with_derivatives(self, **derivs) -> "Aircraft":
+        """A copy with some derivatives replaced (numbers or coefficient lists)."""
+        aero = dict(self.aero)
+        for k, v in derivs.items():
+            if k not in aero:
+                raise KeyError(f"unknown derivative {k!r}")
+            aero[k] = tuple(float(c) for c in np.atleast_1d(v))
+        return dataclasses.replace(self, aero=aero)
+
+    def stall_speed(self, n: float = 1.0) -> float:
+        """Speed [m/s] at which load factor `n` needs alpha_stall, elevator ignored."""
+        CL = self.deriv("CL0", self.alpha_stall) + self.deriv("CLa", self.alpha_stall) * self.alpha_stall
+        return math.sqrt(2 * n * self.m * self.g / (self.rho * self.S * CL))
+
+
+# -- loading ---------------------------------------------------------------
+
+def default_aircraft_path() -> Path:
+    """Path of the shipped Appendix A aircraft file."""
+    return Path(str(resources.files("spiralctl") / "data" / "appendix_a.toml"))
+
+
+_DEFAULT = None
+
+
+def default_aircraft() -> Aircraft:
+    """The Appendix A aircraft of the seed paper (model-spec section 3)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        _DEFAULT = load_aircraft(default_aircraft_path())
+    return _DEFAULT
+
+
+def load_aircraft(path: str | Path | None = None) -> Aircraft:
+    """Load an aircraft from a TOML data file (model-spec section 8).
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        The file; the shipped Appendix A aircraft if omitted.
+
+    Returns
+    -------
+    Aircraft
+
+    Raises
+    ------
+    AircraftFileError
+        The file is missing, too large, not TOML, or a key is missing,
+        unknown, of the wrong type, in a wrong unit or non-physical. The
+        message names the file, the key and the reason.
+    """
+    if path is None:
+        return default_aircraft()
+    path = Path(path)
+    where = str(path)
+    try:
+        size = path.stat().st_size
+    except FileNotFoundError:
+        raise AircraftFileError(f"{where}: aircraft file not found") from None
+    except OSError as e:
+        raise AircraftFileError(f"{where}: cannot read aircraft file ({e.strerror})") from None
+    if path.is_dir():
+        raise AircraftFileError(f"{where}: is a directory, not an aircraft file")
+    if size > MAX_FILE_BYTES:
+        raise AircraftFileError(
+            f"{where}: file is {size} bytes, larger than the {MAX_FILE_BYTES} bytes "
+            "an aircraft file may have")
+    try:
+        raw = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise AircraftFileError(f"{where}: not a UTF-8 text file") from None
+    except OSError as e:
+        raise AircraftFileError(f"{where}: cannot read aircraft file ({e.strerror})") from None
+    return parse_aircraft(raw, where)
+
+
+def parse_aircraft(text: str, where: str = "<string>") -> Aircraft:
+    """Build an :class:`Aircraft` from the text of a TOML data file."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise AircraftFileError(f"{where}: not valid TOML ({e})") from None
+    except RecursionError:
+        raise AircraftFileError(f"{where}: not valid TOML (nested too deeply)") from None
+
+    def fail(key, reason):
+        raise AircraftFileError(f"{where}: {key}: {reason}")
+
+    for table in doc:
+        if table not in _TABLES:
+            fail(f"[{table}]", "unknown table" + _suggest(table, _TABLES)
+                 + f" (tables: {', '.join(_TABLES)})")
+        if not isinstance(doc[table], dict):
+            fail(table, f"must be a table [{table}], not a {type(doc[table]).__name__}")
+    for table in _TABLES[:-1]:
+        if table not in doc:
+            fail(f"[{table}]", "missing table")
+
+    known = {t: set() for t in _TABLES}
+    for (t, k) in list(_DIMENSIONAL) + list(_TEXT):
+        known[t].add(k)
+    known["aero"] = set(AERO_NAMES)
+    for table in ("aircraft", "mass", "geometry", "environment", "limits", "aero"):
+        for key in doc[table]:
+            if key not in known[table]:
+                fail(f"{table}.{key}", "unknown key" + _suggest(key, known[table]))
+
+    values: dict[str, Any] = {}
+    for (t, k), required in _TEXT.items():
+        v = doc[t].get(k)
+        if v is None:
+            fail(f"{t}.{k}", "missing key")
+        if not isinstance(v, str):
+            fail(f"{t}.{k}", f"must be a string, not {type(v).__name__}")
+        values[k] = v
+
+    for (t, k), (dim, required, default, check, why) in _DIMENSIONAL.items():
+        if k in doc[t]:
+            v = _quantity(doc[t][k], dim, f"{t}.{k}", fail)
+        elif required:
+            fail(f"{t}.{k}", "missing key")
+        else:
+            v = _quantity(default, dim, f"{t}.{k}", fail)
+        if not check(v):
+            shown = f"{math.degrees(v):.6g} deg" if dim == "angle" else f"{v:.6g} (SI)"
+            hint = ""
+            if dim == "angle" and not isinstance(doc[t].get(k), str) and k in doc[t]:
+                hint = f"; a bare number is read as radians, write e.g. \"{doc[t][k]} deg\""
+            fail(f"{t}.{k}", f"{why}, got {shown}{hint}")
+        values[k] = v
+    if values["delta_e_min"] >= values["delta_e_max"]:
+        fail("limits.delta_e_min", "must be below limits.delta_e_max")
+
+    aero = {}
+    for name in AERO_NAMES:
+        if name not in doc["aero"]:
+            if name in OPTIONAL_AERO:
+                aero[name] = (0.0,)
+                continue
+            fail(f"aero.{name}", "missing key")
+        aero[name] = _polynomial(doc["aero"][name], f"aero.{name}", fail)
+
+    notes = doc.get("notes", {})
+    all_keys = set().union(*(known[t] for t in known))
+    for k, v in notes.items():
+        if k not in all_keys:
+            fail(f"notes.{k}", "note for an unknown key" + _suggest(k, all_keys))
+        if not isinstance(v, str):
+            fail(f"notes.{k}", f"must be a string, not {type(v).__name__}")
+
+    ac = Aircraft(aero=aero, notes=notes, path=where, **values)
+    _warn_if_odd(ac, where)
+    return ac
+
+
+def _suggest(word, choices):
+    close = difflib.get_close_matches(word, list(choices), n=1)
+    return f" (did you mean {close[0]!r}?)" if close else ""
+
+
+def _finite_number(v):
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _quantity(v, dim, key, fail):
+    """Parse a dimensional value to SI, checking its dimension."""
+    if isinstance(v, bool) or not isinstance(v, (int, float, str)):
+        fail(key, f"must be a number or a string \"number unit\", not {type(v).__name__}")
+    if not isinstance(v, str):
+        if not math.isfinite(v):
+            fail(key, f"must be finite, got {v}")
+        return float(v)
+    m = _NUMBER_UNIT.match(v)
+    if not m or len(v) > _UNIT_MAX_LEN + 32:
+        fail(key, f"cannot read {v!r} as \"number unit\" (e.g. \"16.25 m**2\")")
+    number = float(m.group(1))
+    if not math.isfinite(number):
+        fail(key, f"must be finite, got {v!r}")
+    unit_text = (m.group(2) or "").strip()
+    if not unit_text:
+        return number
+    if re.search(r"\*\*\s*[-+]?\d{2,}|\^\s*[-+]?\d{2,}", unit_text):
+        fail(key, f"unit {unit_text!r}: exponent too large")
+    ureg = _ureg()
+    try:
+        unit = ureg.parse_units(unit_text)
+    except Exception as e:  # pint raises several classes for bad units
+        fail(key, f"unknown unit {unit_text!r} ({type(e).__name__})")
+    q = number * unit
+    want = {"angle": "radian", "angular rate": "radian/second"}.get(dim)
+    try:
+        if want:
+            out = q.to(want).magnitude
+        else:
+            if q.dimensionality != ureg.get_dimensionality(dim):
+                raise ValueError
+            out = q.to_base_units().magnitude
+    except Exception:
+        fail(key, f"unit {unit_text!r} is {q.dimensionality}, expected {_dim_text(dim)}")
+    out = float(out)
+    if not math.isfinite(out):
+        fail(key, f"must be finite, got {v!r}")
+    return out
+
+
+def _dim_text(dim):
+    return {"angle": "an angle (e.g. deg)", "angular rate": "an angular rate (e.g. deg/s)"}.get(
+        dim, dim)
+
+
+def _polynomial(v, key, fail):
+    if _finite_number(v):
+        return (float(v),)
+    if isinstance(v, list):
+        if not v:
+            fail(key, "empty list; give a number or 1 to "
+                 f"{MAX_POLY_TERMS} polynomial coefficients")
+        if len(v) > MAX_POLY_TERMS:
+            fail(key, f"polynomial of {len(v)} coefficients; at most {MAX_POLY_TERMS} "
+                 "(cubic in alpha) are supported")
+        for c in v:
+            if not _finite_number(c):
+                fail(key, f"coefficient {c!r} is not a finite number")
+        return tuple(float(c) for c in v)
+    if isinstance(v, float):
+        fail(key, f"must be finite, got {v}")
+    fail(key, f"must be a number or a list of numbers (polynomial in alpha), "
+         f"not {type(v).__name__}")
+
+
+def _warn_if_odd(ac: Aircraft, where: str):
+    if ac.deriv("Cma", 0.0) >= 0:
+        warnings.warn(f"{where}: aero.Cma = {ac.deriv('Cma', 0.0):.4g} >= 0: the aircraft is "
+                      "statically unstable in pitch", AircraftWarning, stacklevel=3)
+    if ac.deriv("Cnb", 0.0) <= 0:
+        warnings.warn(f"{where}: aero.Cnb = {ac.deriv('Cnb', 0.0):.4g} <= 0: the aircraft is "
+                      "directionally unstable", AircraftWarning, stacklevel=3)
+    I = sorted((ac.Ix, ac.Iy, ac.Iz))
+    if I[0] + I[1] < I[2] * (1 - 1e-9):
+        warnings.warn(f"{where}: inertias violate the triangle inequality of a rigid body "
+                      "(Ix + Iy >= Iz etc.)", AircraftWarning, stacklevel=3)

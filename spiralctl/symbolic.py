@@ -1,0 +1,270 @@
+"""The one sympy model: Eqs. (1)-(8) of [1]_, their Jacobians, the trim equations.
+
+Everything numeric in spiralctl comes from the expressions built here: the
+nonlinear right-hand side, the exact Jacobians A = df/dx and B = df/du, the
+flight-path angle (Eq. 8) and its gradient, and the gliding-turn trim
+equations (Eqs. 9-10) with their Jacobian. The derivation takes a few
+seconds, so it is not run by the package at all: :func:`generate` prints a
+plain numpy module, committed as ``spiralctl/_generated.py``, and a test
+checks that regenerating it reproduces it byte for byte. Regenerate with::
+
+    python -m spiralctl.symbolic            # rewrite spiralctl/_generated.py
+    python -m spiralctl.symbolic --check    # exit 1 if it is stale
+
+Symbols
+-------
+States ``alpha, beta, p, q, r, phi, theta`` [rad, rad/s], inputs
+``delta_e, delta_a, delta_r`` [rad], the speed ``V`` [m/s] and the parameters
+of :data:`spiralctl.aircraft.PARAM_NAMES` (SI); each aerodynamic derivative D
+is the cubic polynomial ``D_0 + D_1 alpha + D_2 alpha**2 + D_3 alpha**3``.
+
+References
+----------
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a
+   Spiral Dive (seed paper), Sec. II, Eqs. (1)-(10), Appendix B.
+"""
+
+from __future__ import annotations
+
+import sys
+from functools import lru_cache
+from pathlib import Path
+
+import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
+
+from .aircraft import AERO_NAMES, MAX_POLY_TERMS, PARAM_NAMES, PHYSICAL_NAMES
+
+__all__ = [
+    "STATE_NAMES",
+    "INPUT_NAMES",
+    "TRIM_UNKNOWNS",
+    "Model",
+    "build_model",
+    "generate",
+]
+
+STATE_NAMES = ("alpha", "beta", "p", "q", "r", "phi", "theta")
+INPUT_NAMES = ("delta_e", "delta_a", "delta_r")
+#: Unknowns of the gliding-turn trim (model-spec section 4).
+TRIM_UNKNOWNS = ("alpha", "beta", "theta", "psi_dot", "delta_e", "delta_a", "delta_r")
+
+GENERATED = Path(__file__).with_name("_generated.py")
+
+
+class Model:
+    """The symbolic model: symbols and expressions (attributes below).
+
+    Attributes
+    ----------
+    x, u : list of Symbol
+        States and inputs.
+    V : Symbol
+        Speed [m/s].
+    P : list of Symbol
+        Parameters, in the order of ``PARAM_NAMES``.
+    f : Matrix, shape (7, 1)
+        Right-hand side of Eqs. (1)-(7).
+    coeffs : dict of str to Expr
+        C_L, C_m, C_y, C_l, C_n (with the alpha-dot terms resolved).
+    sin_gamma : Expr
+        Eq. (8).
+    """
+
+    def __init__(self):
+        x = sp.symbols(STATE_NAMES, real=True)
+        u = sp.symbols(INPUT_NAMES, real=True)
+        V = sp.Symbol("V", positive=True)
+        P = sp.symbols(PARAM_NAMES, real=True)
+        self.x, self.u, self.V, self.P = list(x), list(u), V, list(P)
+        alpha, beta, p, q, r, phi, theta = x
+        de, da, dr = u
+        par = dict(zip(PARAM_NAMES, P))
+        m, Ix, Iy, Iz, S, b, cbar, rho, g = (par[n] for n in PHYSICAL_NAMES)
+
+        def D(name):
+            """Derivative `name` as a polynomial in alpha (Horner form)."""
+            cs = [par[f"{name}_{k}"] for k in range(MAX_POLY_TERMS)]
+            expr = cs[-1]
+            for c in reversed(cs[:-1]):
+                expr = c + alpha * expr
+            return expr
+
+        self.D = D
+        qbar = rho * V**2 / 2
+        k = qbar * S / (m * V)
+        qh, ph, rh = q * cbar / (2 * V), p * b / (2 * V), r * b / (2 * V)
+
+        # Lift without its alpha-dot term (Appendix B definitions).
+        CL_static = D("CL0") + D("CLa") * alpha + D("CLq") * qh + D("CLde") * de
+        # [1] Eq. (1); with CLadot != 0 alpha' stands on both sides:
+        # alpha' = N - k CLadot (alpha' cbar/2V) / cos(beta)  => solve for alpha'.
+        N = q + ((g / V * sp.sin(theta) - r * sp.sin(beta)) * sp.sin(alpha)
+                 + (g / V * sp.cos(theta) * sp.cos(phi) - p * sp.sin(beta)) * sp.cos(alpha)
+                 - k * CL_static) / sp.cos(beta)
+        alpha_dot = N / (1 + k * D("CLadot") * cbar / (2 * V) / sp.cos(beta))
+        adh = alpha_dot * cbar / (2 * V)
+        CL = CL_static + D("CLadot") * adh
+        Cm = D("Cm0") + D("Cma") * alpha + D("Cmq") * qh + D("Cmde") * de + D("Cmadot") * adh
+        Cy = D("Cyb") * beta + D("Cyp") * ph + D("Cyr") * rh + D("Cydr") * dr
+        Cl = D("Clb") * beta + D("Clp") * ph + D("Clr") * rh + D("Clda") * da + D("Cldr") * dr
+        Cn = D("Cnb") * beta + D("Cnp") * ph + D("Cnr") * rh + D("Cnda") * da + D("Cndr") * dr
+
+        beta_dot = (p * sp.sin(alpha) - r * sp.cos(alpha)
+                    + (k * Cy + g / V * sp.cos(theta) * sp.sin(phi)) / sp.cos(beta))  # [1] Eq. (2)
+        p_dot = (Iy - Iz) / Ix * q * r + qbar * S * b / Ix * Cl  # [1] Eq. (3)
+        q_dot = (Iz - Ix) / Iy * p * r + qbar * S * cbar / Iy * Cm  # [1] Eq. (4)
+        r_dot = (Ix - Iy) / Iz * p * q + qbar * S * b / Iz * Cn  # [1] Eq. (5)
+        phi_dot = p + q * sp.tan(theta) * sp.sin(phi) + r * sp.tan(theta) * sp.cos(phi)  # [1] Eq. (6)
+        theta_dot = q * sp.cos(phi) - r * sp.sin(phi)  # [1] Eq. (7)
+
+        self.f = sp.Matrix([alpha_dot, beta_dot, p_dot, q_dot, r_dot, phi_dot, theta_dot])
+        self.coeffs = {"CL": CL, "Cm": Cm, "Cy": Cy, "Cl": Cl, "Cn": Cn}
+        # [1] Eq. (8): elevation of the velocity vector.
+        self.sin_gamma = (sp.sin(theta) * sp.cos(beta) * sp.cos(alpha)
+                          - sp.sin(phi) * sp.cos(theta) * sp.sin(beta)
+                          - sp.cos(phi) * sp.cos(theta) * sp.cos(beta) * sp.sin(alpha))
+        self.load_factor = qbar * S * CL / (m * g)
+
+        # Heading and position (do not feed back; paper Fig. 2). Body velocity
+        # (u, v, w) rotated to north-east-down by the 3-2-1 Euler angles.
+        psi = sp.Symbol("psi", real=True)
+        self.psi = psi
+        self.psi_dot = (q * sp.sin(phi) + r * sp.cos(phi)) / sp.cos(theta)
+        ub = V * sp.cos(alpha) * sp.cos(beta)
+        vb = V * sp.sin(beta)
+        wb = V * sp.sin(alpha) * sp.cos(beta)
+        cph, sph, cth, sth, cps, sps = (sp.cos(phi), sp.sin(phi), sp.cos(theta),
+                                        sp.sin(theta), sp.cos(psi), sp.sin(psi))
+        self.north_dot = (cth * cps * ub + (sph * sth * cps - cph * sps) * vb
+                          + (cph * sth * cps + sph * sps) * wb)
+        self.east_dot = (cth * sps * ub + (sph * sth * sps + cph * cps) * vb
+                         + (cph * sth * sps - sph * cps) * wb)
+        self.h_dot = V * self.sin_gamma  # up-positive; -down_dot of the rotation
+
+        # Gliding-turn trim, model-spec section 4 / [1] Eqs. (9)-(10).
+        psid, phi0, gamma0 = sp.symbols("psi_dot phi0 gamma0", real=True)
+        self.trim_z = [alpha, beta, theta, psid, de, da, dr]
+        self.trim_args = (phi0, gamma0)
+        kin = {p: -psid * sp.sin(theta), q: psid * sp.sin(phi0) * sp.cos(theta),
+               r: psid * sp.cos(phi0) * sp.cos(theta), phi: phi0}
+        res = [self.f[i].subs(kin) for i in range(5)]  # [1] Eq. (9), Eqs. (1)-(5)
+        res.append(Cy.subs(kin))  # [1] Eq. (10), coordinated turn
+        res.append(self.sin_gamma.subs(kin) - sp.sin(gamma0))  # [1] Eq. (8) gives gamma0
+        self.trim_residual = sp.Matrix(res)
+
+
+@lru_cache(maxsize=1)
+def build_model() -> Model:
+    """The symbolic model (built once per process, a few seconds)."""
+    return Model()
+
+
+# -- code generation -------------------------------------------------------
+
+_HEADER = '''"""GENERATED by spiralctl/symbolic.py from the sympy model. Do not edit.
+
+Regenerate with ``python -m spiralctl.symbolic``; tests/test_symbolic.py
+checks that this file is what the model gives. Every function is plain numpy
+and broadcasts: each state, input, V or parameter may be a scalar or an
+array (all of one shape), and the result is a tuple of such arrays.
+"""
+# fmt: off
+# flake8: noqa
+from numpy import sin, cos, tan, arcsin, sqrt
+
+'''
+
+
+def _function(name, args, exprs, doc):
+    """Source of one numpy function computing `exprs` (a list) with cse."""
+    replacements, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"),
+                                   optimizations="basic")
+    printer = PythonCodePrinter(
+        {"fully_qualified_modules": False, "standard": "python3"})
+
+    def pr(e):
+        s = printer.doprint(e)
+        return (s.replace("math.", "").replace("asin(", "arcsin("))
+
+    lines = [f"def {name}({', '.join(a for a, _ in args)}):", f'    """{doc}"""']
+    for a, names in args:
+        if names:
+            lines.append(f"    {', '.join(names)}, = {a}")
+    for s, e in replacements:
+        lines.append(f"    {s} = {pr(e)}")
+    lines.append("    return (")
+    for e in reduced:
+        lines.append(f"        {pr(e)},")
+    lines.append("    )")
+    return "\n".join(lines) + "\n"
+
+
+def generate() -> str:
+    """Source text of ``spiralctl/_generated.py`` (deterministic)."""
+    M = build_model()
+    X = ("x", [str(s) for s in M.x])
+    U = ("u", [str(s) for s in M.u])
+    Vv = ("V", None)
+    Pp = ("P", [str(s) for s in M.P])
+    A = M.f.jacobian(M.x)
+    B = M.f.jacobian(M.u)
+    gamma = sp.asin(M.sin_gamma)
+    grad_sg = sp.Matrix([M.sin_gamma]).jacobian(M.x)
+    sg_dot = (grad_sg * M.f)[0]
+    cos_gamma = sp.sqrt(1 - M.sin_gamma**2)
+    Jt = M.trim_residual.jacobian(M.trim_z)
+    Z = ("z", [str(s) for s in M.trim_z])
+    parts = [
+        f"STATE_NAMES = {tuple(str(s) for s in M.x)!r}\n",
+        f"INPUT_NAMES = {tuple(str(s) for s in M.u)!r}\n",
+        f"PARAM_NAMES = {tuple(str(s) for s in M.P)!r}\n",
+        f"TRIM_UNKNOWNS = {tuple(str(s) for s in M.trim_z)!r}\n\n\n",
+        _function("rhs", [X, U, Vv, Pp], list(M.f),
+                  "Eqs. (1)-(7): the 7 state derivatives."),
+        "\n\n",
+        _function("jac_x", [X, U, Vv, Pp], list(A),
+                  "A = df/dx, row-major, 49 entries."),
+        "\n\n",
+        _function("jac_u", [X, U, Vv, Pp], list(B),
+                  "B = df/du, row-major, 21 entries."),
+        "\n\n",
+        _function("outputs", [X, U, Vv, Pp],
+                  [gamma, sg_dot / cos_gamma, M.load_factor, M.coeffs["Cy"]],
+                  "gamma (Eq. 8), gamma_dot, load factor L/W, C_y."),
+        "\n\n",
+        _function("gamma_jac", [X], list(sp.Matrix([gamma]).jacobian(M.x)),
+                  "d gamma / dx (linearised Eq. 8), 7 entries."),
+        "\n\n",
+        _function("kinematics", [X, ("psi", None), Vv],
+                  [M.psi_dot, M.north_dot, M.east_dot, M.h_dot],
+                  "psi_dot, north_dot, east_dot, h_dot (height up)."),
+        "\n\n",
+        _function("trim_residual", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
+                  list(M.trim_residual),
+                  "Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns."),
+        "\n\n",
+        _function("trim_jacobian", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
+                  list(Jt), "Jacobian of trim_residual, row-major, 49 entries."),
+        "\n\n",
+        _function("trim_dphi", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
+                  list(M.trim_residual.diff(M.trim_args[0])),
+                  "d trim_residual / d phi0, 7 entries (bank as an unknown)."),
+    ]
+    return _HEADER + "".join(parts)
+
+
+def main(argv=None) -> int:
+    argv = sys.argv[1:] if argv is None else argv
+    text = generate()
+    if "--check" in argv:
+        same = GENERATED.exists() and GENERATED.read_text() == text
+        print("up to date" if same else f"{GENERATED} is stale: run python -m spiralctl.symbolic")
+        return 0 if same else 1
+    GENERATED.write_text(text)
+    print(f"wrote {GENERATED}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

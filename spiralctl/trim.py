@@ -1,0 +1,416 @@
+"""The equilibrium gliding turn, Eqs. (9)-(10) of [1]_ (model-spec section 4).
+
+Given speed V, bank phi0 and flight-path angle gamma0, find alpha, beta,
+theta, psi_dot and the three controls such that Eqs. (1)-(5) have zero
+derivative with the turn kinematics
+
+.. math::
+
+    p = -\\dot\\psi \\sin\\theta, \\quad q = \\dot\\psi \\sin\\phi_0 \\cos\\theta,
+    \\quad r = \\dot\\psi \\cos\\phi_0 \\cos\\theta,
+
+the side force vanishes (coordinated turn, Eq. 10) and Eq. (8) gives gamma0.
+Eqs. (6)-(7) then vanish identically. The 7 equations and their exact
+Jacobian come from the sympy model; Newton's method runs vectorised over
+any number of conditions at once (:func:`solve_trim`), from a physically
+motivated guess (steady coordinated turn at load factor cos(gamma)/cos(phi)),
+falling back on continuation in bank from wings level.
+
+The longitudinal quasi-equilibrium of Sec. V (solve alpha' = q' = 0 with the
+lateral states frozen) is :func:`longitudinal_quasi_equilibrium`.
+
+References
+----------
+.. [1] Seed paper, Sec. II, Eqs. (9)-(10); Sec. V.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import model
+from .aircraft import Aircraft
+from .errors import InputError, StallError, TrimError
+
+__all__ = [
+    "GlidingTurn",
+    "trim",
+    "solve_trim",
+    "initial_guess",
+    "check_condition",
+    "longitudinal_quasi_equilibrium",
+    "stall_bank",
+    "TRIM_TOL",
+]
+
+#: Trim residual (max abs of the 7 equations) to reach.
+TRIM_TOL = 1e-10
+
+
+@dataclass(frozen=True)
+class GlidingTurn:
+    """An equilibrium gliding turn (all SI, radians).
+
+    Attributes
+    ----------
+    V, phi, gamma : float
+        Speed [m/s], bank [rad], flight-path angle [rad] asked for.
+    alpha, beta, theta : float
+        Angle of attack, sideslip, pitch attitude [rad].
+    psi_dot : float
+        Turn rate [rad/s].
+    p, q, r : float
+        Body rates [rad/s].
+    delta_e, delta_a, delta_r : float
+        Trim elevator, aileron, rudder [rad].
+    load_factor : float
+        Lift over weight [-].
+    turn_radius : float
+        V cos(gamma) / |psi_dot| [m] (inf wings level).
+    Cs : float
+        Spiral stability coefficient at the trim alpha, Eq. (17) [-].
+    Cl_alpha : float
+        Cross-coupling derivative at the trim, Eq. (13) [1/rad].
+    residual : float
+        Max abs residual of the 7 trim equations.
+    iterations : int
+        Newton iterations used.
+    """
+
+    aircraft: Aircraft = field(repr=False, compare=False)
+    V: float
+    phi: float
+    gamma: float
+    alpha: float
+    beta: float
+    theta: float
+    psi_dot: float
+    p: float
+    q: float
+    r: float
+    delta_e: float
+    delta_a: float
+    delta_r: float
+    load_factor: float
+    turn_radius: float
+    Cs: float
+    Cl_alpha: float
+    residual: float
+    iterations: int
+
+    @property
+    def x(self) -> np.ndarray:
+        """State [alpha, beta, p, q, r, phi, theta], shape (7,)."""
+        return np.array([self.alpha, self.beta, self.p, self.q, self.r, self.phi, self.theta])
+
+    @property
+    def u(self) -> np.ndarray:
+        """Controls [delta_e, delta_a, delta_r], shape (3,)."""
+        return np.array([self.delta_e, self.delta_a, self.delta_r])
+
+    def as_dict(self, degrees: bool = False) -> dict:
+        """Plain dict of the numbers; angles and rates in deg, deg/s if `degrees`."""
+        angles = {"phi", "gamma", "alpha", "beta", "theta", "psi_dot", "p", "q", "r",
+                  "delta_e", "delta_a", "delta_r"}
+        out = {}
+        for k in ("V", "phi", "gamma", "alpha", "beta", "theta", "psi_dot", "p", "q", "r",
+                  "delta_e", "delta_a", "delta_r", "load_factor", "turn_radius", "Cs",
+                  "Cl_alpha", "residual", "iterations"):
+            v = getattr(self, k)
+            if degrees and k in angles:
+                v = math.degrees(v)
+            out[(k + "_deg") if degrees and k in angles else k] = v
+        return out
+
+
+def check_condition(V, phi, gamma):
+    """Refuse a condition that is not a number or out of the model's range.
+
+    Raises
+    ------
+    InputError
+        V not finite or <= 0, |phi| >= 90 deg, |gamma| >= 90 deg, or NaN.
+    """
+    for name, v in (("V", V), ("phi", phi), ("gamma", gamma)):
+        if not np.all(np.isfinite(v)):
+            raise InputError(f"{name} must be a finite number, got {v}")
+    if np.any(np.asarray(V) <= 0):
+        raise InputError(f"speed V must be > 0 m/s, got {np.min(V):g} m/s")
+    for name, what, v in (("phi", "bank", phi), ("gamma", "flight-path angle", gamma)):
+        bad = np.abs(np.atleast_1d(v)) >= math.pi / 2
+        if bad.any():
+            raise InputError(f"{what} {name} must be within (-90, 90) deg, got "
+                             f"{math.degrees(np.atleast_1d(v)[bad][0]):g} deg")
+
+
+def initial_guess(aircraft: Aircraft, V, phi, gamma) -> np.ndarray:
+    """Steady coordinated turn guess of the 7 trim unknowns, shape (7, n).
+
+    Load factor n = cos(gamma)/cos(phi); alpha and delta_e from the lift and
+    pitching-moment balance at alpha = 0 derivatives; theta = gamma + alpha
+    cos(phi); psi_dot = g tan(phi) cos(gamma) / V; lateral unknowns 0.
+    """
+    V, phi, gamma = np.broadcast_arrays(*(np.asarray(a, float) for a in (V, phi, gamma)))
+    ac = aircraft
+    nz = np.cos(gamma) / np.cos(phi)
+    CL = nz * ac.m * ac.g / (0.5 * ac.rho * V**2 * ac.S)
+    d = lambda n: ac.deriv(n, 0.0)  # noqa: E731
+    # [CLa CLde; Cma Cmde] [alpha; de] = [CL - CL0; -Cm0]
+    M = np.array([[d("CLa"), d("CLde")], [d("Cma"), d("Cmde")]])
+    rhs = np.stack([CL - d("CL0"), -d("Cm0") + 0 * CL])
+    alpha, de = np.linalg.solve(M, rhs.reshape(2, -1)).reshape((2,) + CL.shape)
+    theta = gamma + alpha * np.cos(phi)
+    psi_dot = ac.g * np.tan(phi) * np.cos(gamma) / V
+    zero = np.zeros_like(alpha)
+    return np.stack([alpha, zero, theta, psi_dot, de, zero, zero])
+
+
+def solve_trim(aircraft: Aircraft, V, phi, gamma, z0=None, *, tol=TRIM_TOL, max_iter=40,
+               P=None):
+    """Vectorised Newton solve of the gliding-turn equations.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V, phi, gamma : float or ndarray, shape (n,)
+        Speed [m/s], bank [rad], flight-path angle [rad].
+    z0 : ndarray, shape (7, n), optional
+        Starting point (e.g. a neighbour's solution); :func:`initial_guess`
+        if omitted.
+    P : ndarray, shape (P,) or (P, n), optional
+        Parameter vector(s) instead of the aircraft's own.
+
+    Returns
+    -------
+    z : ndarray, shape (7, n)
+        alpha, beta, theta, psi_dot, delta_e, delta_a, delta_r.
+    residual : ndarray, shape (n,)
+        Max abs residual.
+    iterations : ndarray of int, shape (n,)
+    """
+    V, phi, gamma = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
+                                          for a in (V, phi, gamma)))
+    P = aircraft.param_vector() if P is None else P
+    z = initial_guess(aircraft, V, phi, gamma) if z0 is None else np.array(z0, float).reshape(7, -1)
+    z = np.broadcast_to(z, (7,) + V.shape).copy()
+    def resid(zz):
+        return np.max(np.abs(model.trim_residual(zz, phi, gamma, V, P)), axis=0)
+
+    res = resid(z)
+    its = np.zeros(V.shape, int)
+    with np.errstate(all="ignore"):
+        for _ in range(max_iter):
+            active = ~(res < tol)  # a NaN residual stays active
+            if not active.any():
+                break
+            idx = np.flatnonzero(active)
+            R = model.trim_residual(z[:, idx], phi[idx], gamma[idx], V[idx], _cols(P, idx))
+            J = model.trim_jacobian(z[:, idx], phi[idx], gamma[idx], V[idx], _cols(P, idx))
+            step = np.full((7, idx.size), np.nan)
+            fin = np.all(np.isfinite(J), axis=(0, 1)) & np.all(np.isfinite(R), axis=0)
+            if fin.any():
+                Jb = np.moveaxis(J[..., fin], -1, 0)
+                Rb = np.moveaxis(R[:, fin], -1, 0)[..., None]
+                try:
+                    step[:, fin] = -np.linalg.solve(Jb, Rb)[..., 0].T
+                except np.linalg.LinAlgError:  # a singular matrix in the batch
+                    for j, k in enumerate(np.flatnonzero(fin)):
+                        try:
+                            step[:, k] = -np.linalg.solve(Jb[j], Rb[j])[:, 0]
+                        except np.linalg.LinAlgError:
+                            pass
+            # Damped Newton: halve the step until the residual falls.
+            lam = np.ones(idx.size)
+            taken = np.zeros(idx.size, bool)
+            for _ls in range(15):
+                trial = z[:, idx] + lam * step
+                tres = np.max(np.abs(model.trim_residual(
+                    trial, phi[idx], gamma[idx], V[idx], _cols(P, idx))), axis=0)
+                good = ~taken & np.isfinite(tres) & ~(tres >= res[idx])
+                sel = idx[good]
+                z[:, sel] = trial[:, good]
+                res[sel] = tres[good]
+                taken |= good
+                if taken.all():
+                    break
+                lam = np.where(taken, lam, lam / 2)
+            its[idx] += 1
+            if not taken.any():
+                break
+    return z, res, its
+
+
+def _cols(P, idx):
+    """Columns `idx` of a per-case parameter array; a shared vector unchanged."""
+    P = np.asarray(P)
+    return P[:, idx] if P.ndim == 2 else P
+
+
+def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float = TRIM_TOL
+         ) -> GlidingTurn:
+    """Trim the equilibrium gliding turn, Eqs. (9)-(10) of [1]_.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V : float
+        Speed [m/s].
+    phi : float
+        Bank angle [rad].
+    gamma : float
+        Flight-path angle [rad] (negative: descending).
+
+    Returns
+    -------
+    GlidingTurn
+
+    Raises
+    ------
+    InputError
+        The condition is out of range.
+    StallError
+        The turn needs an angle of attack at or above alpha_stall.
+    TrimError
+        No solution (reports the best residual), or it needs a control
+        beyond its travel.
+
+    Examples
+    --------
+    >>> from spiralctl.aircraft import default_aircraft
+    >>> import math
+    >>> t = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
+    >>> t.residual < 1e-10
+    True
+    """
+    check_condition(V, phi, gamma)
+    z, res, its = solve_trim(aircraft, V, phi, gamma, tol=tol)
+    if not res[0] < tol:
+        # Continuation in bank from wings level, each step from the last.
+        zc = None
+        for ph in np.linspace(0.0, phi, 16)[1:] if phi != 0 else [phi]:
+            zc, rc, ic = solve_trim(aircraft, V, ph, gamma, z0=zc, tol=tol)
+            if not rc[0] < tol:
+                break
+        if zc is not None and rc[0] < tol and ph == phi:
+            z, res, its = zc, rc, its + ic
+    where = (f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg, "
+             f"gamma = {math.degrees(gamma):g} deg")
+    if not res[0] < tol:
+        # Is the turn beyond the stall? Find the bank at which this V and gamma
+        # reach alpha_stall; a larger bank needs more lift than the stall gives.
+        phi_s = stall_bank(aircraft, V, gamma)
+        if phi_s is not None and abs(phi) >= phi_s:
+            raise StallError(
+                f"no gliding turn below the stall at {where}: at this speed and glide angle "
+                f"alpha reaches alpha_stall = {math.degrees(aircraft.alpha_stall):g} deg at "
+                f"a bank of {math.degrees(phi_s):.2f} deg")
+        raise TrimError(f"no gliding turn found at {where}: best residual {res[0]:.3g} "
+                        f"after {its[0]} Newton iterations (the turn may not exist: past a "
+                        "fold of the trim equations)")
+    return _finish(aircraft, V, phi, gamma, z[:, 0], res[0], int(its[0]), where)
+
+
+def stall_bank(aircraft: Aircraft, V: float, gamma: float, *, tol=TRIM_TOL, max_iter=40):
+    """Bank angle [rad] at which the gliding turn at V, gamma needs alpha_stall.
+
+    Solves the trim equations with alpha fixed at alpha_stall and the bank
+    as the unknown. Returns 0.0 if even wings level needs alpha_stall, or
+    None if no such turn is found.
+    """
+    ac = aircraft
+    P = ac.param_vector()
+    a_s = ac.alpha_stall
+    d = lambda n: ac.deriv(n, a_s)  # noqa: E731
+    de = -(d("Cm0") + d("Cma") * a_s) / d("Cmde")
+    CL = d("CL0") + d("CLa") * a_s + d("CLde") * de
+    n_s = 0.5 * ac.rho * V**2 * ac.S * CL / (ac.m * ac.g)
+    if n_s <= math.cos(gamma):
+        return 0.0
+    phi = math.acos(min(1.0, math.cos(gamma) / n_s))
+    z = initial_guess(ac, V, phi, gamma).reshape(7).copy()
+    z[0], z[4] = a_s, de
+    for _ in range(max_iter):
+        R = model.trim_residual(z, phi, gamma, V, P)
+        if np.max(np.abs(R)) < tol:
+            return abs(phi) if abs(phi) < math.pi / 2 else None
+        J = model.trim_jacobian(z, phi, gamma, V, P).copy()
+        J[:, 0] = model.trim_dphi(z, phi, gamma, V, P)  # bank replaces alpha as unknown
+        try:
+            step = -np.linalg.solve(J, R)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(step)):
+            return None
+        phi += step[0]
+        z[1:] += step[1:]
+    return None
+
+
+def _finish(aircraft, V, phi, gamma, z, res, its, where):
+    alpha, beta, theta, psi_dot, de, da, dr = (float(v) for v in z)
+    ac = aircraft
+    if alpha >= ac.alpha_stall:
+        raise StallError(f"the gliding turn at {where} needs alpha = {math.degrees(alpha):.2f} "
+                         f"deg, at or above alpha_stall = {math.degrees(ac.alpha_stall):g} deg")
+    if not abs(theta) < math.pi / 2:
+        raise TrimError(f"no gliding turn at {where}: pitch attitude {math.degrees(theta):.1f} "
+                        "deg is beyond +-90 deg")
+    for name, val, lo, hi in (("elevator", de, ac.delta_e_min, ac.delta_e_max),
+                              ("aileron", da, -ac.delta_a_max, ac.delta_a_max),
+                              ("rudder", dr, -ac.delta_r_max, ac.delta_r_max)):
+        if not lo <= val <= hi:
+            raise TrimError(f"the gliding turn at {where} needs {name} {math.degrees(val):.1f} "
+                            f"deg, beyond its travel [{math.degrees(lo):g}, "
+                            f"{math.degrees(hi):g}] deg")
+    p = -psi_dot * math.sin(theta)
+    q = psi_dot * math.sin(phi) * math.cos(theta)
+    r = psi_dot * math.cos(phi) * math.cos(theta)
+    x = np.array([alpha, beta, p, q, r, phi, theta])
+    u = np.array([de, da, dr])
+    n = float(model.outputs(x, u, V, ac.param_vector())[2])
+    radius = V * math.cos(gamma) / abs(psi_dot) if psi_dot != 0 else math.inf
+    return GlidingTurn(
+        aircraft=ac, V=float(V), phi=float(phi), gamma=float(gamma), alpha=alpha, beta=beta,
+        theta=theta, psi_dot=psi_dot, p=p, q=q, r=r, delta_e=de, delta_a=da, delta_r=dr,
+        load_factor=n, turn_radius=radius, Cs=float(ac.spiral_coefficient(alpha)),
+        Cl_alpha=float(ac.cross_coupling(alpha, r, V)), residual=float(res), iterations=its)
+
+
+def longitudinal_quasi_equilibrium(aircraft: Aircraft, x, u, V, *, tol=1e-12, max_iter=50):
+    """Solve alpha' = q' = 0 for (alpha, q), the other states frozen (Sec. V of [1]_).
+
+    Step (a) of the second linearization of model-spec section 7.
+
+    Parameters
+    ----------
+    x : ndarray, shape (7,)
+        State whose beta, p, r, phi, theta are frozen; its alpha, q start Newton.
+    u : ndarray, shape (3,)
+        Controls (with the stepped elevator) [rad].
+    V : float
+        Speed [m/s].
+
+    Returns
+    -------
+    ndarray, shape (7,)
+        x1: x with alpha, q replaced by the quasi-equilibrium values.
+
+    Raises
+    ------
+    TrimError
+        Newton did not converge.
+    """
+    P = aircraft.param_vector()
+    x1 = np.array(x, float)
+    idx = [0, 3]
+    for _ in range(max_iter):
+        f = model.rhs(x1, u, V, P)[idx]
+        if np.max(np.abs(f)) < tol:
+            return x1
+        A, _B = model.jacobians(x1, u, V, P)
+        x1[idx] -= np.linalg.solve(A[np.ix_(idx, idx)], f)
+    raise TrimError(f"longitudinal quasi-equilibrium not found: residual "
+                    f"{np.max(np.abs(model.rhs(x1, u, V, P)[idx])):.3g}")

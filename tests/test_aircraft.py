@@ -1,0 +1,140 @@
+"""Aircraft data: the shipped file, units, and every refusal of a bad file."""
+
+import math
+import warnings
+
+import pytest
+
+from spiralctl.aircraft import (AERO_NAMES, AircraftWarning, default_aircraft,
+                                default_aircraft_path, load_aircraft, parse_aircraft)
+from spiralctl.errors import AircraftFileError
+
+BASE = default_aircraft_path().read_text()
+
+
+def test_appendix_a_values(ac):
+    assert ac.m == 1000.0
+    # technical units kgf m s^2 converted with standard gravity 9.80665
+    assert ac.Ix == pytest.approx(121.4 * 9.80665)
+    assert ac.Iz == pytest.approx(253.5 * 9.80665)
+    assert ac.alpha_stall == pytest.approx(math.radians(15))
+    assert ac.aero["Clr"] == (0.1, 1.2) and ac.aero["Cnda"] == (0.0, -0.08)
+    assert ac.aero["Cnb"] == (0.065,)
+    assert ac.aero["CLadot"] == (0.0,)
+    # every value carries its provenance
+    for k in AERO_NAMES + ("m", "Ix", "Iy", "Iz", "S", "b", "cbar", "rho", "g", "alpha_stall"):
+        assert ac.notes.get(k), k
+    assert "MISSING" in ac.notes["Cnb"]
+
+
+def test_spiral_coefficient_eq17(ac):
+    a = math.radians(10)
+    clr = 0.1 + 1.2 * a
+    assert ac.spiral_coefficient(a) == pytest.approx(-0.109 * -0.081 - 0.065 * clr)
+    # Cs more negative at higher alpha, i.e. at lower speed (Sec. IV)
+    assert ac.spiral_coefficient(math.radians(12)) < ac.spiral_coefficient(math.radians(6)) < 0
+
+
+def imperial_text():
+    """The same aircraft typed in imperial and other units."""
+    lb_per_kg = 1 / 0.45359237
+    ft = 0.3048
+    slugft2 = 0.45359237 * 9.80665 / ft * ft**2  # slug = lbf s^2/ft
+    t = BASE
+    t = t.replace('m = "1000 kg"', f'm = "{1000 * lb_per_kg!r} lb"')
+    for k, v in (("Ix", 121.4), ("Iy", 165.9), ("Iz", 253.5)):
+        t = t.replace(f'{k} = "{v} kgf*m*s**2"', f'{k} = "{v * 9.80665 / slugft2!r} slug*ft**2"')
+    t = t.replace('S = "16.25 m**2"', f'S = "{16.25 / ft**2!r} ft**2"')
+    t = t.replace('b = "11.2 m"', f'b = "{11.2 / ft!r} ft"')
+    t = t.replace('cbar = "1.5 m"', f'cbar = "{1.5 * 100!r} cm"')
+    t = t.replace('alpha_stall = "15 deg"', f'alpha_stall = {math.radians(15)!r}')
+    return t
+
+
+def test_units_do_not_matter(ac):
+    other = parse_aircraft(imperial_text(), "imperial.toml")
+    for k in ("m", "Ix", "Iy", "Iz", "S", "b", "cbar", "alpha_stall"):
+        assert getattr(other, k) == pytest.approx(getattr(ac, k), rel=1e-12), k
+
+
+def _mutate(old, new):
+    assert old in BASE, old
+    return BASE.replace(old, new)
+
+
+BAD = [
+    ("not toml", "this is [not toml", r"not valid TOML"),
+    ("missing key", _mutate('cbar = "1.5 m"\n', ""), r"geometry\.cbar: missing key"),
+    ("missing table", _mutate("[environment]", "[environmentx]"), r"unknown table"),
+    ("unknown key", _mutate("Cnb = 0.065", "Cnb = 0.065\nCnbeta = 0.07"),
+     r"aero\.Cnbeta: unknown key \(did you mean 'Cnb'\?\)"),
+    ("negative inertia", _mutate('Ix = "121.4 kgf*m*s**2"', 'Ix = "-121.4 kgf*m*s**2"'),
+     r"mass\.Ix: must be > 0"),
+    ("wrong dimension", _mutate('S = "16.25 m**2"', 'S = "16.25 kg"'),
+     r"geometry\.S: unit 'kg' is \[mass\], expected \[length\]\*\*2"),
+    ("bad unit", _mutate('b = "11.2 m"', 'b = "11.2 furlongz"'), r"geometry\.b: unknown unit"),
+    ("bare angle", _mutate('alpha_stall = "15 deg"', "alpha_stall = 15"),
+     r"limits\.alpha_stall: must be in \(0, 90\) deg, got 859\.4\d* deg; a bare number is read"),
+    ("wrong type", _mutate("Clb = -0.109", 'Clb = "-0.109"'),
+     r"aero\.Clb: must be a number or a list"),
+    ("bool", _mutate("Clb = -0.109", "Clb = true"), r"aero\.Clb: must be a number or a list"),
+    ("nan", _mutate("Clb = -0.109", "Clb = nan"), r"aero\.Clb: must be finite"),
+    ("nan in unit", _mutate('m = "1000 kg"', 'm = "nan kg"'), r"mass\.m: cannot read"),
+    ("inf", _mutate('m = "1000 kg"', "m = inf"), r"mass\.m: must be finite"),
+    ("empty poly", _mutate("Clr = [0.1, 1.2]", "Clr = []"), r"aero\.Clr: empty list"),
+    ("long poly", _mutate("Clr = [0.1, 1.2]", "Clr = [0.1, 1.2, 0, 0, 1]"),
+     r"aero\.Clr: polynomial of 5 coefficients; at most 4"),
+    ("bad coefficient", _mutate("Clr = [0.1, 1.2]", 'Clr = [0.1, "x"]'),
+     r"aero\.Clr: coefficient 'x'"),
+    ("stall range", _mutate('alpha_stall = "15 deg"', 'alpha_stall = "95 deg"'),
+     r"limits\.alpha_stall: must be in \(0, 90\) deg, got 95 deg"),
+    ("text is code", _mutate('m = "1000 kg"', 'm = "__import__(\'os\').system(\'x\')"'),
+     r"mass\.m: cannot read"),
+    ("huge exponent", _mutate('S = "16.25 m**2"', 'S = "16.25 m**999999"'),
+     r"geometry\.S: unit .* exponent too large"),
+    ("unknown note", _mutate('[notes]\n', '[notes]\nfoo = "x"\n'), r"notes\.foo: note for an"),
+    ("name not text", _mutate('name = "Appendix A light aircraft"', "name = 3"),
+     r"aircraft\.name: must be a string"),
+]
+
+
+@pytest.mark.parametrize("label,text,pattern", BAD, ids=[b[0] for b in BAD])
+def test_bad_file_is_refused_with_key_and_reason(tmp_path, label, text, pattern):
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(AircraftFileError, match=pattern) as e:
+        load_aircraft(f)
+    msg = str(e.value)
+    assert msg.startswith(str(f)) and "\n" not in msg
+
+
+def test_missing_and_huge_files(tmp_path):
+    with pytest.raises(AircraftFileError, match="not found"):
+        load_aircraft(tmp_path / "nope.toml")
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * (10 << 20))
+    with pytest.raises(AircraftFileError, match="larger than"):
+        load_aircraft(big)
+    with pytest.raises(AircraftFileError, match="directory"):
+        load_aircraft(tmp_path)
+
+
+def test_unstable_in_pitch_warns_but_loads(tmp_path):
+    f = tmp_path / "unstable.toml"
+    f.write_text(_mutate("Cma = -1.97", "Cma = 0.3"))
+    with pytest.warns(AircraftWarning, match="statically unstable in pitch"):
+        ac = load_aircraft(f)
+    assert ac.aero["Cma"] == (0.3,)
+
+
+def test_optional_derivatives_default_to_zero(tmp_path):
+    text = BASE
+    for k in ("CLadot", "Cmadot", "Cyp", "Cyr"):
+        text = text.replace(f"{k} = 0.0\n", "")
+    f = tmp_path / "min.toml"
+    f.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ac = load_aircraft(f)
+    assert ac == default_aircraft() or all(ac.aero[k] == (0.0,) for k in ("CLadot", "Cyp"))
+    assert ac.param_vector().tolist() == default_aircraft().param_vector().tolist()

@@ -1,0 +1,111 @@
+"""Nonlinear responses: the paper's two cases, symmetry, convergence, stops."""
+
+import math
+
+import numpy as np
+import pytest
+
+from spiralctl import model
+from spiralctl.simulate import simulate
+from spiralctl.trim import trim
+
+DE = math.radians(-5)
+
+
+def test_fig4_spiral_dive(fig4):
+    """Paper Fig. 4: gamma first rises, then falls well below gamma0 while phi grows."""
+    r = simulate(fig4, DE, 20.0)
+    assert r.status == "completed" and not r.recovered and r.t_recovery is None
+    g0 = fig4.gamma
+    i_peak = int(np.argmax(r.gamma[r.t < 5]))
+    assert r.gamma[i_peak] > g0 + math.radians(3)  # phase A: descent first decreases
+    i_min = int(np.argmin(r.gamma))
+    assert r.t[i_min] > r.t[i_peak]
+    assert r.gamma[i_min] < g0 - math.radians(10)  # then a dive well below gamma0
+    assert r.phi[i_min] > fig4.phi + math.radians(5)  # while the bank has grown
+    assert np.all(r.alpha < fig4.aircraft.alpha_stall)
+
+
+def test_fig5_recovery(fig5):
+    """Paper Fig. 5: from gamma0 = -0.5 deg the same step recovers (Eq. 21)."""
+    r = simulate(fig5, DE, 20.0)
+    assert r.recovered and r.status == "completed"
+    i = np.searchsorted(r.t, r.t_recovery)
+    assert r.gamma[i + 1] > 0 and r.gamma_dot[i + 1] > 0
+    assert r.t_recovery < 5.0
+
+
+def test_zero_step_stays_in_trim(fig4):
+    # The trim is an unstable equilibrium (spiral divergence): only integration
+    # error moves it, so at tight tolerances it stays put to ~1e-10.
+    r = simulate(fig4, 0.0, 5.0, rtol=1e-12, atol=1e-14)
+    np.testing.assert_allclose(r.x, fig4.x[:, None] * np.ones_like(r.x), atol=1e-9)
+    np.testing.assert_allclose(r.gamma, fig4.gamma, atol=1e-9)
+
+
+def test_mirror_symmetry_of_the_response(ac, fig4):
+    m = trim(ac, fig4.V, -fig4.phi, fig4.gamma)
+    a, b = simulate(fig4, DE, 12.0), simulate(m, DE, 12.0)
+    sign = np.array([1, -1, -1, 1, -1, -1, 1])[:, None]
+    np.testing.assert_allclose(b.x, sign * a.x, atol=1e-7)
+    np.testing.assert_allclose(b.gamma, a.gamma, atol=1e-7)
+    np.testing.assert_allclose(b.position[1], -a.position[1], atol=1e-4)  # east mirrored
+
+
+def test_integrator_converges(fig4):
+    """Tightening the tolerances by 1000 changes the response by < 1e-6 rad."""
+    a = simulate(fig4, DE, 20.0)
+    b = simulate(fig4, DE, 20.0, rtol=1e-11, atol=1e-13)
+    assert np.max(np.abs(a.x - b.x)) < 1e-6
+    c = simulate(fig4, DE, 20.0, method="Radau")  # a different method agrees too
+    assert np.max(np.abs(a.x - c.x)) < 1e-5
+
+
+def test_heading_and_path(fig4):
+    """The trim path is a helix: psi = psi_dot t, height = V sin(gamma0) t."""
+    r = simulate(fig4, 0.0, 10.0)
+    np.testing.assert_allclose(r.psi, fig4.psi_dot * r.t, atol=1e-7)
+    np.testing.assert_allclose(r.position[2], fig4.V * math.sin(fig4.gamma) * r.t, atol=1e-5)
+    # the horizontal track is a circle of the trim's radius; its centre lies
+    # to the right of the initial ground velocity (chi0: track angle, not heading)
+    _psid, nd, ed, _hd = model.kinematics(fig4.x, 0.0, fig4.V)
+    chi0 = math.atan2(ed, nd)
+    cn, ce = -fig4.turn_radius * math.sin(chi0), fig4.turn_radius * math.cos(chi0)
+    radius = np.hypot(r.position[0] - cn, r.position[1] - ce)
+    np.testing.assert_allclose(radius, fig4.turn_radius, rtol=1e-6)
+
+
+def test_stall_stops_the_integration(fig4):
+    r = simulate(fig4, math.radians(-15), 20.0)
+    assert r.status == "stalled" and not r.recovered
+    assert r.alpha[-1] == pytest.approx(fig4.aircraft.alpha_stall, abs=1e-9)
+    assert r.t[-1] < 2.0
+
+
+def test_euler_singularity_stops_the_integration(fig4):
+    # The Fig. 4 dive pitches the nose to about -21 deg near t = 10 s; with the
+    # guard lowered to 15 deg the same mechanism that guards +-85 deg must stop it.
+    r = simulate(fig4, DE, 20.0, theta_max=math.radians(15))
+    assert r.status == "euler_singularity", r.message
+    assert np.all(np.abs(r.theta) <= math.radians(15) + 1e-9)
+    assert abs(r.theta[-1]) == pytest.approx(math.radians(15), abs=1e-9)
+    assert 5.0 < r.t[-1] < 10.0 and not r.recovered
+
+
+def test_bad_step_and_horizon(fig4):
+    from spiralctl.errors import InputError
+
+    for kw in ({"d_delta_e": math.nan}, {"d_delta_e": math.radians(-40)},
+               {"d_delta_e": DE, "T": 0.0}, {"d_delta_e": DE, "T": -1.0},
+               {"d_delta_e": DE, "T": math.inf}):
+        with pytest.raises(InputError):
+            simulate(fig4, **kw)
+
+
+def test_outputs_match_model(fig4):
+    r = simulate(fig4, DE, 3.0)
+    g, gd, n, _ = model.outputs(r.x, r.u, fig4.V, fig4.aircraft)
+    np.testing.assert_array_equal(g, r.gamma)
+    # gamma_dot is the time derivative of gamma (central differences of the history)
+    dg = np.gradient(r.gamma, r.t)
+    np.testing.assert_allclose(r.gamma_dot[5:-5], dg[5:-5], atol=2e-4)

@@ -1,0 +1,104 @@
+"""Gliding-turn trim: residual, physics identities, mirror symmetry, refusals."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from spiralctl import model
+from spiralctl.errors import InputError, StallError, TrimError
+from spiralctl.trim import longitudinal_quasi_equilibrium, solve_trim, trim
+
+LATERAL = ("beta", "p", "r", "phi", "delta_a", "delta_r", "psi_dot")
+LONGITUDINAL = ("alpha", "q", "theta", "delta_e", "load_factor", "gamma")
+
+
+def test_fig4_trim_is_an_equilibrium(ac, fig4):
+    assert fig4.residual < 1e-10
+    xdot = model.rhs(fig4.x, fig4.u, fig4.V, ac)
+    np.testing.assert_allclose(xdot, 0, atol=1e-10)  # Eqs. (6)-(7) vanish too
+    gamma, _gd, n, cy = model.outputs(fig4.x, fig4.u, fig4.V, ac)
+    assert gamma == pytest.approx(math.radians(-11.5), abs=1e-12)
+    assert cy == pytest.approx(0, abs=1e-12)  # Eq. (10): coordinated
+    assert fig4.alpha < ac.alpha_stall
+    assert fig4.Cs < 0  # spiral divergence (Eq. 17)
+    assert fig4.Cl_alpha > 0  # same sign as r0 (Sec. III.B)
+
+
+def test_level_turn_physics(ac):
+    """Wings level, the lift balances the weight's normal part: n = cos(gamma)."""
+    t = trim(ac, 40.0, 0.0, math.radians(-5))
+    assert t.psi_dot == 0 and t.beta == pytest.approx(0, abs=1e-14)
+    assert t.load_factor == pytest.approx(math.cos(math.radians(-5)), rel=1e-3)
+    assert math.isinf(t.turn_radius)
+    # banked: the radius is V cos(gamma)/psi_dot and psi_dot ~ g tan(phi)/V
+    b = trim(ac, 40.0, math.radians(30), 0.0)
+    assert b.psi_dot == pytest.approx(ac.g * math.tan(math.radians(30)) / 40.0, rel=0.02)
+
+
+@settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(phi_deg=st.floats(-75, 75), gamma_deg=st.floats(-30, 5), frac=st.floats(0, 1))
+def test_trim_residual_over_the_envelope(ac, phi_deg, gamma_deg, frac):
+    phi, gamma = math.radians(phi_deg), math.radians(gamma_deg)
+    n = math.cos(gamma) / math.cos(phi)
+    v_stall = ac.stall_speed(n)
+    V = 1.02 * v_stall + frac * max(60.0 - 1.02 * v_stall, 0.0)
+    try:
+        t = trim(ac, V, phi, gamma)
+    except StallError as e:  # honest refusal only close to the stall speed
+        assert V < 1.2 * v_stall, str(e)
+        return
+    assert t.residual < 1e-10
+    assert t.alpha < ac.alpha_stall
+
+
+@pytest.mark.parametrize("phi_deg,gamma_deg,V", [(40, -11.5, 35), (70, -25, 55), (15, 3, 30)])
+def test_mirrored_bank_mirrors_lateral_states(ac, phi_deg, gamma_deg, V):
+    a = trim(ac, V, math.radians(phi_deg), math.radians(gamma_deg)).as_dict()
+    b = trim(ac, V, -math.radians(phi_deg), math.radians(gamma_deg)).as_dict()
+    for k in LATERAL:
+        assert b[k] == pytest.approx(-a[k], rel=1e-9, abs=1e-13), k
+    for k in LONGITUDINAL:
+        assert b[k] == pytest.approx(a[k], rel=1e-9, abs=1e-13), k
+
+
+def test_batch_trim_equals_one_by_one(ac):
+    phi = np.radians(np.linspace(0, 50, 7))
+    gamma = np.radians(np.linspace(-20, 0, 7))
+    z, res, _ = solve_trim(ac, 35.0, phi, gamma)
+    assert np.all(res < 1e-10)
+    for i in range(7):
+        t = trim(ac, 35.0, phi[i], gamma[i])
+        np.testing.assert_allclose(z[:, i], [t.alpha, t.beta, t.theta, t.psi_dot, t.delta_e,
+                                             t.delta_a, t.delta_r], rtol=1e-9, atol=1e-12)
+
+
+def test_stall_is_refused_with_numbers(ac):
+    with pytest.raises(StallError, match=r"alpha = \d+\.\d+ deg.*alpha_stall = 15 deg"):
+        trim(ac, 26.0, math.radians(60), math.radians(-11.5))
+
+
+@pytest.mark.parametrize("args", [(-3, 0.5, -0.1), (0, 0.5, -0.1), (math.nan, 0.5, 0),
+                                  (35, math.radians(95), 0), (35, 0.1, math.radians(-95)),
+                                  (35, math.inf, 0)])
+def test_bad_condition_is_input_error(ac, args):
+    with pytest.raises(InputError):
+        trim(ac, *args)
+
+
+def test_no_solution_is_trim_error(ac):
+    # An elevator so weak that no deflection within travel balances Cm0.
+    weak = ac.with_derivatives(Cmde=-0.01)
+    with pytest.raises(TrimError):
+        trim(weak, 35.0, math.radians(30), math.radians(-5))
+
+
+def test_longitudinal_quasi_equilibrium(ac, fig4):
+    u = fig4.u + [math.radians(-5), 0, 0]
+    x1 = longitudinal_quasi_equilibrium(ac, fig4.x, u, fig4.V)
+    f = model.rhs(x1, u, fig4.V, ac)
+    assert abs(f[0]) < 1e-12 and abs(f[3]) < 1e-12
+    np.testing.assert_array_equal(x1[[1, 2, 4, 5, 6]], fig4.x[[1, 2, 4, 5, 6]])
+    assert x1[0] > fig4.alpha  # the pull raises alpha (Sec. III.A)
