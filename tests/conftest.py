@@ -3,6 +3,7 @@ import os
 import sys
 
 import pytest
+from hypothesis import settings
 
 sys.path.insert(0, os.path.dirname(__file__))
 
@@ -26,3 +27,10 @@ def fig5(ac):
     from spiralctl.trim import trim
 
     return trim(ac, 35.0, math.radians(40), math.radians(-0.5))
+
+
+# Property tests draw the same examples on every run (reproducible CI);
+# HYPOTHESIS_PROFILE=explore draws new ones.
+settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
+settings.register_profile("explore", deadline=None)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))

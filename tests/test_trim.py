@@ -9,7 +9,7 @@ from hypothesis import strategies as st
 
 from spiralctl import model
 from spiralctl.errors import InputError, StallError, TrimError
-from spiralctl.trim import longitudinal_quasi_equilibrium, solve_trim, trim
+from spiralctl.trim import longitudinal_quasi_equilibrium, solve_trim, stall_bank, trim
 
 LATERAL = ("beta", "p", "r", "phi", "delta_a", "delta_r", "psi_dot")
 LONGITUDINAL = ("alpha", "q", "theta", "delta_e", "load_factor", "gamma")
@@ -45,13 +45,17 @@ def test_trim_residual_over_the_envelope(ac, phi_deg, gamma_deg, frac):
     n = math.cos(gamma) / math.cos(phi)
     v_stall = ac.stall_speed(n)
     V = 1.02 * v_stall + frac * max(60.0 - 1.02 * v_stall, 0.0)
+    # The bank at which this V and gamma reach alpha_stall, found independently
+    # (alpha fixed, bank unknown): the refusal must agree with it both ways.
+    phi_s = stall_bank(ac, V, gamma)
     try:
         t = trim(ac, V, phi, gamma)
-    except StallError as e:  # honest refusal only close to the stall speed
-        assert V < 1.2 * v_stall, str(e)
+    except StallError as e:
+        assert phi_s is not None and abs(phi) >= phi_s - 1e-9, str(e)
         return
     assert t.residual < 1e-10
     assert t.alpha < ac.alpha_stall
+    assert phi_s is None or abs(phi) < phi_s + 1e-9
 
 
 @pytest.mark.parametrize("phi_deg,gamma_deg,V", [(40, -11.5, 35), (70, -25, 55), (15, 3, 30)])
