@@ -95,6 +95,8 @@ class Response:
     message: str
     t_recovery: float | None
     recovered: bool
+    #: Controller states (e.g. actuator positions) when a controller flew, else None.
+    xc: np.ndarray | None = field(default=None, repr=False)
 
     def __getattr__(self, name):
         # Named access to the state histories: resp.alpha, resp.phi, ...
@@ -132,7 +134,7 @@ class Response:
 def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
              dt: float = 0.02, rtol: float = RTOL, atol: float = ATOL,
              control: Callable | None = None, method: str = "DOP853",
-             theta_max: float = THETA_MAX) -> Response:
+             theta_max: float = THETA_MAX, controller=None) -> Response:
     """Response of the nonlinear model to an elevator step from a gliding turn.
 
     Parameters
@@ -149,6 +151,14 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         Integrator tolerances.
     control : callable, optional
         ``control(t, x) -> u`` replacing the fixed controls (a recovery law).
+    controller : object, optional
+        A dynamic controller integrated with the airframe (e.g.
+        :class:`spiralctl.law.LawController`: a law flying rate-limited
+        servos). It has ``n_states``, ``x0`` (shape (n_states,)),
+        ``derivative(t, x, xc) -> xc_dot`` and ``output(t, x, xc) -> u``;
+        ``x`` is the airframe state (7,), ``xc`` the controller state. It
+        flies all three surfaces, so `d_delta_e` must then be 0. Its states
+        are returned as ``Response.xc``.
     method : str
         :func:`scipy.integrate.solve_ivp` method.
     theta_max : float
@@ -176,15 +186,24 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
             f"elevator step {math.degrees(d_delta_e):g} deg puts the elevator at "
             f"{math.degrees(de):.1f} deg, beyond its travel [{math.degrees(ac.delta_e_min):g}, "
             f"{math.degrees(ac.delta_e_max):g}] deg")
+    if controller is not None and (control is not None or d_delta_e != 0):
+        raise InputError("a controller flies the elevator itself: pass d_delta_e = 0 "
+                         "and no control function with it")
     P = ac.param_vector()
     V = turn.V
     u0 = np.array([de, turn.delta_a, turn.delta_r])
     ufun = control if control is not None else (lambda t, x: u0)
+    nc = 0 if controller is None else int(controller.n_states)
+
+    def uof(t, y):  # controls at the full state y = [x, psi, position, controller states]
+        return controller.output(t, y[:7], y[11:]) if nc else ufun(t, y[:7])
 
     def f(t, y):
         x = y[:7]
-        xd = model.rhs(x, ufun(t, x), V, P)
+        xd = model.rhs(x, uof(t, y), V, P)
         kd = model.kinematics(x, y[7], V)
+        if nc:
+            return np.concatenate([xd, kd, controller.derivative(t, x, y[11:])])
         return np.concatenate([xd, kd])
 
     def stall(t, y):
@@ -196,10 +215,11 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     euler.terminal, euler.direction = True, 1
 
     def climb(t, y):  # sin(gamma), Eq. (8): recovery when it crosses 0 upwards
-        return model.outputs(y[:7], ufun(t, y[:7]), V, P)[0]
+        return model.outputs(y[:7], uof(t, y), V, P)[0]
     climb.terminal, climb.direction = False, 1
 
-    y0 = np.concatenate([turn.x, [0.0, 0.0, 0.0, 0.0]])
+    y0 = np.concatenate([turn.x, [0.0, 0.0, 0.0, 0.0]]
+                        + ([np.asarray(controller.x0, float)] if nc else []))
     t_eval = np.arange(0.0, T + 0.5 * dt, dt)
     t_eval = t_eval[t_eval <= T]
     sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
@@ -223,8 +243,8 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     if t.size == 0:
         raise NumericalError(f"integration produced no output: {sol.message}")
     x = y[:7]
-    u = np.stack([np.asarray(ufun(ti, x[:, i]), float) for i, ti in enumerate(t)], axis=1) \
-        if control is not None else np.repeat(u0[:, None], t.size, axis=1)
+    u = np.stack([np.asarray(uof(ti, y[:, i]), float) for i, ti in enumerate(t)], axis=1) \
+        if control is not None or nc else np.repeat(u0[:, None], t.size, axis=1)
     gamma, gamma_dot, nz, _cy = model.outputs(x, u, V, P)
     # Eq. (21): first t* with gamma > 0 and gamma_dot > 0.
     cand = [float(tt) for tt in sol.t_events[2]]
@@ -236,4 +256,4 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     return Response(turn=turn, d_delta_e=float(d_delta_e), T=float(T), t=t, x=x, u=u,
                     gamma=gamma, gamma_dot=gamma_dot, load_factor=nz, psi=y[7],
                     position=y[8:11], status=status, message=msg, t_recovery=t_rec,
-                    recovered=recovered)
+                    recovered=recovered, xc=y[11:] if nc else None)

@@ -1,0 +1,532 @@
+"""A designed roll-levelling recovery law: level the wings, then pull.
+
+The pilot's rule against the spiral dive of [1]_ is "level the wings, then
+pull": pulling in a bank raises alpha, and through Clr(alpha) (the
+cross-coupling derivative, Eq. (13) in [1]_) feeds the spiral divergence
+that Sec. IV of [1]_ shows. This module makes the rule a control law.
+
+Lateral part (aileron and rudder)
+    Linear-quadratic regulator on the lateral states (beta, p, r, phi) of the
+    linear model about the gliding turn (model-spec section 7, item 1: the
+    exact Jacobians of Eqs. (1)-(7)), inputs (delta_a, delta_r):
+    ``[delta_a, delta_r] = -K [beta, p, r, phi]`` drives the bank, the
+    sideslip and the turn rates to the wings-level values (all zero by the
+    mirror symmetry of the aircraft). See :func:`design` for why LQR and
+    why these weights.
+Longitudinal part (elevator)
+    A pull-up on alpha, blended with the roll-out by a schedule on |phi|:
+    the alpha command goes from the trim alpha (no pull while the bank is
+    steep) to the pull-up command (full pull once |phi| is small). The
+    pull-up command is ``alpha_level + k_gamma (gamma_ref - gamma)`` (gamma
+    from Eq. (8)), capped at ``alpha_stall - alpha_margin``: full pull in the
+    dive, levelling off at a small climb instead of looping (the speed is
+    constant in the model of [1]_, so a held pull would loop). The elevator
+    tracks the alpha command with a second LQR, on the short-period part
+    (alpha, q) of the same linear model augmented with the integral of the
+    alpha error, plus the static feed-forward ``k_ff = -Cma/Cmde``. The
+    integral makes alpha reach its command whatever the true Cm derivatives
+    are: that is how the law bounds alpha below the stall (the "stall-limited
+    step" is not a fixed elevator deflection but the alpha command cap).
+Actuators
+    Each surface is a rate-limited first-order servo,
+    ``delta' = clip((delta_cmd - delta)/tau, -rate, rate)``, integrated with
+    the airframe by :func:`spiralctl.simulate.simulate` (its ``controller``
+    argument). Commands are clipped to the travel: aileron +-delta_a_max,
+    rudder +-delta_r_max, elevator within [delta_e_min, delta_e_max]; the
+    alpha-error integrator is bled while the elevator command is clipped
+    (back-calculation anti-windup, time constant 0.1 s). Defaults come from the
+    Aircraft (``delta_a_max``, ``delta_r_max``, ``surface_rate_max``);
+    :class:`LawParameters` can override them.
+
+References
+----------
+.. [1] Seed paper, Secs. III-V, Eqs. (1)-(8), (13), (17), (21).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import control
+import numpy as np
+
+from . import model
+from .aircraft import Aircraft
+from .errors import InputError
+from .trim import GlidingTurn, trim
+
+__all__ = [
+    "LawParameters",
+    "RecoveryLaw",
+    "LawController",
+    "LATERAL_STATES",
+    "LATERAL_INPUTS",
+    "lateral_model",
+    "design",
+    "short_period_model",
+    "flight_path_angle",
+    "Engagement",
+    "closed_loop_eigenvalues",
+    "fly",
+    "DESIGN_POINT",
+    "WINGS_LEVEL",
+]
+
+#: Indices of beta, p, r, phi in the state, and their names.
+LATERAL_STATES = ("beta", "p", "r", "phi")
+_LAT = [model.STATE_NAMES.index(n) for n in LATERAL_STATES]
+#: Lateral inputs, and their indices in u.
+LATERAL_INPUTS = ("delta_a", "delta_r")
+_LAT_U = [model.INPUT_NAMES.index(n) for n in LATERAL_INPUTS]
+#: Default design point: the paper's Fig. 4 case (V [m/s], phi [rad], gamma [rad]).
+DESIGN_POINT = (35.0, math.radians(40.0), math.radians(-11.5))
+#: |phi| below this is "wings level" in the reports [rad].
+WINGS_LEVEL = math.radians(5.0)
+
+
+@dataclass(frozen=True)
+class LawParameters:
+    """Design parameters of the recovery law (SI, radians).
+
+    Attributes
+    ----------
+    beta_max, p_max, r_max, phi_max : float
+        Bryson's-rule scales of the lateral LQR state weights,
+        Q = diag(1/x_max^2) [rad, rad/s, rad/s, rad].
+    alpha_err_max, q_max, z_max, delta_e_scale : float
+        Bryson's-rule scales of the elevator LQR: alpha error [rad], pitch
+        rate [rad/s], integral of the alpha error [rad s], elevator [rad].
+    delta_a_max, delta_r_max : float or None
+        Aileron and rudder travel +- [rad], also the Bryson scales of the
+        lateral R; None: the aircraft's values.
+    rate_max : float or None
+        Rate limit of every surface [rad/s]; None: the aircraft's
+        ``surface_rate_max``.
+    tau : float
+        Servo time constant [s].
+    alpha_margin : float
+        The alpha command never exceeds alpha_stall minus this [rad].
+    phi_pull_full, phi_pull_none : float
+        Pull schedule: full pull for |phi| <= phi_pull_full, none for
+        |phi| >= phi_pull_none, a cosine blend between [rad].
+    gamma_ref : float
+        Flight-path angle the pull-up levels off at [rad].
+    k_gamma : float
+        Alpha command per radian of flight-path error [-]: the pull-up is
+        alpha_level + k_gamma (gamma_ref - gamma), capped at the full pull.
+    use_rudder : bool
+        Design with rudder (coordination, yaw damping) or aileron only.
+    """
+
+    beta_max: float = math.radians(5.0)
+    p_max: float = math.radians(30.0)
+    r_max: float = math.radians(20.0)
+    phi_max: float = math.radians(10.0)
+    alpha_err_max: float = math.radians(1.0)
+    q_max: float = math.radians(10.0)
+    z_max: float = math.radians(1.0)
+    delta_e_scale: float = math.radians(5.0)
+    delta_a_max: float | None = None
+    delta_r_max: float | None = None
+    rate_max: float | None = None
+    tau: float = 0.05
+    alpha_margin: float = math.radians(1.0)
+    phi_pull_full: float = math.radians(30.0)
+    phi_pull_none: float = math.radians(60.0)
+    gamma_ref: float = math.radians(5.0)
+    k_gamma: float = 1.0
+    use_rudder: bool = True
+
+    def __post_init__(self):
+        for name in ("beta_max", "p_max", "r_max", "phi_max", "alpha_err_max", "q_max",
+                     "z_max", "delta_e_scale", "tau"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"law parameter {name} must be a finite number > 0, got {v}")
+        for name in ("delta_a_max", "delta_r_max", "rate_max"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise InputError(f"law parameter {name} must be > 0 (or None), got {v}")
+        for name in ("alpha_margin", "k_gamma"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"law parameter {name} must be a finite number >= 0, got {v}")
+        if not math.isfinite(self.gamma_ref) or abs(self.gamma_ref) >= math.pi / 4:
+            raise InputError(f"law parameter gamma_ref must be within (-45, 45) deg, got "
+                             f"{math.degrees(self.gamma_ref):g} deg")
+        if not 0 <= self.phi_pull_full < self.phi_pull_none <= math.pi / 2:
+            raise InputError("law parameters need 0 <= phi_pull_full < phi_pull_none <= 90 deg")
+
+
+def _jacobians(turn: GlidingTurn):
+    # The one place the linear model is made (to move to spiralctl.linear).
+    return model.jacobians(turn.x, turn.u, turn.V, turn.aircraft)  # [1] Eqs. (1)-(7)
+
+
+def lateral_model(turn: GlidingTurn) -> control.StateSpace:
+    """Lateral part of the linear model about the gliding turn.
+
+    The (beta, p, r, phi) rows and columns of A0 = df/dx and the (delta_a,
+    delta_r) columns of B0 = df/du, the exact Jacobians of Eqs. (1)-(7) of
+    [1]_ from the sympy model (model-spec section 7, item 1), as a
+    python-control system with named states and inputs; outputs are the
+    states. The longitudinal-lateral coupling terms (alpha, q, theta
+    columns) are left out of the design model: the law is judged on the full
+    nonlinear model, and :func:`closed_loop_eigenvalues` keeps them.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The design trim.
+
+    Returns
+    -------
+    control.StateSpace
+        4 states, 2 inputs, 4 outputs.
+    """
+    A, B = _jacobians(turn)
+    return control.ss(A[np.ix_(_LAT, _LAT)], B[np.ix_(_LAT, _LAT_U)], np.eye(4),
+                      np.zeros((4, 2)), states=list(LATERAL_STATES),
+                      inputs=list(LATERAL_INPUTS), outputs=list(LATERAL_STATES),
+                      name="lateral")
+
+
+def short_period_model(turn: GlidingTurn) -> control.StateSpace:
+    """Short-period part (alpha, q; input delta_e) of the linear model, with
+    the integral z of alpha as a third state (z' = alpha): the elevator design model.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The design trim.
+
+    Returns
+    -------
+    control.StateSpace
+        States alpha, q, z; input delta_e; outputs the states.
+    """
+    A, B = _jacobians(turn)
+    i = [0, 3]
+    Aa = np.zeros((3, 3))
+    Aa[:2, :2] = A[np.ix_(i, i)]
+    Aa[2, 0] = 1.0
+    Ba = np.zeros((3, 1))
+    Ba[:2, 0] = B[i, 0]
+    return control.ss(Aa, Ba, np.eye(3), np.zeros((3, 1)), states=["alpha", "q", "z"],
+                      inputs=["delta_e"], outputs=["alpha", "q", "z"], name="short_period")
+
+
+@dataclass(frozen=True)
+class Engagement:
+    """The law's memory of the trim it engaged at (all [rad], [rad/s]).
+
+    ``alpha0``, ``q0``, ``delta_e0``: trim angle of attack, pitch rate and
+    elevator (the servos start there; the pull is measured from there).
+    ``alpha_level``: the wings-level alpha of the DESIGN aircraft (nominal
+    data, never the true one) at the turn's speed and flight-path angle
+    gamma_ref, where the pull-up levels off.
+    """
+
+    alpha0: float
+    q0: float
+    delta_e0: float
+    alpha_level: float
+
+
+@dataclass(frozen=True)
+class RecoveryLaw:
+    """A designed recovery law (gains and limits), made by :func:`design`.
+
+    Attributes
+    ----------
+    aircraft : Aircraft
+        The aircraft the law was designed for (nominal data).
+    design_turn : GlidingTurn
+        The trim of the design.
+    params : LawParameters
+    K : ndarray, shape (2, 4)
+        Lateral LQR gain: [delta_a, delta_r] = -K [beta, p, r, phi].
+    K_lon : ndarray, shape (1, 3)
+        Elevator LQR gain on [alpha - alpha_ref, q - q0, z].
+    Q, R, Q_lon, R_lon : ndarray
+        LQR weights.
+    plant, plant_lon : control.StateSpace
+        The design models (:func:`lateral_model`, :func:`short_period_model`).
+    k_ff : float
+        Static elevator per alpha, -Cma/Cmde at the design alpha [-].
+    delta_a_max, delta_r_max, rate_max : float
+        Limits in force [rad, rad, rad/s].
+    """
+
+    aircraft: Aircraft = field(repr=False)
+    design_turn: GlidingTurn = field(repr=False)
+    params: LawParameters
+    K: np.ndarray = field(repr=False)
+    K_lon: np.ndarray = field(repr=False)
+    Q: np.ndarray = field(repr=False)
+    R: np.ndarray = field(repr=False)
+    Q_lon: np.ndarray = field(repr=False)
+    R_lon: np.ndarray = field(repr=False)
+    plant: control.StateSpace = field(repr=False)
+    plant_lon: control.StateSpace = field(repr=False)
+    k_ff: float
+    delta_a_max: float
+    delta_r_max: float
+    rate_max: float
+
+    @property
+    def alpha_pull(self) -> float:
+        """Cap of the alpha command, alpha_stall - alpha_margin [rad]."""
+        return self.aircraft.alpha_stall - self.params.alpha_margin
+
+    def pull_fraction(self, phi):
+        """Schedule of the pull on the bank `phi` [rad]: 1 (full) to 0 (none) [-]."""
+        a, b = self.params.phi_pull_full, self.params.phi_pull_none
+        s = np.clip((np.abs(phi) - a) / (b - a), 0.0, 1.0)
+        return 0.5 * (1.0 + np.cos(math.pi * s))
+
+    def alpha_command(self, x, engage: Engagement) -> float:
+        """Alpha command [rad] at airframe state `x`: pull-up blended on |phi|, capped."""
+        p = self.params
+        gamma = flight_path_angle(x)
+        a_up = min(engage.alpha_level + p.k_gamma * (p.gamma_ref - gamma), self.alpha_pull)
+        a0 = engage.alpha0
+        return min(a0 + float(self.pull_fraction(x[5])) * (a_up - a0), self.alpha_pull)
+
+    def raw_command(self, x, z: float, engage: Engagement) -> np.ndarray:
+        """Surface commands [delta_e, delta_a, delta_r] [rad] before the travel limits.
+
+        Parameters
+        ----------
+        x : ndarray, shape (7,)
+            Airframe state [rad, rad/s].
+        z : float
+            Integral of the alpha error [rad s].
+        engage : Engagement
+            Where the law took over.
+        """
+        da, dr = -self.K @ x[_LAT]
+        a_ref = self.alpha_command(x, engage)
+        k = self.K_lon[0]
+        de = (engage.delta_e0 + self.k_ff * (a_ref - engage.alpha0)
+              - k[0] * (x[0] - a_ref) - k[1] * (x[3] - engage.q0) - k[2] * z)
+        return np.array([de, da, dr])
+
+    def limits(self):
+        """(lower, upper) travel of [delta_e, delta_a, delta_r] [rad]."""
+        ac = self.aircraft
+        return (np.array([ac.delta_e_min, -self.delta_a_max, -self.delta_r_max]),
+                np.array([ac.delta_e_max, self.delta_a_max, self.delta_r_max]))
+
+    def engage(self, turn: GlidingTurn) -> Engagement:
+        """What the law remembers from the trim it takes over at."""
+        lvl = trim(self.aircraft, turn.V, 0.0, self.params.gamma_ref)
+        return Engagement(alpha0=float(turn.alpha), q0=float(turn.q),
+                          delta_e0=float(turn.delta_e), alpha_level=float(lvl.alpha))
+
+    def controller(self, turn: GlidingTurn) -> "LawController":
+        """The law engaged at trim `turn`, with its servos, for :func:`simulate`."""
+        return LawController(self, turn)
+
+
+def flight_path_angle(x) -> float:
+    """Flight-path angle gamma [rad] from the state, Eq. (8) in [1]_."""
+    alpha, beta, _p, _q, _r, phi, theta = (float(v) for v in x[:7])
+    sg = (math.sin(theta) * math.cos(beta) * math.cos(alpha)  # [1] Eq. (8)
+          - math.sin(phi) * math.cos(theta) * math.sin(beta)
+          - math.cos(phi) * math.cos(theta) * math.cos(beta) * math.sin(alpha))
+    return math.asin(max(-1.0, min(1.0, sg)))
+
+
+class LawController:
+    """The law flying three rate-limited servos: the ``controller`` of :func:`simulate`.
+
+    States ``xc = [delta_e, delta_a, delta_r, z]``: the surface positions
+    [rad], starting at the trim, and the integral of the alpha error
+    [rad s], starting at 0. The output (what the airframe sees) is the
+    surface positions.
+    """
+
+    n_states = 4
+
+    def __init__(self, law: RecoveryLaw, turn: GlidingTurn):
+        self.law = law
+        self.turn = turn
+        self.x0 = np.concatenate([np.array(turn.u, float), [0.0]])
+        self.engagement = law.engage(turn)
+        self._lo, self._hi = law.limits()
+        self._rate, self._tau = law.rate_max, law.params.tau
+        self._tau_aw = 0.1  # anti-windup time constant [s]
+
+    def derivative(self, t, x, xc):
+        """Servo rates clip((cmd - delta)/tau, -rate, rate) [rad/s] and z' [rad]."""
+        law = self.law
+        raw = law.raw_command(x, xc[3], self.engagement)
+        cmd = np.clip(raw, self._lo, self._hi)
+        servo = np.clip((cmd - xc[:3]) / self._tau, -self._rate, self._rate)
+        e = x[0] - law.alpha_command(x, self.engagement)
+        # Back-calculation anti-windup: while the elevator command is clipped, bleed
+        # the integral so the unclipped command returns to the limit in ~tau_aw.
+        # (Continuous in the state, unlike conditional integration, which makes
+        # an adaptive integrator chatter at the switch.)
+        e += (cmd[0] - raw[0]) / (-law.K_lon[0, 2] * self._tau_aw)
+        return np.concatenate([servo, [e]])
+
+    def output(self, t, x, xc):
+        """Surface positions [rad]."""
+        return xc[:3]
+
+
+def design(aircraft: Aircraft, turn: GlidingTurn | None = None,
+           params: LawParameters | None = None) -> RecoveryLaw:
+    """Design the recovery law on the linear model about a gliding turn.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    turn : GlidingTurn, optional
+        Design trim; the paper's Fig. 4 case (:data:`DESIGN_POINT`) of
+        `aircraft` if omitted.
+    params : LawParameters, optional
+
+    Returns
+    -------
+    RecoveryLaw
+
+    Notes
+    -----
+    Why LQR (``control.lqr``) rather than pole placement: the lateral plant
+    has two inputs for four states, so placement leaves the eigenvectors
+    (which input does what) free and unguided; LQR fixes them by trading
+    the state excursions against the control effort, and its guaranteed
+    margins (gain margin from 1/2 to infinity, phase margin 60 deg in each
+    input loop) cover the change of the plant from the design turn to the
+    other turns of the map and to the perturbed aircraft, with one design.
+
+    Why these weights: Bryson's rule, Q = diag(1/x_max^2), R = diag(1/u_max^2),
+    with u_max the aileron and rudder travel, so that the gains are sized to
+    the actuator limits rather than to arbitrary numbers. phi_max = 10 deg
+    makes bank the dominant error (the law's job is to level the wings);
+    beta_max = 5 deg asks for coordination; p_max = 30 deg/s and r_max =
+    20 deg/s are rates a light aircraft tolerates in a roll-out. For the
+    elevator, alpha_err_max = 1 deg (the stall margin) and z_max = 1 deg s
+    make the alpha tracking tight and without steady error, q_max = 10 deg/s
+    damps the pitch, and delta_e_scale = 5 deg (the paper's step) sizes the
+    elevator. The design is made at the Fig. 4 case because that is the
+    spiral dive the law must beat.
+
+    .. math::
+
+        \\min_u \\int_0^\\infty (x^T Q x + u^T R u)\\, dt, \\quad
+        \\dot x = A_0 x + B_0 u, \\quad u = -K x
+    """
+    p = params or LawParameters()
+    if turn is None:
+        turn = trim(aircraft, *DESIGN_POINT)
+    da_max = p.delta_a_max if p.delta_a_max is not None else aircraft.delta_a_max
+    dr_max = p.delta_r_max if p.delta_r_max is not None else aircraft.delta_r_max
+    rate = p.rate_max if p.rate_max is not None else aircraft.surface_rate_max
+    plant = lateral_model(turn)
+    Q = np.diag([1 / p.beta_max**2, 1 / p.p_max**2, 1 / p.r_max**2, 1 / p.phi_max**2])
+    if p.use_rudder:
+        R = np.diag([1 / da_max**2, 1 / dr_max**2])
+        K, _S, _E = control.lqr(plant, Q, R)
+    else:
+        R = np.array([[1 / da_max**2]])
+        K1, _S, _E = control.lqr(plant.A, plant.B[:, :1], Q, R)
+        K = np.vstack([K1, np.zeros((1, 4))])
+    plant_lon = short_period_model(turn)
+    Q_lon = np.diag([1 / p.alpha_err_max**2, 1 / p.q_max**2, 1 / p.z_max**2])
+    R_lon = np.array([[1 / p.delta_e_scale**2]])
+    K_lon, _S, _E = control.lqr(plant_lon, Q_lon, R_lon)
+    a0 = turn.alpha
+    k_ff = -float(aircraft.deriv("Cma", a0)) / float(aircraft.deriv("Cmde", a0))
+    return RecoveryLaw(aircraft=aircraft, design_turn=turn, params=p, K=np.asarray(K),
+                       K_lon=np.asarray(K_lon), Q=Q, R=R, Q_lon=Q_lon, R_lon=R_lon,
+                       plant=plant, plant_lon=plant_lon, k_ff=k_ff, delta_a_max=da_max,
+                       delta_r_max=dr_max, rate_max=rate)
+
+
+def closed_loop_eigenvalues(law: RecoveryLaw, turn: GlidingTurn | None = None) -> dict:
+    """Closed-loop eigenvalues [1/s] of the law about a gliding turn.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    turn : GlidingTurn, optional
+        Where to evaluate; the design turn if omitted. (Wings level at
+        gamma_ref, ``trim(ac, V, 0, law.params.gamma_ref)``, is where the
+        recovery ends.)
+
+    Returns
+    -------
+    dict
+        ``"open_lateral"`` (4): the lateral design model at `turn`;
+        ``"lateral"`` (4): A - B K on it;
+        ``"open_short_period"`` (2) and ``"short_period"`` (3): the elevator
+        design model without and with its loop (A - B K_lon, integrator
+        included);
+        ``"open_full"`` (7): the full linear airframe A0;
+        ``"full"`` (11): the full 7-state linear airframe (all couplings)
+        with the three servos in their linear range (no clipping, no rate
+        limit), the integrator and every loop of the law closed, including
+        the alpha command's dependence on phi and gamma, linearised at
+        `turn`. Each sorted by real part.
+    """
+    turn = law.design_turn if turn is None else turn
+    A, B = _jacobians(turn)
+    lat = lateral_model(turn)
+    sp = short_period_model(turn)
+    eng = law.engage(turn)
+    # x' = A x + B d, d' = (G x + g z - d)/tau, z' = alpha - alpha_ref(x): Jacobians
+    # of the law by central differences at the turn (the law is piecewise smooth).
+    G = np.zeros((3, 7))
+    E = np.zeros(7)
+    h = 1e-7
+    for j in range(7):
+        e = np.zeros(7)
+        e[j] = h
+        G[:, j] = (law.raw_command(turn.x + e, 0.0, eng)
+                   - law.raw_command(turn.x - e, 0.0, eng)) / (2 * h)
+        E[j] = ((turn.x[0] + e[0] - law.alpha_command(turn.x + e, eng))
+                - (turn.x[0] - e[0] - law.alpha_command(turn.x - e, eng))) / (2 * h)
+    gz = np.array([-law.K_lon[0, 2], 0.0, 0.0])
+    tau = law.params.tau
+    Af = np.zeros((11, 11))
+    Af[:7, :7], Af[:7, 7:10] = A, B
+    Af[7:10, :7], Af[7:10, 7:10], Af[7:10, 10] = G / tau, -np.eye(3) / tau, gz / tau
+    Af[10, :7] = E
+
+    def srt(ev):
+        return np.array(sorted(ev, key=lambda z: (z.real, z.imag)))
+
+    return {"open_lateral": srt(np.linalg.eigvals(lat.A)),
+            "lateral": srt(np.linalg.eigvals(lat.A - lat.B @ law.K)),
+            "open_short_period": srt(np.linalg.eigvals(sp.A[:2, :2])),
+            "short_period": srt(np.linalg.eigvals(sp.A - sp.B @ law.K_lon)),
+            "open_full": srt(np.linalg.eigvals(A)),
+            "full": srt(np.linalg.eigvals(Af))}
+
+
+def fly(law: RecoveryLaw, turn: GlidingTurn, T: float = 20.0, **kw):
+    """Nonlinear response with the law flying from trim `turn`.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    turn : GlidingTurn
+        The initial trim (the law engages at t = 0).
+    T : float
+        Horizon [s].
+    **kw
+        Passed to :func:`spiralctl.simulate.simulate`.
+
+    Returns
+    -------
+    Response
+        With ``xc`` the servo positions and the alpha-error integral.
+    """
+    from .simulate import simulate
+
+    return simulate(turn, 0.0, T, controller=law.controller(turn), **kw)
