@@ -225,12 +225,145 @@ def _write_csv(path, cols):
             w.writerow([f"{float(cols[k][i]):.10g}" for k in names])
 
 
+# -- recover -----------------------------------------------------------------
+
+def _add_recover(sub):
+    p = sub.add_parser("recover", help="elevator-only against the designed recovery law",
+                       description="From the gliding turn, compare an elevator step (aileron "
+                                   "and rudder at trim) with the designed roll-levelling law "
+                                   "(LQR on aileron and rudder, alpha-tracking pull-up on the "
+                                   "elevator, rate-limited servos; spiralctl.law), both on the "
+                                   "nonlinear model: time to wings level (|phi| < 5 deg), time "
+                                   "to gamma > 0 and rising (Eq. 21), height lost, peak load "
+                                   "factor, peak alpha; and the law's closed-loop eigenvalues.")
+    _condition_args(p)
+    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
+                   help=f"elevator-only step [deg], negative = nose-up pull (default "
+                        f"{DEFAULT_DE_DEG:g})")
+    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    _aircraft_arg(p)
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="plot both time histories and the 3-D flight paths (as paper Fig. 2)")
+    p.add_argument("--json", action="store_true", help="print the comparison as JSON")
+    return p
+
+
+def _recover_summary(r, wings_level):
+    import numpy as np
+
+    lvl = np.flatnonzero(np.abs(r.phi) < wings_level)
+    return {"status": r.status, "recovered": bool(r.recovered), "t_recovery": r.t_recovery,
+            "t_wings_level": float(r.t[lvl[0]]) if lvl.size else None,
+            "height_lost_m": r.height_lost, "load_factor_max": float(r.load_factor.max()),
+            "alpha_max_deg": math.degrees(float(r.alpha.max())),
+            "phi_final_deg": math.degrees(float(r.phi[-1])),
+            "gamma_final_deg": math.degrees(float(r.gamma[-1])), "message": r.message}
+
+
+def _run_recover(args):
+    from . import law as lawmod
+    from .errors import TrimError
+    from .simulate import simulate
+    from .trim import trim
+
+    if args.plot:
+        _check_writable(args.plot, "--plot")
+    turn = _trim_from(args)
+    ac = turn.aircraft
+    note = None
+    try:
+        law = lawmod.design(ac)
+    except TrimError:
+        law = lawmod.design(ac, turn)
+        note = ("the law's design point (the Fig. 4 case) does not trim for this aircraft; "
+                "designed at the requested turn instead")
+    elev = simulate(turn, math.radians(args.de), args.T)
+    flown = lawmod.fly(law, turn, args.T)
+    eig = lawmod.closed_loop_eigenvalues(law)
+    end = trim(ac, turn.V, 0.0, law.params.gamma_ref)
+    eig_end = lawmod.closed_loop_eigenvalues(law, end)
+    wl = lawmod.WINGS_LEVEL
+    out = {"V": args.V, "phi0_deg": args.phi, "gamma0_deg": args.gamma, "T": args.T,
+           "alpha_stall_deg": math.degrees(ac.alpha_stall),
+           "elevator_only": dict(_recover_summary(elev, wl), d_delta_e_deg=args.de),
+           "law": _recover_summary(flown, wl),
+           "design_point": {"V": law.design_turn.V,
+                            "phi_deg": math.degrees(law.design_turn.phi),
+                            "gamma_deg": math.degrees(law.design_turn.gamma)},
+           "K_lateral": law.K.tolist(), "K_elevator": law.K_lon.tolist(),
+           "eigenvalues": {k: [[float(z.real), float(z.imag)] for z in v]
+                           for k, v in eig.items()},
+           "eigenvalues_wings_level": {k: [[float(z.real), float(z.imag)] for z in v]
+                                       for k, v in eig_end.items()}}
+    if note:
+        out["note"] = note
+    if args.plot:
+        from .plotting import plot_recovery
+
+        plot_recovery([elev, flown], [f"elevator only ({args.de:+g} deg step)", "recovery law"],
+                      args.plot, alpha_stall=ac.alpha_stall,
+                      title=f"Spiral-dive recovery: V = {args.V:g} m/s, phi0 = {args.phi:g} deg, "
+                            f"gamma0 = {args.gamma:g} deg")
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+
+    def fmt(v, spec="{:.2f}"):
+        return "never" if v is None else (spec.format(v) if isinstance(v, float) else str(v))
+
+    e, w = out["elevator_only"], out["law"]
+    print(f"Recovery from V = {args.V:g} m/s, phi0 = {args.phi:g} deg, gamma0 = {args.gamma:g} "
+          f"deg, T = {args.T:g} s (alpha_stall = {out['alpha_stall_deg']:g} deg)")
+    rows = [("", f"elevator {args.de:+g} deg", "law", ""),
+            ("status", e["status"], w["status"], ""),
+            ("recovered (Eq. 21)", "yes" if e["recovered"] else "NO",
+             "yes" if w["recovered"] else "NO", ""),
+            ("time to wings level", fmt(e["t_wings_level"]), fmt(w["t_wings_level"]),
+             "s (|phi| < 5 deg)"),
+            ("time to gamma > 0", fmt(e["t_recovery"]), fmt(w["t_recovery"]),
+             "s (and rising)"),
+            ("height lost", fmt(e["height_lost_m"], "{:.1f}"), fmt(w["height_lost_m"], "{:.1f}"),
+             "m (to t*, or to the end)"),
+            ("peak load factor", fmt(e["load_factor_max"]), fmt(w["load_factor_max"]), "-"),
+            ("peak alpha", fmt(e["alpha_max_deg"]), fmt(w["alpha_max_deg"]), "deg")]
+    wd = max(len(r[0]) for r in rows)
+    for name, a, b, unit in rows:
+        print(f"  {name:<{wd}}  {a:>16}  {b:>10}  {unit}")
+    for label, r in (("elevator only", elev), ("law", flown)):
+        if r.status != "completed":
+            print(f"  note ({label}): {r.message}")
+    if note:
+        print(f"  note: {note}")
+    dp = out["design_point"]
+    print(f"Closed-loop eigenvalues [1/s] (law designed at V = {dp['V']:g} m/s, phi = "
+          f"{dp['phi_deg']:g} deg, gamma = {dp['gamma_deg']:g} deg):")
+    for key, what in (("lateral", "lateral design model, A - B K"),
+                      ("short_period", "elevator design model (alpha, q, integral)"),
+                      ("full", "full linear airframe + servos + integrator, at the design turn")):
+        print(f"  {what}:")
+        print("    " + ", ".join(_fmt_eig(z) for z in eig[key]))
+    print(f"  full loop wings level at gamma = {math.degrees(law.params.gamma_ref):g} deg "
+          "(where the recovery ends):")
+    print("    " + ", ".join(_fmt_eig(z) for z in eig_end["full"]))
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _fmt_eig(z):
+    if abs(z.imag) < 1e-9:
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g}{z.imag:+.4g}j"
+
+
 # -- registry ----------------------------------------------------------------
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
 COMMANDS = {
     "trim": (_add_trim, _run_trim),
     "simulate": (_add_simulate, _run_simulate),
+    "recover": (_add_recover, _run_recover),
 }
 
 

@@ -83,3 +83,76 @@ def save(fig, path):
 def plot_response(resp, path, **kw):
     """Write :func:`response_figure` of `resp` to `path`."""
     save(response_figure(resp, **kw), path)
+
+
+#: (label, unit, getter) of the time-history panels of :func:`recovery_figure`.
+_RECOVERY_PANELS = (
+    (r"$\phi$", "deg", lambda r: r.phi * DEG),
+    (r"$\gamma$", "deg", lambda r: r.gamma * DEG),
+    (r"$\alpha$", "deg", lambda r: r.alpha * DEG),
+    (r"$\beta$", "deg", lambda r: r.beta * DEG),
+    ("$p$", "deg/s", lambda r: r.p * DEG),
+    ("$r$", "deg/s", lambda r: r.r * DEG),
+    ("load factor $n$", "-", lambda r: r.load_factor),
+    (r"$\delta_e$", "deg", lambda r: r.delta_e * DEG),
+    (r"$\delta_a$", "deg", lambda r: r.delta_a * DEG),
+    (r"$\delta_r$", "deg", lambda r: r.delta_r * DEG),
+)
+
+
+def recovery_figure(responses, labels, title=None, alpha_stall=None):
+    """Elevator-only against the recovery law: time histories and 3-D flight paths.
+
+    Parameters
+    ----------
+    responses : list of Response
+        E.g. ``[elevator_only, law]``.
+    labels : list of str
+        Legend entries.
+    title : str, optional
+        Figure title.
+    alpha_stall : float, optional
+        Drawn as a dashed line on the alpha panel [rad].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Ten time-history panels (phi, gamma, alpha, beta, p, r, load factor,
+        the three surfaces) and the 3-D flight paths (north, east, height),
+        as paper Fig. 2.
+    """
+    fig = plt.figure(figsize=(15, 11), layout="constrained")
+    gs = fig.add_gridspec(5, 4)
+    axes = [fig.add_subplot(gs[i // 2, i % 2]) for i in range(len(_RECOVERY_PANELS))]
+    for ax, (name, unit, get) in zip(axes, _RECOVERY_PANELS):
+        for resp, lab in zip(responses, labels):
+            ax.plot(resp.t, get(resp), label=lab)
+        ax.set_ylabel(f"{name} [{unit}]")
+        ax.grid(True, alpha=0.3)
+    if alpha_stall is not None:
+        axes[2].axhline(alpha_stall * DEG, color="k", ls="--", lw=0.8, label="alpha_stall")
+    axes[1].axhline(0.0, color="k", lw=0.5)
+    for ax in axes[-2:]:
+        ax.set_xlabel("time t [s]")
+    axes[0].legend(fontsize="small")
+    ax3 = fig.add_subplot(gs[:, 2:], projection="3d")
+    for resp, lab in zip(responses, labels):
+        n, e, h = resp.position
+        ax3.plot(e, n, h, label=lab)
+        ax3.scatter([e[0]], [n[0]], [h[0]], color="k", s=12)
+    ax3.set_xlabel("east [m]")
+    ax3.set_ylabel("north [m]")
+    ax3.set_zlabel("height [m]")
+    ax3.set_title("flight paths (cf. paper Fig. 2)")
+    ax3.legend(fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return fig
+
+
+def plot_recovery(responses, labels, path, **kw):
+    """Write :func:`recovery_figure` to `path`."""
+    save(recovery_figure(responses, labels, **kw), path)
+
+
+__all__ += ["recovery_figure", "plot_recovery"]
