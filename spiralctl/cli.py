@@ -225,12 +225,132 @@ def _write_csv(path, cols):
             w.writerow([f"{float(cols[k][i]):.10g}" for k in names])
 
 
+# -- eig ---------------------------------------------------------------------
+
+def _add_eig(sub):
+    p = sub.add_parser("eig", help="eigenvalues and named modes about a gliding turn",
+                       description="Linearize Eqs. (1)-(7) exactly about the equilibrium gliding "
+                                   "turn and print its modes (short period, roll subsidence, "
+                                   "Dutch roll, spiral, path, or the merged spiral-path pair), "
+                                   "named from their eigenvectors, with natural frequency, "
+                                   "damping, period, time to halve/double and dominant states; "
+                                   "Cs (Eq. 17), Cl_alpha (Eq. 13) and the time-scale "
+                                   "separation ratio (slowest fast mode over fastest slow mode, "
+                                   "by |lambda|).")
+    _condition_args(p)
+    _aircraft_arg(p)
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    return p
+
+
+def _fmt(v, spec="9.4g", none="-"):
+    if v is None:
+        return f"{none:>{spec.split('.')[0]}}"
+    return format(v, spec)
+
+
+def _run_eig(args):
+    from .modes import mode_table
+
+    t = _trim_from(args)
+    mt = mode_table(t)
+    if args.json:
+        d = mt.as_dict(degrees=True)
+        d["aircraft"] = t.aircraft.name
+        print(json.dumps(d, indent=2))
+        return 0
+    print(f"Modes of the linear model about the gliding turn of {t.aircraft.name}: "
+          f"V = {args.V:g} m/s, phi0 = {args.phi:g} deg, gamma0 = {args.gamma:g} deg "
+          f"(alpha = {math.degrees(t.alpha):.2f} deg)")
+    print(f"  {'mode':<16} {'eigenvalue [1/s]':>24} {'wn [rad/s]':>10} {'zeta [-]':>9} "
+          f"{'period [s]':>10} {'t_half [s]':>10} {'t_double[s]':>11}  dominant states")
+    for m in mt.modes:
+        lam = m.eigenvalue
+        ev = f"{lam.real:.5g} {'+-' if m.oscillatory else '  '} {abs(lam.imag):.5g}j" \
+            if m.oscillatory else f"{lam.real:.5g}"
+        print(f"  {m.name:<16} {ev:>24} {_fmt(m.wn, '10.4g')} {_fmt(m.zeta, '9.4f')} "
+              f"{_fmt(m.period, '10.4g')} {_fmt(m.t_half, '10.4g')} {_fmt(m.t_double, '11.4g')}"
+              f"  {', '.join(m.dominant)}")
+    _print_table([("Cs", mt.Cs, "- (Eq. 17; < 0: spiral divergence)"),
+                  ("Cl_alpha", mt.Cl_alpha, "1/rad (Eq. 13)"),
+                  ("separation ratio", mt.separation,
+                   "- (min |lambda| fast / max |lambda| slow)")])
+    return 0
+
+
+# -- compare-linear ----------------------------------------------------------
+
+def _add_compare_linear(sub):
+    p = sub.add_parser("compare-linear",
+                       help="nonlinear response vs the two linear models (paper Figs. 8-9)",
+                       description="From the gliding turn, step the elevator and integrate the "
+                                   "nonlinear model, the linear model about the gliding turn "
+                                   "(Fig. 8) and the linear model about the longitudinal "
+                                   "quasi-equilibrium (Fig. 9, with its constant forcing); "
+                                   "print the RMS errors of phi, gamma and p over the first "
+                                   "10 s and the time at which each linear model first leaves "
+                                   "the tolerance (2 deg in phi and gamma, 2 deg/s in p).")
+    _condition_args(p)
+    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
+                   help=f"elevator step [deg], negative = nose-up pull (default "
+                        f"{DEFAULT_DE_DEG:g})")
+    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    _aircraft_arg(p)
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="plot nonlinear vs linear about the turn (Fig. 8) and about the "
+                        "quasi-equilibrium (Fig. 9), side by side")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    return p
+
+
+def _run_compare_linear(args):
+    from .linear import compare_linear
+
+    if args.plot:
+        _check_writable(args.plot, "--plot")
+    t = _trim_from(args)
+    c = compare_linear(t, math.radians(args.de), args.T)
+    d = c.as_dict(degrees=True)
+    if args.plot:
+        from .plotting import plot_linear_comparison
+
+        plot_linear_comparison(c, args.plot)
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    print(f"Elevator step {args.de:+g} deg from V = {args.V:g} m/s, phi0 = {args.phi:g} deg, "
+          f"gamma0 = {args.gamma:g} deg: nonlinear vs linear models (paper Figs. 8-9)")
+    if c.nonlinear.status != "completed":
+        print(f"  note: nonlinear response {c.nonlinear.message}; compared up to "
+              f"t = {c.t[-1]:.2f} s")
+    w = c.rms_window
+    print(f"  RMS error over 0-{w:g} s      {'about turn':>12} {'about quasi-eq':>15} "
+          f"{'ratio':>7}")
+    for s, unit in (("phi", "deg"), ("gamma", "deg"), ("p", "deg/s")):
+        a, b = math.degrees(c.rms["turn"][s]), math.degrees(c.rms["qe"][s])
+        print(f"    {s:<6} [{unit}] {'':<13} {a:12.4g} {b:15.4g} {c.rms_ratio(s):7.3g}")
+    tol = ", ".join(f"{s} {math.degrees(v):g} {'deg/s' if s == 'p' else 'deg'}"
+                    for s, v in c.tolerances.items())
+    print(f"  leaves the tolerance ({tol}) at:")
+    for key, label in (("turn", "about the gliding turn"), ("qe", "about the quasi-equilibrium")):
+        td = c.t_depart[key]
+        when = (f"t = {td:.2f} s (first in {c.t_depart_signal[key]})" if td is not None
+                else f"never within {c.t[-1]:.2f} s")
+        print(f"    linear {label:<28} {when}")
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
 # -- registry ----------------------------------------------------------------
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
 COMMANDS = {
     "trim": (_add_trim, _run_trim),
     "simulate": (_add_simulate, _run_simulate),
+    "eig": (_add_eig, _run_eig),
+    "compare-linear": (_add_compare_linear, _run_compare_linear),
 }
 
 

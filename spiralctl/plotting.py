@@ -14,7 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_response", "response_figure", "save"]
+__all__ = ["plot_response", "response_figure", "save", "linear_comparison_figure",
+           "plot_linear_comparison"]
 
 DEG = 180 / math.pi
 
@@ -83,3 +84,53 @@ def save(fig, path):
 def plot_response(resp, path, **kw):
     """Write :func:`response_figure` of `resp` to `path`."""
     save(response_figure(resp, **kw), path)
+
+
+def linear_comparison_figure(cmp):
+    """Paper Figs. 8-9 side by side: nonlinear vs each linear model.
+
+    Left (Fig. 8): the linear model about the equilibrium gliding turn;
+    right (Fig. 9): about the longitudinal quasi-equilibrium. Panels as in
+    Figs. 4-5 (alpha, q, beta, p, r, phi, theta, gamma), degrees on the
+    axes; linear with triangles, nonlinear with circles, as in the paper.
+
+    Parameters
+    ----------
+    cmp : spiralctl.linear.LinearComparison
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    nl = cmp.nonlinear
+    tr = nl.turn
+    fig = plt.figure(figsize=(18, 10), layout="constrained")
+    subs = fig.subfigures(1, 2)
+    every = max(1, len(cmp.t) // 25)
+    for sf, lin, key, fig_no, what in (
+            (subs[0], cmp.linear_turn, "turn", 8, "equilibrium gliding turn"),
+            (subs[1], cmp.linear_qe, "qe", 9, "longitudinal quasi-equilibrium")):
+        axes = sf.subplots(4, 2, sharex=True)
+        for ax, (name, unit, get) in zip(axes.flat, _PANELS):
+            ax.plot(nl.t, get(nl), "-o", ms=3, markevery=every, color="C0",
+                    label="nonlinear equations")
+            ax.plot(lin.t, get(lin), "-^", ms=3, markevery=every, color="C3",
+                    label="linear equations")
+            ax.set_ylabel(f"{_GREEK[name]} [{unit}]")
+            ax.grid(True, alpha=0.3)
+        for ax in axes[-1]:
+            ax.set_xlabel("time t [s]")
+        axes.flat[0].legend(fontsize="small")
+        rms = cmp.rms[key]
+        sf.suptitle(f"Fig. {fig_no} of the paper: linearization about the {what}\n"
+                    f"RMS error 0-{cmp.rms_window:g} s: phi {rms['phi'] * DEG:.2f} deg, "
+                    f"gamma {rms['gamma'] * DEG:.2f} deg, p {rms['p'] * DEG:.2f} deg/s")
+    fig.suptitle(f"{nl.d_delta_e * DEG:+.1f} deg elevator step from V = {tr.V:g} m/s, "
+                 f"phi0 = {tr.phi * DEG:g} deg, gamma0 = {tr.gamma * DEG:g} deg",
+                 fontsize="large")
+    return fig
+
+
+def plot_linear_comparison(cmp, path):
+    """Write :func:`linear_comparison_figure` of `cmp` to `path`."""
+    save(linear_comparison_figure(cmp), path)

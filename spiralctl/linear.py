@@ -1,0 +1,470 @@
+"""State-space models of the spiral dive (Sec. V of [1]_, model-spec section 7).
+
+Two linearizations of Eqs. (1)-(7), both made of the exact Jacobians that
+the one sympy model generates (:func:`spiralctl.model.jacobians`); nothing is
+differenced or re-derived at run time:
+
+1. About the equilibrium gliding turn (paper Fig. 8):
+
+   .. math:: \\Delta\\dot x = A_0 \\Delta x + B_0 \\Delta u .
+
+2. About the longitudinal quasi-equilibrium (paper Fig. 9): with beta, p, r,
+   phi, theta frozen at the trim and the stepped elevator, solve
+   alpha' = q' = 0 for (alpha1, q1)
+   (:func:`spiralctl.trim.longitudinal_quasi_equilibrium`), then integrate the
+   first-order model about that point x1, u1, which is not an equilibrium:
+
+   .. math:: \\dot x = f(x_1, u_1) + A_1 (x - x_1) + B_1 (u - u_1) .
+
+Each is a :class:`LinearModel`: a ``control.StateSpace`` in deviation
+variables with named states (alpha, beta, p, q, r, phi, theta), inputs
+(delta_e, delta_a, delta_r) and outputs (the seven states and gamma, the
+linearised Eq. 8 from :func:`spiralctl.model.gamma_gradient`), plus the
+operating point and the constant forcing f(x1, u1).
+
+:func:`nonlinear_system` is the nonlinear model as a ``control.nlsys``
+(update function ``(t, x, u, params)`` from :func:`spiralctl.model.rhs`, the
+same outputs), so that python-control's own tools apply to it.
+:func:`compare_linear` runs the nonlinear model and both linear models from
+the same trim and elevator step and measures how far each linear model is
+from the nonlinear one.
+
+References
+----------
+.. [1] Seed paper, Sec. V, Figs. 8-9; Eqs. (1)-(8).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import control
+import numpy as np
+
+from . import model
+from .aircraft import Aircraft
+from .errors import InputError
+from .simulate import Response, simulate
+from .trim import GlidingTurn, longitudinal_quasi_equilibrium
+
+__all__ = [
+    "OUTPUT_NAMES",
+    "LinearModel",
+    "LinearResponse",
+    "LinearComparison",
+    "linearize",
+    "about_turn",
+    "about_quasi_equilibrium",
+    "nonlinear_system",
+    "compare_linear",
+    "COMPARE_TOLERANCES",
+    "RMS_WINDOW",
+]
+
+#: Outputs of every system of this module: the seven states and gamma (Eq. 8).
+OUTPUT_NAMES = tuple(model.STATE_NAMES) + ("gamma",)
+
+#: Default tolerances [rad, rad/s] within which a linear model is said to
+#: follow the nonlinear one (:func:`compare_linear`): 2 deg in phi and gamma,
+#: 2 deg/s in p.
+COMPARE_TOLERANCES = {"phi": math.radians(2.0), "gamma": math.radians(2.0),
+                      "p": math.radians(2.0)}
+
+#: Window of the RMS error metrics of :func:`compare_linear` [s].
+RMS_WINDOW = 10.0
+
+
+@dataclass(frozen=True)
+class LinearModel:
+    """A linear model about an operating point (SI, radians).
+
+    .. math:: \\dot x = f_0 + A (x - x_0) + B (u - u_0), \\quad
+              \\gamma \\approx \\gamma(x_0) + \\nabla\\gamma(x_0) (x - x_0)
+
+    Attributes
+    ----------
+    sys : control.StateSpace
+        (A, B, C, D) in deviation variables ``x - x0``, ``u - u0``; states
+        alpha ... theta, inputs delta_e, delta_a, delta_r, outputs
+        :data:`OUTPUT_NAMES` (``C = [I; d gamma/dx]``, ``D = 0``).
+    x0 : ndarray, shape (7,)
+        Operating point [rad, rad/s].
+    u0 : ndarray, shape (3,)
+        Controls at the operating point [rad].
+    f0 : ndarray, shape (7,)
+        f(x0, u0) [rad/s, rad/s^2]: zero about the gliding turn (by
+        definition of the first linearization), the constant forcing about
+        the quasi-equilibrium.
+    gamma0 : float
+        gamma(x0), Eq. (8) [rad].
+    V : float
+        Speed [m/s].
+    kind : str
+        ``"gliding turn"`` or ``"quasi-equilibrium"``.
+    """
+
+    sys: control.StateSpace = field(repr=False)
+    x0: np.ndarray = field(repr=False)
+    u0: np.ndarray = field(repr=False)
+    f0: np.ndarray = field(repr=False)
+    gamma0: float
+    V: float
+    kind: str
+
+    @property
+    def A(self) -> np.ndarray:
+        """df/dx at the operating point, shape (7, 7)."""
+        return np.asarray(self.sys.A)
+
+    @property
+    def B(self) -> np.ndarray:
+        """df/du at the operating point, shape (7, 3)."""
+        return np.asarray(self.sys.B)
+
+    def response(self, x_init, u, T, dt=0.02) -> "LinearResponse":
+        """Response of the linear model to constant controls from `x_init`.
+
+        Parameters
+        ----------
+        x_init : array_like, shape (7,)
+            Initial state (absolute, not a deviation) [rad, rad/s].
+        u : array_like, shape (3,)
+            Constant controls (absolute) [rad].
+        T : float
+            Horizon [s].
+        dt : float
+            Sample interval [s].
+
+        Returns
+        -------
+        LinearResponse
+
+        Notes
+        -----
+        The constant forcing f0 and the control deviation enter as inputs of
+        an augmented ``control.StateSpace``; ``control.forced_response``
+        integrates it exactly for inputs constant over each sample
+        (zero-order hold), so the only error is that of the linear model.
+        """
+        x_init = np.asarray(x_init, float).reshape(7)
+        u = np.asarray(u, float).reshape(3)
+        if not (math.isfinite(T) and T > 0 and math.isfinite(dt) and 0 < dt <= T):
+            raise InputError(f"need 0 < dt <= T finite, got T = {T}, dt = {dt}")
+        t = np.arange(0.0, T + 0.5 * dt, dt)
+        t = t[t <= T + 1e-12]
+        aug = control.ss(self.A, np.column_stack([self.B, self.f0]), self.sys.C,
+                         np.column_stack([self.sys.D, np.zeros(len(OUTPUT_NAMES))]))
+        w = np.concatenate([u - self.u0, [1.0]])
+        res = control.forced_response(aug, t, np.repeat(w[:, None], t.size, axis=1),
+                                      initial_state=x_init - self.x0)
+        y = np.asarray(res.outputs)
+        x = y[:7] + self.x0[:, None]
+        gamma = y[7] + self.gamma0
+        return LinearResponse(model=self, t=np.asarray(res.time), x=x, gamma=gamma)
+
+
+@dataclass(frozen=True)
+class LinearResponse:
+    """Time history of a :class:`LinearModel` (SI, radians).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Time [s].
+    x : ndarray, shape (7, N)
+        alpha ... theta (absolute) [rad, rad/s].
+    gamma : ndarray, shape (N,)
+        Linearised flight-path angle, Eq. (8) [rad].
+    """
+
+    model: LinearModel = field(repr=False)
+    t: np.ndarray = field(repr=False)
+    x: np.ndarray = field(repr=False)
+    gamma: np.ndarray = field(repr=False)
+
+    def __getattr__(self, name):
+        if name in model.STATE_NAMES:
+            return self.x[model.STATE_NAMES.index(name)]
+        raise AttributeError(name)
+
+
+def _statespace(A, B, x0, name):
+    C = np.vstack([np.eye(7), model.gamma_gradient(x0)[None, :]])  # [1] Eq. (8), linearised
+    D = np.zeros((len(OUTPUT_NAMES), 3))
+    return control.ss(A, B, C, D, states=list(model.STATE_NAMES),
+                      inputs=list(model.INPUT_NAMES), outputs=list(OUTPUT_NAMES), name=name)
+
+
+def linearize(aircraft: Aircraft, x0, u0, V: float, *, kind: str = "operating point",
+              name: str | None = None) -> LinearModel:
+    """Exact linear model of Eqs. (1)-(8) of [1]_ about any point x0, u0.
+
+    A = df/dx and B = df/du come from the generated sympy Jacobians; the
+    point need not be an equilibrium (f(x0, u0) is kept as the forcing f0).
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    x0 : array_like, shape (7,)
+        alpha, beta, p, q, r, phi, theta [rad, rad/s].
+    u0 : array_like, shape (3,)
+        delta_e, delta_a, delta_r [rad].
+    V : float
+        Speed [m/s].
+    kind : str
+        Label stored in the result.
+    name : str, optional
+        Name of the ``control.StateSpace``.
+
+    Returns
+    -------
+    LinearModel
+    """
+    x0 = np.asarray(x0, float).reshape(7)
+    u0 = np.asarray(u0, float).reshape(3)
+    P = aircraft.param_vector()
+    A, B = model.jacobians(x0, u0, V, P)
+    f0 = model.rhs(x0, u0, V, P)
+    gamma0 = float(model.outputs(x0, u0, V, P)[0])
+    sys = _statespace(A, B, x0, name or f"linear about the {kind}")
+    return LinearModel(sys=sys, x0=x0, u0=u0, f0=f0, gamma0=gamma0, V=float(V), kind=kind)
+
+
+def about_turn(turn: GlidingTurn) -> LinearModel:
+    """First linearization of Sec. V of [1]_: about the equilibrium gliding turn.
+
+    ``dx' = A0 dx + B0 du`` (Fig. 8 of [1]_). The forcing f0 is set to zero
+    (the trim residual, below ``spiralctl.trim.TRIM_TOL``, is dropped), so
+    that the model is exactly the one of model-spec section 7.1.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The trim.
+
+    Returns
+    -------
+    LinearModel
+        ``kind == "gliding turn"``.
+
+    Examples
+    --------
+    >>> import math
+    >>> from spiralctl.aircraft import default_aircraft
+    >>> from spiralctl.trim import trim
+    >>> lm = about_turn(trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5)))
+    >>> lm.sys.nstates, lm.sys.ninputs, lm.sys.output_labels[-1]
+    (7, 3, 'gamma')
+    """
+    lm = linearize(turn.aircraft, turn.x, turn.u, turn.V, kind="gliding turn")
+    return LinearModel(sys=lm.sys, x0=lm.x0, u0=lm.u0, f0=np.zeros(7), gamma0=lm.gamma0,
+                       V=lm.V, kind=lm.kind)
+
+
+def about_quasi_equilibrium(turn: GlidingTurn, d_delta_e: float) -> LinearModel:
+    """Second linearization of Sec. V of [1]_: about the longitudinal quasi-equilibrium.
+
+    (a) With beta, p, r, phi, theta frozen at the trim and the elevator at
+    ``delta_e0 + d_delta_e``, solve alpha' = q' = 0 for (alpha1, q1);
+    (b) linearize about that point x1, keeping ``f(x1, u1) != 0`` as the
+    constant forcing (Fig. 9 of [1]_, model-spec section 7.2).
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The trim.
+    d_delta_e : float
+        Elevator step [rad].
+
+    Returns
+    -------
+    LinearModel
+        ``kind == "quasi-equilibrium"``; ``x0`` is x1, ``f0`` is f(x1, u1).
+
+    Raises
+    ------
+    TrimError
+        Step (a) did not converge.
+    """
+    u1 = turn.u + np.array([d_delta_e, 0.0, 0.0])
+    x1 = longitudinal_quasi_equilibrium(turn.aircraft, turn.x, u1, turn.V)
+    return linearize(turn.aircraft, x1, u1, turn.V, kind="quasi-equilibrium")
+
+
+def nonlinear_system(aircraft: Aircraft, V: float, *, name: str = "spiralctl") -> control.NonlinearIOSystem:
+    """The nonlinear model, Eqs. (1)-(8) of [1]_, as a ``control.nlsys``.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V : float
+        Speed [m/s]; also the default of the system parameter ``"V"``,
+        which ``params={"V": ...}`` overrides in python-control calls.
+    name : str
+        System name.
+
+    Returns
+    -------
+    control.NonlinearIOSystem
+        States alpha ... theta [rad, rad/s], inputs delta_e, delta_a,
+        delta_r [rad], outputs :data:`OUTPUT_NAMES` (states and gamma [rad]).
+
+    Examples
+    --------
+    >>> import math, control
+    >>> from spiralctl.aircraft import default_aircraft
+    >>> from spiralctl.trim import trim
+    >>> ac = default_aircraft()
+    >>> t = trim(ac, 35.0, math.radians(40), math.radians(-11.5))
+    >>> lin = control.linearize(nonlinear_system(ac, t.V), t.x, t.u)
+    >>> lin.A.shape
+    (7, 7)
+    """
+    P = aircraft.param_vector()
+
+    def updfcn(t, x, u, params):
+        return model.rhs(x, u, params.get("V", V), P)  # [1] Eqs. (1)-(7)
+
+    def outfcn(t, x, u, params):
+        gamma = model.outputs(x, u, params.get("V", V), P)[0]  # [1] Eq. (8)
+        return np.concatenate([np.asarray(x, float), [gamma]])
+
+    return control.nlsys(updfcn, outfcn, states=list(model.STATE_NAMES),
+                         inputs=list(model.INPUT_NAMES), outputs=list(OUTPUT_NAMES),
+                         params={"V": float(V)}, name=name)
+
+
+@dataclass(frozen=True)
+class LinearComparison:
+    """Nonlinear response against both linear models (paper Figs. 8-9).
+
+    Attributes
+    ----------
+    nonlinear : Response
+        The nonlinear response (:func:`spiralctl.simulate.simulate`).
+    turn_model, qe_model : LinearModel
+        The linear models about the gliding turn and about the quasi-equilibrium.
+    linear_turn, linear_qe : LinearResponse
+        Their responses, sampled at ``t``.
+    t : ndarray, shape (N,)
+        Common time grid (where the nonlinear response exists) [s].
+    tolerances : dict
+        Signal -> tolerance [rad or rad/s] used for ``t_depart``.
+    rms : dict
+        ``rms[model][signal]``: RMS error of phi, gamma [rad] and p [rad/s]
+        against the nonlinear response over ``[0, min(RMS_WINDOW, t_end)]``;
+        ``model`` is ``"turn"`` or ``"qe"``.
+    t_depart : dict
+        ``t_depart[model]``: first time [s] at which any of phi, gamma, p
+        differs from the nonlinear response by more than its tolerance, or
+        None if it never does on ``t``; ``t_depart_signal[model]`` names it.
+    t_depart_signal : dict
+    rms_window : float
+        The RMS window actually used [s].
+    """
+
+    nonlinear: Response = field(repr=False)
+    turn_model: LinearModel = field(repr=False)
+    qe_model: LinearModel = field(repr=False)
+    linear_turn: LinearResponse = field(repr=False)
+    linear_qe: LinearResponse = field(repr=False)
+    t: np.ndarray = field(repr=False)
+    tolerances: dict
+    rms: dict
+    t_depart: dict
+    t_depart_signal: dict
+    rms_window: float
+
+    def rms_ratio(self, signal: str) -> float:
+        """RMS error about the turn over RMS error about the quasi-equilibrium [-]."""
+        return self.rms["turn"][signal] / self.rms["qe"][signal]
+
+    def as_dict(self, degrees: bool = True) -> dict:
+        """Plain dict of the metrics (deg, deg/s if `degrees`)."""
+        k = 180 / math.pi if degrees else 1.0
+        sfx = {"phi": "_deg", "gamma": "_deg", "p": "_deg_s"} if degrees else \
+            {"phi": "", "gamma": "", "p": ""}
+        tr = self.nonlinear.turn
+        return {
+            "V": tr.V, "phi0" + ("_deg" if degrees else ""): tr.phi * k,
+            "gamma0" + ("_deg" if degrees else ""): tr.gamma * k,
+            "d_delta_e" + ("_deg" if degrees else ""): self.nonlinear.d_delta_e * k,
+            "nonlinear_status": self.nonlinear.status,
+            "t_end": float(self.t[-1]),
+            "rms_window": self.rms_window,
+            "tolerances": {s + sfx[s]: v * k for s, v in self.tolerances.items()},
+            "rms_error": {m: {s + sfx[s]: v * k for s, v in d.items()}
+                          for m, d in self.rms.items()},
+            "rms_ratio_turn_over_qe": {s: self.rms_ratio(s) for s in self.rms["turn"]},
+            "t_depart": dict(self.t_depart),
+            "t_depart_signal": dict(self.t_depart_signal),
+        }
+
+
+def compare_linear(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *, dt: float = 0.02,
+                   tolerances: dict | None = None, rms_window: float = RMS_WINDOW
+                   ) -> LinearComparison:
+    """Nonlinear response vs both linear models of Sec. V of [1]_ (Figs. 8-9).
+
+    All three start from the trim with the elevator stepped by `d_delta_e`
+    and aileron, rudder fixed at their trim values.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The trim.
+    d_delta_e : float
+        Elevator step [rad].
+    T : float
+        Horizon [s].
+    dt : float
+        Sample interval [s].
+    tolerances : dict, optional
+        Signal ("phi", "gamma", "p") -> tolerance [rad, rad/s] for the
+        departure times; default :data:`COMPARE_TOLERANCES`.
+    rms_window : float
+        RMS errors are taken over ``[0, rms_window]`` [s] (cut to where
+        the nonlinear response ends, if it stops early).
+
+    Returns
+    -------
+    LinearComparison
+    """
+    tol = dict(COMPARE_TOLERANCES if tolerances is None else tolerances)
+    for s, v in tol.items():
+        if s not in ("phi", "gamma", "p"):
+            raise InputError(f"tolerance for unknown signal {s!r} (phi, gamma or p)")
+        if not (math.isfinite(v) and v > 0):
+            raise InputError(f"tolerance for {s} must be a finite number > 0, got {v}")
+    if not (math.isfinite(rms_window) and rms_window > 0):
+        raise InputError(f"RMS window must be a finite number > 0 s, got {rms_window}")
+    nl = simulate(turn, d_delta_e, T, dt=dt)
+    m0 = about_turn(turn)
+    m1 = about_quasi_equilibrium(turn, d_delta_e)
+    u = nl.u[:, 0]
+    l0 = m0.response(turn.x, u, T, dt)
+    l1 = m1.response(turn.x, u, T, dt)
+    # Common grid: the regular samples up to where the nonlinear response ends.
+    t = l0.t[l0.t <= nl.t[-1] + 1e-12]
+
+    def nl_sig(s):
+        return np.interp(t, nl.t, nl.gamma if s == "gamma" else getattr(nl, s))
+
+    def lin_sig(lr, s):
+        return (lr.gamma if s == "gamma" else getattr(lr, s))[: t.size]
+
+    win = t <= rms_window + 1e-12
+    rms, t_dep, t_sig = {}, {}, {}
+    for key, lr in (("turn", l0), ("qe", l1)):
+        rms[key] = {s: float(np.sqrt(np.mean((lin_sig(lr, s)[win] - nl_sig(s)[win]) ** 2)))
+                    for s in ("phi", "gamma", "p")}
+        first, which = None, None
+        for s, v in tol.items():
+            out = np.flatnonzero(np.abs(lin_sig(lr, s) - nl_sig(s)) > v)
+            if out.size and (first is None or t[out[0]] < first):
+                first, which = float(t[out[0]]), s
+        t_dep[key], t_sig[key] = first, which
+    return LinearComparison(nonlinear=nl, turn_model=m0, qe_model=m1, linear_turn=l0,
+                            linear_qe=l1, t=t, tolerances=tol, rms=rms, t_depart=t_dep,
+                            t_depart_signal=t_sig, rms_window=float(min(rms_window, t[-1])))
