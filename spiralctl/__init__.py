@@ -7,6 +7,8 @@ The package walks the seed paper in order (one module per concept):
 - :mod:`spiralctl.model`     the numeric model generated from it
 - :mod:`spiralctl.trim`      the equilibrium gliding turn
 - :mod:`spiralctl.simulate`  nonlinear responses to an elevator step
+- :mod:`spiralctl.linear`    state-space models about the turn and the quasi-equilibrium
+- :mod:`spiralctl.modes`     named modes, Cs, time-scale separation, phases
 - :mod:`spiralctl.plotting`  figures (the only module importing matplotlib)
 - :mod:`spiralctl.cli`       the ``spiralctl`` command
 

@@ -13,7 +13,7 @@ eigenvalues: the participation factor of state k in mode i,
 
 .. math:: p_{ki} = \\frac{|w_{ik} v_{ki}|}{\\sum_k |w_{ik} v_{ki}|},
 
-(v right, w left eigenvectors; it does not depend on the units of the
+(v right eigenvectors, w left eigenvectors: the rows of V^-1; it does not depend on the units of the
 states) is summed over four groups: longitudinal (alpha, q), directional
 (beta, r), roll (p) and kinematic (phi, theta). The dominant group names the
 mode: longitudinal -> short period, directional -> Dutch roll, roll -> roll
@@ -44,7 +44,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 
 from . import model
 from .aircraft import Aircraft
@@ -256,8 +255,10 @@ def participation_factors(A_or_sys):
         Right eigenvectors (columns).
     """
     A = _matrix(A_or_sys)
-    w, vl, vr = scipy.linalg.eig(A, left=True, right=True)
-    P = np.abs(vl.conj() * vr)
+    w, vr = np.linalg.eig(A)
+    # Left eigenvectors are the rows of inv(V) (so that w_i v_i = 1).
+    W = np.linalg.inv(vr)
+    P = np.abs(vr * W.T)
     P /= P.sum(axis=0, keepdims=True)
     return w, P, vr
 
