@@ -364,7 +364,8 @@ def parse_aircraft(text: str, where: str = "<string>") -> Aircraft:
 
 
 def _suggest(word, choices):
-    close = difflib.get_close_matches(word, list(choices), n=1)
+    same_but_case = [c for c in choices if c.lower() == word.lower()]
+    close = same_but_case or difflib.get_close_matches(word, sorted(choices), n=1)
     return f" (did you mean {close[0]!r}?)" if close else ""
 
 

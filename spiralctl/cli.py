@@ -125,8 +125,8 @@ def _run_trim(args):
         print(json.dumps(d, indent=2))
         return 0
     rows = [(k, d.get(k + "_deg", d.get(k)), unit) for k, unit in _TRIM_ROWS]
-    _print_table(rows, f"Equilibrium gliding turn of {t.aircraft.name}: V = {args.V:g} m/s, "
-                       f"phi0 = {args.phi:g} deg, gamma0 = {args.gamma:g} deg")
+    _print_table(rows, f"Equilibrium gliding turn of {t.aircraft.name}: V = {t.V:g} m/s, "
+                       f"phi0 = {d['phi_deg']:g} deg, gamma0 = {d['gamma_deg']:g} deg")
     return 0
 
 

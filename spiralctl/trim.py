@@ -44,10 +44,13 @@ __all__ = [
     "longitudinal_quasi_equilibrium",
     "stall_bank",
     "TRIM_TOL",
+    "V_MAX",
 ]
 
 #: Trim residual (max abs of the 7 equations) to reach.
 TRIM_TOL = 1e-10
+#: Highest speed accepted [m/s]: the aerodynamics are incompressible (about Mach 1).
+V_MAX = 340.0
 
 
 @dataclass(frozen=True)
@@ -139,6 +142,9 @@ def check_condition(V, phi, gamma):
             raise InputError(f"{name} must be a finite number, got {v}")
     if np.any(np.asarray(V) <= 0):
         raise InputError(f"speed V must be > 0 m/s, got {np.min(V):g} m/s")
+    if np.any(np.asarray(V) >= V_MAX):
+        raise InputError(f"speed V must be below {V_MAX:g} m/s (the model is incompressible, "
+                         f"constant density), got {np.max(V):g} m/s")
     for name, what, v in (("phi", "bank", phi), ("gamma", "flight-path angle", gamma)):
         bad = np.abs(np.atleast_1d(v)) >= math.pi / 2
         if bad.any():
@@ -191,6 +197,11 @@ def solve_trim(aircraft: Aircraft, V, phi, gamma, z0=None, *, tol=TRIM_TOL, max_
         Max abs residual.
     iterations : ndarray of int, shape (n,)
     """
+    with np.errstate(all="ignore"):
+        return _solve_trim(aircraft, V, phi, gamma, z0, tol, max_iter, P)
+
+
+def _solve_trim(aircraft, V, phi, gamma, z0, tol, max_iter, P):
     V, phi, gamma = np.broadcast_arrays(*(np.atleast_1d(np.asarray(a, float))
                                           for a in (V, phi, gamma)))
     P = aircraft.param_vector() if P is None else P
@@ -286,6 +297,13 @@ def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float =
     True
     """
     check_condition(V, phi, gamma)
+    phi, gamma = float(phi) + 0.0, float(gamma) + 0.0  # no -0.0 in reports
+    where = (f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg, "
+             f"gamma = {math.degrees(gamma):g} deg")
+    if stall_bank(aircraft, V, gamma) == 0.0:
+        raise StallError(f"no gliding turn below the stall at {where}: even wings level this "
+                         f"speed is below the stall speed ({_stall_speed(aircraft, gamma):.1f} m/s"
+                         f" at this glide angle)")
     z, res, its = solve_trim(aircraft, V, phi, gamma, tol=tol)
     if not res[0] < tol:
         # Continuation in bank from wings level, each step from the last.
@@ -296,8 +314,6 @@ def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float =
                 break
         if zc is not None and rc[0] < tol and ph == phi:
             z, res, its = zc, rc, its + ic
-    where = (f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg, "
-             f"gamma = {math.degrees(gamma):g} deg")
     if not res[0] < tol:
         # Is the turn beyond the stall? Find the bank at which this V and gamma
         # reach alpha_stall; a larger bank needs more lift than the stall gives.
@@ -323,9 +339,7 @@ def stall_bank(aircraft: Aircraft, V: float, gamma: float, *, tol=TRIM_TOL, max_
     ac = aircraft
     P = ac.param_vector()
     a_s = ac.alpha_stall
-    d = lambda n: ac.deriv(n, a_s)  # noqa: E731
-    de = -(d("Cm0") + d("Cma") * a_s) / d("Cmde")
-    CL = d("CL0") + d("CLa") * a_s + d("CLde") * de
+    de, CL = _stall_lift(ac)
     n_s = 0.5 * ac.rho * V**2 * ac.S * CL / (ac.m * ac.g)
     if n_s <= math.cos(gamma):
         return 0.0
@@ -347,6 +361,20 @@ def stall_bank(aircraft: Aircraft, V: float, gamma: float, *, tol=TRIM_TOL, max_
         phi += step[0]
         z[1:] += step[1:]
     return None
+
+
+def _stall_lift(ac):
+    """Elevator and lift coefficient of the pitch-trimmed stall (rates neglected)."""
+    a_s = ac.alpha_stall
+    d = lambda n: ac.deriv(n, a_s)  # noqa: E731
+    de = -(d("Cm0") + d("Cma") * a_s) / d("Cmde")
+    return de, d("CL0") + d("CLa") * a_s + d("CLde") * de
+
+
+def _stall_speed(ac, gamma):
+    """Wings-level stall speed at flight-path angle gamma [m/s], rates neglected."""
+    _de, CL = _stall_lift(ac)
+    return math.sqrt(2 * ac.m * ac.g * math.cos(gamma) / (ac.rho * ac.S * CL))
 
 
 def _finish(aircraft, V, phi, gamma, z, res, its, where):
