@@ -340,6 +340,8 @@ def stall_bank(aircraft: Aircraft, V: float, gamma: float, *, tol=TRIM_TOL, max_
     P = ac.param_vector()
     a_s = ac.alpha_stall
     de, CL = _stall_lift(ac)
+    if not (ac.delta_e_min <= de <= ac.delta_e_max) or not CL > 0:
+        return None  # the stall cannot be trimmed in pitch: no such bank
     n_s = 0.5 * ac.rho * V**2 * ac.S * CL / (ac.m * ac.g)
     if n_s <= math.cos(gamma):
         return 0.0

@@ -81,6 +81,8 @@ def test_batch_trim_equals_one_by_one(ac):
 
 def test_stall_is_refused_with_numbers(ac):
     with pytest.raises(StallError, match=r"alpha = \d+\.\d+ deg.*alpha_stall = 15 deg"):
+        trim(ac, 35.0, math.radians(60), math.radians(-11.5))
+    with pytest.raises(StallError, match=r"even wings level .* stall speed \(26\.\d m/s"):
         trim(ac, 26.0, math.radians(60), math.radians(-11.5))
 
 
