@@ -160,6 +160,13 @@ class Aircraft:
         object.__setattr__(self, "aero", MappingProxyType(dict(self.aero)))
         object.__setattr__(self, "notes", MappingProxyType(dict(self.notes)))
 
+    def __reduce__(self):
+        # Read-only mappings do not pickle; rebuild from plain dicts (process
+        # pools and Dask workers receive aircraft this way).
+        kw = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        kw["aero"], kw["notes"] = dict(self.aero), dict(self.notes)
+        return (_rebuild_aircraft, (kw,))
+
     # -- derivatives as functions of alpha ---------------------------------
     def deriv(self, name: str, alpha=0.0):
         """Value of derivative `name` at angle of attack `alpha` [rad]."""
@@ -220,6 +227,10 @@ class Aircraft:
         """Speed [m/s] at which load factor `n` needs alpha_stall, elevator ignored."""
         CL = self.deriv("CL0", self.alpha_stall) + self.deriv("CLa", self.alpha_stall) * self.alpha_stall
         return math.sqrt(2 * n * self.m * self.g / (self.rho * self.S * CL))
+
+
+def _rebuild_aircraft(kw):
+    return Aircraft(**kw)
 
 
 # -- loading ---------------------------------------------------------------

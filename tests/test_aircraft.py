@@ -138,3 +138,13 @@ def test_optional_derivatives_default_to_zero(tmp_path):
         ac = load_aircraft(f)
     assert ac == default_aircraft() or all(ac.aero[k] == (0.0,) for k in ("CLadot", "Cyp"))
     assert ac.param_vector().tolist() == default_aircraft().param_vector().tolist()
+
+
+def test_aircraft_pickles_for_worker_processes(ac):
+    import pickle
+
+    back = pickle.loads(pickle.dumps(ac))
+    assert back == ac and back.notes == ac.notes and hash(tuple(back.param_vector())) == \
+        hash(tuple(ac.param_vector()))
+    with pytest.raises(TypeError):
+        back.aero["Cnb"] = (0.1,)  # still read-only
