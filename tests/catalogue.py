@@ -39,6 +39,12 @@ ROWS = [
     ("infinite horizon", ["simulate", "--T", "inf"], None, "argument --T: must be a finite"),
     ("unwritable output", ["simulate", "--csv", "/proc/no/such.csv"], None,
      "does not exist"),
+    ("eig: bank of 95 deg", ["eig", "--phi", "95"], None, "bank phi must be within"),
+    ("eig: trim that stalls", ["eig", "--V", "35", "--phi", "60"], None, "alpha_stall"),
+    ("compare-linear: NaN step", ["compare-linear", "--de", "nan"], None,
+     "argument --de: must be a finite number"),
+    ("compare-linear: unwritable plot", ["compare-linear", "--plot", "/no/such/dir/f.png"],
+     None, "does not exist"),
     ("unknown command", ["fly"], None, "invalid choice: 'fly'"),
     ("unknown option", ["trim", "--speed", "35"], None, "unrecognized arguments: --speed"),
     # -- aircraft files -------------------------------------------------------
