@@ -36,6 +36,9 @@ __all__ = [
     "RTOL",
     "ATOL",
     "STATUS",
+    "BatchResult",
+    "BATCH_STATUS",
+    "integrate_batch",
 ]
 
 #: Integration stops when |theta| reaches this [rad] (Euler singularity at 90 deg).
@@ -237,3 +240,244 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
                     gamma=gamma, gamma_dot=gamma_dot, load_factor=nz, psi=y[7],
                     position=y[8:11], status=status, message=msg, t_recovery=t_rec,
                     recovered=recovered)
+
+
+# -- batch integration (recovery maps) ------------------------------------------
+#
+# Added for the maps of Figs. 6-7 of [1]_ (spiralctl.recovery). ``simulate`` above
+# is unchanged: it stays the per-case reference (scipy solve_ivp, rtol 1e-8).
+#
+# Why numpy and not compiled code: the generated model already broadcasts, and
+# one call of ``model.rhs`` costs 0.54 ms for 3621 trajectories (148 ns each)
+# against 95 us for a single trajectory (measured on the 2-core project machine,
+# numpy 2.4), so a batch of a few thousand amortises the Python overhead ~640x;
+# with per-trajectory adaptive Dormand-Prince steps and early exit the 3621-cell
+# map runs inside its 10 s budget without a new compiled dependency (see
+# benchmarks/bench_map.py for the measured times).
+
+#: Names of the codes in :attr:`BatchResult.status`.
+BATCH_STATUS = ("running", "completed", "stalled", "euler_singularity", "failed", "recovered")
+_RUN, _DONE, _STALL, _EULER, _FAIL, _REC = range(6)
+
+# Dormand-Prince 5(4) tableau (Dormand & Prince 1980), the method of scipy's RK45.
+_DP_A = (
+    (),
+    (1 / 5,),
+    (3 / 40, 9 / 40),
+    (44 / 45, -56 / 15, 32 / 9),
+    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
+    (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
+)
+_DP_E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Summary of n responses integrated together (SI, radians).
+
+    Attributes
+    ----------
+    status : ndarray of int, shape (n,)
+        Index into :data:`BATCH_STATUS`: ``completed`` (reached T), ``stalled``
+        (alpha reached the stall limit), ``euler_singularity`` (|theta|
+        reached theta_max), ``failed`` (step-size collapse or a non-finite
+        state), ``recovered`` (stopped at t* because asked to).
+    t_end : ndarray, shape (n,)
+        Time the trajectory stopped [s].
+    t_recovery : ndarray, shape (n,)
+        First t* with gamma > 0 and gamma_dot > 0, Eq. (21) [s]; NaN if none
+        before the trajectory stopped.
+    gamma_min : ndarray, shape (n,)
+        Lowest gamma up to t* (or to the end if no t*) [rad].
+    height_lost : ndarray, shape (n,)
+        Height lost from the start to t* (or to the end) [m], as
+        :attr:`Response.height_lost`.
+    alpha_max : ndarray, shape (n,)
+        Largest alpha seen (step ends and a cubic interpolant inside steps) [rad].
+    steps : ndarray of int, shape (n,)
+        Accepted steps.
+    """
+
+    status: np.ndarray
+    t_end: np.ndarray
+    t_recovery: np.ndarray
+    gamma_min: np.ndarray
+    height_lost: np.ndarray
+    alpha_max: np.ndarray
+    steps: np.ndarray
+
+    def status_names(self) -> np.ndarray:
+        """:attr:`status` as strings."""
+        return np.asarray(BATCH_STATUS, dtype=object)[self.status]
+
+
+def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
+                    stop_at_recovery=False, theta_max: float = THETA_MAX,
+                    rtol: float = 1e-6, atol: float = 1e-8, h0: float = 0.01,
+                    h_max: float = 0.5, max_steps: int = 20000) -> BatchResult:
+    """Integrate n responses of Eqs. (1)-(7) at once, controls fixed, with early exit.
+
+    Each trajectory has its own adaptive Dormand-Prince 5(4) step; every
+    iteration advances only the trajectories still running (the right-hand
+    side :func:`spiralctl.model.rhs` broadcasts over them). A trajectory stops
+    at T, when alpha reaches ``alpha_stop`` (checked at step ends and on the
+    cubic Hermite interpolant of alpha inside each step), when |theta|
+    reaches ``theta_max``, on a step-size collapse, or -- where
+    ``stop_at_recovery`` -- at the first t* meeting Eq. (21) of [1]_.
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (7, n)
+        Initial states (the trims) [rad, rad/s].
+    u : ndarray, shape (3, n)
+        Fixed controls (trim aileron and rudder, stepped elevator) [rad].
+    V : float or ndarray, shape (n,)
+        Speed [m/s].
+    P : ndarray, shape (P,) or (P, n)
+        Parameter vector(s) (:meth:`Aircraft.param_vector`), shared or per case.
+    T : float
+        Horizon [s].
+    alpha_stop : float or ndarray, shape (n,), optional
+        Stop when alpha reaches this [rad] (the stall); ``inf`` or None: never.
+    stop_at_recovery : bool or ndarray of bool, shape (n,)
+        Stop at t* (status ``recovered``) instead of integrating on to T.
+    theta_max : float
+        Euler-singularity guard on |theta| [rad].
+    rtol, atol : float
+        Local error tolerances (RMS norm over the 7 states).
+    h0, h_max : float
+        First and largest step [s].
+    max_steps : int
+        Iterations after which the trajectories still running are ``failed``.
+
+    Returns
+    -------
+    BatchResult
+
+    Notes
+    -----
+    Recovery, Eq. (21) in [1]_, is tested at step ends:
+
+    .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
+
+    with t* placed by linear interpolation of gamma (or of gamma_dot) inside
+    the step where it first holds. The height h (up) is the quadrature of
+    V sin(gamma) by the cubic Hermite rule on the step-end values of
+    sin(gamma) and its rate.
+    """
+    x0 = np.array(x0, float, ndmin=2)
+    n = x0.shape[1]
+    u = np.broadcast_to(np.asarray(u, float).reshape(3, -1), (3, n))
+    V = np.broadcast_to(np.asarray(V, float), (n,)).copy()
+    P = np.asarray(P, float)
+    per_case_P = P.ndim == 2
+    a_stop = np.broadcast_to(np.inf if alpha_stop is None else np.asarray(alpha_stop, float),
+                             (n,)).copy()
+    stop_rec = np.broadcast_to(np.asarray(stop_at_recovery, bool), (n,)).copy()
+
+    def Pc(idx):
+        return P[:, idx] if per_case_P else P
+
+    def out_gamma(x, k, idx):  # gamma (Eq. 8) and gamma_dot at states x
+        g = model.outputs(x, u[:, idx], V[idx], Pc(idx))
+        return g[0], g[1]
+
+    y = x0.copy()
+    t = np.zeros(n)
+    h = np.full(n, float(h0))
+    status = np.zeros(n, int)
+    idx_all = np.arange(n)
+    k1 = model.rhs(y, u, V, Pc(idx_all))
+    gam, gdot = out_gamma(y, k1, idx_all)
+    hgt = np.zeros(n)
+    hmin = np.zeros(n)
+    gmin = gam.copy()
+    amax = y[0].copy()
+    t_rec = np.full(n, np.nan)
+    g_at = np.full(n, np.nan)
+    h_at = np.full(n, np.nan)
+    nsteps = np.zeros(n, int)
+    bad = ~np.all(np.isfinite(k1), axis=0)
+    status[bad] = _FAIL
+    with np.errstate(all="ignore"):
+        for _it in range(max_steps):
+            idx = np.flatnonzero(status == _RUN)
+            if idx.size == 0:
+                break
+            yi, ti, ui, Vi, Pi = y[:, idx], t[idx], u[:, idx], V[idx], Pc(idx)
+            hi = np.minimum(np.minimum(h[idx], h_max), T - ti)
+            ks = [k1[:, idx]]
+            for s in range(1, 7):
+                acc = yi.copy()
+                for j, a in enumerate(_DP_A[s]):
+                    if a:
+                        acc += (hi * a) * ks[j]
+                ks.append(model.rhs(acc, ui, Vi, Pi))
+            ynew = acc  # stage 7 is evaluated at the 5th-order solution (FSAL)
+            err = sum(e * k for e, k in zip(_DP_E, ks) if e) * hi
+            sc = atol + rtol * np.maximum(np.abs(yi), np.abs(ynew))
+            en = np.sqrt(np.mean((err / sc) ** 2, axis=0))
+            finite = np.isfinite(en) & np.all(np.isfinite(ks[6]), axis=0)
+            ok = finite & (en <= 1.0)
+            fac = np.where(finite, np.clip(0.9 * np.maximum(en, 1e-10) ** -0.2, 0.2, 5.0), 0.2)
+            fac = np.where(ok, fac, np.minimum(fac, 1.0))
+            h[idx] = hi * fac
+            collapse = ~ok & (hi * fac < 1e-9)
+            status[idx[collapse]] = _FAIL
+            if not ok.any():
+                continue
+            a_ = idx[ok]
+            y0a, y1a, f0a, f1a, ha = yi[:, ok], ynew[:, ok], ks[0][:, ok], ks[6][:, ok], hi[ok]
+            g1, gd1 = out_gamma(y1a, f1a, a_)
+            g0, gd0 = gam[a_], gdot[a_]
+            # Height: cubic Hermite quadrature of h' = V sin(gamma).
+            s0, s1 = np.sin(g0), np.sin(g1)
+            ds0, ds1 = np.cos(g0) * gd0, np.cos(g1) * gd1
+            dh = V[a_] * (0.5 * ha * (s0 + s1) + ha**2 / 12 * (ds0 - ds1))
+            h1 = hgt[a_] + dh
+            # alpha inside the step: cubic Hermite on the end values and rates.
+            am = np.maximum(y0a[0], y1a[0])
+            for sfr in (0.25, 0.5, 0.75):
+                h00, h10 = 2 * sfr**3 - 3 * sfr**2 + 1, sfr**3 - 2 * sfr**2 + sfr
+                h01, h11 = -2 * sfr**3 + 3 * sfr**2, sfr**3 - sfr**2
+                am = np.maximum(am, h00 * y0a[0] + h10 * ha * f0a[0] + h01 * y1a[0]
+                                + h11 * ha * f1a[0])
+            t1 = t[a_] + ha
+            # Eq. (21): first step end with gamma > 0 and gamma_dot > 0.
+            new_rec = np.isnan(t_rec[a_]) & (g1 > 0) & (gd1 > 0)
+            if new_rec.any():
+                frac = np.ones(a_.size)
+                c = new_rec & (g0 <= 0)
+                frac[c] = -g0[c] / (g1[c] - g0[c])
+                c = new_rec & (g0 > 0) & (gd0 <= 0)
+                frac[c] = -gd0[c] / (gd1[c] - gd0[c])
+                frac = np.clip(frac, 0.0, 1.0)
+                r = a_[new_rec]
+                fr = frac[new_rec]
+                t_rec[r] = t[r] + fr * ha[new_rec]
+                g_at[r] = np.minimum(gmin[r], g0[new_rec] + fr * (g1[new_rec] - g0[new_rec]))
+                h_at[r] = np.minimum(hmin[r], hgt[r] + fr * dh[new_rec])
+            # commit the step
+            y[:, a_] = y1a
+            k1[:, a_] = f1a
+            t[a_] = t1
+            gam[a_], gdot[a_] = g1, gd1
+            hgt[a_] = h1
+            hmin[a_] = np.minimum(hmin[a_], h1)
+            gmin[a_] = np.minimum(gmin[a_], g1)
+            amax[a_] = np.maximum(amax[a_], am)
+            nsteps[a_] += 1
+            st = np.full(a_.size, _RUN)
+            st[t1 >= T * (1 - 1e-12)] = _DONE
+            st[stop_rec[a_] & ~np.isnan(t_rec[a_])] = _REC
+            st[np.abs(y1a[6]) >= theta_max] = _EULER
+            st[am >= a_stop[a_]] = _STALL
+            st[~np.all(np.isfinite(y1a), axis=0)] = _FAIL
+            status[a_] = st
+        status[status == _RUN] = _FAIL
+    none = np.isnan(t_rec)
+    g_at[none] = gmin[none]
+    h_at[none] = hmin[none]
+    return BatchResult(status=status, t_end=t, t_recovery=t_rec, gamma_min=g_at,
+                       height_lost=np.maximum(0.0, -h_at), alpha_max=amax, steps=nsteps)
