@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 import warnings
 
@@ -225,12 +226,116 @@ def _write_csv(path, cols):
             w.writerow([f"{float(cols[k][i]):.10g}" for k in names])
 
 
+# -- map ---------------------------------------------------------------------
+
+#: Largest grid (cells) run without --force.
+MAP_MAX_CELLS = 20000
+
+
+def range_arg(text: str):
+    """argparse type: ``start:stop:step`` in degrees, or a single number."""
+    parts = text.split(":")
+    if len(parts) == 1:
+        v = finite_float(parts[0])
+        return (v, v, 1.0)
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"range must be start:stop:step, got {text!r}")
+    return tuple(finite_float(p) for p in parts)
+
+
+def _add_map(sub):
+    p = sub.add_parser("map", help="non-recovery map over bank and glide angle (Figs. 6-7)",
+                       description="Classify a grid of gliding turns by the recovery-by-"
+                                   "elevator-only criterion of Eq. (21): recovered, "
+                                   "not_recovered, stall_limited, trim_infeasible or "
+                                   "numerical_fault (see spiralctl.recovery). Ranges are "
+                                   "start:stop:step in degrees, stop included when on the "
+                                   "grid.")
+    # Let '--gamma -25:0:0.5' read the range as a value, not as an option.
+    p._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[0-9.eE+\-]*:[0-9.eE+\-:]*$")
+    p.add_argument("--V", type=positive_float, action="append", metavar="M_S",
+                   help="speed [m/s]; repeat for several (default 35)")
+    p.add_argument("--phi", type=range_arg, default=(0.0, 70.0, 1.0), metavar="START:STOP:STEP",
+                   help="bank angles [deg] (default 0:70:1)")
+    p.add_argument("--gamma", type=range_arg, default=(-25.0, 0.0, 0.5),
+                   metavar="START:STOP:STEP", help="flight-path angles [deg] (default -25:0:0.5)")
+    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    p.add_argument("--alpha-stall", type=positive_float, default=None, metavar="DEG",
+                   help="stall angle of attack [deg] (default: the aircraft file's)")
+    _aircraft_arg(p)
+    p.add_argument("--out", metavar="FILE.csv", help="write one row per cell as CSV")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="plot the classified map with its boundary (as paper Figs. 6-7)")
+    p.add_argument("--force", action="store_true",
+                   help=f"allow a grid of more than {MAP_MAX_CELLS} cells")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _run_map(args):
+    import numpy as np
+    from tqdm import tqdm
+
+    from .errors import InputError
+    from .recovery import grid, recovery_map
+
+    Vs = args.V or [35.0]
+    try:
+        phi = grid(*args.phi)
+        gam = grid(*args.gamma)
+    except InputError as e:
+        raise UsageError(f"map: {e}") from None
+    n = len(Vs) * phi.size * gam.size
+    if n > MAP_MAX_CELLS and not args.force:
+        raise UsageError(f"map: {n} cells is more than the maximum of {MAP_MAX_CELLS} "
+                         "without --force")
+    for flag, path in (("--out", args.out), ("--plot", args.plot)):
+        if path:
+            _check_writable(path, flag)
+    ac = _load(args)
+    kw = {"T": args.T}
+    if args.alpha_stall is not None:
+        kw["alpha_stall"] = math.radians(args.alpha_stall)
+    with tqdm(total=n, unit="cell", file=sys.stderr, disable=args.no_progress,
+              desc="map") as bar:
+        tab = recovery_map(ac, np.array(Vs), np.radians(phi), np.radians(gam),
+                           chunk_size=2048, progress=bar.update, **kw)
+    if args.out:
+        _write_map_csv(args.out, tab.columns(degrees=True))
+    if args.plot:
+        from .plotting import plot_map
+
+        plot_map(tab, args.plot)
+    counts = tab.counts()
+    print(f"{n} cells (V = {', '.join(f'{v:g}' for v in Vs)} m/s, T = {args.T:g} s): " +
+          ", ".join(f"{k} {v}" for k, v in counts.items()))
+    for flag, path in (("csv", args.out), ("plot", args.plot)):
+        if path:
+            print(f"wrote {path}")
+    return 0
+
+
+def _write_map_csv(path, cols):
+    import csv
+
+    names = list(cols)
+    n = len(cols[names[0]])
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for i in range(n):
+            w.writerow([v if isinstance(v, str) else f"{float(v):.10g}"
+                        for v in (cols[k][i] for k in names)])
+
+
 # -- registry ----------------------------------------------------------------
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
 COMMANDS = {
     "trim": (_add_trim, _run_trim),
     "simulate": (_add_simulate, _run_simulate),
+    "map": (_add_map, _run_map),
 }
 
 

@@ -14,7 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_response", "response_figure", "save"]
+__all__ = ["plot_response", "response_figure", "save", "map_figure", "plot_map"]
 
 DEG = 180 / math.pi
 
@@ -83,3 +83,91 @@ def save(fig, path):
 def plot_response(resp, path, **kw):
     """Write :func:`response_figure` of `resp` to `path`."""
     save(response_figure(resp, **kw), path)
+
+
+# -- non-recovery maps (paper Figs. 6-7) ---------------------------------------
+
+#: Colour of each class of :data:`spiralctl.recovery.CLASSES` on the maps.
+_MAP_COLOURS = {"recovered": "#d9f0d3", "not_recovered": "#d6604d", "stall_limited": "#f4a582",
+                "trim_infeasible": "#bababa", "numerical_fault": "#2166ac"}
+
+
+def _boundary_line(phi_deg, gam_deg, nonrec):
+    """For each gamma0, the smallest bank phi0 of the non-recovery domain (NaN if none)."""
+    out = np.full(gam_deg.size, np.nan)
+    for j in range(gam_deg.size):
+        hit = np.flatnonzero(nonrec[:, j])
+        if hit.size:
+            out[j] = phi_deg[hit[0]]
+    return out
+
+
+def map_figure(table, title=None):
+    """Classified (phi0, gamma0) map with the non-recovery boundary, as paper Figs. 6-7.
+
+    Parameters
+    ----------
+    table : spiralctl.recovery.CellTable
+        Cells on a V x phi x gamma grid (as :func:`spiralctl.recovery.recovery_map`
+        returns). One speed: the classes are shaded and the boundary drawn
+        (Fig. 6); several speeds: the boundary of each on one axes, the
+        classes of the first speed shaded (Fig. 7).
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+
+    Notes
+    -----
+    The non-recovery domain is ``not_recovered`` and ``stall_limited``; the
+    boundary is, for each gamma0, the smallest bank at which the domain
+    starts (a grid-step staircase).
+    """
+    from matplotlib.colors import ListedColormap
+    from matplotlib.patches import Patch
+
+    from .recovery import CLASSES
+
+    V_all = np.unique(table.V)
+    fig, ax = plt.subplots(figsize=(8, 6), layout="constrained")
+    styles = ("-", "--", ":", "-.")
+    for k, V in enumerate(V_all):
+        sel = table.V == V
+        phi_deg = np.unique(np.round(table.phi[sel] * DEG, 9))
+        gam_deg = np.unique(np.round(table.gamma[sel] * DEG, 9))
+        codes = np.array([CLASSES.index(c) for c in table.classification[sel]])
+        codes = codes.reshape(phi_deg.size, gam_deg.size)
+        if k == 0:
+            cmap = ListedColormap([_MAP_COLOURS[c] for c in CLASSES])
+            dp = np.diff(phi_deg).min() if phi_deg.size > 1 else 1.0
+            dg = np.diff(gam_deg).min() if gam_deg.size > 1 else 1.0
+            ax.pcolormesh(np.append(phi_deg - dp / 2, phi_deg[-1] + dp / 2),
+                          np.append(gam_deg - dg / 2, gam_deg[-1] + dg / 2),
+                          codes.T, cmap=cmap, vmin=-0.5, vmax=len(CLASSES) - 0.5,
+                          shading="flat")
+        nonrec = np.isin(codes, [CLASSES.index("not_recovered"), CLASSES.index("stall_limited")])
+        b = _boundary_line(phi_deg, gam_deg, nonrec)
+        dp = np.diff(phi_deg).min() if phi_deg.size > 1 else 1.0
+        ax.step(b - dp / 2, gam_deg, where="mid", color="k", lw=2, ls=styles[k % 4],
+                label=f"boundary of non-recovery, V = {V:g} m/s")
+    handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5", label=c.replace("_", " "))
+               for c in CLASSES if np.any(table.classification[table.V == V_all[0]] == c)]
+    line_h, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=line_h + handles, fontsize="small", loc="upper right")
+    ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
+    ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
+    ax.grid(True, alpha=0.3)
+    if title is None:
+        vs = ", ".join(f"{v:g}" for v in V_all)
+        fig_no = "Fig. 6" if V_all.size == 1 else "Fig. 7"
+        title = (f"Non-recovery domain by elevator only, Eq. (21) (cf. paper {fig_no})\n"
+                 f"V = {vs} m/s, T = {table.T:g} s, "
+                 f"alpha_stall = {table.alpha_stall * DEG:g} deg")
+    ax.set_title(title)
+    return fig
+
+
+def plot_map(table, path, **kw):
+    """Write :func:`map_figure` of `table` to `path`."""
+    save(map_figure(table, **kw), path)
