@@ -343,6 +343,7 @@ def _run_compare_linear(args):
         print(f"wrote {args.plot}")
     return 0
 
+
 # -- map ---------------------------------------------------------------------
 
 #: Largest grid (cells) run without --force.
