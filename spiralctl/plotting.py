@@ -202,7 +202,9 @@ def map_figure(table, title=None):
         dp = np.diff(phi_deg).min() if phi_deg.size > 1 else 1.0
         ax.step(b - dp / 2, gam_deg, where="mid", color="k", lw=2, ls=styles[k % 4],
                 label=f"boundary of non-recovery, V = {V:g} m/s")
-    handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5", label=c.replace("_", " "))
+    shaded = "" if V_all.size == 1 else f" (V = {V_all[0]:g} m/s)"
+    handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5",
+                     label=c.replace("_", " ") + shaded)
                for c in CLASSES if np.any(table.classification[table.V == V_all[0]] == c)]
     line_h, _ = ax.get_legend_handles_labels()
     ax.legend(handles=line_h + handles, fontsize="small", loc="upper right")
