@@ -225,12 +225,45 @@ def _write_csv(path, cols):
             w.writerow([f"{float(cols[k][i]):.10g}" for k in names])
 
 
+# -- reproduce ---------------------------------------------------------------
+
+def _add_reproduce(sub):
+    p = sub.add_parser("reproduce", help="write every figure and table of the paper into a folder",
+                       description="From the aircraft (default: the shipped Appendix A "
+                                   "aircraft), write every figure and table of the paper's "
+                                   "analysis that the installed modules can make into DIR, "
+                                   "with an index.html that shows them. Figures whose module "
+                                   "has not landed yet are listed as skipped.")
+    p.add_argument("--out", metavar="DIR", default="spiralctl-reproduce",
+                   help="output folder, created if missing (default: spiralctl-reproduce)")
+    _aircraft_arg(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _run_reproduce(args):
+    from .reproduce import ReproduceError, reproduce
+
+    rep = reproduce(args.out, aircraft=_load(args) if args.aircraft else None,
+                    progress=not args.quiet)
+    done = [o for o in rep.outcomes if o.files]
+    skipped = [o for o in rep.outcomes if o.skipped]
+    print(f"wrote {len(rep.files)} files for {len(done)} figures/tables in {rep.seconds:.1f} s; "
+          f"{len(skipped)} skipped (see the index)")
+    print(f"wrote {rep.index}")
+    if rep.failed:
+        raise ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
+                                       for o in rep.failed))
+    return 0
+
+
 # -- registry ----------------------------------------------------------------
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
 COMMANDS = {
     "trim": (_add_trim, _run_trim),
     "simulate": (_add_simulate, _run_simulate),
+    "reproduce": (_add_reproduce, _run_reproduce),
 }
 
 

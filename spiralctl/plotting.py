@@ -14,7 +14,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-__all__ = ["plot_response", "response_figure", "save"]
+__all__ = ["plot_response", "response_figure", "save", "flight_path_figure", "events_figure",
+           "spiral_coefficient_figure"]
 
 DEG = 180 / math.pi
 
@@ -83,3 +84,199 @@ def save(fig, path):
 def plot_response(resp, path, **kw):
     """Write :func:`response_figure` of `resp` to `path`."""
     save(response_figure(resp, **kw), path)
+
+
+# -- paper Fig. 2: the gliding-turn flight path in 3-D ----------------------
+
+def flight_path_figure(responses, labels=None, title=None, cylinder_radius=None):
+    """The flight path in 3-D (east, north, height), as paper Fig. 2.
+
+    Parameters
+    ----------
+    responses : Response or list of Response
+        Each drawn from its ``position`` (north, east, height up) [m].
+    labels : list of str, optional
+        Legend entries.
+    title : str, optional
+        Figure title; the default names paper Fig. 2.
+    cylinder_radius : float, optional
+        Radius [m] of the vertical cylinder on which the equilibrium gliding
+        turn lies, drawn as a wireframe around the first path's turn centre.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    if not isinstance(responses, (list, tuple)):
+        responses = [responses]
+    labels = labels or [None] * len(responses)
+    fig = plt.figure(figsize=(9, 8), layout="constrained")
+    ax = fig.add_subplot(projection="3d")
+    for resp, lab in zip(responses, labels):
+        n, e, h = resp.position
+        ax.plot(e, n, h, lw=2, label=lab)
+        ax.scatter([e[0]], [n[0]], [h[0]], color="k", s=25)
+    if cylinder_radius is not None and np.isfinite(cylinder_radius):
+        r0 = responses[0]
+        tr = r0.turn
+        # Turn centre: to the right of the initial velocity for a right turn.
+        sgn = 1.0 if tr.psi_dot >= 0 else -1.0
+        cn, ce = 0.0, sgn * cylinder_radius
+        th = np.linspace(0, 2 * np.pi, 73)
+        hmin, hmax = min(np.min(r.position[2]) for r in responses), 0.0
+        for hh in np.linspace(hmin, hmax, 5):
+            ax.plot(ce + cylinder_radius * np.sin(th), cn + cylinder_radius * np.cos(th),
+                    np.full_like(th, hh), color="0.7", lw=0.6)
+        for a in th[::12]:
+            ax.plot([ce + cylinder_radius * np.sin(a)] * 2, [cn + cylinder_radius * np.cos(a)] * 2,
+                    [hmin, hmax], color="0.7", lw=0.6)
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_zlabel("height [m]")
+    if any(labels):
+        ax.legend(loc="upper left")
+    if title is None:
+        tr = responses[0].turn
+        title = (f"Paper Fig. 2: gliding-turn flight path\nV = {tr.V:g} m/s, "
+                 f"phi0 = {tr.phi * DEG:g} deg, gamma0 = {tr.gamma * DEG:g} deg")
+    ax.set_title(title)
+    return fig
+
+
+# -- paper Fig. 3: the flow of events -----------------------------------------
+
+#: Boxes of the block diagram of paper Fig. 3 (text, phase), in causal order.
+_EVENTS = (
+    ("elevator pull\n" r"$\Delta\delta_e < 0$", None),
+    (r"$\alpha\uparrow$, $q\uparrow$" "\n(Sec. III.A)", "A"),
+    (r"$C_{l_r}(\alpha)\uparrow$" "\nrolling moment\n" r"$C_{l_\alpha}\Delta\alpha$ (Eqs. 13-14)",
+     "B"),
+    (r"$p\uparrow\ \to\ \beta\uparrow\ \to\ r\uparrow$" "\n(Eqs. 15-16)\n"
+     r"spiral divergence, $C_s<0$ (Eq. 17)", "B"),
+    (r"$\phi\uparrow$ (Eq. 18)" "\n" r"$\theta\downarrow$ (Eq. 19)", "C"),
+    (r"$\gamma\downarrow$ (Eq. 20)" "\nspiral dive", "C"),
+)
+_PHASE_COLOURS = {"A": "#c6dbef", "B": "#fdd0a2", "C": "#c7e9c0", None: "#eeeeee"}
+_PHASE_NAMES = {"A": "A: fast longitudinal", "B": "B: divergent lateral",
+                "C": "C: combined kinematic"}
+
+
+def events_figure(resp, t_a, t_c, title=None):
+    """The flow of events of the spiral dive, as paper Fig. 3.
+
+    A block diagram of the causal chain of Sec. III of the paper (boxes
+    coloured by phase) above the response's time histories grouped by phase,
+    with the phase boundaries shaded.
+
+    Parameters
+    ----------
+    resp : Response
+        The spiral-dive response (paper Fig. 4 case).
+    t_a : float
+        End of phase A, the fast longitudinal motion [s].
+    t_c : float
+        Start of phase C, where the kinematic response takes gamma down [s].
+    title : str, optional
+        Figure title; the default names paper Fig. 3.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig = plt.figure(figsize=(12, 12), layout="constrained")
+    gs = fig.add_gridspec(4, 1, height_ratios=[1.0, 1, 1, 1])
+    axd = fig.add_subplot(gs[0])
+    axd.set_axis_off()
+    axd.set_xlim(0, 1)
+    axd.set_ylim(0, 1)
+    xs = (0.055, 0.19, 0.36, 0.59, 0.79, 0.935)
+    boxes = []
+    for (text, ph), x in zip(_EVENTS, xs):
+        boxes.append(axd.text(x, 0.5, text, ha="center", va="center", fontsize=10,
+                              bbox=dict(boxstyle="round,pad=0.45", fc=_PHASE_COLOURS[ph],
+                                        ec="0.3")))
+    for prev, nxt in zip(boxes[:-1], boxes[1:]):
+        axd.annotate("", xy=(0.0, 0.5), xycoords=nxt, xytext=(1.0, 0.5), textcoords=prev,
+                     arrowprops=dict(arrowstyle="-|>", lw=1.5, color="0.2",
+                                     shrinkA=6, shrinkB=6))
+    # The spiral-divergence loop: the yaw rate feeds roll back (Clr > 0).
+    axd.annotate("", xy=(0.5, 1.0), xycoords=boxes[2], xytext=(0.5, 1.0), textcoords=boxes[3],
+                 arrowprops=dict(arrowstyle="-|>", lw=1.3, color="0.2", shrinkA=6, shrinkB=6,
+                                 connectionstyle="arc3,rad=0.35"))
+    axd.text(0.475, 0.97, r"$r\uparrow$ adds roll ($C_{l_r} > 0$): the loop diverges",
+             ha="center", va="top", fontsize=9.5)
+    for ph, x in (("A", xs[1]), ("B", 0.5 * (xs[2] + xs[3])), ("C", 0.5 * (xs[4] + xs[5]))):
+        axd.text(x, 0.04, "phase " + _PHASE_NAMES[ph], ha="center", fontsize=10,
+                 bbox=dict(boxstyle="square,pad=0.3", fc=_PHASE_COLOURS[ph], ec="none"))
+    groups = (
+        (("alpha", "deg"), ("q", "deg/s")),
+        (("beta", "deg"), ("p", "deg/s"), ("r", "deg/s")),
+        (("phi", "deg"), ("theta", "deg"), ("gamma", "deg")),
+    )
+    getters = {name: get for name, _u, get in _PANELS}
+    axes = [fig.add_subplot(gs[k + 1]) for k in range(3)]
+    tmax = resp.t[-1]
+    for ax, grp, ph in zip(axes, groups, ("A", "B", "C")):
+        for t0, t1, p2 in ((0, t_a, "A"), (t_a, t_c, "B"), (t_c, tmax, "C")):
+            ax.axvspan(t0, t1, color=_PHASE_COLOURS[p2], alpha=0.6, lw=0)
+        for name, unit in grp:
+            ax.plot(resp.t, getters[name](resp), lw=1.8, label=f"{_GREEK[name]} [{unit}]")
+        ax.set_ylabel("[deg], [deg/s]")
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="upper right", fontsize=10, ncol=len(grp),
+                  title=_PHASE_NAMES[ph].split(": ")[1] + " variables", title_fontsize=9)
+        ax.set_xlim(0, tmax)
+    for k, (t_mark, lab) in enumerate(((t_a, f"end of A: t = {t_a:.2f} s"),
+                                       (t_c, f"start of C (max gamma): t = {t_c:.2f} s"))):
+        axes[0].annotate(lab, xy=(t_mark, 1.0), xycoords=("data", "axes fraction"),
+                         xytext=(4, -14 - 16 * k), textcoords="offset points", fontsize=9.5)
+    axes[-1].set_xlabel("time t [s]")
+    if title is None:
+        tr = resp.turn
+        title = (f"Paper Fig. 3: flow of events of the spiral dive ({resp.d_delta_e * DEG:+g} deg "
+                 f"elevator step, V = {tr.V:g} m/s, phi0 = {tr.phi * DEG:g} deg, "
+                 f"gamma0 = {tr.gamma * DEG:g} deg)")
+    fig.suptitle(title)
+    return fig
+
+
+# -- Cs over speed and bank (Eq. 17) -----------------------------------------
+
+def spiral_coefficient_figure(grid, title=None):
+    """The spiral stability coefficient Cs (Eq. 17) of the trim over speed and bank.
+
+    Parameters
+    ----------
+    grid : spiralctl.reproduce.CsGrid
+        Cs at the trim angle of attack on a (bank, speed) grid; stalled or
+        infeasible trims are NaN and left blank.
+    title : str, optional
+        Figure title.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(12, 5), layout="constrained")
+    for i, ph in enumerate(grid.phi):
+        ax1.plot(grid.V, grid.Cs[i], marker="o", ms=3, label=f"phi0 = {ph * DEG:g} deg")
+    ax1.axhline(0, color="k", lw=0.8)
+    ax1.set_xlabel("speed V [m/s]")
+    ax1.set_ylabel("spiral stability coefficient Cs [-]")
+    ax1.grid(True, alpha=0.3)
+    ax1.legend(fontsize="small")
+    ax1.set_title("Cs < 0: spiral divergence")
+    for i, ph in enumerate(grid.phi):
+        ax2.plot(grid.V, grid.alpha[i] * DEG, marker="o", ms=3, label=f"phi0 = {ph * DEG:g} deg")
+    ax2.axhline(grid.alpha_stall * DEG, color="r", lw=1, ls="--",
+                label=f"alpha_stall = {grid.alpha_stall * DEG:g} deg")
+    ax2.set_xlabel("speed V [m/s]")
+    ax2.set_ylabel(r"trim angle of attack $\alpha_0$ [deg]")
+    ax2.grid(True, alpha=0.3)
+    ax2.legend(fontsize="small")
+    ax2.set_title("Cs depends on V and phi0 through the trim alpha (Clr(alpha))")
+    if title is None:
+        title = (f"Paper Eq. (17): spiral stability coefficient of the gliding turn, "
+                 f"gamma0 = {grid.gamma * DEG:g} deg (blank: stalled or no trim)")
+    fig.suptitle(title)
+    return fig

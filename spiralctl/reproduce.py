@@ -1,0 +1,525 @@
+"""The paper reproduced: every figure and table of the analysis, into one folder.
+
+``spiralctl reproduce --out DIR`` runs :func:`reproduce`: each entry of
+:data:`REGISTRY` is a :class:`Producer` (name, title, function) whose
+function writes its figures and tables into DIR and returns their paths;
+an ``index.html`` then shows them all, in the order of the paper [1]_.
+
+Adding a figure is one entry in :data:`REGISTRY`. A producer lists the
+modules it needs in ``requires``; while one of them is not importable (its
+issue has not landed yet) the producer is skipped and the index says so,
+which is not an error. A producer with ``func=None`` is a planned figure
+that nobody has written yet, shown in the index as such.
+
+The small analyses behind the figures that no other module owns are here:
+:func:`spiral_coefficient_grid` (Cs of Eq. 17 over speed and bank) and
+:func:`event_phases` (the phase boundaries of Sec. III, for Fig. 3).
+
+References
+----------
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a
+   Spiral Dive (seed paper), Secs. III-IV, Figs. 2-9, Eq. (17).
+"""
+
+from __future__ import annotations
+
+import csv
+import html
+import math
+import time
+from dataclasses import dataclass, field
+from importlib import import_module
+from pathlib import Path
+from typing import Callable, Sequence
+
+import numpy as np
+
+from .aircraft import Aircraft, default_aircraft
+from .errors import SpiralctlError
+
+__all__ = [
+    "Producer",
+    "Outcome",
+    "Report",
+    "REGISTRY",
+    "CsGrid",
+    "ReproduceError",
+    "FIG4",
+    "FIG5",
+    "reproduce",
+    "write_index",
+    "spiral_coefficient_grid",
+    "event_phases",
+]
+
+#: The paper's Fig. 4 case: V [m/s], phi0 [deg], gamma0 [deg], elevator step [deg].
+FIG4 = {"V": 35.0, "phi_deg": 40.0, "gamma_deg": -11.5, "de_deg": -5.0}
+#: The paper's Fig. 5 case: the same pull from a shallower glide.
+FIG5 = {"V": 35.0, "phi_deg": 40.0, "gamma_deg": -0.5, "de_deg": -5.0}
+#: Horizon of the responses [s] (model-spec section 5).
+T_RESPONSE = 20.0
+
+
+class ReproduceError(SpiralctlError):
+    """The output folder cannot be used, or a producer failed."""
+
+
+@dataclass(frozen=True)
+class Producer:
+    """One figure or table of the paper's analysis.
+
+    Attributes
+    ----------
+    name : str
+        Short identifier, also the stem of its files (``fig4_spiral_dive``).
+    title : str
+        Heading in the index, naming the paper figure (``Figure 4: ...``).
+    func : callable or None
+        ``func(outdir: Path, aircraft: Aircraft) -> list[Path]``: writes the
+        files into `outdir` and returns them. None: planned, not written yet.
+    requires : tuple of str
+        Modules that must be importable (e.g. ``"spiralctl.recovery"``).
+    source : str
+        Where it comes from or will come from (issue, module), for the index.
+    """
+
+    name: str
+    title: str
+    func: Callable[[Path, Aircraft], list] | None
+    requires: tuple[str, ...] = ()
+    source: str = ""
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """What one producer did: files written, or why it was skipped or failed."""
+
+    producer: Producer
+    files: tuple[Path, ...] = ()
+    skipped: str | None = None
+    error: str | None = None
+    seconds: float = 0.0
+
+
+@dataclass(frozen=True)
+class Report:
+    """The result of :func:`reproduce`."""
+
+    outdir: Path
+    index: Path
+    outcomes: tuple[Outcome, ...] = field(default_factory=tuple)
+    seconds: float = 0.0
+
+    @property
+    def failed(self) -> list[Outcome]:
+        return [o for o in self.outcomes if o.error]
+
+    @property
+    def files(self) -> list[Path]:
+        return [f for o in self.outcomes for f in o.files]
+
+
+# -- analyses that no other module owns ---------------------------------------
+
+@dataclass(frozen=True)
+class CsGrid:
+    """Cs (Eq. 17) at the trim angle of attack on a grid of bank and speed.
+
+    Attributes
+    ----------
+    V : ndarray, shape (nV,)
+        Speeds [m/s].
+    phi : ndarray, shape (nphi,)
+        Bank angles [rad].
+    gamma : float
+        Flight-path angle of every trim [rad].
+    alpha : ndarray, shape (nphi, nV)
+        Trim angle of attack [rad]; NaN where there is no trim below the stall.
+    Cs : ndarray, shape (nphi, nV)
+        Spiral stability coefficient [-]; NaN where alpha is NaN.
+    alpha_stall : float
+        The aircraft's stall angle of attack [rad].
+    """
+
+    V: np.ndarray
+    phi: np.ndarray
+    gamma: float
+    alpha: np.ndarray
+    Cs: np.ndarray
+    alpha_stall: float
+
+
+def spiral_coefficient_grid(aircraft: Aircraft, V, phi, gamma: float) -> CsGrid:
+    """Spiral stability coefficient of the gliding turn over speed and bank.
+
+    Trims every (phi, V) pair at `gamma` with the vectorised Newton solve
+    and evaluates Eq. (17) of [1]_ at the trim angle of attack (Clr, and so
+    Cs, depend on alpha). A trim that does not converge, or needs alpha at
+    or above alpha_stall, is NaN.
+
+    .. math:: C_s = C_{l_\\beta} C_{n_r} - C_{n_\\beta} C_{l_r}(\\alpha_0)
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V : array_like, shape (nV,)
+        Speeds [m/s].
+    phi : array_like, shape (nphi,)
+        Bank angles [rad].
+    gamma : float
+        Flight-path angle [rad].
+
+    Returns
+    -------
+    CsGrid
+
+    Examples
+    --------
+    >>> import math
+    >>> g = spiral_coefficient_grid(default_aircraft(), [30.0, 40.0], [math.radians(40)],
+    ...                             math.radians(-5))
+    >>> bool(g.Cs[0, 0] < g.Cs[0, 1] < 0)   # negative, more negative at lower speed
+    True
+    """
+    from .trim import TRIM_TOL, solve_trim
+
+    V = np.asarray(V, float).ravel()
+    phi = np.asarray(phi, float).ravel()
+    VV, PP = np.meshgrid(V, phi)
+    z, res, _its = solve_trim(aircraft, VV.ravel(), PP.ravel(), gamma)
+    alpha = z[0].reshape(VV.shape)
+    ok = (res.reshape(VV.shape) < TRIM_TOL) & (alpha < aircraft.alpha_stall)
+    alpha = np.where(ok, alpha, np.nan)
+    Cs = np.where(ok, aircraft.spiral_coefficient(np.where(ok, alpha, 0.0)), np.nan)  # [1] Eq. (17)
+    return CsGrid(V=V, phi=phi, gamma=float(gamma), alpha=alpha, Cs=Cs,
+                  alpha_stall=aircraft.alpha_stall)
+
+
+def event_phases(resp, band: float = 0.1, hold: float = 1.0) -> tuple[float, float]:
+    """Boundaries of the three phases of Sec. III of [1]_ in a response [s].
+
+    Phase A (fast longitudinal motion) ends when alpha has reached the
+    longitudinal quasi-equilibrium alpha1 (alpha' = q' = 0 with the lateral
+    states frozen at trim and the stepped elevator, model-spec section 7):
+    the first time from which alpha stays within ``band`` of the change
+    alpha1 - alpha0 for ``hold`` seconds. Phase C (combined kinematic
+    response) is taken to start at the maximum of gamma, after which the
+    descent steepens; phase B (divergent lateral motion) lies between.
+
+    Parameters
+    ----------
+    resp : Response
+        Response to an elevator step.
+    band : float
+        Tolerance as a fraction of alpha1 - alpha0 [-].
+    hold : float
+        How long alpha must stay in the band [s].
+
+    Returns
+    -------
+    t_a, t_c : float
+        End of phase A and start of phase C [s] (t_c >= t_a).
+    """
+    from .trim import longitudinal_quasi_equilibrium
+
+    turn = resp.turn
+    u = turn.u.copy()
+    u[0] += resp.d_delta_e
+    a1 = longitudinal_quasi_equilibrium(turn.aircraft, turn.x, u, turn.V)[0]
+    inside = np.abs(resp.alpha - a1) <= band * abs(a1 - turn.alpha)
+    dt = float(np.median(np.diff(resp.t)))
+    n_hold = max(1, int(round(hold / dt)))
+    t_a = float(resp.t[-1])
+    for i in range(len(inside) - n_hold):
+        if inside[i:i + n_hold].all():
+            t_a = float(resp.t[i])
+            break
+    after = resp.t >= t_a
+    t_c = float(resp.t[after][np.argmax(resp.gamma[after])])
+    return t_a, t_c
+
+
+# -- producers ------------------------------------------------------------------
+
+def _turn(aircraft, case):
+    from .trim import trim
+
+    return trim(aircraft, case["V"], math.radians(case["phi_deg"]),
+                math.radians(case["gamma_deg"]))
+
+
+def _response(aircraft, case, T=T_RESPONSE):
+    from .simulate import simulate
+
+    return simulate(_turn(aircraft, case), math.radians(case["de_deg"]), T)
+
+
+def _write_csv(path: Path, header: Sequence[str], rows) -> Path:
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(header)
+        for row in rows:
+            w.writerow(row)
+    return path
+
+
+def _fig2(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    from .plotting import flight_path_figure, save
+    from .simulate import simulate
+
+    turn = _turn(aircraft, FIG4)
+    period = 2 * math.pi / abs(turn.psi_dot)
+    steady = simulate(turn, 0.0, 1.1 * period)
+    dive = _response(aircraft, FIG4)
+    fig = flight_path_figure(
+        [steady, dive],
+        labels=[f"equilibrium gliding turn ({1.1 * period:.0f} s)",
+                f"after a {FIG4['de_deg']:g} deg elevator step ({T_RESPONSE:g} s)"],
+        cylinder_radius=turn.turn_radius)
+    png = outdir / "fig2_flight_path.png"
+    save(fig, png)
+    return [png]
+
+
+def _fig3(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    from .plotting import events_figure, save
+
+    resp = _response(aircraft, FIG4)
+    t_a, t_c = event_phases(resp)
+    png = outdir / "fig3_flow_of_events.png"
+    save(events_figure(resp, t_a, t_c), png)
+    return [png]
+
+
+def _response_producer(case, fig, stem, what):
+    def produce(outdir: Path, aircraft: Aircraft) -> list[Path]:
+        from .plotting import response_figure, save
+
+        resp = _response(aircraft, case)
+        verdict = (f"recovered at t* = {resp.t_recovery:.2f} s" if resp.recovered
+                   else "not recovered")
+        title = (f"Paper Fig. {fig}: {what} ({case['de_deg']:g} deg elevator step, "
+                 f"V = {case['V']:g} m/s,\nphi0 = {case['phi_deg']:g} deg, gamma0 = "
+                 f"{case['gamma_deg']:g} deg; {verdict} by Eq. (21))")
+        png = outdir / f"{stem}.png"
+        save(response_figure(resp, title=title), png)
+        deg = np.degrees
+        summary = _write_csv(outdir / f"{stem}_summary.csv", ["quantity", "value", "unit"], [
+            ("status", resp.status, ""),
+            ("gamma min", f"{deg(resp.gamma.min()):.4g}", "deg"),
+            ("gamma max", f"{deg(resp.gamma.max()):.4g}", "deg"),
+            ("phi final", f"{deg(resp.phi[-1]):.4g}", "deg"),
+            ("alpha max", f"{deg(resp.alpha.max()):.4g}", "deg"),
+            ("load factor max", f"{resp.load_factor.max():.4g}", "-"),
+            ("recovered (Eq. 21)", str(resp.recovered), ""),
+            ("height lost", f"{resp.height_lost:.4g}", "m"),
+        ])
+        return [png, summary]
+
+    return produce
+
+
+#: Speeds [m/s], banks [deg] and glide angle [deg] of the Cs table.
+CS_SPEEDS = tuple(float(v) for v in range(26, 52, 2))
+CS_BANKS_DEG = (0.0, 20.0, 30.0, 40.0, 50.0, 60.0)
+CS_GAMMA_DEG = -5.0
+
+
+def _cs(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    from .plotting import save, spiral_coefficient_figure
+
+    grid = spiral_coefficient_grid(aircraft, CS_SPEEDS, np.radians(CS_BANKS_DEG),
+                                   math.radians(CS_GAMMA_DEG))
+    png = outdir / "cs_speed_bank.png"
+    save(spiral_coefficient_figure(grid), png)
+    rows = [[f"{v:g}"] + [("" if not np.isfinite(c) else f"{c:.5f}") for c in grid.Cs[:, j]]
+            for j, v in enumerate(grid.V)]
+    table = _write_csv(outdir / "cs_speed_bank.csv",
+                       ["V [m/s]"] + [f"Cs at phi0 = {b:g} deg" for b in CS_BANKS_DEG], rows)
+    return [png, table]
+
+
+#: The figures and tables, in the order of the paper. One entry per figure:
+#: add yours here (see the module docstring).
+REGISTRY: list[Producer] = [
+    Producer("fig2_flight_path", "Figure 2: gliding-turn flight path (3-D)", _fig2,
+             source="spiralctl.simulate (Response.position)"),
+    Producer("fig3_flow_of_events", "Figure 3: flow of events of the spiral dive", _fig3,
+             source="spiralctl.simulate, spiralctl.trim.longitudinal_quasi_equilibrium"),
+    Producer("fig4_spiral_dive", "Figure 4: time history of the spiral dive",
+             _response_producer(FIG4, 4, "fig4_spiral_dive", "spiral dive"),
+             source="spiralctl.simulate"),
+    Producer("fig5_recovery", "Figure 5: time history of a recovery",
+             _response_producer(FIG5, 5, "fig5_recovery", "recovery"),
+             source="spiralctl.simulate"),
+    Producer("fig6_nonrecovery_map", "Figure 6: non-recovery domain (V = 35 m/s)", None,
+             requires=("spiralctl.recovery",), source="issue 4 (spiralctl.recovery)"),
+    Producer("fig7_nonrecovery_speeds", "Figure 7: non-recovery domain at 30 and 35 m/s", None,
+             requires=("spiralctl.recovery",), source="issue 4 (spiralctl.recovery)"),
+    Producer("fig8_linear_gliding_turn",
+             "Figure 8: linear model about the gliding turn vs nonlinear", None,
+             requires=("spiralctl.linear",), source="issue 3 (spiralctl.linear)"),
+    Producer("fig9_linear_quasi_equilibrium",
+             "Figure 9: linear model about the longitudinal quasi-equilibrium vs nonlinear",
+             None, requires=("spiralctl.linear",), source="issue 3 (spiralctl.linear)"),
+    Producer("mode_table", "Table: modes of the gliding turn (eigenvalues, time scales)", None,
+             requires=("spiralctl.modes",), source="issue 3 (spiralctl.modes)"),
+    Producer("cs_speed_bank", "Table and figure: spiral stability coefficient Cs (Eq. 17) "
+             "over speed and bank", _cs, source="spiralctl.reproduce.spiral_coefficient_grid"),
+    Producer("recovery_law", "Beyond the paper: the roll-levelling recovery law", None,
+             requires=("spiralctl.law",), source="issue 5 (spiralctl.law)"),
+    Producer("cnb_sensitivity", "Beyond the paper: sensitivity of the results to Cnb", None,
+             requires=("spiralctl.recovery",), source="planned (Cnb is assumed, model-spec 3)"),
+]
+
+
+# -- running ----------------------------------------------------------------------
+
+def _missing(requires: Sequence[str]) -> list[str]:
+    out = []
+    for mod in requires:
+        try:
+            import_module(mod)
+        except ImportError:
+            out.append(mod)
+    return out
+
+
+def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Producer] | None =
+              None, progress: bool = True) -> Report:
+    """Run every producer into `outdir` and write ``index.html``.
+
+    Parameters
+    ----------
+    outdir : str or Path
+        Output folder; created if missing (its parent must exist).
+    aircraft : Aircraft, optional
+        Default: the shipped Appendix A aircraft.
+    producers : sequence of Producer, optional
+        Default: :data:`REGISTRY`.
+    progress : bool
+        Show a tqdm progress bar on stderr.
+
+    Returns
+    -------
+    Report
+        Failures (a producer that raised) are recorded, not raised; the
+        CLI turns them into an error after the index is written.
+
+    Raises
+    ------
+    ReproduceError
+        `outdir` exists and is not a folder, or cannot be created.
+    """
+    from tqdm import tqdm
+
+    outdir = Path(outdir)
+    if outdir.exists() and not outdir.is_dir():
+        raise ReproduceError(f"--out {outdir}: exists and is not a directory")
+    if not outdir.parent.is_dir():
+        raise ReproduceError(f"--out {outdir}: parent directory {outdir.parent} does not exist")
+    try:
+        outdir.mkdir(exist_ok=True)
+    except OSError as e:
+        raise ReproduceError(f"--out {outdir}: cannot create it ({e.strerror})") from None
+    aircraft = default_aircraft() if aircraft is None else aircraft
+    producers = list(REGISTRY if producers is None else producers)
+    t0 = time.perf_counter()
+    outcomes = []
+    bar = tqdm(producers, desc="reproduce", unit="fig", disable=not progress)
+    for p in bar:
+        bar.set_postfix_str(p.name)
+        missing = _missing(p.requires)
+        if missing:
+            outcomes.append(Outcome(p, skipped=f"needs {', '.join(missing)} "
+                                               f"(not importable yet; {p.source})"))
+            continue
+        if p.func is None:
+            outcomes.append(Outcome(p, skipped=f"planned, no producer yet ({p.source})"))
+            continue
+        t1 = time.perf_counter()
+        try:
+            files = tuple(Path(f) for f in p.func(outdir, aircraft))
+        except Exception as e:  # recorded in the index, reported by the caller
+            outcomes.append(Outcome(p, error=f"{type(e).__name__}: {e}",
+                                    seconds=time.perf_counter() - t1))
+            continue
+        outcomes.append(Outcome(p, files=files, seconds=time.perf_counter() - t1))
+    bar.close()
+    report = Report(outdir=outdir, index=outdir / "index.html", outcomes=tuple(outcomes),
+                    seconds=time.perf_counter() - t0)
+    write_index(report, aircraft)
+    return report
+
+
+def _csv_table(path: Path, max_rows: int = 60) -> str:
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    if not rows or len(rows) > max_rows + 1:
+        return ""
+    head = "".join(f"<th>{html.escape(c)}</th>" for c in rows[0])
+    body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
+                   for r in rows[1:])
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+_CSS = """
+body { font-family: sans-serif; max-width: 1200px; margin: 2em auto; padding: 0 1em;
+       line-height: 1.4; color: #222; }
+section { border-top: 1px solid #ccc; padding: 1em 0; }
+img { max-width: 100%; border: 1px solid #ddd; }
+table { border-collapse: collapse; margin: 0.5em 0; font-size: 0.9em; }
+td, th { border: 1px solid #bbb; padding: 0.2em 0.6em; text-align: right; }
+th { background: #eee; }
+.skipped { color: #777; }
+.failed { color: #b00; }
+"""
+
+
+def write_index(report: Report, aircraft: Aircraft) -> Path:
+    """Write ``index.html`` in the report's folder, linking only files that exist."""
+    out = report.outdir.resolve()
+    parts = [f"<!DOCTYPE html><html><head><meta charset='utf-8'>"
+             f"<title>spiralctl: the paper reproduced</title><style>{_CSS}</style></head><body>",
+             "<h1>spiralctl: the paper reproduced</h1>",
+             f"<p>Aircraft: {html.escape(aircraft.name)} "
+             f"({html.escape(aircraft.source)}). Written in {report.seconds:.1f} s.</p><ul>"]
+    for o in report.outcomes:
+        state = ("skipped: " + o.skipped if o.skipped else "FAILED: " + o.error if o.error
+                 else f"{len(o.files)} file(s), {o.seconds:.1f} s")
+        parts.append(f"<li><a href='#{o.producer.name}'>{html.escape(o.producer.title)}</a>"
+                     f" &mdash; {html.escape(state)}</li>")
+    parts.append("</ul>")
+    for o in report.outcomes:
+        p = o.producer
+        parts.append(f"<section id='{p.name}'><h2>{html.escape(p.title)}</h2>")
+        if o.skipped:
+            parts.append(f"<p class='skipped'>Skipped: {html.escape(o.skipped)}.</p>")
+        elif o.error:
+            parts.append(f"<p class='failed'>FAILED: {html.escape(o.error)}</p>")
+        for f in o.files:
+            f = Path(f)
+            if not f.is_file():
+                parts.append(f"<p class='failed'>missing file {html.escape(f.name)}</p>")
+                continue
+            try:
+                rel = f.resolve().relative_to(out).as_posix()
+            except ValueError:
+                parts.append(f"<p class='failed'>{html.escape(str(f))} is outside the "
+                             f"output folder</p>")
+                continue
+            href = html.escape(rel, quote=True)
+            if f.suffix == ".png":
+                parts.append(f"<p><img src='{href}' alt='{html.escape(p.title, quote=True)}'>"
+                             "</p>")
+            elif f.suffix == ".csv":
+                parts.append(_csv_table(f))
+                parts.append(f"<p><a href='{href}'>{html.escape(rel)}</a></p>")
+            else:
+                parts.append(f"<p><a href='{href}'>{html.escape(rel)}</a></p>")
+        if p.source:
+            parts.append(f"<p class='skipped'>Source: {html.escape(p.source)}</p>")
+        parts.append("</section>")
+    parts.append("</body></html>\n")
+    report.index.write_text("\n".join(parts), encoding="utf-8")
+    return report.index
