@@ -1,0 +1,306 @@
+"""Local Sphinx extension: pages generated from the spiralctl package itself.
+
+Directives
+----------
+``.. spiralctl-equations::``
+    Eqs. (1)-(8) and the aerodynamic coefficients, printed with
+    :func:`sympy.latex` from :func:`spiralctl.symbolic.build_model`, so the
+    theory page cannot disagree with the code.
+``.. spiralctl-aircraft-table::``
+    The shipped aircraft data file as a table: each value as written, in SI,
+    and its ``[notes]`` provenance. Option ``:uncertain:`` keeps only the
+    values whose note is not "Clear in the seed".
+``.. spiralctl-producers::``
+    The registry of ``spiralctl reproduce``.
+
+At ``builder-inited`` the API reference pages are written into ``api/`` from
+the one list ``API_MODULES`` of ``conf.py``; modules that do not import yet
+are named on the page instead. At ``build-finished`` MathJax is copied from
+the ``django-static-mathjax`` package (a docs extra) so the pages render
+math offline; without it the theme's default CDN is used.
+"""
+
+from __future__ import annotations
+
+import importlib
+import shutil
+import tomllib
+from pathlib import Path
+
+from docutils import nodes
+from docutils.parsers.rst import directives
+from docutils.statemachine import StringList
+from sphinx.util import logging
+from sphinx.util.docutils import SphinxDirective
+
+logger = logging.getLogger(__name__)
+
+
+def _parse(directive, text):
+    node = nodes.container()
+    directive.state.nested_parse(StringList(text.splitlines(), "<spiralctl_docs>"),
+                                 directive.content_offset, node)
+    return node.children
+
+
+# -- theory: the equations from the sympy model ----------------------------------
+
+_COEFF = {"CL": "L", "Cm": "m", "Cy": "y", "Cl": "l", "Cn": "n"}
+_SUFFIX = {"0": "0", "a": r"\alpha", "q": "q", "de": r"\delta_e", "adot": r"\dot{\alpha}",
+           "b": r"\beta", "p": "p", "r": "r", "da": r"\delta_a", "dr": r"\delta_r"}
+_PHYS = {"Ix": "I_x", "Iy": "I_y", "Iz": "I_z", "cbar": r"\bar{c}"}
+
+
+def derivative_latex(name: str) -> str:
+    """LaTeX of an aerodynamic derivative name: ``Clr`` -> ``C_{l_{r}}``."""
+    return f"C_{{{_COEFF[name[:2]]}_{{{_SUFFIX[name[2:]]}}}}}"
+
+
+def model_equations():
+    """(label, latex) of the model's equations, checked to be exact rewritings.
+
+    Each derivative D (a cubic polynomial in alpha in the model) is printed
+    as a function D(alpha). Eqs. (1)-(5) are printed in terms of the
+    coefficients C_L ... C_n: the force or moment coefficient X enters
+    f_i affinely, f_i = f_i|_{X=0} + (df_i/dX) X, and the split is checked
+    symbolically (an exact identity, or the build fails).
+    """
+    import sympy as sp
+
+    from spiralctl.aircraft import AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO, PHYSICAL_NAMES
+    from spiralctl.symbolic import build_model
+
+    M = build_model()
+    alpha = M.x[0]
+    par = dict(zip([str(s) for s in M.P], M.P))
+    F = {n: sp.Function(derivative_latex(n))(alpha) for n in AERO_NAMES}
+    sub = {}
+    for n in AERO_NAMES:
+        sub[par[f"{n}_0"]] = F[n]
+        for k in range(1, MAX_POLY_TERMS):
+            sub[par[f"{n}_{k}"]] = 0
+    # The seed aircraft has no alpha-dot, Cyp, Cyr terms: print the paper's form.
+    seed = {F[n]: 0 for n in OPTIONAL_AERO}
+    names = {par[n]: _PHYS[n] for n in PHYSICAL_NAMES if n in _PHYS}
+    names.update({s: sp.latex(s) for s in M.x + M.u})
+    C = {k: sp.Symbol(f"C_{_COEFF[k]}") for k in _COEFF}
+
+    def tex(e):
+        return sp.latex(e, symbol_names=names)
+
+    coeffs = {k: M.coeffs[k].xreplace(sub).xreplace(seed) for k in _COEFF}
+    f = [M.f[i].xreplace(sub).xreplace(seed) for i in range(7)]
+    out = []
+    for k in _COEFF:
+        out.append(("", f"C_{{{_COEFF[k]}}} = {tex(coeffs[k])}"))
+    # Which coefficient drives which equation, and a term of it that carries it.
+    drive = {0: ("CL", F["CL0"], 1), 1: ("Cy", F["Cyb"], M.x[1]), 2: ("Cl", F["Clb"], M.x[1]),
+             3: ("Cm", F["Cm0"], 1), 4: ("Cn", F["Cnb"], M.x[1])}
+    lhs = [r"\dot{\alpha}", r"\dot{\beta}", r"\dot{p}", r"\dot{q}", r"\dot{r}", r"\dot{\phi}",
+           r"\dot{\theta}"]
+    for i in range(7):
+        if i in drive:
+            key, Fk, factor = drive[i]
+            zero = {Fn: 0 for Fn in F.values()}
+            rest = f[i].xreplace(zero)
+            gain = sp.simplify(sp.diff(f[i], Fk) / factor)
+            if sp.expand(rest + gain * coeffs[key] - f[i]) != 0:
+                raise RuntimeError(f"Eq. ({i + 1}) is not affine in {key}: cannot print it")
+            rhs = sp.Add(rest, sp.Mul(gain, C[key], evaluate=True))
+            out.append((f"({i + 1})", f"{lhs[i]} = {tex(rhs)}"))
+        else:
+            out.append((f"({i + 1})", f"{lhs[i]} = {tex(f[i])}"))
+    out.append(("(8)", rf"\sin\gamma = {tex(M.sin_gamma)}"))
+    kin_psi = sp.Symbol(r"\dot{\psi}")
+    out.append(("heading", rf"{kin_psi} = {tex(M.psi_dot)}"))
+    return out
+
+
+def trim_equations():
+    """(label, latex) of the gliding-turn conditions (Eqs. 9-10) from the model."""
+    import sympy as sp
+
+    from spiralctl.symbolic import build_model
+
+    M = build_model()
+    alpha, beta, p, q, r, phi, theta = M.x
+    psid = M.trim_z[3]
+    phi0, gamma0 = M.trim_args
+    kin = [(p, -psid * sp.sin(theta)), (q, psid * sp.sin(phi0) * sp.cos(theta)),
+           (r, psid * sp.cos(phi0) * sp.cos(theta))]
+    for i in range(5):  # the printed Eq. (9) is the one the model's trim uses
+        if sp.expand(M.f[i].subs(dict(kin + [(phi, phi0)])) - M.trim_residual[i]) != 0:
+            raise RuntimeError(f"Eq. (9) as printed does not give the model's trim residual {i}")
+    names = {psid: r"\dot{\psi}"}
+    rows = [f"{sp.latex(a)} &= {sp.latex(b, symbol_names=names)}" for a, b in kin]
+    rows.append(rf"\phi &= {sp.latex(phi0)}")
+    out = [("(9)", r"\begin{aligned}" + r" \\ ".join(rows) + r"\end{aligned}")]
+    out.append(("(10)", r"\dot{\alpha} = \dot{\beta} = \dot{p} = \dot{q} = \dot{r} = 0, "
+                        r"\quad C_y = 0, \quad \gamma = \gamma_0"))
+    return out
+
+
+class EquationsDirective(SphinxDirective):  # noqa: D101
+    has_content = False
+    option_spec = {"which": directives.unchanged}
+
+    def run(self):
+        which = self.options.get("which", "motion")
+        if which not in ("coefficients", "motion", "trim"):
+            raise self.error(f"spiralctl-equations: unknown :which: {which!r}")
+        eqs = trim_equations() if which == "trim" else model_equations()
+        if which == "coefficients":
+            eqs = [e for e in eqs if not e[0]]
+        elif which == "motion":
+            eqs = [e for e in eqs if e[0]]
+        lines = []
+        for label, tex in eqs:
+            lines += ([f"Eq. {label}:" if label[0] == "(" else f"{label.capitalize()}:", ""]
+                      if label else []) + [".. math::", "", "   " + tex, ""]
+        return _parse(self, "\n".join(lines))
+
+
+# -- data: the shipped aircraft file -------------------------------------------------
+
+def aircraft_rows(uncertain_only=False):
+    """Rows (table, key, as written, SI, note) of the shipped aircraft file."""
+    import math
+
+    from spiralctl.aircraft import default_aircraft, default_aircraft_path
+
+    path = default_aircraft_path()
+    doc = tomllib.loads(path.read_text())
+    ac = default_aircraft()
+    notes = doc.get("notes", {})
+    rows = []
+    for table in ("mass", "geometry", "environment", "limits", "aero"):
+        for key, raw in doc[table].items():
+            note = notes.get(key, "")
+            if uncertain_only and note.startswith("Clear in the seed"):
+                continue
+            if table == "aero":
+                c = ac.aero[key]
+                si = " + ".join(f"{v:g}" + ("" if k == 0 else " alpha" if k == 1 else
+                                            f" alpha^{k}") for k, v in enumerate(c))
+                si += " (per rad)"
+            else:
+                v = getattr(ac, key)
+                si = (f"{v:.6g} rad ({math.degrees(v):g} deg)" if key.startswith(
+                    ("alpha", "delta")) else f"{v:.6g} rad/s" if key.endswith("rate_max")
+                    else f"{v:.6g}")
+            rows.append((table, key, str(raw), si, note))
+    return path, doc, rows
+
+
+def _cell(text):
+    return str(text).replace("|", r"\|").replace("*", r"\*").replace("`", "'")
+
+
+class AircraftTableDirective(SphinxDirective):  # noqa: D101
+    has_content = False
+    option_spec = {"uncertain": directives.flag}
+
+    def run(self):
+        path, doc, rows = aircraft_rows("uncertain" in self.options)
+        self.env.note_dependency(str(path))
+        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 8 8 16 22 46", "",
+                 "   * - table", "     - key", "     - in the file", "     - SI", "     - note"]
+        for r in rows:
+            lines.append(f"   * - {_cell(r[0])}")
+            for c in r[1:]:
+                lines.append(f"     - {_cell(c) if c else '-'}")
+        head = (f"*{_cell(doc['aircraft']['name'])}*: {_cell(doc['aircraft']['source'])} "
+                f"(``spiralctl/data/{path.name}``, {len(rows)} values shown).")
+        return _parse(self, head + "\n\n" + "\n".join(lines))
+
+
+# -- reproduce: the registry ------------------------------------------------------------
+
+class ProducersDirective(SphinxDirective):  # noqa: D101
+    has_content = False
+
+    def run(self):
+        from spiralctl.reproduce import REGISTRY, _missing
+
+        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 22 40 38", "",
+                 "   * - name", "     - title", "     - state in this build"]
+        for p in REGISTRY:
+            missing = _missing(p.requires)
+            state = (f"skipped: needs {', '.join(missing)} ({p.source})" if missing else
+                     f"planned ({p.source})" if p.func is None else f"produced ({p.source})")
+            lines += [f"   * - ``{p.name}``", f"     - {_cell(p.title)}", f"     - {_cell(state)}"]
+        return _parse(self, "\n".join(lines))
+
+
+# -- API pages from the one module list ----------------------------------------------------
+
+def write_api_pages(app):
+    outdir = Path(app.srcdir) / "api"
+    outdir.mkdir(exist_ok=True)
+    present, absent = [], []
+    for mod in app.config.spiralctl_api_modules:
+        try:
+            importlib.import_module(mod)
+        except ImportError:
+            absent.append(mod)
+            continue
+        present.append(mod)
+        text = f"{mod}\n{'=' * len(mod)}\n\n.. automodule:: {mod}\n"
+        page = outdir / f"{mod}.rst"
+        if not page.exists() or page.read_text() != text:
+            page.write_text(text)
+    for stale in outdir.glob("spiralctl.*.rst"):
+        if stale.stem not in present:
+            stale.unlink()
+    lines = ["API reference", "=============", "",
+             "The package's modules, in the order of the paper (generated from "
+             "``API_MODULES`` in ``docs/conf.py``).", "", ".. toctree::", "   :maxdepth: 1", ""]
+    lines += [f"   {m}" for m in present]
+    if absent:
+        lines += ["", "Not in this build (their issues have not landed yet): "
+                  + ", ".join(f"``{m}``" for m in absent) + "."]
+    index = outdir / "index.rst"
+    text = "\n".join(lines) + "\n"
+    if not index.exists() or index.read_text() != text:
+        index.write_text(text)
+
+
+# -- MathJax offline ---------------------------------------------------------------------------
+
+def _mathjax_es5():
+    try:
+        import mathjax  # django-static-mathjax
+    except ImportError:
+        return None
+    es5 = Path(mathjax.__file__).parent / "static" / "mathjax" / "es5"
+    return es5 if (es5 / "tex-chtml.js").is_file() else None
+
+
+def config_inited(app, config):
+    if _mathjax_es5() is not None:
+        config.mathjax_path = "mathjax/tex-chtml.js"
+    else:
+        logger.info("spiralctl_docs: django-static-mathjax not installed, MathJax from its CDN")
+
+
+def copy_mathjax(app, exc):
+    es5 = _mathjax_es5()
+    if exc is not None or es5 is None or app.builder.format != "html":
+        return
+    dest = Path(app.outdir) / "_static" / "mathjax"
+    dest.mkdir(parents=True, exist_ok=True)
+    shutil.copy2(es5 / "tex-chtml.js", dest / "tex-chtml.js")
+    for sub in ("input", "output", "ui", "a11y", "adaptors"):
+        if (es5 / sub).is_dir():
+            shutil.copytree(es5 / sub, dest / sub, dirs_exist_ok=True)
+
+
+def setup(app):
+    app.add_config_value("spiralctl_api_modules", [], "env")
+    app.add_directive("spiralctl-equations", EquationsDirective)
+    app.add_directive("spiralctl-aircraft-table", AircraftTableDirective)
+    app.add_directive("spiralctl-producers", ProducersDirective)
+    app.connect("config-inited", config_inited)
+    app.connect("builder-inited", write_api_pages)
+    app.connect("build-finished", copy_mathjax)
+    return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

@@ -1,0 +1,112 @@
+"""Sphinx configuration of the spiralctl documentation.
+
+Build (warnings are errors, the gallery scripts run)::
+
+    pip install ".[docs]"
+    python -m sphinx -W -b html docs docs/_build/html
+
+Every figure comes from code: the sphinx-gallery scripts in ``analysis/``
+run at build time, and the theory, data and CLI pages are generated from
+the package itself by the local extension ``docs/_ext/spiralctl_docs.py``.
+"""
+
+import os
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).parent
+sys.path.insert(0, str(HERE / "_ext"))
+sys.path.insert(0, str(HERE.parent))  # the package from this checkout
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+project = "spiralctl"
+author = "spiralctl developers"
+copyright = "spiralctl developers"
+try:
+    from importlib.metadata import version as _v
+
+    release = _v("spiralctl")
+except Exception:  # pragma: no cover - not installed
+    release = "unknown"
+version = release
+
+extensions = [
+    "sphinx.ext.autodoc",
+    "sphinx.ext.autosummary",
+    "sphinx.ext.mathjax",
+    "sphinx.ext.viewcode",
+    "numpydoc",
+    "sphinx_gallery.gen_gallery",
+    "sphinxarg.ext",
+    "spiralctl_docs",
+]
+
+#: THE list of documented modules, in the order of the paper (one place).
+#: A module that does not import yet (its issue has not landed) is left out
+#: of the API reference and named on the page; add new modules here.
+API_MODULES = [
+    "spiralctl.aircraft",
+    "spiralctl.symbolic",
+    "spiralctl.model",
+    "spiralctl.trim",
+    "spiralctl.linear",
+    "spiralctl.modes",
+    "spiralctl.simulate",
+    "spiralctl.recovery",
+    "spiralctl.law",
+    "spiralctl.reproduce",
+    "spiralctl.plotting",
+    "spiralctl.cli",
+    "spiralctl.errors",
+]
+spiralctl_api_modules = API_MODULES
+
+exclude_patterns = ["_build", "**.ipynb_checkpoints", "auto_examples/*.ipynb",
+                    "auto_examples/*.py", "auto_examples/*.zip"]
+templates_path = []
+
+autosummary_generate = True
+autodoc_default_options = {"members": True, "show-inheritance": True}
+autodoc_member_order = "bysource"
+autodoc_typehints = "none"
+numpydoc_show_class_members = False
+numpydoc_class_members_toctree = False
+numpydoc_xref_param_type = False
+
+sphinx_gallery_conf = {
+    "examples_dirs": ["../analysis"],
+    "gallery_dirs": ["auto_examples"],
+    "filename_pattern": r"/plot_",
+    "ignore_pattern": r"__init__\.py|/noplot_",
+    "download_all_examples": False,
+    "remove_config_comments": True,
+    "within_subsection_order": "FileNameSortKey",
+    "image_scrapers": ("matplotlib",),
+    "matplotlib_animations": False,
+    "abort_on_example_error": True,
+    "show_memory": False,
+}
+
+html_theme = "pydata_sphinx_theme"
+html_title = "spiralctl"
+html_theme_options = {
+    "navigation_with_keys": False,
+    "show_toc_level": 2,
+    # Wide equations and tables: no right-hand page outline on these pages.
+    "secondary_sidebar_items": {"**": ["page-toc"], "theory": [], "data": []},
+}
+html_static_path = []
+html_show_sourcelink = False
+
+# The package's docstrings cite the paper as "Eq. (N) in [1]_" with the
+# footnote ``.. [1]`` once in the module docstring (house style): keep the
+# label as written so that those references resolve on the module's page.
+numpydoc_citation_re = r"(?!)"
+
+# Docstrings write absolute values as |theta|; in reST that is a
+# substitution, so define each as its literal text.
+rst_epilog = "\n".join(
+    rf".. |{n}| replace:: \|{n}\|"
+    for n in ("alpha", "beta", "gamma", "phi", "theta", "psi", "psi_dot", "p", "q", "r",
+              "delta_e", "delta_a", "delta_r", "x", "u", "V")
+)

@@ -1,0 +1,145 @@
+"""spiralctl reproduce: the registry, the index, the figures it writes."""
+
+import math
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from spiralctl import cli
+from spiralctl import reproduce as rp
+from spiralctl.trim import trim
+
+
+class _Links(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.links = []
+
+    def handle_starttag(self, tag, attrs):
+        for k, v in attrs:
+            if k in ("src", "href") and v and not v.startswith("#"):
+                self.links.append(v)
+
+
+def _links(index: Path):
+    p = _Links()
+    p.feed(index.read_text(encoding="utf-8"))
+    return p.links
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    return rp.reproduce(tmp_path_factory.mktemp("paper"), progress=False)
+
+
+def test_index_references_only_files_that_exist(report):
+    links = _links(report.index)
+    assert links, "the index shows nothing"
+    out = report.outdir.resolve()
+    for href in links:
+        f = (report.outdir / href).resolve()
+        assert f.is_file(), f"index.html references missing {href}"
+        assert out in f.parents, f"{href} is outside the output folder"
+
+
+def test_every_produced_file_is_nonempty_and_shown(report):
+    links = {(report.outdir / h).resolve() for h in _links(report.index)}
+    assert report.files
+    for f in report.files:
+        assert f.stat().st_size > 0, f
+        assert f.resolve() in links, f"{f.name} written but not in the index"
+        if f.suffix == ".png":
+            assert f.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_each_producer_is_produced_or_skipped_never_failed(report):
+    assert [o.producer for o in report.outcomes] == rp.REGISTRY
+    assert not report.failed, [o.error for o in report.failed]
+    for o in report.outcomes:
+        assert bool(o.files) != bool(o.skipped), o.producer.name
+        if o.skipped:
+            assert o.skipped in report.index.read_text(encoding="utf-8")
+    done = {o.producer.name for o in report.outcomes if o.files}
+    # What the core can make now must be there (more joins as issues land).
+    assert {"fig2_flight_path", "fig3_flow_of_events", "fig4_spiral_dive", "fig5_recovery",
+            "cs_speed_bank"} <= done
+
+
+def test_unimportable_module_is_skipped_and_failure_is_reported(tmp_path):
+    def boom(outdir, aircraft):
+        raise RuntimeError("kaput")
+
+    never = rp.Producer("later", "Figure 99: later", boom, requires=("spiralctl._not_here",),
+                        source="issue 99")
+    bad = rp.Producer("bad", "Figure 98: bad", boom)
+    planned = rp.Producer("planned", "Figure 97: planned", None)
+    rep = rp.reproduce(tmp_path, producers=[never, bad, planned], progress=False)
+    skipped, failed, plan = rep.outcomes
+    assert skipped.skipped and "spiralctl._not_here" in skipped.skipped and not skipped.error
+    assert failed.error == "RuntimeError: kaput"
+    assert plan.skipped.startswith("planned")
+    text = rep.index.read_text(encoding="utf-8")
+    assert "FAILED: RuntimeError: kaput" in text and "Figure 99: later" in text
+
+
+def test_cli_reports_failure_in_one_line(tmp_path, monkeypatch, capsys):
+    def boom(outdir, aircraft):
+        raise RuntimeError("kaput")
+
+    monkeypatch.setattr(rp, "REGISTRY", [rp.Producer("bad", "Figure 98: bad", boom)])
+    assert cli.main(["reproduce", "--out", str(tmp_path / "o"), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["spiralctl: error: bad failed: RuntimeError: kaput"]
+    assert (tmp_path / "o" / "index.html").is_file()
+
+
+def test_cli_refuses_an_out_that_is_a_file(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert cli.main(["reproduce", "--out", str(f), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a directory" in err[0]
+
+
+def test_cs_grid_mirror_symmetric_in_bank_and_matches_scalar_trim(ac):
+    V = [30.0, 35.0, 45.0]
+    ph = np.radians([-40.0, -20.0, 0.0, 20.0, 40.0])
+    g = rp.spiral_coefficient_grid(ac, V, ph, math.radians(-5))
+    # Mirror symmetry: Cs depends on alpha only, alpha is even in bank.
+    np.testing.assert_allclose(g.Cs, g.Cs[::-1], rtol=1e-9, equal_nan=True)
+    t = trim(ac, 35.0, math.radians(40), math.radians(-5))
+    assert g.Cs[-1, 1] == pytest.approx(t.Cs, rel=1e-9)
+
+
+def test_cs_negative_and_more_negative_at_lower_speed(ac):
+    # Paper Sec. IV: Cs < 0, more negative at lower speed (and larger bank).
+    g = rp.spiral_coefficient_grid(ac, np.arange(30.0, 52.0, 2.0), np.radians([0, 20, 40]),
+                                   math.radians(-5))
+    assert np.all(np.isfinite(g.Cs[:, 2:]))
+    fin = np.isfinite(g.Cs)
+    assert np.all(g.Cs[fin] < 0)
+    for row in g.Cs:
+        r = row[np.isfinite(row)]
+        assert np.all(np.diff(r) > 0)
+    assert np.all(np.diff(g.Cs[:, -1]) < 0)  # larger bank, more negative
+
+
+def test_cs_grid_blanks_stalled_trims(ac):
+    g = rp.spiral_coefficient_grid(ac, [24.0, 40.0], [0.0], 0.0)
+    # Below the 1-g stall speed no level-ish glide exists under alpha_stall.
+    assert ac.stall_speed() > 24.0
+    assert np.isnan(g.Cs[0, 0]) and np.isfinite(g.Cs[0, 1])
+
+
+def test_event_phases_fast_then_slow(fig4):
+    from spiralctl.simulate import simulate
+
+    r = simulate(fig4, math.radians(-5), 20.0)
+    t_a, t_c = rp.event_phases(r)
+    # Phase A (alpha, q) is fast, about 1 s in the paper; gamma first rises,
+    # then falls: its maximum comes after phase A and well before the end.
+    assert 0.2 < t_a < 2.0
+    assert t_a < t_c < 10.0
+    assert r.gamma[np.searchsorted(r.t, t_c)] > r.gamma[0]
