@@ -319,6 +319,41 @@ def _response_producer(case, fig, stem, what):
     return produce
 
 
+def _fig8_9(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    from .linear import compare_linear
+    from .plotting import linear_comparison_figure, save
+
+    cmp = compare_linear(_turn(aircraft, FIG4), math.radians(FIG4["de_deg"]), T_RESPONSE)
+    png = outdir / "fig8_9_linear_models.png"
+    save(linear_comparison_figure(cmp), png)
+    table = _write_csv(outdir / "fig8_9_linear_models_rms.csv",
+                       ["linear model", "RMS error of gamma over 0-10 s [deg]"],
+                       [("about the gliding turn (Fig. 8)",
+                         f"{math.degrees(cmp.rms['turn']['gamma']):.3g}"),
+                        ("about the longitudinal quasi-equilibrium (Fig. 9)",
+                         f"{math.degrees(cmp.rms['qe']['gamma']):.3g}")])
+    return [png, table]
+
+
+def _mode_table(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    from .modes import mode_table
+
+    d = mode_table(_turn(aircraft, FIG4)).as_dict()
+    cols = ("name", "real", "imag", "wn", "zeta", "period", "time_constant", "t_half",
+            "t_double", "dominant")
+    fmt = lambda v: ("" if v is None else ", ".join(v) if isinstance(v, list)  # noqa: E731
+                     else f"{v:.4g}" if isinstance(v, float) else str(v))
+    rows = [[fmt(m.get(c)) for c in cols] for m in d["modes"]]
+    modes = _write_csv(outdir / "mode_table.csv",
+                       ["mode", "real [1/s]", "imag [rad/s]", "wn [rad/s]", "zeta [-]",
+                        "period [s]", "time constant [s]", "t_half [s]", "t_double [s]",
+                        "dominant states"], rows)
+    coeff = _write_csv(outdir / "mode_table_coefficients.csv", ["quantity", "value"],
+                       [(k, fmt(float(v)) if v is not None else "") for k, v in d.items()
+                        if k != "modes"])
+    return [modes, coeff]
+
+
 #: Speeds [m/s], banks [deg] and glide angle [deg] of the Cs table.
 CS_SPEEDS = tuple(float(v) for v in range(26, 52, 2))
 CS_BANKS_DEG = (0.0, 20.0, 30.0, 40.0, 50.0, 60.0)
@@ -356,14 +391,13 @@ REGISTRY: list[Producer] = [
              requires=("spiralctl.recovery",), source="issue 4 (spiralctl.recovery)"),
     Producer("fig7_nonrecovery_speeds", "Figure 7: non-recovery domain at 30 and 35 m/s", None,
              requires=("spiralctl.recovery",), source="issue 4 (spiralctl.recovery)"),
-    Producer("fig8_linear_gliding_turn",
-             "Figure 8: linear model about the gliding turn vs nonlinear", None,
-             requires=("spiralctl.linear",), source="issue 3 (spiralctl.linear)"),
-    Producer("fig9_linear_quasi_equilibrium",
-             "Figure 9: linear model about the longitudinal quasi-equilibrium vs nonlinear",
-             None, requires=("spiralctl.linear",), source="issue 3 (spiralctl.linear)"),
-    Producer("mode_table", "Table: modes of the gliding turn (eigenvalues, time scales)", None,
-             requires=("spiralctl.modes",), source="issue 3 (spiralctl.modes)"),
+    Producer("fig8_9_linear_models",
+             "Figures 8-9: the two linear models (about the gliding turn, about the "
+             "longitudinal quasi-equilibrium) vs nonlinear", _fig8_9,
+             requires=("spiralctl.linear",), source="spiralctl.linear.compare_linear"),
+    Producer("mode_table", "Table: modes of the gliding turn of Fig. 4 (eigenvalues, time "
+             "scales)", _mode_table, requires=("spiralctl.modes",),
+             source="spiralctl.modes.mode_table"),
     Producer("cs_speed_bank", "Table and figure: spiral stability coefficient Cs (Eq. 17) "
              "over speed and bank", _cs, source="spiralctl.reproduce.spiral_coefficient_grid"),
     Producer("recovery_law", "Beyond the paper: the roll-levelling recovery law", None,
