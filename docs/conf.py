@@ -103,10 +103,11 @@ html_show_sourcelink = False
 # label as written so that those references resolve on the module's page.
 numpydoc_citation_re = r"(?!)"
 
-# Docstrings write absolute values as |theta|; in reST that is a
-# substitution, so define each as its literal text.
+# Docstrings write absolute values as |theta| (escaped for reST by
+# docs/_ext/spiralctl_docs.py); the CLI help text, rendered by sphinx-argparse,
+# does too, so those names are defined as their literal text.
 rst_epilog = "\n".join(
     rf".. |{n}| replace:: \|{n}\|"
     for n in ("alpha", "beta", "gamma", "phi", "theta", "psi", "psi_dot", "p", "q", "r",
-              "delta_e", "delta_a", "delta_r", "x", "u", "V")
+              "lambda", "delta_e", "delta_a", "delta_r")
 )

@@ -23,6 +23,7 @@ math offline; without it the theme's default CDN is used.
 from __future__ import annotations
 
 import importlib
+import re
 import shutil
 import tomllib
 from pathlib import Path
@@ -295,12 +296,36 @@ def copy_mathjax(app, exc):
             shutil.copytree(es5 / sub, dest / sub, dirs_exist_ok=True)
 
 
+# -- |x| in docstrings ------------------------------------------------------------------------
+
+_ABS = re.compile(r"(?<![\\\w`|])\|([^|\s`][^|`]*?)\|(?![\w`|])")
+
+
+def escape_absolute_values(app, what, name, obj, options, lines):
+    """Docstrings write absolute values as |lambda|: in reST that is a
+    substitution reference, so escape the bars (outside math and tables)."""
+    in_math, math_indent = False, 0
+    for i, line in enumerate(lines):
+        stripped = line.lstrip()
+        indent = len(line) - len(stripped)
+        if in_math and (not stripped or indent > math_indent):
+            continue
+        in_math = False
+        if stripped.startswith(".. math::"):
+            in_math, math_indent = True, indent
+            continue
+        if ":math:`" in line or stripped.startswith(("|", "+")):
+            continue
+        lines[i] = _ABS.sub(r"\\|\1\\|", line)
+
+
 def setup(app):
     app.add_config_value("spiralctl_api_modules", [], "env")
     app.add_directive("spiralctl-equations", EquationsDirective)
     app.add_directive("spiralctl-aircraft-table", AircraftTableDirective)
     app.add_directive("spiralctl-producers", ProducersDirective)
     app.connect("config-inited", config_inited)
+    app.connect("autodoc-process-docstring", escape_absolute_values, priority=100)
     app.connect("builder-inited", write_api_pages)
     app.connect("build-finished", copy_mathjax)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
