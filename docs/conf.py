@@ -93,7 +93,7 @@ html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
     # Wide equations and tables: no right-hand page outline on these pages.
-    "secondary_sidebar_items": {"**": ["page-toc"], "theory": [], "data": []},
+    "secondary_sidebar_items": {"**": ["page-toc"], "theory": [], "data": [], "reproduce": []},
 }
 html_static_path = []
 html_show_sourcelink = False
