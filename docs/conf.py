@@ -53,6 +53,7 @@ API_MODULES = [
     "spiralctl.modes",
     "spiralctl.simulate",
     "spiralctl.recovery",
+    "spiralctl.sweep",
     "spiralctl.law",
     "spiralctl.reproduce",
     "spiralctl.plotting",
