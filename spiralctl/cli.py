@@ -447,6 +447,38 @@ def _write_map_csv(path, cols):
                         for v in (cols[k][i] for k in names)])
 
 
+# -- reproduce ---------------------------------------------------------------
+
+def _add_reproduce(sub):
+    p = sub.add_parser("reproduce", help="write every figure and table of the paper into a folder",
+                       description="From the aircraft (default: the shipped Appendix A "
+                                   "aircraft), write every figure and table of the paper's "
+                                   "analysis that the installed modules can make into DIR, "
+                                   "with an index.html that shows them. Figures whose module "
+                                   "has not landed yet are listed as skipped.")
+    p.add_argument("--out", metavar="DIR", default="spiralctl-reproduce",
+                   help="output folder, created if missing (default: spiralctl-reproduce)")
+    _aircraft_arg(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _run_reproduce(args):
+    from .reproduce import ReproduceError, reproduce
+
+    rep = reproduce(args.out, aircraft=_load(args) if args.aircraft else None,
+                    progress=not args.quiet)
+    done = [o for o in rep.outcomes if o.files]
+    skipped = [o for o in rep.outcomes if o.skipped]
+    print(f"wrote {len(rep.files)} files for {len(done)} figures/tables in {rep.seconds:.1f} s; "
+          f"{len(skipped)} skipped (see the index)")
+    print(f"wrote {rep.index}")
+    if rep.failed:
+        raise ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
+                                       for o in rep.failed))
+    return 0
+
+
 # -- registry ----------------------------------------------------------------
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
@@ -456,6 +488,7 @@ COMMANDS = {
     "eig": (_add_eig, _run_eig),
     "compare-linear": (_add_compare_linear, _run_compare_linear),
     "map": (_add_map, _run_map),
+    "reproduce": (_add_reproduce, _run_reproduce),
 }
 
 
