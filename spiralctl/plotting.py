@@ -208,7 +208,7 @@ def map_figure(table, title=None):
                      label=c.replace("_", " ") + shaded)
                for c in CLASSES if np.any(table.classification[table.V == V_all[0]] == c)]
     line_h, _ = ax.get_legend_handles_labels()
-    ax.legend(handles=line_h + handles, fontsize="small", loc="upper right")
+    ax.legend(handles=line_h + handles, fontsize="small", loc="lower right", framealpha=0.95)
     ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
     ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     ax.grid(True, alpha=0.3)

@@ -354,6 +354,50 @@ def _mode_table(outdir: Path, aircraft: Aircraft) -> list[Path]:
     return [modes, coeff]
 
 
+#: The grid of paper Figs. 6-7: speeds [m/s], bank and glide ranges [deg] (start, stop, step).
+MAP_SPEEDS = (30.0, 35.0)
+MAP_PHI_DEG = (0.0, 70.0, 1.0)
+MAP_GAMMA_DEG = (-25.0, 0.0, 0.5)
+_MAP_CACHE: dict = {}
+
+
+def _map_table(aircraft: Aircraft):
+    """Both speeds' maps, computed once per aircraft and shared by Figs. 6 and 7."""
+    from .recovery import grid, recovery_map
+
+    key = tuple(aircraft.param_vector()) + (aircraft.alpha_stall,)
+    if key not in _MAP_CACHE:
+        _MAP_CACHE.clear()
+        _MAP_CACHE[key] = recovery_map(aircraft, MAP_SPEEDS, grid(*np.radians(MAP_PHI_DEG)),
+                                       grid(*np.radians(MAP_GAMMA_DEG)))
+    return _MAP_CACHE[key]
+
+
+def _map_producer(speeds, stem):
+    def produce(outdir: Path, aircraft: Aircraft) -> list[Path]:
+        import dataclasses
+
+        from .plotting import map_figure, save
+        from .recovery import _FIELDS
+
+        tab = _map_table(aircraft)
+        sel = np.isin(tab.V, speeds)
+        sub = dataclasses.replace(tab, **{k: getattr(tab, k)[sel] for k in _FIELDS})
+        png = outdir / f"{stem}.png"
+        save(map_figure(sub), png)
+        cols = sub.columns(degrees=True)
+        names = list(cols)
+        csv_path = _write_csv(outdir / f"{stem}.csv", names, (
+            [cols[k][i] if isinstance(cols[k][i], str) else f"{float(cols[k][i]):.6g}"
+             for k in names] for i in range(len(sub))))
+        counts = _write_csv(outdir / f"{stem}_counts.csv", ["V [m/s]"] + list(sub.counts()), [
+            [f"{v:g}"] + [int(np.sum((sub.V == v) & (sub.classification == c)))
+                          for c in sub.counts()] for v in speeds])
+        return [png, counts, csv_path]
+
+    return produce
+
+
 #: Speeds [m/s], banks [deg] and glide angle [deg] of the Cs table.
 CS_SPEEDS = tuple(float(v) for v in range(26, 52, 2))
 CS_BANKS_DEG = (0.0, 20.0, 30.0, 40.0, 50.0, 60.0)
@@ -387,10 +431,12 @@ REGISTRY: list[Producer] = [
     Producer("fig5_recovery", "Figure 5: time history of a recovery",
              _response_producer(FIG5, 5, "fig5_recovery", "recovery"),
              source="spiralctl.simulate"),
-    Producer("fig6_nonrecovery_map", "Figure 6: non-recovery domain (V = 35 m/s)", None,
-             requires=("spiralctl.recovery",), source="issue 4 (spiralctl.recovery)"),
-    Producer("fig7_nonrecovery_speeds", "Figure 7: non-recovery domain at 30 and 35 m/s", None,
-             requires=("spiralctl.recovery",), source="issue 4 (spiralctl.recovery)"),
+    Producer("fig6_nonrecovery_map", "Figure 6: non-recovery domain (V = 35 m/s)",
+             _map_producer((35.0,), "fig6_nonrecovery_map"),
+             requires=("spiralctl.recovery",), source="spiralctl.recovery.recovery_map"),
+    Producer("fig7_nonrecovery_speeds", "Figure 7: non-recovery domain at 30 and 35 m/s",
+             _map_producer((30.0, 35.0), "fig7_nonrecovery_speeds"),
+             requires=("spiralctl.recovery",), source="spiralctl.recovery.recovery_map"),
     Producer("fig8_9_linear_models",
              "Figures 8-9: the two linear models (about the gliding turn, about the "
              "longitudinal quasi-equilibrium) vs nonlinear", _fig8_9,
