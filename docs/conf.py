@@ -94,7 +94,8 @@ html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
     # Wide equations and tables: no right-hand page outline on these pages.
-    "secondary_sidebar_items": {"**": ["page-toc"], "theory": [], "data": [], "reproduce": []},
+    "secondary_sidebar_items": {"**": ["page-toc"], "theory": [], "data": [], "reproduce": [],
+                               "errors": []},
 }
 html_static_path = []
 html_show_sourcelink = False
@@ -112,3 +113,4 @@ rst_epilog = "\n".join(
     for n in ("alpha", "beta", "gamma", "phi", "theta", "psi", "psi_dot", "p", "q", "r",
               "lambda", "delta_e", "delta_a", "delta_r")
 )
+smartquotes = False  # option names such as --V must stay as typed

@@ -12,6 +12,9 @@ Directives
     values whose note is not "Clear in the seed".
 ``.. spiralctl-producers::``
     The registry of ``spiralctl reproduce``.
+``.. spiralctl-error-catalogue::``
+    The catalogue of bad input (``tests/catalogue.py``), each row run through
+    the command line at build time and shown with its real message.
 
 At ``builder-inited`` the API reference pages are written into ``api/`` from
 the one list ``API_MODULES`` of ``conf.py``; modules that do not import yet
@@ -233,6 +236,69 @@ class ProducersDirective(SphinxDirective):  # noqa: D101
         return _parse(self, "\n".join(lines))
 
 
+# -- the catalogue of bad input ----------------------------------------------------------
+
+def catalogue_rows(srcdir):
+    """Run every row of ``tests/catalogue.py`` through the CLI; (what, command, message, code).
+
+    The message is what the program really prints (the temporary aircraft
+    file's path shown as ``FILE``), so the table cannot drift from the code.
+    """
+    import contextlib
+    import importlib.util
+    import io
+    import tempfile
+
+    from spiralctl.aircraft import default_aircraft_path
+    from spiralctl.cli import main
+
+    spec = importlib.util.spec_from_file_location(
+        "catalogue", Path(srcdir).parent / "tests" / "catalogue.py")
+    cat = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(cat)
+    base = default_aircraft_path().read_text()
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "aircraft.toml"
+        for kind, rows in (("error", cat.ROWS), ("warning", cat.WARNINGS)):
+            for what, argv, edit, _expected in rows:
+                if edit == cat.BIG:
+                    f.write_text(base + "#" + "x" * (10 << 20) + "\n")
+                elif edit is not None:
+                    f.write_text(base.replace(edit[0], edit[1], 1))
+                args = [a.replace("{file}", str(f)) for a in argv]
+                err = io.StringIO()
+                with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+                    code = main(args)
+                msg = err.getvalue().strip().splitlines()
+                msg = msg[0] if msg else ""
+                shown = " ".join(a.replace("{file}", "FILE") for a in argv)
+                what = _cell(what)
+                if edit == cat.BIG:
+                    what += " (the shipped file padded to 10 MB)"
+                elif edit is not None:
+                    lit = [e.strip().replace("\n", " / ").replace("`", "'") or "(nothing)"
+                           for e in edit]
+                    what += f": ``{lit[0]}`` becomes ``{lit[1]}``"
+                out.append((what, "spiralctl " + shown, msg.replace(str(f), "FILE"), code))
+    return out
+
+
+class ErrorCatalogueDirective(SphinxDirective):  # noqa: D101
+    has_content = False
+
+    def run(self):
+        self.env.note_dependency(str(Path(self.env.srcdir).parent / "tests" / "catalogue.py"))
+        lines = [".. list-table::", "   :header-rows: 1", "   :widths: 40 52 8", "",
+                 "   * - input and command", "     - message (stderr, one line)",
+                 "     - exit code"]
+        for what, cmd, msg, code in catalogue_rows(self.env.srcdir):
+            lines += [f"   * - {what}", "", f"       ``{cmd}``",
+                      f"     - {_cell(msg.removeprefix('spiralctl: error: ').removeprefix('spiralctl: warning: '))}",
+                      f"     - {code}"]
+        return _parse(self, "\n".join(lines))
+
+
 # -- API pages from the one module list ----------------------------------------------------
 
 def write_api_pages(app):
@@ -324,6 +390,7 @@ def setup(app):
     app.add_directive("spiralctl-equations", EquationsDirective)
     app.add_directive("spiralctl-aircraft-table", AircraftTableDirective)
     app.add_directive("spiralctl-producers", ProducersDirective)
+    app.add_directive("spiralctl-error-catalogue", ErrorCatalogueDirective)
     app.connect("config-inited", config_inited)
     app.connect("autodoc-process-docstring", escape_absolute_values, priority=100)
     app.connect("builder-inited", write_api_pages)
