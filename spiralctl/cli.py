@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import re
 import sys
 import warnings
 
@@ -125,8 +126,8 @@ def _run_trim(args):
         print(json.dumps(d, indent=2))
         return 0
     rows = [(k, d.get(k + "_deg", d.get(k)), unit) for k, unit in _TRIM_ROWS]
-    _print_table(rows, f"Equilibrium gliding turn of {t.aircraft.name}: V = {args.V:g} m/s, "
-                       f"phi0 = {args.phi:g} deg, gamma0 = {args.gamma:g} deg")
+    _print_table(rows, f"Equilibrium gliding turn of {t.aircraft.name}: V = {t.V:g} m/s, "
+                       f"phi0 = {d['phi_deg']:g} deg, gamma0 = {d['gamma_deg']:g} deg")
     return 0
 
 
@@ -223,6 +224,259 @@ def _write_csv(path, cols):
         w.writerow(names)
         for i in range(n):
             w.writerow([f"{float(cols[k][i]):.10g}" for k in names])
+
+
+# -- eig ---------------------------------------------------------------------
+
+def _add_eig(sub):
+    p = sub.add_parser("eig", help="eigenvalues and named modes about a gliding turn",
+                       description="Linearize Eqs. (1)-(7) exactly about the equilibrium gliding "
+                                   "turn and print its modes (short period, roll subsidence, "
+                                   "Dutch roll, spiral, path, or the merged spiral-path pair), "
+                                   "named from their eigenvectors, with natural frequency, "
+                                   "damping, period, time to halve/double and dominant states; "
+                                   "Cs (Eq. 17), Cl_alpha (Eq. 13) and the time-scale "
+                                   "separation ratio (slowest fast mode over fastest slow mode, "
+                                   "by |lambda|).")
+    _condition_args(p)
+    _aircraft_arg(p)
+    p.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    return p
+
+
+def _fmt(v, spec="9.4g", none="-"):
+    if v is None:
+        return f"{none:>{spec.split('.')[0]}}"
+    return format(v, spec)
+
+
+def _run_eig(args):
+    from .modes import mode_table
+
+    t = _trim_from(args)
+    mt = mode_table(t)
+    if args.json:
+        d = mt.as_dict(degrees=True)
+        d["aircraft"] = t.aircraft.name
+        print(json.dumps(d, indent=2))
+        return 0
+    print(f"Modes of the linear model about the gliding turn of {t.aircraft.name}: "
+          f"V = {args.V:g} m/s, phi0 = {args.phi:g} deg, gamma0 = {args.gamma:g} deg "
+          f"(alpha = {math.degrees(t.alpha):.2f} deg)")
+    print(f"  {'mode':<16} {'eigenvalue [1/s]':>24} {'wn [rad/s]':>10} {'zeta [-]':>9} "
+          f"{'period [s]':>10} {'t_half [s]':>10} {'t_double[s]':>11}  dominant states")
+    for m in mt.modes:
+        lam = m.eigenvalue
+        ev = f"{lam.real:.5g} {'+-' if m.oscillatory else '  '} {abs(lam.imag):.5g}j" \
+            if m.oscillatory else f"{lam.real:.5g}"
+        print(f"  {m.name:<16} {ev:>24} {_fmt(m.wn, '10.4g')} {_fmt(m.zeta, '9.4f')} "
+              f"{_fmt(m.period, '10.4g')} {_fmt(m.t_half, '10.4g')} {_fmt(m.t_double, '11.4g')}"
+              f"  {', '.join(m.dominant)}")
+    _print_table([("Cs", mt.Cs, "- (Eq. 17; < 0: spiral divergence)"),
+                  ("Cl_alpha", mt.Cl_alpha, "1/rad (Eq. 13)"),
+                  ("separation ratio", mt.separation,
+                   "- (min |lambda| fast / max |lambda| slow)")])
+    return 0
+
+
+# -- compare-linear ----------------------------------------------------------
+
+def _add_compare_linear(sub):
+    p = sub.add_parser("compare-linear",
+                       help="nonlinear response vs the two linear models (paper Figs. 8-9)",
+                       description="From the gliding turn, step the elevator and integrate the "
+                                   "nonlinear model, the linear model about the gliding turn "
+                                   "(Fig. 8) and the linear model about the longitudinal "
+                                   "quasi-equilibrium (Fig. 9, with its constant forcing); "
+                                   "print the RMS errors of phi, gamma and p over the first "
+                                   "10 s and the time at which each linear model first leaves "
+                                   "the tolerance (2 deg in phi and gamma, 2 deg/s in p).")
+    _condition_args(p)
+    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
+                   help=f"elevator step [deg], negative = nose-up pull (default "
+                        f"{DEFAULT_DE_DEG:g})")
+    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    _aircraft_arg(p)
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="plot nonlinear vs linear about the turn (Fig. 8) and about the "
+                        "quasi-equilibrium (Fig. 9), side by side")
+    p.add_argument("--json", action="store_true", help="print the metrics as JSON")
+    return p
+
+
+def _run_compare_linear(args):
+    from .linear import compare_linear
+
+    if args.plot:
+        _check_writable(args.plot, "--plot")
+    t = _trim_from(args)
+    c = compare_linear(t, math.radians(args.de), args.T)
+    d = c.as_dict(degrees=True)
+    if args.plot:
+        from .plotting import plot_linear_comparison
+
+        plot_linear_comparison(c, args.plot)
+    if args.json:
+        print(json.dumps(d, indent=2))
+        return 0
+    print(f"Elevator step {args.de:+g} deg from V = {args.V:g} m/s, phi0 = {args.phi:g} deg, "
+          f"gamma0 = {args.gamma:g} deg: nonlinear vs linear models (paper Figs. 8-9)")
+    if c.nonlinear.status != "completed":
+        print(f"  note: nonlinear response {c.nonlinear.message}; compared up to "
+              f"t = {c.t[-1]:.2f} s")
+    w = c.rms_window
+    print(f"  RMS error over 0-{w:g} s      {'about turn':>12} {'about quasi-eq':>15} "
+          f"{'ratio':>7}")
+    for s, unit in (("phi", "deg"), ("gamma", "deg"), ("p", "deg/s")):
+        a, b = math.degrees(c.rms["turn"][s]), math.degrees(c.rms["qe"][s])
+        print(f"    {s:<6} [{unit}] {'':<13} {a:12.4g} {b:15.4g} {c.rms_ratio(s):7.3g}")
+    tol = ", ".join(f"{s} {math.degrees(v):g} {'deg/s' if s == 'p' else 'deg'}"
+                    for s, v in c.tolerances.items())
+    print(f"  leaves the tolerance ({tol}) at:")
+    for key, label in (("turn", "about the gliding turn"), ("qe", "about the quasi-equilibrium")):
+        td = c.t_depart[key]
+        when = (f"t = {td:.2f} s (first in {c.t_depart_signal[key]})" if td is not None
+                else f"never within {c.t[-1]:.2f} s")
+        print(f"    linear {label:<28} {when}")
+    if args.plot:
+        print(f"wrote {args.plot}")
+    return 0
+
+
+# -- map ---------------------------------------------------------------------
+
+#: Largest grid (cells) run without --force.
+MAP_MAX_CELLS = 20000
+
+
+def range_arg(text: str):
+    """argparse type: ``start:stop:step`` in degrees, or a single number."""
+    parts = text.split(":")
+    if len(parts) == 1:
+        v = finite_float(parts[0])
+        return (v, v, 1.0)
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"range must be start:stop:step, got {text!r}")
+    return tuple(finite_float(p) for p in parts)
+
+
+def _add_map(sub):
+    p = sub.add_parser("map", help="non-recovery map over bank and glide angle (Figs. 6-7)",
+                       description="Classify a grid of gliding turns by the recovery-by-"
+                                   "elevator-only criterion of Eq. (21): recovered, "
+                                   "not_recovered, stall_limited, trim_infeasible or "
+                                   "numerical_fault (see spiralctl.recovery). Ranges are "
+                                   "start:stop:step in degrees, stop included when on the "
+                                   "grid.")
+    # Let '--gamma -25:0:0.5' read the range as a value, not as an option.
+    p._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[0-9.eE+\-]*:[0-9.eE+\-:]*$")
+    p.add_argument("--V", type=positive_float, action="append", metavar="M_S",
+                   help="speed [m/s]; repeat for several (default 35)")
+    p.add_argument("--phi", type=range_arg, default=(0.0, 70.0, 1.0), metavar="START:STOP:STEP",
+                   help="bank angles [deg] (default 0:70:1)")
+    p.add_argument("--gamma", type=range_arg, default=(-25.0, 0.0, 0.5),
+                   metavar="START:STOP:STEP", help="flight-path angles [deg] (default -25:0:0.5)")
+    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    p.add_argument("--alpha-stall", type=positive_float, default=None, metavar="DEG",
+                   help="stall angle of attack [deg] (default: the aircraft file's)")
+    _aircraft_arg(p)
+    p.add_argument("--out", metavar="FILE.csv", help="write one row per cell as CSV")
+    p.add_argument("--plot", metavar="FILE.png",
+                   help="plot the classified map with its boundary (as paper Figs. 6-7)")
+    p.add_argument("--force", action="store_true",
+                   help=f"allow a grid of more than {MAP_MAX_CELLS} cells")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _run_map(args):
+    import numpy as np
+    from tqdm import tqdm
+
+    from .errors import InputError
+    from .recovery import grid, recovery_map
+
+    Vs = args.V or [35.0]
+    try:
+        phi = grid(*args.phi)
+        gam = grid(*args.gamma)
+    except InputError as e:
+        raise UsageError(f"map: {e}") from None
+    n = len(Vs) * phi.size * gam.size
+    if n > MAP_MAX_CELLS and not args.force:
+        raise UsageError(f"map: {n} cells is more than the maximum of {MAP_MAX_CELLS} "
+                         "without --force")
+    for flag, path in (("--out", args.out), ("--plot", args.plot)):
+        if path:
+            _check_writable(path, flag)
+    ac = _load(args)
+    kw = {"T": args.T}
+    if args.alpha_stall is not None:
+        kw["alpha_stall"] = math.radians(args.alpha_stall)
+    with tqdm(total=n, unit="cell", file=sys.stderr, disable=args.no_progress,
+              desc="map") as bar:
+        tab = recovery_map(ac, np.array(Vs), np.radians(phi), np.radians(gam),
+                           chunk_size=2048, progress=bar.update, **kw)
+    if args.out:
+        _write_map_csv(args.out, tab.columns(degrees=True))
+    if args.plot:
+        from .plotting import plot_map
+
+        plot_map(tab, args.plot)
+    counts = tab.counts()
+    print(f"{n} cells (V = {', '.join(f'{v:g}' for v in Vs)} m/s, T = {args.T:g} s): " +
+          ", ".join(f"{k} {v}" for k, v in counts.items()))
+    for flag, path in (("csv", args.out), ("plot", args.plot)):
+        if path:
+            print(f"wrote {path}")
+    return 0
+
+
+def _write_map_csv(path, cols):
+    import csv
+
+    names = list(cols)
+    n = len(cols[names[0]])
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(names)
+        for i in range(n):
+            w.writerow([v if isinstance(v, str) else f"{float(v):.10g}"
+                        for v in (cols[k][i] for k in names)])
+
+
+# -- reproduce ---------------------------------------------------------------
+
+def _add_reproduce(sub):
+    p = sub.add_parser("reproduce", help="write every figure and table of the paper into a folder",
+                       description="From the aircraft (default: the shipped Appendix A "
+                                   "aircraft), write every figure and table of the paper's "
+                                   "analysis that the installed modules can make into DIR, "
+                                   "with an index.html that shows them. Figures whose module "
+                                   "has not landed yet are listed as skipped.")
+    p.add_argument("--out", metavar="DIR", default="spiralctl-reproduce",
+                   help="output folder, created if missing (default: spiralctl-reproduce)")
+    _aircraft_arg(p)
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _run_reproduce(args):
+    from .reproduce import ReproduceError, reproduce
+
+    rep = reproduce(args.out, aircraft=_load(args) if args.aircraft else None,
+                    progress=not args.quiet)
+    done = [o for o in rep.outcomes if o.files]
+    skipped = [o for o in rep.outcomes if o.skipped]
+    print(f"wrote {len(rep.files)} files for {len(done)} figures/tables in {rep.seconds:.1f} s; "
+          f"{len(skipped)} skipped (see the index)")
+    print(f"wrote {rep.index}")
+    if rep.failed:
+        raise ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
+                                       for o in rep.failed))
+    return 0
 
 
 # -- recover -----------------------------------------------------------------
@@ -363,6 +617,10 @@ def _fmt_eig(z):
 COMMANDS = {
     "trim": (_add_trim, _run_trim),
     "simulate": (_add_simulate, _run_simulate),
+    "eig": (_add_eig, _run_eig),
+    "compare-linear": (_add_compare_linear, _run_compare_linear),
+    "map": (_add_map, _run_map),
+    "reproduce": (_add_reproduce, _run_reproduce),
     "recover": (_add_recover, _run_recover),
 }
 
