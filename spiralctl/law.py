@@ -51,7 +51,7 @@ from dataclasses import dataclass, field, replace
 import control
 import numpy as np
 
-from . import model
+from . import linear, model
 from .aircraft import Aircraft
 from .errors import InputError
 from .trim import GlidingTurn, trim
@@ -160,8 +160,10 @@ class LawParameters:
 
 
 def _jacobians(turn: GlidingTurn):
-    # The one place the linear model is made (to move to spiralctl.linear).
-    return model.jacobians(turn.x, turn.u, turn.V, turn.aircraft)  # [1] Eqs. (1)-(7)
+    # The one place the linear model is taken: spiralctl.linear's model about the
+    # gliding turn (exact Jacobians of Eqs. (1)-(7) from the sympy model).
+    lm = linear.about_turn(turn)
+    return lm.A, lm.B
 
 
 def lateral_model(turn: GlidingTurn) -> control.StateSpace:

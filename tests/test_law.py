@@ -1,0 +1,217 @@
+"""The recovery law (issue 5): design identities, limits, symmetry, and the nonlinear verdicts."""
+
+import math
+import sys
+
+import numpy as np
+import pytest
+import scipy.linalg
+
+from spiralctl import model
+from spiralctl.errors import InputError, SpiralctlError
+from spiralctl.law import (WINGS_LEVEL, LawParameters, closed_loop_eigenvalues, design, fly,
+                           flight_path_angle)
+from spiralctl.simulate import simulate
+from spiralctl.trim import trim
+
+DE = math.radians(-5)
+#: Coarse grid of the acceptance: V = 30, 35 m/s, phi 0..70 step 10 deg, gamma -25..0 step 5 deg.
+COARSE = [(V, ph, g) for V in (30.0, 35.0) for ph in range(0, 71, 10) for g in range(-25, 1, 5)]
+
+
+@pytest.fixture(scope="module")
+def law(ac):
+    return design(ac)
+
+
+def test_lqr_gains_solve_the_riccati_equation(law):
+    """K = R^-1 B^T S with S the stabilising solution of the CARE (scipy, independent)."""
+    for plant, Q, R, K in ((law.plant, law.Q, law.R, law.K),
+                           (law.plant_lon, law.Q_lon, law.R_lon, law.K_lon)):
+        A, B = np.asarray(plant.A), np.asarray(plant.B)
+        S = scipy.linalg.solve_continuous_are(A, B, Q, R)
+        np.testing.assert_allclose(K, np.linalg.solve(R, B.T @ S), rtol=1e-8, atol=1e-10)
+
+
+def test_design_model_is_the_exact_jacobian(law, fig4):
+    A, B = model.jacobians(fig4.x, fig4.u, fig4.V, fig4.aircraft)
+    i = [1, 2, 4, 5]
+    np.testing.assert_array_equal(np.asarray(law.plant.A), A[np.ix_(i, i)])
+    np.testing.assert_array_equal(np.asarray(law.plant.B), B[np.ix_(i, [1, 2])])
+    assert law.plant.state_labels == ["beta", "p", "r", "phi"]
+
+
+def test_closed_loop_is_stable_and_the_open_spiral_is_not(law, ac, fig4):
+    e = closed_loop_eigenvalues(law)
+    assert e["open_lateral"].real.max() > 0  # the spiral divergence the law must cure
+    for key in ("lateral", "short_period", "full"):
+        assert e[key].real.max() < 0, key
+    assert len(e["full"]) == 11
+    # the lateral closed loop equals A - B K computed by hand
+    lat = law.plant
+    np.testing.assert_allclose(np.sort_complex(e["lateral"]),
+                               np.sort_complex(np.linalg.eigvals(lat.A - lat.B @ law.K)))
+    end = trim(ac, fig4.V, 0.0, law.params.gamma_ref)  # where the recovery ends
+    assert closed_loop_eigenvalues(law, end)["full"].real.max() < 0
+
+
+def test_flight_path_angle_is_eq8(fig4):
+    r = simulate(fig4, DE, 3.0)
+    g = [flight_path_angle(r.x[:, i]) for i in range(0, r.t.size, 10)]
+    np.testing.assert_allclose(g, r.gamma[::10], atol=1e-13)
+
+
+def test_controller_path_reproduces_the_plain_step(fig4):
+    """A controller whose output is the stepped elevator gives the plain response."""
+    u = fig4.u + np.array([DE, 0.0, 0.0])
+
+    class Hold:
+        n_states = 1
+        x0 = np.array([0.0])
+
+        def derivative(self, t, x, xc):
+            return np.array([1.0])  # a clock: xc = t
+
+        def output(self, t, x, xc):
+            return u
+
+    a = simulate(fig4, DE, 10.0)
+    b = simulate(fig4, 0.0, 10.0, controller=Hold())
+    np.testing.assert_allclose(b.x, a.x, atol=1e-9)
+    np.testing.assert_allclose(b.u, a.u, atol=0)
+    np.testing.assert_allclose(b.xc[0], b.t, atol=1e-9)
+    assert a.xc is None and b.recovered == a.recovered
+    with pytest.raises(InputError, match="controller flies the elevator"):
+        simulate(fig4, DE, 1.0, controller=Hold())
+
+
+def test_fig4_recovers_with_the_law_within_limits(law, fig4):
+    ac = fig4.aircraft
+    r = fly(law, fig4)
+    assert r.recovered and r.status == "completed" and r.t_recovery < 5.0
+    assert np.all(r.alpha < ac.alpha_stall)
+    e = simulate(fig4, DE)
+    assert not e.recovered and r.height_lost < e.height_lost / 5
+    # travel and rate limits of every surface
+    lo = np.array([ac.delta_e_min, -ac.delta_a_max, -ac.delta_r_max])
+    hi = np.array([ac.delta_e_max, ac.delta_a_max, ac.delta_r_max])
+    assert np.all(r.u >= lo[:, None] - 1e-9) and np.all(r.u <= hi[:, None] + 1e-9)
+    rate = np.abs(np.diff(r.u, axis=1)) / np.diff(r.t)
+    assert rate.max() <= ac.surface_rate_max * (1 + 1e-6)
+    assert rate.max() > 0.9 * ac.surface_rate_max  # the limit is met, so it is what binds
+    assert abs(math.degrees(r.phi[-1])) < 1.0  # wings level at the end
+
+
+def test_rate_limit_parameter_binds(ac, fig4):
+    slow = design(ac, params=LawParameters(rate_max=math.radians(20)))
+    r = fly(slow, fig4, 6.0)
+    rate = np.abs(np.diff(r.u, axis=1)) / np.diff(r.t)
+    assert rate.max() <= math.radians(20) * (1 + 1e-6)
+
+
+def test_mirror_symmetry_of_the_law(law, ac, fig4):
+    """Bank the other way: beta, p, r, phi, delta_a, delta_r change sign; the rest does not."""
+    m = trim(ac, fig4.V, -fig4.phi, fig4.gamma)
+    a, b = fly(law, fig4, 8.0), fly(law, m, 8.0)
+    sx = np.array([1, -1, -1, 1, -1, -1, 1])[:, None]
+    su = np.array([1, -1, -1])[:, None]
+    np.testing.assert_allclose(b.x, sx * a.x, atol=1e-6)
+    np.testing.assert_allclose(b.u, su * a.u, atol=1e-6)
+    assert b.height_lost == pytest.approx(a.height_lost, abs=1e-4)
+
+
+def test_bad_law_parameters():
+    for kw in ({"tau": 0.0}, {"phi_max": -1.0}, {"rate_max": math.nan},
+               {"phi_pull_full": 0.5, "phi_pull_none": 0.4}, {"gamma_ref": 1.0}):
+        with pytest.raises(InputError):
+            LawParameters(**kw)
+
+
+@pytest.fixture(scope="module")
+def coarse(ac, law):
+    """Law and -5 deg elevator-only on every trimmable cell of the coarse grid."""
+    rows = []
+    for V, ph, g in COARSE:
+        try:
+            t = trim(ac, V, math.radians(ph), math.radians(g))
+        except SpiralctlError:
+            continue
+        rows.append(((V, ph, g), t, fly(law, t), simulate(t, DE)))
+    return rows
+
+
+@pytest.mark.slow
+def test_law_recovers_every_trimmable_coarse_cell(coarse, ac):
+    assert len(coarse) > 40  # the grid really has trimmable cells at both speeds
+    assert {c[0] for c, *_ in coarse} == {30.0, 35.0}
+    worst = max(coarse, key=lambda row: row[2].height_lost)
+    for c, t, r, _e in coarse:
+        assert r.recovered, (c, r.status, r.message)
+        assert np.all(r.alpha < ac.alpha_stall), c
+        assert np.any(np.abs(r.phi) < WINGS_LEVEL), c  # wings level reached
+    print(f"worst height lost with the law: {worst[2].height_lost:.1f} m at {worst[0]}",
+          file=sys.stderr)
+
+
+@pytest.mark.slow
+def test_law_beats_elevator_only_or_the_cell_is_explained(coarse, law):
+    """Where both recover the law loses less height, except in two explained kinds of cell.
+
+    (a) gamma0 = 0: both recover at once and lose millimetres; the elevator-only
+    step is ideal (instantaneous) while the law's elevator is rate-limited.
+    (b) the -5 deg step flies closer to the stall than the law's alpha cap
+    (alpha_stall - alpha_margin) allows the law.
+    """
+    both = [row for row in coarse if row[2].recovered and row[3].recovered]
+    assert len(both) >= 10
+    for c, t, r, e in both:
+        if r.height_lost < e.height_lost:
+            continue
+        ideal_step = c[2] == 0 and r.height_lost < 0.05
+        closer_to_stall = e.alpha.max() > law.alpha_pull
+        assert ideal_step or closer_to_stall, (c, r.height_lost, e.height_lost)
+    # and the law wins clearly where elevator only recovers with real height loss
+    real = [(r, e) for c, t, r, e in both if e.height_lost > 5.0]
+    assert sum(r.height_lost < e.height_lost for r, e in real) >= len(real) - 1
+
+
+@pytest.mark.slow
+def test_robustness_small_sample(law):
+    """Law designed once; 8 random aircraft (+-20 % on every derivative, Cnb in 0.04..0.09)."""
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parents[1] / "benchmarks"))
+    from law_robustness import FIG4, perturbed, run_case
+
+    from spiralctl.aircraft import default_aircraft
+
+    verdicts = []
+    for k in range(8):
+        ac = perturbed(default_aircraft(), np.random.default_rng([1, k]))
+        verdicts.append(run_case(ac, law, FIG4)[0])
+    assert verdicts.count("recovered") == len(verdicts), verdicts
+
+
+def test_cli_recover_table_json_plot_and_errors(tmp_path, capsys):
+    import json
+
+    from spiralctl.cli import main
+
+    png = tmp_path / "rec.png"
+    assert main(["recover", "--V", "35", "--phi", "40", "--gamma", "-11.5",
+                 "--plot", str(png)]) == 0
+    out = capsys.readouterr().out
+    for word in ("time to wings level", "time to gamma > 0", "height lost",
+                 "peak load factor", "peak alpha", "Closed-loop eigenvalues"):
+        assert word in out
+    assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20000
+    assert main(["recover", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["law"]["recovered"] is True and d["elevator_only"]["recovered"] is False
+    assert d["law"]["alpha_max_deg"] < d["alpha_stall_deg"]
+    assert d["law"]["t_wings_level"] is not None and d["elevator_only"]["t_wings_level"] is None
+    assert all(z[0] < 0 for z in d["eigenvalues"]["full"])
+    for args, pat in ((["recover", "--de", "-60"], "beyond its travel"),
+                      (["recover", "--plot", "/no/such/dir/x.png"], "does not exist"),
+                      (["recover", "--V", "26", "--phi", "60"], "alpha_stall")):
+        assert main(args) == 2
+        err = capsys.readouterr().err
+        assert err.startswith("spiralctl: error:") and pat in err and err.count("\n") == 1
