@@ -447,6 +447,228 @@ def _write_map_csv(path, cols):
                         for v in (cols[k][i] for k in names)])
 
 
+# -- sweep -------------------------------------------------------------------
+
+def vary_arg(text: str):
+    """argparse type: ``NAME=START:STOP:STEP`` (or ``NAME=VALUE``) for --vary."""
+    name, eq, rng = text.partition("=")
+    if not eq or not name.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=START:STOP:STEP, got {text!r}")
+    return name.strip(), range_arg(rng)
+
+
+def _int_at_least_1(flag):
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+        return v
+    parse.__name__ = flag
+    return parse
+
+
+def _add_sweep(sub):
+    p = sub.add_parser("sweep", help="sensitivity of the non-recovery map to the derivatives",
+                       description="Classify a grid of gliding turns (as 'spiralctl map') for "
+                                   "many aircraft variants: a family in one derivative "
+                                   "(--vary Cnb=0.04:0.09:0.005; repeat for one-at-a-time "
+                                   "families in several) or Monte Carlo draws with every "
+                                   "derivative scaled by 1 + U(-p, p) (--monte-carlo N "
+                                   "--perturb p --seed S). Chunks run in-process, on a local "
+                                   "process pool (--workers) or on a Dask cluster "
+                                   "(--scheduler); each finished chunk is written at once "
+                                   "as a CSV part in --out, and --resume continues an "
+                                   "interrupted sweep. Prints the boundary of non-recovery "
+                                   "at a few gamma0 per variant and the fraction recovered.")
+    p._negative_number_matcher = re.compile(r"^-\d+$|^-\d*\.\d+$|^-[0-9.eE+\-]*:[0-9.eE+\-:]*$")
+    g = p.add_argument_group("grid (as 'spiralctl map')")
+    g.add_argument("--V", type=positive_float, action="append", metavar="M_S",
+                   help="speed [m/s]; repeat for several (default 35)")
+    g.add_argument("--phi", type=range_arg, default=(0.0, 70.0, 1.0), metavar="START:STOP:STEP",
+                   help="bank angles [deg] (default 0:70:1)")
+    g.add_argument("--gamma", type=range_arg, default=(-25.0, 0.0, 0.5),
+                   metavar="START:STOP:STEP", help="flight-path angles [deg] (default -25:0:0.5)")
+    g.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    g.add_argument("--alpha-stall", type=positive_float, default=None, metavar="DEG",
+                   help="stall angle of attack [deg] (default: the aircraft file's)")
+    _aircraft_arg(p)
+    v = p.add_argument_group("variants (default: the aircraft alone)")
+    vx = v.add_mutually_exclusive_group()
+    vx.add_argument("--vary", type=vary_arg, action="append", metavar="NAME=START:STOP:STEP",
+                    help="a family: the constant term of derivative NAME [1/rad] at each "
+                         "value of the range; repeat for several derivatives (one at a time)")
+    vx.add_argument("--monte-carlo", type=int, metavar="N",
+                    help="N random aircraft, each derivative scaled by 1 + U(-p, p)")
+    v.add_argument("--perturb", type=finite_float, default=None, metavar="P",
+                   help="relative half-width p of the Monte Carlo perturbation, in [0, 1) "
+                        "(default 0.2)")
+    v.add_argument("--seed", type=int, default=None, metavar="S",
+                   help="seed of the Monte Carlo draws (default 0)")
+    r = p.add_argument_group("execution and output")
+    r.add_argument("--out", metavar="DIR", required=True,
+                   help="output directory: manifest.json and parts/part-NNNNNN.csv (one per "
+                        "finished chunk; readable while the sweep runs)")
+    r.add_argument("--resume", action="store_true",
+                   help="continue the interrupted sweep in --out (same options)")
+    ex = r.add_mutually_exclusive_group()
+    ex.add_argument("--workers", type=_int_at_least_1("--workers"), default=0, metavar="N",
+                    help="run the chunks on a local pool of N processes (default: in-process)")
+    ex.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                    help="run the chunks on the Dask cluster of this scheduler (needs "
+                         "spiralctl[distributed])")
+    r.add_argument("--scheduler-timeout", type=positive_float, default=10.0, metavar="S",
+                   help="seconds to wait for the scheduler (default 10)")
+    r.add_argument("--chunk-size", type=_int_at_least_1("--chunk-size"), default=1024,
+                   metavar="CELLS", help="cells per chunk (default 1024); part of the sweep's "
+                                         "definition")
+    r.add_argument("--plot", metavar="FILE.png",
+                   help="--vary: the boundary family; otherwise: the fraction of the variants "
+                        "recovered over (phi0, gamma0) with boundary percentiles")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def _sweep_spec(args):
+    import numpy as np
+
+    from .errors import InputError
+    from .recovery import grid
+    from .sweep import SweepSpec, Variant, variants_monte_carlo, variants_vary
+
+    try:
+        phi = grid(*args.phi)
+        gam = grid(*args.gamma)
+        vary = [(name, grid(*rg)) for name, rg in (args.vary or [])]
+    except InputError as e:
+        raise UsageError(f"sweep: {e}") from None
+    mc = args.monte_carlo is not None
+    if not mc and (args.perturb is not None or args.seed is not None):
+        raise UsageError("sweep: --perturb and --seed need --monte-carlo")
+    ac = _load(args)
+    if vary:
+        variants = [Variant("nominal")]
+        seen = set()
+        for name, values in vary:
+            if name in seen:
+                raise UsageError(f"sweep: --vary {name} given twice")
+            seen.add(name)
+            variants += variants_vary(ac, name, values)
+    elif mc:
+        variants = variants_monte_carlo(ac, args.monte_carlo,
+                                        0.2 if args.perturb is None else args.perturb,
+                                        0 if args.seed is None else args.seed)
+    else:
+        variants = [Variant("nominal")]
+    crit = {"T": args.T}
+    if args.alpha_stall is not None:
+        crit["alpha_stall"] = math.radians(args.alpha_stall)
+    return SweepSpec(ac, np.array(args.V or [35.0]), np.radians(phi), np.radians(gam),
+                     variants=variants, criterion=crit, chunk_size=args.chunk_size)
+
+
+def _run_sweep(args):
+    import time
+
+    from tqdm import tqdm
+
+    from .sweep import load, run_sweep
+
+    spec = _sweep_spec(args)
+    if args.plot:
+        _check_writable(args.plot, "--plot")
+    bar = []  # made at the first progress call: no bar before an error of the setup
+
+    def progress(n):
+        if not bar:
+            bar.append(tqdm(total=spec.n_cells, unit="cell", file=sys.stderr,
+                            disable=args.no_progress, desc="sweep", smoothing=0.1))
+        bar[0].update(n)
+
+    t0 = time.perf_counter()
+    try:
+        info = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                         resume=args.resume, progress=progress,
+                         connect_timeout=args.scheduler_timeout)
+    finally:
+        if bar:
+            bar[0].close()
+    wall = time.perf_counter() - t0
+    res = load(args.out)
+    where = (f"Dask cluster {args.scheduler}" if args.scheduler else
+             f"{args.workers} local worker processes" if args.workers else "this process")
+    print(f"sweep: {len(spec.variants)} variant(s) x {spec.n_grid} cells = {spec.n_cells} "
+          f"cells in {spec.n_chunks} chunks of <= {spec.chunk_size} ({info['chunks_run']} run on "
+          f"{where} in {wall:.1f} s, {info['chunks_skipped']} already done) -> {args.out}")
+    print("  classes: " + ", ".join(f"{k} {v}" for k, v in res.counts().items()))
+    _print_sweep_summary(res, spec, args)
+    if args.plot:
+        from .plotting import plot_sweep
+
+        plot_sweep(res, args.plot, kind="family" if args.vary else "spread")
+        print(f"wrote {args.plot}")
+    return 0
+
+
+def _cols9(values, spec=".4g"):
+    return "".join(f"{v:>9{spec}}" if math.isfinite(v) else f"{'-':>9}" for v in values)
+
+
+def _print_sweep_summary(res, spec, args):
+    import numpy as np
+
+    from .sweep import NON_RECOVERY, boundary
+
+    deg = 180 / math.pi
+    g_all = spec.gamma
+    pick = np.unique(np.round(np.linspace(0, g_all.size - 1, min(5, g_all.size))).astype(int))
+    nv = len(spec.variants)
+    verdict = np.isin(res.classification, ("recovered",) + NON_RECOVERY)
+    rec = res.classification == "recovered"
+    for V in spec.V:
+        bnd = np.array([boundary(res, i, V)[1][pick] for i in range(nv)]) * deg
+        w = max([len(v.label) for v in spec.variants] + [len("percentile 100"), 14])
+        print(f"  boundary of non-recovery phi_b [deg] at V = {V:g} m/s (smallest bank not "
+              f"recovered; '-': none in the grid)")
+        print(f"    {'gamma0 [deg]':<{w}}" + "".join(f"{g_all[j] * deg:>9.4g}" for j in pick))
+        if nv <= 25:
+            for i in range(nv):
+                print(f"    {spec.variants[i].label:<{w}}" + _cols9(bnd[i]))
+        if args.vary:
+            for name, _rg in args.vary:
+                idx = [i for i, v in enumerate(spec.variants)
+                       if len(v.overrides) == 1 and v.overrides[0][0] == name]
+                x = np.array([spec.variants[i].overrides[0][1][0] for i in idx])
+                slopes = []
+                for c in range(pick.size):
+                    y = bnd[idx, c]
+                    ok = np.isfinite(y)
+                    slopes.append(np.polyfit(x[ok], y[ok], 1)[0] if ok.sum() >= 2
+                                  and np.ptp(x[ok]) > 0 else math.nan)
+                print(f"    {'d phi_b/d ' + name:<{w}}" + _cols9(np.round(slopes, 1) + 0.0, ".1f")
+                      + "  deg per 1/rad (least-squares slope over the family)")
+        else:
+            import warnings
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+                for q in (0, 10, 50, 90, 100):
+                    v = np.nanpercentile(bnd, q, axis=0) if nv > 1 else bnd[0]
+                    print(f"    {'percentile ' + str(q):<{w}}" + _cols9(v))
+                    if nv == 1:
+                        break
+        sel = res.V == V
+        per_var = np.array([rec[sel & (res.variant == i)].sum() /
+                            max(1, verdict[sel & (res.variant == i)].sum()) for i in range(nv)])
+        print(f"  fraction recovered at V = {V:g} m/s (of the cells with a trim and a verdict): "
+              f"{rec[sel].sum() / max(1, verdict[sel].sum()):.4f} over all variants; per "
+              f"variant min {per_var.min():.4f}, median {np.median(per_var):.4f}, max "
+              f"{per_var.max():.4f}")
+
+
 # -- registry ----------------------------------------------------------------
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
@@ -456,6 +678,7 @@ COMMANDS = {
     "eig": (_add_eig, _run_eig),
     "compare-linear": (_add_compare_linear, _run_compare_linear),
     "map": (_add_map, _run_map),
+    "sweep": (_add_sweep, _run_sweep),
 }
 
 

@@ -222,3 +222,140 @@ def map_figure(table, title=None):
 def plot_map(table, path, **kw):
     """Write :func:`map_figure` of `table` to `path`."""
     save(map_figure(table, **kw), path)
+
+
+# -- sweeps (issue 6) ------------------------------------------------------------
+
+__all__ += ["sweep_family_figure", "sweep_spread_figure", "plot_sweep"]
+
+
+def _families(res):
+    """{derivative: [(value, variant index), ...]} of the one-derivative variants."""
+    fam = {}
+    for i, (_label, ov) in enumerate(res.definition.get("variants", [])):
+        if len(ov) == 1:
+            name, coeffs = ov[0]
+            fam.setdefault(name, []).append((float(coeffs[0]), i))
+    return {k: sorted(v) for k, v in fam.items()}
+
+
+def sweep_family_figure(res, title=None):
+    """Non-recovery boundary family: one boundary per value of each varied derivative.
+
+    As paper Fig. 7 draws one boundary per speed, this draws one per value of
+    the derivative (colour = value), in one panel per derivative varied.
+
+    Parameters
+    ----------
+    res : spiralctl.sweep.SweepResult
+        A sweep of one-derivative variants (:func:`spiralctl.sweep.variants_vary`).
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from matplotlib import cm, colors
+
+    from .sweep import boundary
+
+    fam = _families(res)
+    if not fam:
+        raise ValueError("no one-derivative variants in this sweep")
+    Vs = np.unique(res.V)
+    fig, axes = plt.subplots(1, len(fam), figsize=(7.5 * len(fam), 6), layout="constrained",
+                             squeeze=False)
+    styles = ("-", "--", ":", "-.")
+    for ax, (name, members) in zip(axes[0], fam.items()):
+        vals = np.array([v for v, _ in members])
+        norm = colors.Normalize(vals.min(), vals.max() if vals.max() > vals.min()
+                                else vals.min() + 1)
+        cmap = plt.get_cmap("viridis")
+        for kV, V in enumerate(Vs):
+            for v, i in members:
+                g, pb = boundary(res, i, V)
+                sel = res.variant == i
+                phis = np.unique(res.phi[sel]) * DEG
+                dp = np.diff(phis).min() if phis.size > 1 else 1.0
+                ax.step(pb * DEG - dp / 2, g * DEG, where="mid", color=cmap(norm(v)), lw=1.8,
+                        ls=styles[kV % 4])
+        if Vs.size > 1:
+            for kV, V in enumerate(Vs):
+                ax.plot([], [], color="k", ls=styles[kV % 4], label=f"V = {V:g} m/s")
+            ax.legend(fontsize="small", loc="upper right")
+        fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax,
+                     label=f"{name} [1/rad] (constant term)")
+        ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
+        ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"boundary of non-recovery for {len(members)} values of {name}")
+    if title is None:
+        crit = res.definition.get("criterion", {})
+        T = float(crit.get("T", "20.0"))
+        title = (f"Sensitivity of the non-recovery boundary, Eq. (21), to the derivatives "
+                 f"(style of paper Fig. 7)\nV = {', '.join(f'{v:g}' for v in Vs)} m/s, "
+                 f"T = {T:g} s; the domain lies to the right of each curve")
+    fig.suptitle(title)
+    return fig
+
+
+def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
+    """Fraction of the variants recovered over (phi0, gamma0), with boundary percentiles.
+
+    Parameters
+    ----------
+    res : spiralctl.sweep.SweepResult
+        E.g. a Monte Carlo sweep (:func:`spiralctl.sweep.variants_monte_carlo`).
+    title : str, optional
+    percentiles : tuple of float
+        Percentiles over the variants of the boundary bank drawn at each gamma0 [%].
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+    """
+    from .sweep import boundary, fraction_recovered
+
+    Vs = np.unique(res.V)
+    fig, axes = plt.subplots(1, Vs.size, figsize=(8 * Vs.size, 6), layout="constrained",
+                             squeeze=False)
+    nv = len(res.labels)
+    for ax, V in zip(axes[0], Vs):
+        phi, gam, frac, _n = fraction_recovered(res, V)
+        pd, gd = phi * DEG, gam * DEG
+        dp = np.diff(pd).min() if pd.size > 1 else 1.0
+        dg = np.diff(gd).min() if gd.size > 1 else 1.0
+        m = ax.pcolormesh(np.append(pd - dp / 2, pd[-1] + dp / 2),
+                          np.append(gd - dg / 2, gd[-1] + dg / 2), frac.T, cmap="RdYlGn",
+                          vmin=0, vmax=1, shading="flat")
+        ax.set_facecolor("0.8")  # NaN: no variant has a verdict there
+        fig.colorbar(m, ax=ax, label="fraction of the variants recovered [-]")
+        bs = np.array([boundary(res, i, V)[1] for i in range(nv)]) * DEG
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN columns
+            for q, ls in zip(percentiles, (":", "-", "--", "-.")):
+                ax.step(np.nanpercentile(bs, q, axis=0) - dp / 2, gd, where="mid",
+                        color="k", lw=1.6, ls=ls,
+                        label=f"boundary, {q:g}th percentile of the variants")
+        ax.legend(fontsize="small", loc="upper right")
+        ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
+        ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
+        ax.grid(True, alpha=0.3)
+        ax.set_title(f"V = {V:g} m/s")
+    if title is None:
+        crit = res.definition.get("criterion", {})
+        T = float(crit.get("T", "20.0"))
+        title = (f"Recovery by elevator only, Eq. (21), over {nv} variants: fraction "
+                 f"recovered\n(of the variants with a trim and a verdict), T = {T:g} s; "
+                 "grey: no variant trims")
+    fig.suptitle(title)
+    return fig
+
+
+def plot_sweep(res, path, kind="spread", **kw):
+    """Write :func:`sweep_family_figure` (``kind="family"``) or
+    :func:`sweep_spread_figure` (``kind="spread"``) of `res` to `path`."""
+    fig = sweep_family_figure(res, **kw) if kind == "family" else sweep_spread_figure(res, **kw)
+    save(fig, path)
