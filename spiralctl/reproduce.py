@@ -398,6 +398,41 @@ def _map_producer(speeds, stem):
     return produce
 
 
+#: The Cnb family of the sensitivity figure (start, stop, step) and its coarser grid [deg].
+CNB_VALUES = (0.04, 0.09, 0.01)
+CNB_PHI_DEG = (0.0, 60.0, 2.0)
+CNB_GAMMA_DEG = (-25.0, 0.0, 1.0)
+
+
+def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    """Cnb, missing from the seed (model-spec 3), varied over its plausible range."""
+    import shutil
+
+    from .plotting import plot_sweep
+    from .recovery import grid
+    from .sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
+
+    variants = [Variant("nominal")] + variants_vary(aircraft, "Cnb", grid(*CNB_VALUES))
+    spec = SweepSpec(aircraft, np.array([35.0]), np.radians(grid(*CNB_PHI_DEG)),
+                     np.radians(grid(*CNB_GAMMA_DEG)), variants=variants)
+    work = outdir / "cnb_sweep"
+    if work.exists():
+        shutil.rmtree(work)
+    run_sweep(spec, work)
+    res = load(work)
+    png = outdir / "cnb_sensitivity.png"
+    plot_sweep(res, png, kind="family")
+    rows = []
+    for vi, v in enumerate(variants):
+        g, phi_b = boundary(res, vi)
+        rows.append([v.label] + ["" if not np.isfinite(b) else f"{math.degrees(b):g}"
+                                 for b in phi_b])
+    table = _write_csv(outdir / "cnb_sensitivity_boundary.csv",
+                       ["variant"] + [f"phi_b at gamma0 = {math.degrees(x):g} deg" for x in g],
+                       rows)
+    return [png, table]
+
+
 #: Speeds [m/s], banks [deg] and glide angle [deg] of the Cs table.
 CS_SPEEDS = tuple(float(v) for v in range(26, 52, 2))
 CS_BANKS_DEG = (0.0, 20.0, 30.0, 40.0, 50.0, 60.0)
@@ -448,8 +483,10 @@ REGISTRY: list[Producer] = [
              "over speed and bank", _cs, source="spiralctl.reproduce.spiral_coefficient_grid"),
     Producer("recovery_law", "Beyond the paper: the roll-levelling recovery law", None,
              requires=("spiralctl.law",), source="issue 5 (spiralctl.law)"),
-    Producer("cnb_sensitivity", "Beyond the paper: sensitivity of the results to Cnb", None,
-             requires=("spiralctl.recovery",), source="planned (Cnb is assumed, model-spec 3)"),
+    Producer("cnb_sensitivity", "Beyond the paper: sensitivity of the non-recovery boundary "
+             "to Cnb (missing from the seed)", _cnb,
+             requires=("spiralctl.recovery", "spiralctl.sweep"),
+             source="spiralctl.sweep with Cnb = 0.04..0.09"),
 ]
 
 
