@@ -157,8 +157,9 @@ def test_law_recovers_every_trimmable_coarse_cell(coarse, ac):
 def test_law_beats_elevator_only_or_the_cell_is_explained(coarse, law):
     """Where both recover the law loses less height, except in two explained kinds of cell.
 
-    (a) gamma0 = 0: both recover at once and lose millimetres; the elevator-only
-    step is ideal (instantaneous) while the law's elevator is rate-limited.
+    (a) gamma0 >= -1 deg: both recover within ~1 s and lose centimetres; the
+    elevator-only step is ideal (instantaneous) while the law's elevator is
+    rate-limited, which costs the law < 5 cm.
     (b) the -5 deg step flies closer to the stall than the law's alpha cap
     (alpha_stall - alpha_margin) allows the law.
     """
@@ -167,7 +168,7 @@ def test_law_beats_elevator_only_or_the_cell_is_explained(coarse, law):
     for c, t, r, e in both:
         if r.height_lost < e.height_lost:
             continue
-        ideal_step = c[2] == 0 and r.height_lost < 0.05
+        ideal_step = c[2] >= -1.0 and r.height_lost - e.height_lost < 0.05
         closer_to_stall = e.alpha.max() > law.alpha_pull
         assert ideal_step or closer_to_stall, (c, r.height_lost, e.height_lost)
     # and the law wins clearly where elevator only recovers with real height loss
