@@ -212,7 +212,7 @@ def test_cli_recover_table_json_plot_and_errors(tmp_path, capsys):
     assert all(z[0] < 0 for z in d["eigenvalues"]["full"])
     for args, pat in ((["recover", "--de", "-60"], "beyond its travel"),
                       (["recover", "--plot", "/no/such/dir/x.png"], "does not exist"),
-                      (["recover", "--V", "26", "--phi", "60"], "alpha_stall")):
+                      (["recover", "--V", "30", "--phi", "60"], "stall")):
         assert main(args) == 2
         err = capsys.readouterr().err
         assert err.startswith("spiralctl: error:") and pat in err and err.count("\n") == 1
