@@ -79,6 +79,7 @@ __all__ = [
     "recovery",
     "recovery_at",
     "classify_cells",
+    "trim_cells",
     "recovery_map",
     "grid",
     "STEP_TOL",
@@ -384,6 +385,92 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 
 # -- the batch engine ------------------------------------------------------------
 
+def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
+    """Trim n cells together and classify the ones that cannot be flown.
+
+    The trims of the maps (:func:`classify_cells`, and the law's map in
+    :mod:`spiralctl.law`): :func:`spiralctl.trim.solve_trim` for all cells,
+    a per-cell :func:`spiralctl.trim.trim` (its continuation in bank) where
+    that did not converge, and the checks of model-spec section 4 (alpha
+    below the stall, controls within their travel, |theta| < 90 deg).
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        Gives the limits (and the data unless `params`).
+    V, phi, gamma : ndarray, shape (n,)
+        Speed [m/s], bank [rad], flight-path angle [rad].
+    params : ndarray, shape (P, n), optional
+        Per-cell parameter vectors; a trim that does not converge directly
+        is then a ``numerical_fault`` (no continuation fallback).
+    P : ndarray, optional
+        The parameter vector(s) used (default `params`, else the aircraft's).
+
+    Returns
+    -------
+    z : ndarray, shape (7, n)
+        alpha, beta, theta, psi_dot, delta_e, delta_a, delta_r [rad, rad/s].
+    cls : ndarray of int, shape (n,)
+        -1 for a flyable trim, else the index in :data:`CLASSES`
+        (``trim_infeasible`` or ``numerical_fault``).
+    reason : ndarray of object, shape (n,)
+        Why a cell is not flyable ("" otherwise).
+    """
+    ac = aircraft
+    a_s = ac.alpha_stall
+    n = V.size
+    if P is None:
+        P = ac.param_vector() if params is None else np.asarray(params, float)
+    Pfull = P
+    cls = np.full(n, -1)
+    reason = np.full(n, "", dtype=object)
+
+    # ---- trims ----
+    z = np.full((7, n), np.nan)
+    if n:
+        z, res, _its = solve_trim(ac, V, phi, gamma, P=Pfull)
+    else:
+        res = np.zeros(0)
+    conv = res < TRIM_TOL
+    with np.errstate(invalid="ignore"):
+        bad_trim = conv & ~(z[0] < a_s)
+        reason[bad_trim] = "trim angle of attack at or above alpha_stall"
+        for j, lo, hi, nm in ((2, -math.pi / 2, math.pi / 2, "pitch attitude"),
+                              (4, ac.delta_e_min, ac.delta_e_max, "elevator"),
+                              (5, -ac.delta_a_max, ac.delta_a_max, "aileron"),
+                              (6, -ac.delta_r_max, ac.delta_r_max, "rudder")):
+            b = conv & ~bad_trim & ~((z[j] >= lo) & (z[j] <= hi)) if j != 2 else \
+                conv & ~bad_trim & ~(np.abs(z[j]) < hi)
+            reason[b] = f"trim {nm} beyond its travel" if j != 2 else "pitch beyond +-90 deg"
+            bad_trim |= b
+    cls[bad_trim] = INFEAS
+    todo = np.flatnonzero(~conv)
+    if todo.size and params is not None:
+        cls[todo] = FAULT
+        reason[todo] = "trim did not converge (per-cell params: no continuation fallback)"
+    elif todo.size:
+        # As trim(): beyond the stall bank -> infeasible; else retry the one cell
+        # with trim()'s continuation in bank.
+        phis = {}
+        for i in todo:
+            key = (V[i], gamma[i])
+            if key not in phis:
+                phis[key] = stall_bank(ac, V[i], gamma[i])
+            ps = phis[key]
+            if ps is not None and abs(phi[i]) >= ps:
+                cls[i], reason[i] = INFEAS, "no gliding turn below the stall"
+                continue
+            try:
+                t_i = trim(ac, V[i], phi[i], gamma[i])
+            except TrimError as e:
+                cls[i] = INFEAS if _trim_infeasible(e) else FAULT
+                reason[i] = str(e)
+                continue
+            z[:, i] = [t_i.alpha, t_i.beta, t_i.theta, t_i.psi_dot, t_i.delta_e, t_i.delta_a,
+                       t_i.delta_r]
+    return z, cls, reason
+
+
 def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
                    alpha_stall: float | None = None, params=None,
                    step_tol: float = STEP_TOL, step_spacing: float = STEP_SPACING,
@@ -434,54 +521,9 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
         raise InputError(f"params must have shape (P, n) = ({ac.param_vector().size}, {n}), "
                          f"got {Pfull.shape}")
 
-    cls = np.full(n, -1)
-    reason = np.full(n, "", dtype=object)
+    z, cls, reason = trim_cells(ac, V, phi, gamma, params=params, P=Pfull)
     out = {k: np.full(n, np.nan) for k in ("step", "stall_step", "t_recovery", "gamma_min",
                                            "height_lost")}
-
-    # ---- trims ----
-    z = np.full((7, n), np.nan)
-    if n:
-        z, res, _its = solve_trim(ac, V, phi, gamma, P=Pfull)
-    else:
-        res = np.zeros(0)
-    conv = res < TRIM_TOL
-    with np.errstate(invalid="ignore"):
-        bad_trim = conv & ~(z[0] < a_s)
-        reason[bad_trim] = "trim angle of attack at or above alpha_stall"
-        for j, lo, hi, nm in ((2, -math.pi / 2, math.pi / 2, "pitch attitude"),
-                              (4, ac.delta_e_min, ac.delta_e_max, "elevator"),
-                              (5, -ac.delta_a_max, ac.delta_a_max, "aileron"),
-                              (6, -ac.delta_r_max, ac.delta_r_max, "rudder")):
-            b = conv & ~bad_trim & ~((z[j] >= lo) & (z[j] <= hi)) if j != 2 else \
-                conv & ~bad_trim & ~(np.abs(z[j]) < hi)
-            reason[b] = f"trim {nm} beyond its travel" if j != 2 else "pitch beyond +-90 deg"
-            bad_trim |= b
-    cls[bad_trim] = INFEAS
-    todo = np.flatnonzero(~conv)
-    if todo.size and params is not None:
-        cls[todo] = FAULT
-        reason[todo] = "trim did not converge (per-cell params: no continuation fallback)"
-    elif todo.size:
-        # As trim(): beyond the stall bank -> infeasible; else retry the one cell
-        # with trim()'s continuation in bank.
-        phis = {}
-        for i in todo:
-            key = (V[i], gamma[i])
-            if key not in phis:
-                phis[key] = stall_bank(ac, V[i], gamma[i])
-            ps = phis[key]
-            if ps is not None and abs(phi[i]) >= ps:
-                cls[i], reason[i] = INFEAS, "no gliding turn below the stall"
-                continue
-            try:
-                t_i = trim(ac, V[i], phi[i], gamma[i])
-            except TrimError as e:
-                cls[i] = INFEAS if _trim_infeasible(e) else FAULT
-                reason[i] = str(e)
-                continue
-            z[:, i] = [t_i.alpha, t_i.beta, t_i.theta, t_i.psi_dot, t_i.delta_e, t_i.delta_a,
-                       t_i.delta_r]
     ok = np.flatnonzero(cls < 0)
 
     # ---- responses ----

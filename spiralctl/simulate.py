@@ -317,6 +317,14 @@ class BatchResult:
         Largest alpha seen (step ends and a cubic interpolant inside steps) [rad].
     steps : ndarray of int, shape (n,)
         Accepted steps.
+    load_factor_max : ndarray, shape (n,) or None
+        Largest load factor (lift over weight) at the step ends [-].
+    t_level : ndarray, shape (n,) or None
+        First time |phi| < ``phi_level`` (linear interpolation inside the
+        step) [s], NaN if never; None unless ``phi_level`` was given.
+    xc_end : ndarray, shape (nc, n) or None
+        Controller states where each trajectory stopped; None without a
+        controller.
     """
 
     status: np.ndarray
@@ -326,6 +334,9 @@ class BatchResult:
     height_lost: np.ndarray
     alpha_max: np.ndarray
     steps: np.ndarray
+    load_factor_max: np.ndarray | None = None
+    t_level: np.ndarray | None = None
+    xc_end: np.ndarray | None = None
 
     def status_names(self) -> np.ndarray:
         """:attr:`status` as strings."""
@@ -335,7 +346,8 @@ class BatchResult:
 def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
                     stop_at_recovery=False, theta_max: float = THETA_MAX,
                     rtol: float = 1e-6, atol: float = 1e-8, h0: float = 0.01,
-                    h_max: float = 0.5, max_steps: int = 20000) -> BatchResult:
+                    h_max: float = 0.5, max_steps: int = 20000, controller=None,
+                    phi_level: float | None = None) -> BatchResult:
     """Integrate n responses of Eqs. (1)-(7) at once, controls fixed, with early exit.
 
     Each trajectory has its own adaptive Dormand-Prince 5(4) step; every
@@ -350,8 +362,9 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     ----------
     x0 : ndarray, shape (7, n)
         Initial states (the trims) [rad, rad/s].
-    u : ndarray, shape (3, n)
-        Fixed controls (trim aileron and rudder, stepped elevator) [rad].
+    u : ndarray, shape (3, n), or None
+        Fixed controls (trim aileron and rudder, stepped elevator) [rad];
+        ignored (may be None) when a `controller` flies.
     V : float or ndarray, shape (n,)
         Speed [m/s].
     P : ndarray, shape (P,) or (P, n)
@@ -370,6 +383,19 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
         First and largest step [s].
     max_steps : int
         Iterations after which the trajectories still running are ``failed``.
+    controller : object, optional
+        A vectorised dynamic controller integrated with the airframe (e.g.
+        :class:`spiralctl.law.LawBatchController`), the batch form of
+        :func:`simulate`'s ``controller``. It has ``n_states`` (nc), ``x0``
+        (shape (nc, n): the initial controller states), and
+        ``derivative(x, xc, idx) -> xc_dot`` and ``output(x, xc, idx) -> u``
+        over the running subset: ``x`` shape (7, m) airframe states, ``xc``
+        shape (nc, m), ``idx`` shape (m,) their indices in 0..n-1. The
+        integrated state becomes (7 + nc, n) (the error norm runs over all
+        of it) and the controls of the airframe, of gamma_dot and of the
+        load factor are ``output``. Without it the controls are `u`, fixed.
+    phi_level : float, optional
+        Also record the first time |phi| < phi_level [rad] (``t_level``).
 
     Returns
     -------
@@ -388,7 +414,9 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     """
     x0 = np.array(x0, float, ndmin=2)
     n = x0.shape[1]
-    u = np.broadcast_to(np.asarray(u, float).reshape(3, -1), (3, n))
+    nc = 0 if controller is None else int(controller.n_states)
+    if not nc:
+        u = np.broadcast_to(np.asarray(u, float).reshape(3, -1), (3, n))
     V = np.broadcast_to(np.asarray(V, float), (n,)).copy()
     P = np.asarray(P, float)
     per_case_P = P.ndim == 2
@@ -399,17 +427,31 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     def Pc(idx):
         return P[:, idx] if per_case_P else P
 
-    def out_gamma(x, k, idx):  # gamma (Eq. 8) and gamma_dot at states x
-        g = model.outputs(x, u[:, idx], V[idx], Pc(idx))
-        return g[0], g[1]
+    def controls(yy, idx):  # u at integrated states yy (7 + nc, m) of cases idx
+        return controller.output(yy[:7], yy[7:], idx) if nc else u[:, idx]
+
+    def rhs(yy, idx, ui, Vi, Pi):  # derivative of the integrated state
+        if not nc:
+            return model.rhs(yy, ui, Vi, Pi)
+        xs, xc = yy[:7], yy[7:]
+        return np.concatenate([model.rhs(xs, controller.output(xs, xc, idx), Vi, Pi),
+                               controller.derivative(xs, xc, idx)])
+
+    def out_gamma(x, k, idx):  # gamma (Eq. 8), gamma_dot and load factor at states x
+        g = model.outputs(x[:7], controls(x, idx), V[idx], Pc(idx))
+        return g[0], g[1], g[2]
 
     y = x0.copy()
+    if nc:
+        y = np.concatenate([y, np.array(controller.x0, float).reshape(nc, n)])
     t = np.zeros(n)
     h = np.full(n, float(h0))
     status = np.zeros(n, int)
     idx_all = np.arange(n)
-    k1 = model.rhs(y, u, V, Pc(idx_all))
-    gam, gdot = out_gamma(y, k1, idx_all)
+    k1 = rhs(y, idx_all, None if nc else u, V, Pc(idx_all))
+    gam, gdot, nmax = out_gamma(y, k1, idx_all)
+    lvl = None if phi_level is None else float(phi_level)
+    t_lvl = None if lvl is None else np.where(np.abs(y[5]) < lvl, 0.0, np.nan)
     hgt = np.zeros(n)
     hmin = np.zeros(n)
     gmin = gam.copy()
@@ -425,7 +467,8 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
             idx = np.flatnonzero(status == _RUN)
             if idx.size == 0:
                 break
-            yi, ti, ui, Vi, Pi = y[:, idx], t[idx], u[:, idx], V[idx], Pc(idx)
+            yi, ti, Vi, Pi = y[:, idx], t[idx], V[idx], Pc(idx)
+            ui = None if nc else u[:, idx]
             hi = np.minimum(np.minimum(h[idx], h_max), T - ti)
             ks = [k1[:, idx]]
             for s in range(1, 7):
@@ -433,7 +476,7 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
                 for j, a in enumerate(_DP_A[s]):
                     if a:
                         acc += (hi * a) * ks[j]
-                ks.append(model.rhs(acc, ui, Vi, Pi))
+                ks.append(rhs(acc, idx, ui, Vi, Pi))
             ynew = acc  # stage 7 is evaluated at the 5th-order solution (FSAL)
             err = sum(e * k for e, k in zip(_DP_E, ks) if e) * hi
             sc = atol + rtol * np.maximum(np.abs(yi), np.abs(ynew))
@@ -449,7 +492,7 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
                 continue
             a_ = idx[ok]
             y0a, y1a, f0a, f1a, ha = yi[:, ok], ynew[:, ok], ks[0][:, ok], ks[6][:, ok], hi[ok]
-            g1, gd1 = out_gamma(y1a, f1a, a_)
+            g1, gd1, n1 = out_gamma(y1a, f1a, a_)
             g0, gd0 = gam[a_], gdot[a_]
             # Height: cubic Hermite quadrature of h' = V sin(gamma).
             s0, s1 = np.sin(g0), np.sin(g1)
@@ -488,6 +531,12 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
             gmin[a_] = np.minimum(gmin[a_], g1)
             amax[a_] = np.maximum(amax[a_], am)
             nsteps[a_] += 1
+            nmax[a_] = np.maximum(nmax[a_], n1)
+            if lvl is not None:  # first |phi| < lvl, linear inside the step
+                p0, p1 = np.abs(y0a[5]), np.abs(y1a[5])
+                new = np.isnan(t_lvl[a_]) & (p1 < lvl)
+                t_lvl[a_[new]] = t1[new] - ha[new] + ha[new] * np.clip(
+                    (p0[new] - lvl) / (p0[new] - p1[new]), 0.0, 1.0)
             st = np.full(a_.size, _RUN)
             st[t1 >= T * (1 - 1e-12)] = _DONE
             st[stop_rec[a_] & ~np.isnan(t_rec[a_])] = _REC
@@ -500,4 +549,5 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     g_at[none] = gmin[none]
     h_at[none] = hmin[none]
     return BatchResult(status=status, t_end=t, t_recovery=t_rec, gamma_min=g_at,
-                       height_lost=np.maximum(0.0, -h_at), alpha_max=amax, steps=nsteps)
+                       height_lost=np.maximum(0.0, -h_at), alpha_max=amax, steps=nsteps,
+                       load_factor_max=nmax, t_level=t_lvl, xc_end=y[7:] if nc else None)
