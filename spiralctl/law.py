@@ -54,12 +54,17 @@ import numpy as np
 from . import linear, model
 from .aircraft import Aircraft
 from .errors import InputError
-from .trim import GlidingTurn, trim
+from .trim import GlidingTurn, check_condition, trim
 
 __all__ = [
     "LawParameters",
     "RecoveryLaw",
     "LawController",
+    "LawBatchController",
+    "LAW_CLASSES",
+    "LawMap",
+    "law_cells",
+    "law_map",
     "LATERAL_STATES",
     "LATERAL_INPUTS",
     "lateral_model",
@@ -378,6 +383,274 @@ class LawController:
     def output(self, t, x, xc):
         """Surface positions [rad]."""
         return xc[:3]
+
+
+class LawBatchController:
+    """:class:`LawController` over a batch: the ``controller`` of
+    :func:`spiralctl.simulate.integrate_batch`.
+
+    The same law, term by term (schedule on |phi|, alpha-command cap, LQR
+    gains, travel clipping, servo rate limits, back-calculation anti-windup),
+    in numpy over n trajectories, each engaged at its own trim. States
+    ``xc = [delta_e, delta_a, delta_r, z]`` of shape (4, n), starting at the
+    trim controls and z = 0; output the surface positions.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    x0 : ndarray, shape (7, n)
+        Trim states [rad, rad/s] (where the law engages).
+    u0 : ndarray, shape (3, n)
+        Trim controls [rad] (where the servos start).
+    V : float or ndarray, shape (n,)
+        Speed [m/s].
+    """
+
+    n_states = 4
+
+    def __init__(self, law: RecoveryLaw, x0, u0, V):
+        x0 = np.asarray(x0, float).reshape(7, -1)
+        u0 = np.asarray(u0, float).reshape(3, -1)
+        n = x0.shape[1]
+        V = np.broadcast_to(np.asarray(V, float), (n,))
+        self.law = law
+        self.alpha0, self.q0, self.delta_e0 = x0[0].copy(), x0[3].copy(), u0[0].copy()
+        # As RecoveryLaw.engage: the nominal aircraft's wings-level alpha at gamma_ref,
+        # one trim per distinct speed.
+        lvl = {v: float(trim(law.aircraft, v, 0.0, law.params.gamma_ref).alpha)
+               for v in np.unique(V).tolist()}
+        self.alpha_level = np.array([lvl[v] for v in V.tolist()])
+        self.x0 = np.concatenate([u0, np.zeros((1, n))])
+        lo, hi = law.limits()
+        self._lo, self._hi = lo[:, None], hi[:, None]
+        self._rate, self._tau = law.rate_max, law.params.tau
+        self._tau_aw = 0.1  # anti-windup time constant [s], as LawController
+
+    @classmethod
+    def from_turns(cls, law: RecoveryLaw, turns) -> "LawBatchController":
+        """The law engaged at each of the trims `turns` (a sequence of GlidingTurn)."""
+        return cls(law, np.stack([t.x for t in turns], axis=1),
+                   np.stack([np.asarray(t.u, float) for t in turns], axis=1),
+                   np.array([t.V for t in turns]))
+
+    def alpha_command(self, x, idx):
+        """Alpha command [rad], shape (m,), as :meth:`RecoveryLaw.alpha_command`."""
+        law, p = self.law, self.law.params
+        alpha, beta, phi, theta = x[0], x[1], x[5], x[6]
+        sg = (np.sin(theta) * np.cos(beta) * np.cos(alpha)  # [1] Eq. (8)
+              - np.sin(phi) * np.cos(theta) * np.sin(beta)
+              - np.cos(phi) * np.cos(theta) * np.cos(beta) * np.sin(alpha))
+        gamma = np.arcsin(np.clip(sg, -1.0, 1.0))
+        a_up = np.minimum(self.alpha_level[idx] + p.k_gamma * (p.gamma_ref - gamma),
+                          law.alpha_pull)
+        a0 = self.alpha0[idx]
+        return np.minimum(a0 + law.pull_fraction(phi) * (a_up - a0), law.alpha_pull)
+
+    def raw_command(self, x, z, idx):
+        """Surface commands (3, m) [rad] before the travel limits, as
+        :meth:`RecoveryLaw.raw_command`."""
+        law = self.law
+        dadr = -law.K @ x[_LAT]
+        a_ref = self.alpha_command(x, idx)
+        k = law.K_lon[0]
+        de = (self.delta_e0[idx] + law.k_ff * (a_ref - self.alpha0[idx])
+              - k[0] * (x[0] - a_ref) - k[1] * (x[3] - self.q0[idx]) - k[2] * z)
+        return np.concatenate([de[None], dadr]), a_ref
+
+    def derivative(self, x, xc, idx):
+        """Servo rates and z' (4, m), as :meth:`LawController.derivative`."""
+        raw, a_ref = self.raw_command(x, xc[3], idx)
+        cmd = np.clip(raw, self._lo, self._hi)
+        servo = np.clip((cmd - xc[:3]) / self._tau, -self._rate, self._rate)
+        e = x[0] - a_ref + (cmd[0] - raw[0]) / (-self.law.K_lon[0, 2] * self._tau_aw)
+        return np.concatenate([servo, e[None]])
+
+    def output(self, x, xc, idx):
+        """Surface positions (3, m) [rad]."""
+        return xc[:3]
+
+
+#: Classes of a cell of the law's map.
+LAW_CLASSES = ("recovered", "not_recovered", "trim_infeasible", "numerical_fault")
+
+
+@dataclass(frozen=True)
+class LawMap:
+    """Verdicts of the recovery law on n cells (SI, radians).
+
+    Attributes
+    ----------
+    cells : CellTable
+        The cells as the elevator-only map has them
+        (:class:`spiralctl.recovery.CellTable`, same order), classification
+        one of :data:`LAW_CLASSES`; ``t_recovery`` (t* of Eq. (21) [s]),
+        ``gamma_min`` [rad] and ``height_lost`` (to t* [m]) for recovered
+        cells, NaN otherwise; ``step`` and ``stall_step`` NaN (the law has no
+        step); ``reason`` says why a cell is not recovered.
+    t_wings_level : ndarray, shape (n,)
+        First time |phi| < :data:`WINGS_LEVEL` [s] (NaN: never, or not flown).
+    alpha_max : ndarray, shape (n,)
+        Peak alpha over the flight [rad].
+    load_factor_max : ndarray, shape (n,)
+        Peak load factor (at the integrator's step ends) [-].
+    """
+
+    cells: "object"
+    t_wings_level: np.ndarray
+    alpha_max: np.ndarray
+    load_factor_max: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.cells)
+
+    def counts(self) -> dict:
+        """Number of cells in each of :data:`LAW_CLASSES`."""
+        return {c: int(np.sum(self.cells.classification == c)) for c in LAW_CLASSES}
+
+    def columns(self, degrees: bool = True) -> dict:
+        """Named columns for a CSV (deg if `degrees`)."""
+        k = 180 / math.pi if degrees else 1.0
+        s = "_deg" if degrees else ""
+        cols = {n: v for n, v in self.cells.columns(degrees).items()
+                if not n.startswith(("step", "stall_step"))}
+        reason = cols.pop("reason")
+        cols.update({"t_wings_level_s": self.t_wings_level, "alpha_max" + s: self.alpha_max * k,
+                     "load_factor_max": self.load_factor_max, "reason": reason})
+        return cols
+
+    @staticmethod
+    def concatenate(maps) -> "LawMap":
+        """Join maps (chunks), in order."""
+        from .recovery import CellTable
+
+        maps = list(maps)
+        return LawMap(cells=CellTable.concatenate([m.cells for m in maps]),
+                      **{k: np.concatenate([getattr(m, k) for m in maps])
+                         for k in ("t_wings_level", "alpha_max", "load_factor_max")})
+
+
+def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
+              rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5) -> LawMap:
+    """Fly the law from n cells at once through the batch engine.
+
+    Each cell is trimmed (:func:`spiralctl.recovery.trim_cells`, the trims of
+    the elevator-only map), the law engages at its trim, and all flights are
+    integrated together by :func:`spiralctl.simulate.integrate_batch` with
+    :class:`LawBatchController` over [0, T], stopping only at the stall, the
+    Euler guard or a failure. A cell is ``recovered`` when Eq. (21) of [1]_
+    is met at some t* in [0, T] with alpha < alpha_stall over all of [0, T]
+    (model-spec section 5, the verdict of :func:`fly`).
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+        Designed once (on the nominal aircraft); never retuned here.
+    aircraft : Aircraft or None
+        The aircraft flown (its data, trims, stall); None: ``law.aircraft``.
+    V, phi, gamma : float or array_like, shape (n,)
+        Speed [m/s], bank [rad], flight-path angle [rad] (broadcast together).
+    T : float
+        Horizon [s].
+    rtol, atol, h_max : float
+        Batch integrator tolerances and largest step [s]. With the defaults
+        t* agrees with :func:`fly` (scipy DOP853, rtol 1e-8) to better than
+        1e-3 s and the height lost to better than 1e-2 m (tests/test_law.py).
+
+    Returns
+    -------
+    LawMap
+
+    Notes
+    -----
+    Recovery, Eq. (21) in [1]_:
+
+    .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
+    """
+    from . import recovery as rec
+    from . import simulate as sim
+
+    ac = law.aircraft if aircraft is None else aircraft
+    if not (math.isfinite(T) and T > 0):
+        raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
+    V, phi, gamma = (np.array(a, float).ravel() for a in np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
+    n = V.size
+    check_condition(V, phi, gamma)
+    z, cls, reason = rec.trim_cells(ac, V, phi, gamma)
+    ok = np.flatnonzero(cls < 0)
+    nan = lambda: np.full(n, np.nan)  # noqa: E731
+    t_rec, g_min, h_lost, t_lvl, a_max, n_max = (nan() for _ in range(6))
+    if ok.size:
+        alpha, beta, theta, psid, de0, da0, dr0 = z[:, ok]
+        ph = phi[ok]
+        x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(ph) * np.cos(theta),
+                       psid * np.cos(ph) * np.cos(theta), ph, theta])
+        ctl = LawBatchController(law, x0, np.stack([de0, da0, dr0]), V[ok])
+        r = sim.integrate_batch(x0, None, V[ok], ac.param_vector(), T,
+                                alpha_stop=ac.alpha_stall, controller=ctl,
+                                phi_level=WINGS_LEVEL, rtol=rtol, atol=atol, h_max=h_max)
+        st = r.status
+        got = (st == sim._DONE) & ~np.isnan(r.t_recovery)
+        lc = np.where(got, rec.REC, rec.NOT)
+        lr = np.full(ok.size, "", dtype=object)
+        lr[(st == sim._DONE) & ~got] = "no t* with gamma > 0 and rising within T"
+        s = st == sim._STALL
+        lr[s] = [f"alpha reached alpha_stall at t = {t:.2f} s" for t in r.t_end[s]]
+        f = np.isin(st, (sim._EULER, sim._FAIL))
+        lc[f] = rec.FAULT
+        lr[f] = [f"{nm} at t = {t:.2f} s" for nm, t in zip(r.status_names()[f], r.t_end[f])]
+        cls[ok], reason[ok] = lc, lr
+        t_rec[ok] = np.where(got, r.t_recovery, np.nan)
+        g_min[ok] = np.where(got, r.gamma_min, np.nan)
+        h_lost[ok] = np.where(got, r.height_lost, np.nan)
+        t_lvl[ok], a_max[ok], n_max[ok] = r.t_level, r.alpha_max, r.load_factor_max
+    cells = rec.CellTable(V=V, phi=phi, gamma=gamma,
+                          classification=np.asarray(rec.CLASSES, dtype=object)[cls],
+                          step=nan(), stall_step=nan(), t_recovery=t_rec, gamma_min=g_min,
+                          height_lost=h_lost, reason=reason, T=float(T),
+                          alpha_stall=float(ac.alpha_stall))
+    return LawMap(cells=cells, t_wings_level=t_lvl, alpha_max=a_max, load_factor_max=n_max)
+
+
+def law_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
+            chunk_size: int = 4096, progress=None, **kw) -> LawMap:
+    """The law's map on the grid V x phi x gamma, cells in the order of
+    :func:`spiralctl.recovery.recovery_map` (V, then phi, then gamma).
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    aircraft : Aircraft or None
+        The aircraft flown; None: ``law.aircraft``.
+    V : float or array_like
+        Speeds [m/s].
+    phi, gamma : array_like
+        Bank and flight-path angle grids [rad].
+    T : float
+        Horizon [s].
+    chunk_size : int
+        Cells per call of :func:`law_cells`.
+    progress : callable, optional
+        Called with the number of cells finished after each chunk.
+    **kw
+        Passed to :func:`law_cells`.
+
+    Returns
+    -------
+    LawMap
+    """
+    Vg, Pg, Gg = (a.ravel() for a in np.meshgrid(np.atleast_1d(np.asarray(V, float)),
+                                                 np.atleast_1d(np.asarray(phi, float)),
+                                                 np.atleast_1d(np.asarray(gamma, float)),
+                                                 indexing="ij"))
+    parts = []
+    step = max(1, int(chunk_size))
+    for s0 in range(0, max(Vg.size, 1), step):
+        sl = slice(s0, min(Vg.size, s0 + step))
+        parts.append(law_cells(law, aircraft, Vg[sl], Pg[sl], Gg[sl], T=T, **kw))
+        if progress is not None:
+            progress(sl.stop - sl.start)
+    return LawMap.concatenate(parts)
 
 
 def design(aircraft: Aircraft, turn: GlidingTurn | None = None,
