@@ -388,7 +388,19 @@ def _add_map(sub):
     p.add_argument("--force", action="store_true",
                    help=f"allow a grid of more than {MAP_MAX_CELLS} cells")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--law", action="store_true",
+                   help="also fly the designed recovery law (spiralctl.law, designed once at "
+                        "the Fig. 4 case) from every cell: --out then writes the law's map to "
+                        "FILE_law.csv next to FILE.csv, --plot draws the two maps side by side")
     return p
+
+
+def _law_path(path):
+    """FILE.csv -> FILE_law.csv (where ``map --law`` writes the law's map)."""
+    import os
+
+    stem, ext = os.path.splitext(path)
+    return f"{stem}_law{ext or '.csv'}"
 
 
 def _run_map(args):
@@ -408,7 +420,8 @@ def _run_map(args):
     if n > MAP_MAX_CELLS and not args.force:
         raise UsageError(f"map: {n} cells is more than the maximum of {MAP_MAX_CELLS} "
                          "without --force")
-    for flag, path in (("--out", args.out), ("--plot", args.plot)):
+    law_out = _law_path(args.out) if args.law and args.out else None
+    for flag, path in (("--out", args.out), ("--plot", args.plot), ("--out", law_out)):
         if path:
             _check_writable(path, flag)
     ac = _load(args)
@@ -419,16 +432,42 @@ def _run_map(args):
               desc="map") as bar:
         tab = recovery_map(ac, np.array(Vs), np.radians(phi), np.radians(gam),
                            chunk_size=2048, progress=bar.update, **kw)
+    lm = None
+    if args.law:
+        import dataclasses
+
+        from . import law as lawmod
+        from .errors import TrimError
+
+        ac_law = ac if args.alpha_stall is None else dataclasses.replace(
+            ac, alpha_stall=kw["alpha_stall"])
+        try:
+            law = lawmod.design(ac_law)
+        except TrimError as e:
+            raise UsageError(f"map --law: the law's design point (the Fig. 4 case) does not "
+                             f"trim for this aircraft: {e}") from None
+        with tqdm(total=n, unit="cell", file=sys.stderr, disable=args.no_progress,
+                  desc="law map") as bar:
+            lm = lawmod.law_map(law, ac_law, np.array(Vs), np.radians(phi), np.radians(gam),
+                                T=args.T, chunk_size=2048, progress=bar.update)
     if args.out:
         _write_map_csv(args.out, tab.columns(degrees=True))
-    if args.plot:
+    if law_out:
+        _write_map_csv(law_out, lm.columns(degrees=True))
+    if args.plot and lm is not None:
+        from .plotting import plot_law_map
+
+        plot_law_map(tab, lm, args.plot)
+    elif args.plot:
         from .plotting import plot_map
 
         plot_map(tab, args.plot)
     counts = tab.counts()
     print(f"{n} cells (V = {', '.join(f'{v:g}' for v in Vs)} m/s, T = {args.T:g} s): " +
           ", ".join(f"{k} {v}" for k, v in counts.items()))
-    for flag, path in (("csv", args.out), ("plot", args.plot)):
+    if lm is not None:
+        print("with the recovery law: " + ", ".join(f"{k} {v}" for k, v in lm.counts().items()))
+    for flag, path in (("csv", args.out), ("csv", law_out), ("plot", args.plot)):
         if path:
             print(f"wrote {path}")
     return 0

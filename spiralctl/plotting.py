@@ -631,3 +631,86 @@ def plot_recovery(responses, labels, path, **kw):
 
 
 __all__ += ["recovery_figure", "plot_recovery"]
+
+
+# -- the law's map next to the elevator-only map (issue 5) -----------------------
+
+def _class_panel(ax, table, V):
+    """Shade the classes of speed `V` of `table` on `ax`, with the non-recovery boundary."""
+    from matplotlib.colors import ListedColormap
+
+    from .recovery import CLASSES
+
+    sel = table.V == V
+    phi_deg = np.unique(np.round(table.phi[sel] * DEG, 9))
+    gam_deg = np.unique(np.round(table.gamma[sel] * DEG, 9))
+    codes = np.array([CLASSES.index(c) for c in table.classification[sel]])
+    codes = codes.reshape(phi_deg.size, gam_deg.size)
+    dp = np.diff(phi_deg).min() if phi_deg.size > 1 else 1.0
+    dg = np.diff(gam_deg).min() if gam_deg.size > 1 else 1.0
+    ax.pcolormesh(np.append(phi_deg - dp / 2, phi_deg[-1] + dp / 2),
+                  np.append(gam_deg - dg / 2, gam_deg[-1] + dg / 2), codes.T,
+                  cmap=ListedColormap([_MAP_COLOURS[c] for c in CLASSES]),
+                  vmin=-0.5, vmax=len(CLASSES) - 0.5, shading="flat")
+    nonrec = np.isin(codes, [CLASSES.index("not_recovered"), CLASSES.index("stall_limited")])
+    b = _boundary_line(phi_deg, gam_deg, nonrec)
+    if np.any(np.isfinite(b)):
+        ax.step(b - dp / 2, gam_deg, where="mid", color="k", lw=2,
+                label="boundary of non-recovery")
+    ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
+    ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
+    ax.grid(True, alpha=0.3)
+    return set(table.classification[sel])
+
+
+def law_map_figure(table, law_table, title=None):
+    """The elevator-only map (paper Figs. 6-7) and the map with the recovery law, side by side.
+
+    Parameters
+    ----------
+    table : spiralctl.recovery.CellTable
+        Elevator-only map (:func:`spiralctl.recovery.recovery_map`).
+    law_table : spiralctl.law.LawMap or spiralctl.recovery.CellTable
+        The law's map on the same grid (:func:`spiralctl.law.law_map`).
+    title : str, optional
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One row per speed: left elevator only (Eq. (21) with the stall-limited
+        step search), right the recovery law flying; classes shaded, the
+        non-recovery boundary drawn where there is one.
+    """
+    from matplotlib.patches import Patch
+
+    from .recovery import CLASSES
+
+    lt = getattr(law_table, "cells", law_table)
+    V_all = np.unique(table.V)
+    fig, axes = plt.subplots(V_all.size, 2, figsize=(13, 5.2 * V_all.size),
+                             layout="constrained", squeeze=False)
+    fig_no = "Fig. 6" if V_all.size == 1 else "Fig. 7"
+    seen = set()
+    for k, V in enumerate(V_all):
+        seen |= _class_panel(axes[k, 0], table, V)
+        seen |= _class_panel(axes[k, 1], lt, V)
+        axes[k, 0].set_title(f"elevator only, Eq. (21) (cf. paper {fig_no}), V = {V:g} m/s")
+        axes[k, 1].set_title(f"with the recovery law, V = {V:g} m/s")
+    handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5", label=c.replace("_", " "))
+               for c in CLASSES if c in seen]
+    line_h, _ = axes[0, 0].get_legend_handles_labels()
+    axes[0, 1].legend(handles=line_h[:1] + handles, fontsize="small", loc="lower right",
+                      framealpha=0.95)
+    if title is None:
+        title = (f"Non-recovery domain by elevator only (cf. paper {fig_no}) and with the "
+                 f"recovery law; T = {table.T:g} s, alpha_stall = {table.alpha_stall * DEG:g} deg")
+    fig.suptitle(title)
+    return fig
+
+
+def plot_law_map(table, law_table, path, **kw):
+    """Write :func:`law_map_figure` to `path`."""
+    save(law_map_figure(table, law_table, **kw), path)
+
+
+__all__ += ["law_map_figure", "plot_law_map"]
