@@ -216,3 +216,169 @@ def test_cli_recover_table_json_plot_and_errors(tmp_path, capsys):
         assert main(args) == 2
         err = capsys.readouterr().err
         assert err.startswith("spiralctl: error:") and pat in err and err.count("\n") == 1
+
+
+# -- the law through the batch engine (integrate_batch + LawBatchController) -------
+
+#: Sample cells for batch == fly: (V [m/s], phi0 [deg], gamma0 [deg]); Fig. 4, its mirror,
+#: both speeds, shallow to steep glides, wings level.
+SAMPLE = [(35.0, 40.0, -11.5), (35.0, -40.0, -11.5), (35.0, 50.0, -20.0), (35.0, 10.0, -0.5),
+          (30.0, 30.0, -20.0), (30.0, 5.0, -25.0), (30.0, 20.0, -3.0), (35.0, 0.0, -15.0)]
+
+
+def _batch_vs_fly(law, ac, cells):
+    from spiralctl.law import law_cells
+
+    V, ph, g = (np.array(c, float) for c in zip(*cells))
+    m = law_cells(law, ac, V, np.radians(ph), np.radians(g))
+    flights = [fly(law, trim(ac, v, math.radians(p), math.radians(q))) for v, p, q in cells]
+    return m, flights
+
+
+def test_batch_controller_is_the_scalar_law(law, ac):
+    """LawBatchController.derivative/output == LawController's, state by state, in every
+    regime (random states and servo positions that saturate the commands)."""
+    from spiralctl.law import LawBatchController, LawController
+
+    turns = [trim(ac, v, math.radians(p), math.radians(q)) for v, p, q in SAMPLE]
+    bc = LawBatchController.from_turns(law, turns)
+    rng = np.random.default_rng(5)
+    n = len(turns)
+    x = np.stack([t.x for t in turns], axis=1) + rng.normal(0, 0.2, (7, n))
+    xc = bc.x0 + rng.normal(0, 0.3, (4, n))
+    idx = np.arange(n)[::-1]  # a subset in another order: per-trajectory data follow idx
+    got_d = bc.derivative(x[:, idx], xc[:, idx], idx)
+    got_u = bc.output(x[:, idx], xc[:, idx], idx)
+    saturated = 0
+    for j, i in enumerate(idx):
+        sc = LawController(law, turns[i])
+        np.testing.assert_allclose(got_d[:, j], sc.derivative(0.0, x[:, i], xc[:, i]),
+                                   rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(got_u[:, j], sc.output(0.0, x[:, i], xc[:, i]))
+        saturated += np.any(np.abs(got_d[:3, j]) == law.rate_max)
+    assert saturated >= 2  # the rate limit was exercised
+    np.testing.assert_array_equal(bc.x0, np.stack([LawController(law, t).x0 for t in turns], 1))
+
+
+def test_batch_law_matches_fly_on_sample_cells(law, ac):
+    """Same verdict; t* within 1e-3 s, height lost within 1e-2 m; wings-level time within
+    fly's 0.02 s output sampling; peak alpha and load factor close."""
+    m, flights = _batch_vs_fly(law, ac, SAMPLE)
+    for i, (c, r) in enumerate(zip(SAMPLE, flights)):
+        assert (m.cells.classification[i] == "recovered") == r.recovered, c
+        assert r.recovered, c  # the law recovers all of these
+        assert abs(m.cells.t_recovery[i] - r.t_recovery) < 1e-3, c
+        assert abs(m.cells.height_lost[i] - r.height_lost) < 1e-2, c
+        lvl = np.flatnonzero(np.abs(r.phi) < WINGS_LEVEL)
+        d = r.t[lvl[0]] - m.t_wings_level[i]
+        assert -1e-6 <= d <= 0.02 + 1e-6, (c, d)
+        assert abs(m.alpha_max[i] - r.alpha.max()) < math.radians(0.01), c
+        assert abs(m.load_factor_max[i] - r.load_factor.max()) < 0.01, c
+    # mirror symmetry through the batch engine
+    assert m.cells.height_lost[1] == pytest.approx(m.cells.height_lost[0], abs=1e-4)
+
+
+def test_batch_law_matches_fly_when_the_law_fails(ac):
+    """A law with 2 deg of aileron stalls from V = 35, phi0 = 50, gamma0 = -20: both say so."""
+    weak = design(ac, params=LawParameters(delta_a_max=math.radians(2.0)))
+    cells = [(35.0, 50.0, -20.0), (35.0, 40.0, -11.5)]
+    m, flights = _batch_vs_fly(weak, ac, cells)
+    assert [r.status for r in flights] == ["stalled", "completed"]
+    assert list(m.cells.classification) == ["not_recovered", "recovered"]
+    assert "alpha reached alpha_stall" in m.cells.reason[0]
+
+
+def test_integrate_batch_with_a_hold_controller_is_the_fixed_control_run(fig4, ac):
+    """A controller that outputs the fixed controls (and carries a clock) reproduces the
+    controller-free batch run; without a controller nothing new is reported."""
+    from spiralctl.simulate import integrate_batch
+
+    u = (fig4.u + np.array([DE, 0.0, 0.0]))[:, None]
+
+    class Hold:
+        n_states = 1
+        x0 = np.zeros((1, 1))
+
+        def derivative(self, x, xc, idx):
+            return np.ones((1, idx.size))
+
+        def output(self, x, xc, idx):
+            return np.repeat(u, idx.size, axis=1)
+
+    a = integrate_batch(fig4.x[:, None], u, 35.0, ac.param_vector(), 10.0, rtol=1e-9,
+                        atol=1e-11)
+    b = integrate_batch(fig4.x[:, None], None, 35.0, ac.param_vector(), 10.0, rtol=1e-9,
+                        atol=1e-11, controller=Hold(), phi_level=math.radians(60))
+    assert a.xc_end is None and a.t_level is None
+    np.testing.assert_allclose(b.xc_end[0], b.t_end, rtol=1e-12)  # the clock reads t
+    for f in ("t_end", "gamma_min", "height_lost"):
+        np.testing.assert_allclose(getattr(b, f), getattr(a, f), rtol=1e-6, err_msg=f)
+    # peaks sampled at (and inside) the steps, whose placement the clock changes a little
+    np.testing.assert_allclose(b.alpha_max, a.alpha_max, atol=1e-5)
+    np.testing.assert_allclose(b.load_factor_max, a.load_factor_max, atol=1e-4)
+    assert np.all(np.isnan(b.t_level))  # the Fig. 4 dive never reaches |phi| < 60 deg ...
+    assert list(a.status_names()) == list(b.status_names()) == ["completed"]
+
+
+@pytest.mark.slow
+def test_coarse_acceptance_through_the_batch_law_map(coarse, law, ac):
+    """Every trimmable cell of the coarse grid recovers with the law without stalling,
+    through law_map; and its verdict and numbers agree with the per-case fly() of every cell."""
+    from spiralctl.law import law_map
+
+    m = law_map(law, ac, [30.0, 35.0], np.radians(np.arange(0, 71, 10)),
+                np.radians(np.arange(-25, 1, 5)))
+    c = m.cells
+    assert len(m) == len(COARSE)
+    flyable = c.classification != "trim_infeasible"
+    assert set(c.classification[flyable]) == {"recovered"}
+    assert np.all(m.alpha_max[flyable] < ac.alpha_stall)
+    assert np.all(np.isfinite(m.t_wings_level[flyable]))
+    assert m.counts()["recovered"] == len(coarse) > 40  # the same trimmable cells as trim()
+    key = {(V, ph, g): i for i, (V, ph, g) in enumerate(COARSE)}
+    for cell, _t, r, _e in coarse:
+        i = key[cell]
+        assert c.classification[i] == ("recovered" if r.recovered else "not_recovered")
+        if cell[2] == 0:
+            # gamma0 = 0: gamma and gamma_dot are both ~1e-7 in the first 0.02 s; Eq. (21)
+            # can hold for a few ms there, which the batch's step ends see and fly()'s
+            # 0.02 s samples (and its upward-crossing event, gamma(0) = 0) can miss.
+            # The batch's t* is never the later one.
+            assert c.t_recovery[i] <= r.t_recovery + 1e-3, cell
+            continue
+        assert abs(c.t_recovery[i] - r.t_recovery) < 1e-3, cell
+        assert abs(c.height_lost[i] - r.height_lost) < 1e-2, cell
+    w = int(np.nanargmax(c.height_lost))
+    print(f"batch law map, worst height lost {c.height_lost[w]:.1f} m at V = {c.V[w]:g}, "
+          f"phi0 = {math.degrees(c.phi[w]):g}, gamma0 = {math.degrees(c.gamma[w]):g}",
+          file=sys.stderr)
+
+
+def test_cli_map_law_writes_both_maps_and_the_plot(tmp_path, capsys):
+    import csv
+
+    from spiralctl.cli import main
+
+    out, png = tmp_path / "m.csv", tmp_path / "m.png"
+    assert main(["map", "--V", "35", "--phi", "30:50:10", "--gamma", "-12:0:12", "--law",
+                 "--out", str(out), "--plot", str(png), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    law_csv = tmp_path / "m_law.csv"
+    assert f"wrote {out}" in text and f"wrote {law_csv}" in text and f"wrote {png}" in text
+    elev = list(csv.DictReader(out.open()))
+    lawr = list(csv.DictReader(law_csv.open()))
+    assert len(elev) == len(lawr) == 6
+    assert [(r["phi0_deg"], r["gamma0_deg"]) for r in elev] == \
+        [(r["phi0_deg"], r["gamma0_deg"]) for r in lawr]
+    n_rec = sum(r["class"] == "recovered" for r in lawr)
+    assert f"with the recovery law: recovered {n_rec}," in text
+    assert n_rec == 6 and any(r["class"] != "recovered" for r in elev)  # Fig. 4-like cells
+    for r in lawr:
+        assert float(r["alpha_max_deg"]) < 15.0 and float(r["t_wings_level_s"]) >= 0
+    assert png.read_bytes()[:4] == b"\x89PNG" and png.stat().st_size > 20000
+    # without --law: no law file, the elevator-only CSV is the same
+    out2 = tmp_path / "e.csv"
+    assert main(["map", "--V", "35", "--phi", "30:50:10", "--gamma", "-12:0:12",
+                 "--out", str(out2), "--no-progress"]) == 0
+    assert "recovery law" not in capsys.readouterr().out
+    assert out2.read_text() == out.read_text() and not (tmp_path / "e_law.csv").exists()
