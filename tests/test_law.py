@@ -308,7 +308,7 @@ def test_integrate_batch_with_a_hold_controller_is_the_fixed_control_run(fig4, a
     a = integrate_batch(fig4.x[:, None], u, 35.0, ac.param_vector(), 10.0, rtol=1e-9,
                         atol=1e-11)
     b = integrate_batch(fig4.x[:, None], None, 35.0, ac.param_vector(), 10.0, rtol=1e-9,
-                        atol=1e-11, controller=Hold(), phi_level=math.radians(60))
+                        atol=1e-11, controller=Hold(), phi_level=math.radians(30))
     assert a.xc_end is None and a.t_level is None
     np.testing.assert_allclose(b.xc_end[0], b.t_end, rtol=1e-12)  # the clock reads t
     for f in ("t_end", "gamma_min", "height_lost"):
@@ -316,7 +316,10 @@ def test_integrate_batch_with_a_hold_controller_is_the_fixed_control_run(fig4, a
     # peaks sampled at (and inside) the steps, whose placement the clock changes a little
     np.testing.assert_allclose(b.alpha_max, a.alpha_max, atol=1e-5)
     np.testing.assert_allclose(b.load_factor_max, a.load_factor_max, atol=1e-4)
-    assert np.all(np.isnan(b.t_level))  # the Fig. 4 dive never reaches |phi| < 60 deg ...
+    assert np.all(np.isnan(b.t_level))  # the Fig. 4 dive banks further: never |phi| < 30 deg
+    c = integrate_batch(fig4.x[:, None], u, 35.0, ac.param_vector(), 1.0,
+                        phi_level=math.radians(60))
+    assert c.t_level[0] == 0.0  # |phi0| = 40 deg < 60 deg from the start
     assert list(a.status_names()) == list(b.status_names()) == ["completed"]
 
 
