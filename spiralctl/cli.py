@@ -725,18 +725,6 @@ def _add_recover(sub):
     return p
 
 
-def _recover_summary(r, wings_level):
-    import numpy as np
-
-    lvl = np.flatnonzero(np.abs(r.phi) < wings_level)
-    return {"status": r.status, "recovered": bool(r.recovered), "t_recovery": r.t_recovery,
-            "t_wings_level": float(r.t[lvl[0]]) if lvl.size else None,
-            "height_lost_m": r.height_lost, "load_factor_max": float(r.load_factor.max()),
-            "alpha_max_deg": math.degrees(float(r.alpha.max())),
-            "phi_final_deg": math.degrees(float(r.phi[-1])),
-            "gamma_final_deg": math.degrees(float(r.gamma[-1])), "message": r.message}
-
-
 def _run_recover(args):
     from . import law as lawmod
     from .errors import TrimError
@@ -762,8 +750,8 @@ def _run_recover(args):
     wl = lawmod.WINGS_LEVEL
     out = {"V": args.V, "phi0_deg": args.phi, "gamma0_deg": args.gamma, "T": args.T,
            "alpha_stall_deg": math.degrees(ac.alpha_stall),
-           "elevator_only": dict(_recover_summary(elev, wl), d_delta_e_deg=args.de),
-           "law": _recover_summary(flown, wl),
+           "elevator_only": dict(lawmod.summary(elev, wl), d_delta_e_deg=args.de),
+           "law": lawmod.summary(flown, wl),
            "design_point": {"V": law.design_turn.V,
                             "phi_deg": math.degrees(law.design_turn.phi),
                             "gamma_deg": math.degrees(law.design_turn.gamma)},
@@ -891,6 +879,11 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("spiralctl: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. head, which closed early
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
 
 
 def _entry():

@@ -71,6 +71,7 @@ __all__ = [
     "fly",
     "DESIGN_POINT",
     "WINGS_LEVEL",
+    "summary",
 ]
 
 #: Indices of beta, p, r, phi in the state, and their names.
@@ -509,6 +510,33 @@ def closed_loop_eigenvalues(law: RecoveryLaw, turn: GlidingTurn | None = None) -
             "short_period": srt(np.linalg.eigvals(sp.A - sp.B @ law.K_lon)),
             "open_full": srt(np.linalg.eigvals(A)),
             "full": srt(np.linalg.eigvals(Af))}
+
+
+def summary(resp, wings_level: float = WINGS_LEVEL) -> dict:
+    """What a recovery achieved: the numbers ``spiralctl recover`` compares.
+
+    Parameters
+    ----------
+    resp : Response
+        Elevator-only or law-flown response.
+    wings_level : float
+        |phi| below which the wings count as level [rad].
+
+    Returns
+    -------
+    dict
+        status, recovered (Eq. 21), t_recovery [s], t_wings_level [s] (None:
+        never), height_lost_m, load_factor_max, alpha_max_deg, phi_final_deg,
+        gamma_final_deg, message.
+    """
+    lvl = np.flatnonzero(np.abs(resp.phi) < wings_level)
+    return {"status": resp.status, "recovered": bool(resp.recovered),
+            "t_recovery": resp.t_recovery,
+            "t_wings_level": float(resp.t[lvl[0]]) if lvl.size else None,
+            "height_lost_m": resp.height_lost, "load_factor_max": float(resp.load_factor.max()),
+            "alpha_max_deg": math.degrees(float(resp.alpha.max())),
+            "phi_final_deg": math.degrees(float(resp.phi[-1])),
+            "gamma_final_deg": math.degrees(float(resp.gamma[-1])), "message": resp.message}
 
 
 def fly(law: RecoveryLaw, turn: GlidingTurn, T: float = 20.0, **kw):

@@ -433,6 +433,38 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
     return [png, table]
 
 
+def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    """The Fig. 4 case flown by elevator only and by the recovery law."""
+    from . import law as lawmod
+    from .plotting import plot_recovery
+
+    turn = _turn(aircraft, FIG4)
+    law = lawmod.design(aircraft)
+    elev = _response(aircraft, FIG4)
+    flown = lawmod.fly(law, turn, T_RESPONSE)
+    png = outdir / "recovery_law.png"
+    plot_recovery([elev, flown], [f"elevator only ({FIG4['de_deg']:+g} deg step)",
+                                  "recovery law"], png, alpha_stall=aircraft.alpha_stall,
+                  title=(f"Beyond the paper: the Fig. 4 case (V = {FIG4['V']:g} m/s, phi0 = "
+                         f"{FIG4['phi_deg']:g} deg, gamma0 = {FIG4['gamma_deg']:g} deg) "
+                         "by elevator only and by the recovery law"))
+    e, w = lawmod.summary(elev), lawmod.summary(flown)
+    fmt = lambda v: "never" if v is None else f"{v:.4g}" if isinstance(v, float) else str(v)  # noqa: E731
+    rows = [(label, fmt(e[k]), fmt(w[k]), unit) for label, k, unit in (
+        ("recovered (Eq. 21)", "recovered", ""), ("time to gamma > 0", "t_recovery", "s"),
+        ("time to wings level (|phi| < 5 deg)", "t_wings_level", "s"),
+        ("height lost", "height_lost_m", "m"), ("peak load factor", "load_factor_max", "-"),
+        ("peak alpha", "alpha_max_deg", "deg"))]
+    table = _write_csv(outdir / "recovery_law.csv",
+                       ["quantity", "elevator only", "recovery law", "unit"], rows)
+    eig = lawmod.closed_loop_eigenvalues(law)
+    eigs = _write_csv(outdir / "recovery_law_eigenvalues.csv",
+                      ["system", "eigenvalues [1/s]"],
+                      [(k, "; ".join(f"{z.real:.4g}{z.imag:+.4g}j" if z.imag else f"{z.real:.4g}"
+                                     for z in v)) for k, v in eig.items()])
+    return [png, table, eigs]
+
+
 #: Speeds [m/s], banks [deg] and glide angle [deg] of the Cs table.
 CS_SPEEDS = tuple(float(v) for v in range(26, 52, 2))
 CS_BANKS_DEG = (0.0, 20.0, 30.0, 40.0, 50.0, 60.0)
@@ -481,7 +513,7 @@ REGISTRY: list[Producer] = [
              source="spiralctl.modes.mode_table"),
     Producer("cs_speed_bank", "Table and figure: spiral stability coefficient Cs (Eq. 17) "
              "over speed and bank", _cs, source="spiralctl.reproduce.spiral_coefficient_grid"),
-    Producer("recovery_law", "Beyond the paper: the roll-levelling recovery law", None,
+    Producer("recovery_law", "Beyond the paper: the roll-levelling recovery law", _law,
              requires=("spiralctl.law",), source="issue 5 (spiralctl.law)"),
     Producer("cnb_sensitivity", "Beyond the paper: sensitivity of the non-recovery boundary "
              "to Cnb (missing from the seed)", _cnb,
