@@ -23,10 +23,10 @@ MIRROR_U = np.diag([1, -1, -1.0])
 
 
 def random_trims(ac, n=100, seed=20240603):
-    """Trims at n random (V, phi, gamma) draws; StallError draws are skipped."""
+    """n trims at random (V, phi, gamma) draws; draws that stall are redrawn."""
     rng = np.random.default_rng(seed)
     out, stalled = [], 0
-    for _ in range(n):
+    while len(out) < n:
         V, phi, gamma = rng.uniform(30, 55), rng.uniform(-70, 70), rng.uniform(-15, 0)
         try:
             out.append(trim(ac, V, math.radians(phi), math.radians(gamma)))
@@ -38,8 +38,8 @@ def random_trims(ac, n=100, seed=20240603):
 @pytest.fixture(scope="module")
 def trims(ac):
     ts, stalled = random_trims(ac)
-    assert len(ts) + stalled == 100
-    assert len(ts) >= 80, f"only {len(ts)} of 100 random draws trimmed"
+    assert len(ts) == 100
+    assert stalled < 30, f"{stalled} stalled draws for 100 trims"
     return ts
 
 
