@@ -465,6 +465,37 @@ def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:
     return [png, table, eigs]
 
 
+def _law_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
+    """The maps of Figs. 6-7 flown by the recovery law, next to the elevator-only ones."""
+    from . import law as lawmod
+    from .plotting import plot_law_map
+    from .recovery import grid
+
+    table = _map_table(aircraft)
+    law = lawmod.design(aircraft)
+    lm = lawmod.law_map(law, aircraft, MAP_SPEEDS, grid(*np.radians(MAP_PHI_DEG)),
+                        grid(*np.radians(MAP_GAMMA_DEG)))
+    png = outdir / "recovery_law_maps.png"
+    plot_law_map(table, lm, png)
+    rows = []
+    for v in MAP_SPEEDS:
+        sel = lm.cells.V == v
+        rec = sel & (lm.cells.classification == "recovered")
+        trimmable = sel & (lm.cells.classification != "trim_infeasible")
+        worst = int(np.flatnonzero(rec)[np.argmax(lm.cells.height_lost[rec])]) if rec.any() \
+            else None
+        rows.append([f"{v:g}", int(trimmable.sum()), int(rec.sum()),
+                     int(np.sum(sel & (table.classification == "recovered"))),
+                     "" if worst is None else f"{lm.cells.height_lost[worst]:.1f}",
+                     "" if worst is None else f"{math.degrees(lm.cells.phi[worst]):g}",
+                     "" if worst is None else f"{math.degrees(lm.cells.gamma[worst]):g}"])
+    table_path = _write_csv(outdir / "recovery_law_maps.csv",
+                            ["V [m/s]", "trimmable cells", "recovered by the law",
+                             "recovered by elevator only", "worst height lost by the law [m]",
+                             "at phi0 [deg]", "at gamma0 [deg]"], rows)
+    return [png, table_path]
+
+
 #: Speeds [m/s], banks [deg] and glide angle [deg] of the Cs table.
 CS_SPEEDS = tuple(float(v) for v in range(26, 52, 2))
 CS_BANKS_DEG = (0.0, 20.0, 30.0, 40.0, 50.0, 60.0)
@@ -515,6 +546,9 @@ REGISTRY: list[Producer] = [
              "over speed and bank", _cs, source="spiralctl.reproduce.spiral_coefficient_grid"),
     Producer("recovery_law", "Beyond the paper: the roll-levelling recovery law", _law,
              requires=("spiralctl.law",), source="issue 5 (spiralctl.law)"),
+    Producer("recovery_law_maps", "Beyond the paper: the maps of Figs. 6-7 with the recovery "
+             "law flying", _law_maps, requires=("spiralctl.law", "spiralctl.recovery"),
+             source="spiralctl.law.law_map"),
     Producer("cnb_sensitivity", "Beyond the paper: sensitivity of the non-recovery boundary "
              "to Cnb (missing from the seed)", _cnb,
              requires=("spiralctl.recovery", "spiralctl.sweep"),
