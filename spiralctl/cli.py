@@ -215,6 +215,7 @@ def _run_simulate(args):
 
 
 def _write_csv(path, cols):
+    """Write named columns (numbers, or strings such as a map's class) as CSV."""
     import csv
 
     names = list(cols)
@@ -223,7 +224,8 @@ def _write_csv(path, cols):
         w = csv.writer(fh)
         w.writerow(names)
         for i in range(n):
-            w.writerow([f"{float(cols[k][i]):.10g}" for k in names])
+            w.writerow([v if isinstance(v, str) else f"{float(v):.10g}"
+                        for v in (cols[k][i] for k in names)])
 
 
 # -- eig ---------------------------------------------------------------------
@@ -451,9 +453,9 @@ def _run_map(args):
             lm = lawmod.law_map(law, ac_law, np.array(Vs), np.radians(phi), np.radians(gam),
                                 T=args.T, chunk_size=2048, progress=bar.update)
     if args.out:
-        _write_map_csv(args.out, tab.columns(degrees=True))
+        _write_csv(args.out, tab.columns(degrees=True))
     if law_out:
-        _write_map_csv(law_out, lm.columns(degrees=True))
+        _write_csv(law_out, lm.columns(degrees=True))
     if args.plot and lm is not None:
         from .plotting import plot_law_map
 
@@ -471,19 +473,6 @@ def _run_map(args):
         if path:
             print(f"wrote {path}")
     return 0
-
-
-def _write_map_csv(path, cols):
-    import csv
-
-    names = list(cols)
-    n = len(cols[names[0]])
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(names)
-        for i in range(n):
-            w.writerow([v if isinstance(v, str) else f"{float(v):.10g}"
-                        for v in (cols[k][i] for k in names)])
 
 
 # -- sweep -------------------------------------------------------------------
