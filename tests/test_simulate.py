@@ -109,3 +109,47 @@ def test_outputs_match_model(fig4):
     # gamma_dot is the time derivative of gamma (central differences of the history)
     dg = np.gradient(r.gamma, r.t)
     np.testing.assert_allclose(r.gamma_dot[5:-5], dg[5:-5], atol=2e-4)
+
+
+def test_integration_failure_is_reported_not_hidden(fig4, monkeypatch):
+    """An integrator that cannot continue (the model turns to NaN after 1 s)
+    gives status 'failed' with the integrator's message."""
+    import spiralctl.simulate as sim
+
+    real_rhs, real_solve = model.rhs, sim.solve_ivp
+    clock = {"t": 0.0}
+
+    def rhs(x, u, V, P):
+        out = real_rhs(x, u, V, P)
+        return out * np.nan if clock["t"] > 1.0 else out
+
+    def solve_ivp(f, span, y0, **kw):
+        def timed(t, y):
+            clock["t"] = t
+            return f(t, y)
+        return real_solve(timed, span, y0, **kw)
+
+    monkeypatch.setattr(sim.model, "rhs", rhs)
+    monkeypatch.setattr(sim, "solve_ivp", solve_ivp)
+    r = simulate(fig4, DE, 5.0)
+    assert r.status == "failed" and not r.recovered
+    assert "integrator failed" in r.message
+    assert r.t[-1] < 1.5
+
+
+def test_batch_step_collapse_is_a_failure(fig4, monkeypatch):
+    """The batch integrator marks a trajectory whose step collapses as 'failed'."""
+    import spiralctl.simulate as sim
+
+    real = model.rhs
+
+    def rhs(x, u, V, P):  # NaN once alpha has grown (the pull's phase A)
+        out = real(x, u, V, P)
+        return np.where(x[0] > fig4.alpha + 0.02, np.nan, out)
+
+    monkeypatch.setattr(sim.model, "rhs", rhs)
+    u = fig4.u + np.array([DE, 0, 0])
+    res = sim.integrate_batch(np.stack([fig4.x, fig4.x], axis=1), np.stack([u, fig4.u], axis=1),
+                              fig4.V, fig4.aircraft.param_vector(), T=5.0)
+    assert sim.BATCH_STATUS[res.status[0]] == "failed"
+    assert sim.BATCH_STATUS[res.status[1]] == "completed"  # the unstepped one is unaffected
