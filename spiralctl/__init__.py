@@ -9,8 +9,13 @@ The package walks the seed paper in order (one module per concept):
 - :mod:`spiralctl.simulate`  nonlinear responses to an elevator step
 - :mod:`spiralctl.linear`    state-space models about the turn and the quasi-equilibrium
 - :mod:`spiralctl.modes`     named modes, Cs, time-scale separation, phases
+- :mod:`spiralctl.recovery`  the criterion of Eq. (21) and the maps of Figs. 6-7
+- :mod:`spiralctl.law`       the designed roll-levelling recovery law
+- :mod:`spiralctl.sweep`     variants, executors, resumable sweep results
+- :mod:`spiralctl.reproduce` every figure of the paper into one folder
 - :mod:`spiralctl.plotting`  figures (the only module importing matplotlib)
 - :mod:`spiralctl.cli`       the ``spiralctl`` command
+- :mod:`spiralctl.errors`    the exception hierarchy
 
 Submodules are imported on first use so that ``import spiralctl`` is cheap.
 """
