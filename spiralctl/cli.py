@@ -73,6 +73,14 @@ def _condition_args(p, gamma_default=DEFAULT_GAMMA_DEG):
                         f"(default {gamma_default:g})")
 
 
+def _step_args(p, what="elevator step"):
+    """--de (the elevator step) and --T (the horizon) of the response commands."""
+    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
+                   help=f"{what} [deg], negative = nose-up pull (default {DEFAULT_DE_DEG:g})")
+    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+
+
 def _load(args):
     from .aircraft import load_aircraft
 
@@ -140,11 +148,7 @@ def _add_simulate(sub):
                                    "trim); print min/max gamma, final phi and whether it "
                                    "recovered by the criterion of Eq. (21).")
     _condition_args(p)
-    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
-                   help=f"elevator step [deg], negative = nose-up pull (default "
-                        f"{DEFAULT_DE_DEG:g})")
-    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
-                   help="horizon [s] (default 20)")
+    _step_args(p)
     _aircraft_arg(p)
     p.add_argument("--csv", metavar="FILE", help="write the time histories (deg, deg/s) as CSV")
     p.add_argument("--plot", metavar="FILE.png",
@@ -294,11 +298,7 @@ def _add_compare_linear(sub):
                                    "10 s and the time at which each linear model first leaves "
                                    "the tolerance (2 deg in phi and gamma, 2 deg/s in p).")
     _condition_args(p)
-    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
-                   help=f"elevator step [deg], negative = nose-up pull (default "
-                        f"{DEFAULT_DE_DEG:g})")
-    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
-                   help="horizon [s] (default 20)")
+    _step_args(p)
     _aircraft_arg(p)
     p.add_argument("--plot", metavar="FILE.png",
                    help="plot nonlinear vs linear about the turn (Fig. 8) and about the "
@@ -741,11 +741,7 @@ def _add_recover(sub):
                                    "to gamma > 0 and rising (Eq. 21), height lost, peak load "
                                    "factor, peak alpha; and the law's closed-loop eigenvalues.")
     _condition_args(p)
-    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
-                   help=f"elevator-only step [deg], negative = nose-up pull (default "
-                        f"{DEFAULT_DE_DEG:g})")
-    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
-                   help="horizon [s] (default 20)")
+    _step_args(p, "elevator-only step")
     _aircraft_arg(p)
     p.add_argument("--plot", metavar="FILE.png",
                    help="plot both time histories and the 3-D flight paths (as paper Fig. 2)")
