@@ -154,6 +154,13 @@ def _boundary_line(phi_deg, gam_deg, nonrec):
     return out
 
 
+def _condition_plane(ax):
+    """Axes of the (phi0, gamma0) plane of the maps, in degrees."""
+    ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
+    ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
+    ax.grid(True, alpha=0.3)
+
+
 def map_figure(table, title=None):
     """Classified (phi0, gamma0) map with the non-recovery boundary, as paper Figs. 6-7.
 
@@ -209,9 +216,7 @@ def map_figure(table, title=None):
                for c in CLASSES if np.any(table.classification[table.V == V_all[0]] == c)]
     line_h, _ = ax.get_legend_handles_labels()
     ax.legend(handles=line_h + handles, fontsize="small", loc="lower right", framealpha=0.95)
-    ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
-    ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
-    ax.grid(True, alpha=0.3)
+    _condition_plane(ax)
     if title is None:
         vs = ", ".join(f"{v:g}" for v in V_all)
         fig_no = "Fig. 6" if V_all.size == 1 else "Fig. 7"
@@ -484,9 +489,7 @@ def sweep_family_figure(res, title=None):
             ax.legend(fontsize="small", loc="upper right")
         fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax,
                      label=f"{name} [1/rad] (constant term)")
-        ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
-        ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
-        ax.grid(True, alpha=0.3)
+        _condition_plane(ax)
         ax.set_title(f"boundary of non-recovery for {len(members)} values of {name}")
     if title is None:
         crit = res.definition.get("criterion", {})
@@ -539,9 +542,7 @@ def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
                         color="k", lw=1.6, ls=ls,
                         label=f"boundary, {q:g}th percentile of the variants")
         ax.legend(fontsize="small", loc="upper right")
-        ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
-        ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
-        ax.grid(True, alpha=0.3)
+        _condition_plane(ax)
         ax.set_title(f"V = {V:g} m/s")
     if title is None:
         crit = res.definition.get("criterion", {})
@@ -657,9 +658,7 @@ def _class_panel(ax, table, V):
     if np.any(np.isfinite(b)):
         ax.step(b - dp / 2, gam_deg, where="mid", color="k", lw=2,
                 label="boundary of non-recovery")
-    ax.set_xlabel(r"initial bank angle $\phi_0$ [deg]")
-    ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
-    ax.grid(True, alpha=0.3)
+    _condition_plane(ax)
     return set(table.classification[sel])
 
 
