@@ -640,18 +640,11 @@ def law_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: fl
     -------
     LawMap
     """
-    Vg, Pg, Gg = (a.ravel() for a in np.meshgrid(np.atleast_1d(np.asarray(V, float)),
-                                                 np.atleast_1d(np.asarray(phi, float)),
-                                                 np.atleast_1d(np.asarray(gamma, float)),
-                                                 indexing="ij"))
-    parts = []
-    step = max(1, int(chunk_size))
-    for s0 in range(0, max(Vg.size, 1), step):
-        sl = slice(s0, min(Vg.size, s0 + step))
-        parts.append(law_cells(law, aircraft, Vg[sl], Pg[sl], Gg[sl], T=T, **kw))
-        if progress is not None:
-            progress(sl.stop - sl.start)
-    return LawMap.concatenate(parts)
+    from .recovery import grid_chunks
+
+    return LawMap.concatenate(grid_chunks(
+        lambda v, p, g: law_cells(law, aircraft, v, p, g, T=T, **kw), V, phi, gamma,
+        chunk_size, progress))
 
 
 def design(aircraft: Aircraft, turn: GlidingTurn | None = None,

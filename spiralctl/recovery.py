@@ -81,6 +81,7 @@ __all__ = [
     "classify_cells",
     "trim_cells",
     "recovery_map",
+    "grid_chunks",
     "grid",
     "STEP_TOL",
     "STEP_SPACING",
@@ -703,15 +704,40 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
     CellTable
         Cells ordered by V, then phi, then gamma.
     """
-    Vg, Pg, Gg = np.meshgrid(np.atleast_1d(np.asarray(V, float)),
-                             np.atleast_1d(np.asarray(phi, float)),
-                             np.atleast_1d(np.asarray(gamma, float)), indexing="ij")
-    Vg, Pg, Gg = Vg.ravel(), Pg.ravel(), Gg.ravel()
-    n = Vg.size
+    return CellTable.concatenate(grid_chunks(
+        lambda v, p, g: classify_cells(aircraft, v, p, g, **kw), V, phi, gamma,
+        chunk_size, progress))
+
+
+def grid_chunks(cell_fn: Callable, V, phi, gamma, chunk_size: int = 4096,
+                progress: Callable[[int], None] | None = None) -> list:
+    """Apply ``cell_fn(V, phi, gamma)`` to the grid V x phi x gamma, chunk by chunk.
+
+    The cells are ordered by V, then phi, then gamma (the order of every map);
+    the results of the chunks are returned in order, for the caller to join.
+
+    Parameters
+    ----------
+    cell_fn : callable
+        Classifies cells given as 1-D arrays [m/s, rad, rad].
+    V : float or array_like
+        Speeds [m/s].
+    phi, gamma : array_like
+        Bank and flight-path angle grids [rad].
+    chunk_size : int
+        Cells per call of `cell_fn`.
+    progress : callable, optional
+        Called with the number of cells finished after each chunk.
+    """
+    Vg, Pg, Gg = (a.ravel() for a in np.meshgrid(np.atleast_1d(np.asarray(V, float)),
+                                                 np.atleast_1d(np.asarray(phi, float)),
+                                                 np.atleast_1d(np.asarray(gamma, float)),
+                                                 indexing="ij"))
     parts = []
-    for s in range(0, max(n, 1), max(1, int(chunk_size))):
-        sl = slice(s, min(n, s + chunk_size))
-        parts.append(classify_cells(aircraft, Vg[sl], Pg[sl], Gg[sl], **kw))
+    step = max(1, int(chunk_size))
+    for s0 in range(0, max(Vg.size, 1), step):
+        sl = slice(s0, min(Vg.size, s0 + step))
+        parts.append(cell_fn(Vg[sl], Pg[sl], Gg[sl]))
         if progress is not None:
             progress(sl.stop - sl.start)
-    return CellTable.concatenate(parts)
+    return parts
