@@ -3,8 +3,9 @@
 The recovery maps of Figs. 6-7 of [1]_ (:mod:`spiralctl.recovery`) integrate
 a few thousand responses per cell grid, each a few hundred steps. The numpy
 batch engine (:func:`spiralctl.simulate.integrate_batch`) pays numpy's
-per-call overhead on every step; this module compiles, with numba, the same
-computation scalar by scalar:
+per-call overhead on every step; the kernel compiles, with numba, the same
+computation scalar by scalar (the code: :mod:`spiralctl._kernel_jit`; this
+module is its interface: inputs, threads, loading):
 
 * the right-hand side and the outputs of the quaternion model, generated
   from the one sympy model (``spiralctl/_generated_scalar.py``, written by
@@ -24,9 +25,11 @@ engines are kept and tested to give the same classes cell for cell
 (``tests/test_kernel.py``); the kernel is the default where numba imports,
 the numpy engine the fallback and the cross-check.
 
-Compilation happens on the first call of a process (about 10-20 s) and is
-cached on disk by numba next to this module (or in ``NUMBA_CACHE_DIR``), so
-later processes start in about a second.
+Compilation happens on the first call on a machine (about 20 s) and is
+cached on disk by numba next to this module (or in ``NUMBA_CACHE_DIR``); the
+machine code of the kernel's two entries is also kept in one verified file
+that later processes load without importing numba
+(:mod:`spiralctl._kernel_native`), in about 50 ms instead of about a second.
 
 References
 ----------
@@ -39,18 +42,13 @@ import contextlib
 import math
 import os
 import tempfile
+import threading
 from concurrent.futures import ThreadPoolExecutor
-from functools import partial
 
 import numpy as np
 
 __all__ = ["available", "classify_chunk", "fly_chunk", "set_threads", "N_OUT"]
 
-try:  # numba is a dependency, but the numpy engine stands in without it
-    import numba
-    from numba import njit
-except ImportError:  # pragma: no cover - exercised only without numba
-    numba = None
 
 #: Codes of the integration status (as :data:`spiralctl.simulate.BATCH_STATUS`).
 _RUN, _DONE, _STALL, _FAIL, _REC = range(5)
@@ -68,8 +66,11 @@ BLOCK = 32
 
 
 def available() -> bool:
-    """True where numba imports (the kernel can run)."""
-    return numba is not None and os.environ.get("SPIRALCTL_NO_KERNEL", "") == ""
+    """True where numba is installed (the kernel can run), without importing it."""
+    import importlib.util
+
+    return (os.environ.get("SPIRALCTL_NO_KERNEL", "") == ""
+            and importlib.util.find_spec("numba") is not None)
 
 
 def cores() -> int:
@@ -97,12 +98,31 @@ def _compile_lock():
     cache files, and one of them can load a half-written entry and crash
     (numba issues 4807 and 10128): the pool workers of a sweep on a fresh
     install, or the workers of a parallel test run. The first process
-    compiles; the others wait, then load the cache."""
+    compiles; the others wait, then load the cache. Within a process the lock
+    is re-entrant (building the native kernel compiles it under the lock)."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not on POSIX: no lock
         yield
         return
+    with _LOCK_HELD[0]:
+        if _LOCK_HELD[1]:  # this process holds the file lock already
+            yield
+            return
+        _LOCK_HELD[1] = True
+        try:
+            with _file_lock(fcntl):
+                yield
+        finally:
+            _LOCK_HELD[1] = False
+
+
+#: [a lock of this process's threads, whether the file lock is held].
+_LOCK_HELD = [threading.RLock(), False]
+
+
+@contextlib.contextmanager
+def _file_lock(fcntl):
     path = os.path.join(tempfile.gettempdir(), f"spiralctl-numba-{os.getuid()}.lock")
     try:
         f = open(path, "a")
@@ -117,638 +137,76 @@ def _compile_lock():
             fcntl.flock(f, fcntl.LOCK_UN)
 
 
-if numba is not None:
-    from . import _generated_scalar as _gs
-    from . import _generated_scalar_free as _gsf
-
-    # numpy's error model: a division by zero gives inf or NaN (which the integrator
-    # turns into a numerical fault) instead of raising; without the check behind
-    # every division, the model's sin and cos of one angle also merge into one
-    # sincos call: the right-hand side costs about 40 % less.
-    # (numba's cache does not tell the error models apart: after changing these
-    # options, delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
-    _jit = partial(njit, cache=True, error_model="numpy")
-
-    _rhs = _jit()(_gs.rhs_q)
-    _outputs = _jit()(_gs.outputs_q)
-    # The speed-free model (10 states, V last; its parameters carry drag and thrust).
-    _rhs_f = _jit()(_gsf.rhs_q)
-    _outputs_f = _jit()(_gsf.outputs_q)
-    _rhs_out = _jit()(_gs.rhs_outputs_q)
-    _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
-
-    # Dormand-Prince 5(4) (the tableau of spiralctl.simulate).
-    _A21 = 1 / 5
-    _A31, _A32 = 3 / 40, 9 / 40
-    _A41, _A42, _A43 = 44 / 45, -56 / 15, 32 / 9
-    _A51, _A52, _A53, _A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
-    _A61, _A62, _A63, _A64, _A65 = (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176,
-                                    -5103 / 18656)
-    _A71, _A73, _A74, _A75, _A76 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
-    _E1, _E3, _E4, _E5, _E6, _E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200,
-                                    22 / 525, -1 / 40)
-
-    @_jit()
-    def _stage(k, s, y, u, V, P, free):
-        """k[s] = the right-hand side at y (constant-speed or speed-free model).
-
-        For the first evaluation of a run only: a compiled function that passes
-        its array arguments on to another (which numba assumes may raise) counts
-        their references, atomic operations that in the step loop cost a tenth
-        of the run; the loop calls the model itself."""
-        if free:
-            t = _rhs_f(y, u, P)
-            for i in range(10):
-                k[s, i] = t[i]
-        else:
-            t9 = _rhs(y, u, V, P)
-            for i in range(9):
-                k[s, i] = t9[i]
-
-    @_jit()
-    def _outs(y, u, V, P, free):
-        """sin(gamma), its rate, the load factor."""
-        if free:
-            o = _outputs_f(y, u, P)
-            return o[0], o[1], o[2]
-        o = _outputs(y, u, V, P)
-        return o[0], o[1], o[2]
-
-    @_jit()
-    def _bank(z):
-        """Bank angle phi [rad] of the quaternion z[5:9] (as simulate's bank)."""
-        e0, e1, e2, e3 = z[5], z[6], z[7], z[8]
-        return math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
-
-    @_jit()
-    def _law_rates(k, s, z, nq, C):
-        """k[s, nq:nq + 4] = the recovery law's servo rates and alpha-error integral
-        rate at the state z (airframe, then the servo positions and the integral),
-        as spiralctl.law.LawBatchController.derivative; C: the law's numbers for
-        this cell (LawBatchController.kernel_constants). With C[31] = 5 states
-        the law engages at t = C[30], as spiralctl.law.DelayedBatchController:
-        before, the surfaces are held, and the fifth state is the clock."""
-        alpha, beta, p, q, r = z[0], z[1], z[2], z[3], z[4]
-        e0, e1, e2, e3 = z[5], z[6], z[7], z[8]
-        n2 = e0**2 + e1**2 + e2**2 + e3**2
-        phi = _bank(z)
-        theta = math.asin(min(max(-2 * (e1 * e3 - e0 * e2) / n2, -1.0), 1.0))
-        sg = (math.sin(theta) * math.cos(beta) * math.cos(alpha)  # Eq. (8)
-              - math.sin(phi) * math.cos(theta) * math.sin(beta)
-              - math.cos(phi) * math.cos(theta) * math.cos(beta) * math.sin(alpha))
-        gamma = math.asin(min(max(sg, -1.0), 1.0))
-        a_up = min(C[3] + C[4] * (C[5] - gamma), C[6])
-        a0 = C[0]
-        sp = min(max((abs(phi) - C[7]) / (C[8] - C[7]), 0.0), 1.0)
-        pull = 0.5 * (1.0 + math.cos(math.pi * sp))
-        a_ref = min(a0 + pull * (a_up - a0), C[6])
-        da = -(C[9] * beta + C[10] * p + C[11] * r + C[12] * phi)
-        dr = -(C[13] * beta + C[14] * p + C[15] * r + C[16] * phi)
-        de = (C[2] + C[20] * (a_ref - a0) - C[17] * (alpha - a_ref) - C[18] * (q - C[1])
-              - C[19] * z[nq + 3])
-        for i in range(3):
-            raw = de if i == 0 else (da if i == 1 else dr)
-            cmd = min(max(raw, C[21 + i]), C[24 + i])
-            k[s, nq + i] = min(max((cmd - z[nq + i]) / C[28], -C[27]), C[27])
-            if i == 0:
-                k[s, nq + 3] = alpha - a_ref + (cmd - raw) / (-C[19] * C[29])
-        if C[31] == 5:  # engaged at t = tau (C[30]): the clock z[nq + 4] runs at 1
-            if z[nq + 4] < C[30]:
-                for i in range(4):
-                    k[s, nq + i] = 0.0
-            k[s, nq + 4] = 1.0
-
-    @_jit()
-    def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
-                  max_steps, res, decide, sg0, C, phi_level):
-        """One response; the summary into `res` (as BatchResult, one row).
-
-        ``decide``: stop (status recovered) once both verdicts are known: t*
-        met and sin(gamma) fallen below ``sg0`` = sin(gamma0) after it (the
-        ``stop_when_decided`` of :func:`spiralctl.simulate.integrate_batch`).
-
-        ``C``: the recovery law's numbers (see _law_rates; empty: none, the
-        controls are `u`). With a law, the state carries its 4 (or 5) states
-        after the airframe's, the controls are its servo positions, and the
-        error norm runs over all of it, as integrate_batch with a controller.
-        ``phi_level`` >= 0: record the first time |phi| < phi_level.
-
-        res: 0 status, 1 t_end, 2 t_recovery, 3 sin gamma min to t*, 4 height
-        at min to t* (<= 0), 5 height min over the run, 6 alpha max, 7 load
-        factor max, 8 sin gamma min after t*, 9 sin gamma at the end,
-        10 bank at the end, 11 steps, 12 rhs calls, 13 largest speed and 14 largest
-        load factor up to t* (or the end), 15 largest speed of the run, 16 the
-        first time |phi| < phi_level (NaN: never, or not asked). An airframe
-        state of 10 values is the speed-free model's (V last; `V` unused, `P`
-        its parameters).
-        """
-        nan = math.nan
-        ns = y0.shape[0]
-        nc = int(C[31]) if C.shape[0] else 0  # the law's 4 (or 5) states follow
-        nq = ns - nc
-        free = nq == 10  # the speed-free model: V is the last airframe state
-        y = y0.copy()
-        k = np.empty((7, ns))
-        acc = np.empty(ns)
-        if nc:  # the law flies: the controls are its servo positions
-            for i in range(3):
-                u[i] = y[nq + i]
-            _law_rates(k, 0, y, nq, C)
-        _stage(k, 0, y, u, V, P, free)
-        calls = 1
-        s0, sd0, n0 = _outs(y, u, V, P, free)
-        vmax = y[9] if free else V  # largest speed and load factor up to t*
-        vmax_all = vmax  # and the largest speed of the whole run
-        n_to = n0
-        t = 0.0
-        h = h0
-        status = _RUN
-        hgt = 0.0
-        hmin = 0.0
-        smin = s0
-        amax = y[0]
-        nmax = n0
-        t_rec = nan
-        # first |phi| < phi_level (linear inside the step; phi_level < 0: not asked),
-        # at t = 0 on the bank of the trim as given, C[32], as integrate_batch does
-        t_lvl = nan
-        if phi_level >= 0 and (abs(C[32]) if nc else abs(_bank(y))) < phi_level:
-            t_lvl = 0.0
-        s_at = nan
-        h_at = nan
-        s_after = nan
-        steps = 0
-        if s0 > 0 and sd0 > 0:
-            t_rec, s_at, h_at, s_after = 0.0, s0, 0.0, s0
-            if stop_at_rec:
-                status = _REC
-        for i in range(ns):
-            if not math.isfinite(k[0, i]):
-                status = _FAIL
-        it = 0
-        s1, sd1, n1 = s0, sd0, n0  # the outputs at the new state (of the last stage)
-        while status == _RUN and it < max_steps:
-            it += 1
-            hi = min(min(h, h_max), T - t)
-            for stage in range(1, 7):
-                # the stage's argument (one loop over the stages, so that the model
-                # is called at one place)
-                if stage == 1:
-                    for i in range(ns):
-                        acc[i] = y[i] + hi * _A21 * k[0, i]
-                elif stage == 2:
-                    for i in range(ns):
-                        acc[i] = y[i] + hi * (_A31 * k[0, i] + _A32 * k[1, i])
-                elif stage == 3:
-                    for i in range(ns):
-                        acc[i] = y[i] + hi * (_A41 * k[0, i] + _A42 * k[1, i]
-                                              + _A43 * k[2, i])
-                elif stage == 4:
-                    for i in range(ns):
-                        acc[i] = y[i] + hi * (_A51 * k[0, i] + _A52 * k[1, i]
-                                              + _A53 * k[2, i] + _A54 * k[3, i])
-                elif stage == 5:
-                    for i in range(ns):
-                        acc[i] = y[i] + hi * (_A61 * k[0, i] + _A62 * k[1, i]
-                                              + _A63 * k[2, i] + _A64 * k[3, i]
-                                              + _A65 * k[4, i])
-                else:
-                    for i in range(ns):
-                        acc[i] = y[i] + hi * (_A71 * k[0, i] + _A73 * k[2, i]
-                                              + _A74 * k[3, i] + _A75 * k[4, i]
-                                              + _A76 * k[5, i])
-                if nc:
-                    for i in range(3):
-                        u[i] = acc[nq + i]
-                    _law_rates(k, stage, acc, nq, C)
-                # (the model called here, not through _stage: see its docstring)
-                if stage == 6:  # the last stage at the new state: with its outputs
-                    if free:
-                        g13 = _rhs_out_f(acc, u, P)
-                        for i in range(10):
-                            k[stage, i] = g13[i]
-                        s1, sd1, n1 = g13[10], g13[11], g13[12]
-                    else:
-                        g12 = _rhs_out(acc, u, V, P)
-                        for i in range(9):
-                            k[stage, i] = g12[i]
-                        s1, sd1, n1 = g12[9], g12[10], g12[11]
-                elif free:
-                    f10 = _rhs_f(acc, u, P)
-                    for i in range(10):
-                        k[stage, i] = f10[i]
-                else:
-                    f9 = _rhs(acc, u, V, P)
-                    for i in range(9):
-                        k[stage, i] = f9[i]
-            calls += 6
-            ssum = 0.0
-            finite = True
-            for i in range(ns):
-                e = hi * (_E1 * k[0, i] + _E3 * k[2, i] + _E4 * k[3, i] + _E5 * k[4, i]
-                          + _E6 * k[5, i] + _E7 * k[6, i])
-                sc = atol + rtol * max(abs(y[i]), abs(acc[i]))
-                ssum += (e / sc) ** 2
-                if not math.isfinite(k[6, i]):
-                    finite = False
-            en = math.sqrt(ssum / ns)
-            finite = finite and math.isfinite(en)
-            ok = finite and en <= 1.0
-            if finite:
-                fac = min(max(0.9 * max(en, 1e-10) ** -0.2, 0.2), 5.0)
-            else:
-                fac = 0.2
-            if not ok:
-                fac = min(fac, 1.0)
-            h = hi * fac
-            if not ok:
-                if hi * fac < 1e-9:
-                    status = _FAIL
-                continue
-            # accepted
-            if free:  # h' = V sin(gamma) with V varying: Hermite on V s and (V s)'
-                f0, f1 = y[9] * s0, acc[9] * s1
-                g0, g1 = k[0, 9] * s0 + y[9] * sd0, k[6, 9] * s1 + acc[9] * sd1
-                dh = 0.5 * hi * (f0 + f1) + hi * hi / 12 * (g0 - g1)
-            else:
-                dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
-            h1 = hgt + dh
-            a0, a1 = y[0], acc[0]
-            f0, f1 = k[0, 0], k[6, 0]
-            am = max(a0, a1)
-            sm = min(s0, s1)
-            had = not math.isnan(t_rec)
-            # interior points of the cubic Hermite interpolants (s = 1/4, 1/2, 3/4)
-            prev = s0
-            frac = math.inf
-            for j in range(3):
-                sf = 0.25 * (j + 1)
-                h00 = 2 * sf**3 - 3 * sf**2 + 1
-                h10 = sf**3 - 2 * sf**2 + sf
-                h01 = -2 * sf**3 + 3 * sf**2
-                h11 = sf**3 - sf**2
-                am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
-                pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
-                sm = min(sm, pt)
-                if not had and math.isinf(frac) and pt > 0 and prev <= 0:
-                    frac = 0.25 * j + 0.25 * (-prev / (pt - prev))
-                prev = pt
-            if not had and math.isinf(frac) and s1 > 0 and prev <= 0:
-                frac = 0.75 + 0.25 * (-prev / (s1 - prev))
-            if not had and math.isinf(frac) and s1 > 0 and sd1 > 0:
-                frac = 1.0
-                if s0 > 0 and sd0 <= 0:
-                    frac = -sd0 / (sd1 - sd0)
-            if had:
-                s_after = min(s_after, sm)
-            elif not math.isinf(frac):
-                fr = min(max(frac, 0.0), 1.0)
-                t_rec = t + fr * hi
-                s_at = min(smin, s0 + fr * (s1 - s0))
-                h_at = min(hmin, hgt + fr * dh)
-                s_after = s1
-            if free:
-                vmax_all = max(vmax_all, acc[9])
-            if not had:  # speed and load factor up to t* (the limits of the search)
-                n_to = max(n_to, n1)
-                if free:
-                    vmax = max(vmax, acc[9])
-            if phi_level >= 0 and math.isnan(t_lvl):
-                p0, p1 = abs(_bank(y)), abs(_bank(acc))
-                if p1 < phi_level:
-                    t_lvl = t + hi - hi + hi * min(max((p0 - phi_level) / (p0 - p1), 0.0),
-                                                  1.0)
-            # commit
-            for i in range(ns):
-                y[i] = acc[i]
-                k[0, i] = k[6, i]
-            t = t + hi
-            s0, sd0 = s1, sd1
-            hgt = h1
-            hmin = min(hmin, h1)
-            if not had:
-                smin = min(smin, sm)
-            amax = max(amax, am)
-            nmax = max(nmax, n1)
-            steps += 1
-            st = _RUN
-            if t >= T * (1 - 1e-12):
-                st = _DONE
-            if stop_at_rec and not math.isnan(t_rec):
-                st = _REC
-            if decide and not math.isnan(t_rec) and s_after < sg0:
-                st = _REC
-            if am >= alpha_stop:
-                st = _STALL
-            for i in range(ns):
-                if not math.isfinite(acc[i]):
-                    st = _FAIL
-            status = st
-        if status == _RUN:
-            status = _FAIL
-        if math.isnan(t_rec):
-            s_at = smin
-            h_at = hmin
-        e0, e1, e2, e3 = y[5], y[6], y[7], y[8]
-        res[0] = status
-        res[1] = t
-        res[2] = t_rec
-        res[3] = s_at
-        res[4] = h_at
-        res[5] = hmin
-        res[6] = amax
-        res[7] = nmax
-        res[8] = s_after
-        res[9] = s0
-        res[10] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
-        res[11] = steps
-        res[12] = calls
-        res[13] = vmax
-        res[14] = n_to
-        res[15] = vmax_all
-        res[16] = t_lvl
-
-    @_jit()
-    def _asin(v):
-        return math.asin(min(max(v, -1.0), 1.0))
-
-    @_jit()
-    def _verdicts(res, gamma0, phi_level, v_ne, n_lim):
-        """(Eq. 21, sustained, over V_NE, over the load limit) of one run summary
-        (spiralctl.criteria): a run that meets Eq. (21) only by exceeding V_NE or
-        the limit load factor before t* recovers by neither criterion."""
-        eq = (not math.isnan(res[2])) and res[0] != _STALL
-        over_v = eq and res[13] > v_ne
-        over_n = eq and not over_v and res[14] > n_lim
-        eq = eq and not (over_v or over_n)
-        if not (eq and res[0] == _DONE):
-            return eq, False, over_v, over_n
-        ph = (res[10] + math.pi) % (2 * math.pi) - math.pi
-        sus = _asin(res[8]) >= gamma0 and (_asin(res[9]) >= 0 or abs(ph) <= phi_level)
-        return eq, sus, over_v, over_n
-
-    @_jit()
-    def _n_between(span, spacing):
-        return max(1, int(math.ceil(abs(span) / spacing - 1e-9)))
-
-    @_jit()
-    def _take(best, c, d, res):
-        """Keep for criterion c the larger pull (more negative d) and its numbers."""
-        if math.isnan(best[c, 0]) or d < best[c, 0]:
-            best[c, 0] = d
-            best[c, 1] = res[2]
-            best[c, 2] = _asin(res[3])
-            best[c, 3] = max(0.0, -res[4])
-            best[c, 4] = max(0.0, -res[5])
-            best[c, 5] = res[6]
-            best[c, 6] = res[7]
-            best[c, 7] = res[15]
-
-    @_jit()
-    def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, gamma0, phi_level, v_ne, n_lim,
-               best, flags):
-        """One run of the stall-limit search at step `d`, to T or the stall; its
-        verdicts kept (best, flags: over V_NE, over the load limit, fault, rhs
-        calls). True if it does not stall."""
-        u[0] = de0 + d
-        integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
-                  np.empty(0), -1.0)
-        flags[3] += res[12]
-        eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
-        if ov:
-            flags[0] = 1.0
-        if on:
-            flags[1] = 1.0
-        if eq:
-            _take(best, 0, d, res)
-        if sus:
-            _take(best, 1, d, res)
-        if res[0] == _FAIL:
-            flags[2] = 1.0
-        return res[0] == _DONE
-
-    @_jit()
-    def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                     step_spacing, rtol, atol, phi_level, want_sus, v_ne, n_lim, guess, out):
-        """The search of spiralctl.recovery.classify_cells for one trimmed cell
-        (the sustained verdict only if `want_sus`; its class is then -1); `guess`
-        is a stall-limit step to start from [rad] (NaN: none)."""
-        u = np.empty(3)
-        nolaw = np.empty(0)  # no controller: the controls are u
-        flags = np.zeros(4)
-        u[1], u[2] = da0, dr0
-        res = np.empty(N_RES)
-        over_v, over_n = False, False
-        best = np.full((2, 8), math.nan)
-        early = np.zeros(2, np.bool_)  # best run stopped early (numbers over [0, t_end])
-        sg0 = math.sin(gamma0)
-        cls = np.full(2, -1)
-        if not want_sus:
-            cls[1] = _NOT_C  # not asked: runs may stop at t*
-        stop_t = not want_sus
-        limit = np.full(2, math.nan)
-        fault = False
-        calls = 0.0
-        ds = math.nan
-        stall_reachable = False
-        if not dT < 0:
-            cls[0] = _NOT_C
-            cls[1] = _NOT_C
-            ds = 0.0
-        else:
-            # the full travel, then the stall-limit search: runs to T or the stall
-            if _probe(x9, u, de0, dT, V, P, T, a_s, rtol, atol, res, gamma0, phi_level,
-                      v_ne, n_lim, best, flags):
-                ds = dT
-            else:
-                stall_reachable = True
-                # The stall limit on the grid dT j / N (N = 2^k, the grid of a
-                # bisection of [0, dT] to step_tol): the largest safe j, j = 0 safe
-                # and j = N not. From a guess (the neighbouring cell's limit), a
-                # search that widens 1, 2, 4, ... steps from it brackets the limit,
-                # then halving; without one, plain halving of [0, N]. Both end on
-                # the same j wherever safety is monotone in the pull.
-                N = 1
-                while abs(dT) / N > step_tol:
-                    N *= 2
-                jl, jh = 0, N
-                if guess < 0 and guess > dT and N > 2:
-                    j0 = min(max(int(round(guess / dT * N)), 1), N - 1)
-                    if _probe(x9, u, de0, dT * (j0 / N), V, P, T, a_s, rtol, atol, res,
-                              gamma0, phi_level, v_ne, n_lim, best, flags):
-                        jl, w = j0, 1
-                        while jl + w < jh:
-                            j = jl + w
-                            if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
-                                      res, gamma0, phi_level, v_ne, n_lim, best, flags):
-                                jl, w = j, 2 * w
-                            else:
-                                jh = j
-                                break
-                    else:
-                        jh, w = j0, 1
-                        while jh - w > jl:
-                            j = jh - w
-                            if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
-                                      res, gamma0, phi_level, v_ne, n_lim, best, flags):
-                                jl = j
-                                break
-                            jh, w = j, 2 * w
-                while jh - jl > 1:
-                    j = (jl + jh) // 2
-                    if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol, res,
-                              gamma0, phi_level, v_ne, n_lim, best, flags):
-                        jl = j
-                    else:
-                        jh = j
-                ds = dT * (jl / N)
-            calls += flags[3]
-            over_v, over_n, fault = flags[0] > 0, flags[1] > 0, flags[2] > 0
-            if ds < 0:
-                # the admissible grid ds k / m, the largest pull first: the first that
-                # meets a criterion is its best among the grid (a larger bisection probe
-                # may already be better); runs stop once both verdicts are known
-                m = _n_between(ds, step_spacing)
-                for kk in range(m - 1, 0, -1):
-                    d = ds * kk / m
-                    need0 = math.isnan(best[0, 0]) or d < best[0, 0]
-                    need1 = want_sus and (math.isnan(best[1, 0]) or d < best[1, 0])
-                    if not (need0 or need1):
-                        break
-                    u[0] = de0 + d
-                    integrate(x9, u, V, P, T, a_s, stop_t, rtol, atol, 0.01, 0.5, 20000, res,
-                              want_sus, sg0, nolaw, -1.0)
-                    calls += res[12]
-                    eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
-                    over_v, over_n = over_v or ov, over_n or on
-                    if eq and need0:
-                        _take(best, 0, d, res)
-                        early[0] = res[0] == _REC
-                    if sus and need1:
-                        _take(best, 1, d, res)
-                    if math.isnan(res[2]) and res[0] == _FAIL:
-                        fault = True
-            for c in range(2):
-                if cls[c] >= 0:
-                    continue
-                if not math.isnan(best[c, 0]):
-                    cls[c] = _REC_C
-                elif over_v:
-                    cls[c] = _OVERSPEED_C
-                elif over_n:
-                    cls[c] = _OVERSTRESS_C
-                elif fault:
-                    cls[c] = _FAULT_C
-                elif not stall_reachable:
-                    cls[c] = _NOT_C
-            if cls[0] < 0 or cls[1] < 0:
-                m = _n_between(dT - ds, step_spacing)
-                wfault = False
-                for kk in range(1, m + 1):
-                    d = ds + (dT - ds) * kk / m
-                    u[0] = de0 + d
-                    integrate(x9, u, V, P, T, a_none, stop_t, rtol, atol, 0.01, 0.5, 20000,
-                              res, want_sus, sg0, nolaw, -1.0)
-                    calls += res[12]
-                    eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
-                    over_v, over_n = over_v or ov, over_n or on
-                    if cls[0] < 0 and eq and math.isnan(limit[0]):
-                        limit[0] = d
-                    if cls[1] < 0 and sus and math.isnan(limit[1]):
-                        limit[1] = d
-                    if math.isnan(res[2]) and res[0] == _FAIL:
-                        wfault = True
-                    if ((cls[0] >= 0 or not math.isnan(limit[0]))
-                            and (cls[1] >= 0 or not math.isnan(limit[1]))):
-                        break
-                for c in range(2):
-                    if cls[c] < 0:
-                        if not math.isnan(limit[c]):
-                            cls[c] = _STALL_LIM_C
-                        elif wfault:
-                            cls[c] = _FAULT_C
-                        else:
-                            cls[c] = _NOT_C
-                if wfault:
-                    fault = True
-        if cls[0] == _REC_C and early[0]:
-            # the whole run of the reported step: its height lost and peaks over [0, T]
-            u[0] = de0 + best[0, 0]
-            integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
-                      nolaw, -1.0)
-            calls += res[12]
-            best[0, 4] = max(0.0, -res[5])
-            best[0, 5] = res[6]
-            best[0, 6] = res[7]
-            best[0, 7] = res[15]
-        # 0-1 classes, 2 ds, 3 fault, 4 calls, then per criterion (5.., 13..):
-        # d (or the stall-limit step), t*, gamma min, height lost, height lost total,
-        # alpha max, load factor max, speed max
-        out[0] = cls[0]
-        out[1] = cls[1] if want_sus else -1
-        out[2] = ds
-        out[3] = 1.0 if fault else 0.0
-        out[4] = calls
-        for c in range(2):
-            o = 5 + 8 * c
-            for j in range(8):
-                out[o + j] = best[c, j] if cls[c] == _REC_C else math.nan
-            if cls[c] == _STALL_LIM_C:
-                out[o] = limit[c]
-
-    @_jit(nogil=True)
-    def _classify_range(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
-                        rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, lo, hi):
-        """Cells lo..hi-1 (without the GIL: the threads of classify_chunk run it).
-        A cell with `seed` set starts its stall-limit search from the limit of the
-        cell before it; a block never begins inside such a chain (see
-        _blocks), so the result does not depend on the blocks or the threads."""
-        for i in range(lo, hi):
-            guess = math.nan
-            if seed[i] > 0 and i > lo:
-                guess = out[i - 1, 2]
-            classify_one(X9[i], U0[i, 0], U0[i, 1], U0[i, 2], V[i], P[i], gamma0[i], T, a_s,
-                         a_none, dT[i], step_tol, step_spacing, rtol, atol, phi_level,
-                         want_sus, v_ne, n_lim, guess, out[i])
+#: Shape of a thread's work array (the kernel allocates nothing itself; see
+#: spiralctl._kernel_jit.classify_one for its rows).
+WORK = (16, 17)
+#: The loaded kernel: [how it was loaded, the native kernel or None, why not native].
+_LOADED = []
 
 
-    @_jit(nogil=True)
-    def _fly_range(X, V, P, C, T, a_s, rtol, atol, h_max, phi_level, out, lo, hi):
-        """Responses lo..hi-1 of fly_chunk (without the GIL, as _classify_range)."""
-        u = np.empty(3)  # (integrate sets it to the servo positions at every stage)
-        for i in range(lo, hi):
-            integrate(X[i], u, V[i], P[i], T, a_s, False, rtol, atol, 0.01, h_max, 20000,
-                      out[i], False, 0.0, C[i], phi_level)
+def _load():
+    """Load the kernel once per process: its machine code without numba
+    (:mod:`spiralctl._kernel_native`, built on the first call on a machine),
+    or through numba's dispatcher where that cannot be used (another platform)
+    or ``SPIRALCTL_KERNEL_LOADER=numba`` asks for it. Both run the same code."""
+    with _LOCK_HELD[0]:
+        if not _LOADED:
+            _load_now()
+    return _LOADED[1]
 
 
-#: The one signature of the integrator (see :func:`_compile`).
-_INTEGRATE_SIG = ("void(float64[::1], float64[::1], float64, float64[::1], float64, float64, "
-                  "boolean, float64, float64, float64, float64, int64, float64[::1], boolean, "
-                  "float64, float64[::1], float64)")
-_COMPILED = [False]
+def _load_now():
+    native, why = None, "SPIRALCTL_KERNEL_LOADER=numba"
+    if os.environ.get("SPIRALCTL_KERNEL_LOADER", "") != "numba":
+        from . import _kernel_native
+
+        try:
+            native = _kernel_native.load()
+            why = "not supported here" if native is None else ""
+        except (OSError, RuntimeError, ValueError, TypeError, ImportError) as e:
+            why = f"{type(e).__name__}: {e}"
+    if native is None:
+        from . import _kernel_jit
+
+        _kernel_jit.compile_kernel()
+    _LOADED[:] = ["native" if native else "numba", native, why]
 
 
-def _compile():
-    """Compile (or load from numba's cache) the kernel, once per process.
+def loader() -> str:
+    """How this process runs the kernel: ``native`` (machine code loaded
+    without numba) or ``numba: <why>``."""
+    _load()
+    return _LOADED[0] if _LOADED[1] else f"numba: {_LOADED[2]}"
 
-    The integrator gets its one signature first, and no other: the literal
-    constants of its call sites (``False``, ``20000``) would otherwise each
-    compile a variant. The whole is done under :func:`_compile_lock`."""
-    if _COMPILED[0]:
+
+def _run(name, *args):
+    """Run entry `name` of the kernel (``_classify_range``, ``_fly_range``) on
+    `args`, the last a work array of shape WORK. A failure of the machine code
+    (a status word that is not 0: the code raised, which it is written not
+    to) is run again by numba, which raises the error itself."""
+    native = _load()
+    if native is not None and native.call(name, *args) == 0:
         return
-    with _compile_lock():
-        if not integrate.signatures:
-            integrate.compile(_INTEGRATE_SIG)
-        integrate.disable_compile()
-        z = np.zeros((1, 9))
-        z[0, 0] = 1.0  # a unit quaternion, no cell: a call of no work types the kernel
-        _classify_range(z, np.zeros((1, 3)), np.ones(1), np.zeros((1, 1)), np.zeros(1),
-                        1.0, 0.3, 0.3, np.zeros(1), 0.1, 0.1, 1e-6, 1e-8, 0.1, True,
-                        math.inf, math.inf, np.zeros(1), np.empty((1, N_OUT)), 0, 0)
-        _fly_range(np.zeros((1, 13)), np.ones(1), np.zeros((1, 1)),
-                   np.full((1, N_LAW), 4.0), 1.0, 0.3, 1e-6, 1e-8, 0.5, -1.0,
-                   np.empty((1, N_RES)), 0, 0)  # (a call of no work types it)
-    _COMPILED[0] = True
+    from . import _kernel_jit
+
+    _kernel_jit.compile_kernel()
+    getattr(_kernel_jit, name)(*args)
+
+
+def _run_blocks(name, args, blocks):
+    """Entry `name` over the (lo, hi) blocks, on the machine's cores."""
+    _load()
+    threads = min(_THREADS[0], len(blocks))
+    if threads <= 1:
+        for lo, hi in blocks:
+            _run(name, *args, lo, hi, np.empty(WORK))
+        return
+    # Blocks handed out in turn: the cost of a cell varies tenfold (a stall-limit
+    # search against an early t*), so the cores stay busy.
+    with ThreadPoolExecutor(threads) as pool:
+        for f in [pool.submit(_run, name, *args, lo, hi, np.empty(WORK))
+                  for lo, hi in blocks]:
+            f.result()
 
 
 def _arg(a):
@@ -828,7 +286,6 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
     seed = np.zeros(n)
     if neighbours is not None:
         seed[:] = np.asarray(neighbours, bool)
-    _compile()
     # Every array C-contiguous and writeable: a read-only view (a broadcast)
     # is another type to numba, and would compile the kernel a second time.
     args = (_arg(X9.T), _arg(np.asarray(u0, float).reshape(3, n).T),
@@ -836,16 +293,7 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
             float(T), float(alpha_stall), float(alpha_none), _arg(dT), float(step_tol),
             float(step_spacing), float(rtol), float(atol), float(phi_level), bool(sustained),
             float(v_ne), float(n_limit), seed, out)
-    blocks = _blocks(seed)
-    threads = min(_THREADS[0], len(blocks))
-    if threads == 1:
-        _classify_range(*args, 0, n)
-        return out
-    # Blocks of about BLOCK cells handed out in turn: the cost of a cell varies
-    # tenfold (a stall-limit search against an early t*), so the cores stay busy.
-    with ThreadPoolExecutor(threads) as pool:
-        for f in [pool.submit(_classify_range, *args, lo, hi) for lo, hi in blocks]:
-            f.result()
+    _run_blocks("_classify_range", args, _blocks(seed))
     return out
 
 
@@ -893,7 +341,10 @@ def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
                          f"of shape ({N_LAW}, n), one controller for all, expected; got "
                          f"{y0.shape} and {C.shape}")
     if n:
-        need = (_gsf if y0.shape[0] - nc == 10 else _gs).N_PARAMS
+        from . import _generated_scalar, _generated_scalar_free
+
+        need = (_generated_scalar_free if y0.shape[0] - nc == 10
+                else _generated_scalar).N_PARAMS
         if P.ndim not in (1, 2) or P.shape[0] != need or (P.ndim == 2 and P.shape[1] != n):
             raise InputError(f"fly_chunk: {need} parameters per cell for this model, got an "
                              f"array of shape {P.shape}")
@@ -901,18 +352,10 @@ def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
     out = np.empty((n, N_RES))
     if not n:
         return out
-    _compile()
     args = (_arg(y0.T), _arg(np.broadcast_to(np.asarray(V, float), (n,))),
             _arg(P2), _arg(C.T), float(T), float(alpha_stop), float(rtol),
             float(atol), float(h_max), -1.0 if phi_level is None else float(phi_level), out)
-    blocks = [(lo, min(n, lo + BLOCK)) for lo in range(0, n, BLOCK)]
-    threads = min(_THREADS[0], len(blocks))
-    if threads == 1:
-        _fly_range(*args, 0, n)
-        return out
-    with ThreadPoolExecutor(threads) as pool:
-        for f in [pool.submit(_fly_range, *args, lo, hi) for lo, hi in blocks]:
-            f.result()
+    _run_blocks("_fly_range", args, [(lo, min(n, lo + BLOCK)) for lo in range(0, n, BLOCK)])
     return out
 
 

@@ -11,6 +11,14 @@ from spiralctl.recovery import CLASSES, classify_cells
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba not installed")
 
 
+def _jit():
+    """The kernel's numba functions, compiled (or loaded from numba's cache)."""
+    from spiralctl import _kernel_jit
+
+    _kernel_jit.compile_kernel()
+    return _kernel_jit
+
+
 def _grid():
     V, P, G = np.meshgrid([30.0, 35.0], np.radians(np.arange(0, 71, 7)),
                           np.radians(np.arange(-25, 1, 5)), indexing="ij")
@@ -51,19 +59,20 @@ def test_a_division_by_zero_is_a_numerical_fault(ac):
     quaternion of zero norm, gravity divided by |e|^2) gives inf or NaN and the run
     ends as a fault, where Python's model would raise ZeroDivisionError (a stale
     numba cache of the other model fails here too)."""
-    kernel._compile()
+    kj = _jit()
     P = ac.param_vector()
     y0 = np.array([0.1, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # e = 0
     u = np.zeros(3)
-    f = np.array(kernel._rhs(y0, u, 35.0, P))
+    f = np.array(kj._rhs(y0, u, 35.0, P))
     assert not np.all(np.isfinite(f))
     res = np.empty(kernel.N_RES)
-    kernel.integrate(y0, u, 35.0, P, 20.0, 0.3, False, 1e-6, 1e-8, 0.01, 0.5, 20000, res,
-                     False, 0.0, np.empty(0), -1.0)
+    W = np.empty(kernel.WORK)
+    kj.integrate(y0, u, 35.0, P, 20.0, 0.3, False, 1e-6, 1e-8, 0.01, 0.5, 20000, res,
+                 False, 0.0, np.empty(0), -1.0, W)
     assert res[0] == kernel._FAIL and res[11] == 0
     y0[5] = 1.0  # a unit quaternion: the same call runs
-    kernel.integrate(y0, u, 35.0, P, 1.0, 0.3, False, 1e-6, 1e-8, 0.01, 0.5, 20000, res,
-                     False, 0.0, np.empty(0), -1.0)
+    kj.integrate(y0, u, 35.0, P, 1.0, 0.3, False, 1e-6, 1e-8, 0.01, 0.5, 20000, res,
+                 False, 0.0, np.empty(0), -1.0, W)
     assert res[0] != kernel._FAIL and res[11] > 0
 
 
@@ -190,8 +199,8 @@ def test_speed_free_kernel_run_equals_simulate(ac):
         P = models.batch_params(ac, t.x[:, None], t.u[:, None], np.array([35.0]))[:, 0]
         x10 = np.concatenate([model.quaternion_state(t.x), [35.0]])
         res = np.full(kernel.N_RES + 1, -7.0)  # one guard value past the summary
-        kernel.integrate(x10, u, 35.0, P, 20.0, ac.alpha_stall, False, 1e-6, 1e-8, 0.01,
-                         0.5, 20000, res, False, 0.0, np.empty(0), -1.0)
+        _jit().integrate(x10, u, 35.0, P, 20.0, ac.alpha_stall, False, 1e-6, 1e-8, 0.01,
+                         0.5, 20000, res, False, 0.0, np.empty(0), -1.0, np.empty(kernel.WORK))
         assert res[-1] == -7.0
         if r.t_recovery is None:
             assert math.isnan(res[2])
@@ -266,7 +275,7 @@ def test_law_rates_in_the_kernel_equal_the_controllers(ac):
     from spiralctl import law as lawmod
     from spiralctl import model
 
-    kernel._compile()
+    kj = _jit()
     law_ = lawmod.design(ac)
     ctl, xq, xc = _law_states(ac, law_, 300, 3)
     n = xq.shape[1]
@@ -275,7 +284,7 @@ def test_law_rates_in_the_kernel_equal_the_controllers(ac):
     got = np.empty((4, n))
     k = np.zeros((1, 13))
     for j in range(n):
-        kernel._law_rates(k, 0, np.concatenate([xq[:, j], xc[:, j]]), 9, C)
+        kj._law_rates(k, 0, np.concatenate([xq[:, j], xc[:, j]]), 9, C)
         got[:, j] = k[0, 9:]
     for axis in range(3):  # each surface both inside and at its rate limit
         at = np.abs(want[axis]) == ctl._rate
