@@ -87,6 +87,29 @@ def _step_args(p, what="elevator step"):
                    help="horizon [s] (default 20)")
 
 
+class _NoBar:
+    """What a disabled progress bar does (nothing), without importing tqdm."""
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        return False
+
+    def update(self, n=1):
+        pass
+
+
+def _bar(no_progress: bool, **kw):
+    """A tqdm progress bar on stderr, or one that draws nothing when it is disabled
+    (see :func:`progress_disabled`; tqdm is then not imported)."""
+    if progress_disabled(no_progress):
+        return _NoBar()
+    from tqdm import tqdm
+
+    return tqdm(file=sys.stderr, **kw)
+
+
 def progress_disabled(no_progress: bool) -> bool:
     """True when no progress bar should be drawn: ``--no-progress``, or stderr is
     not a terminal (a log file or CI, where tqdm's ``\\r`` updates would pile up
@@ -756,7 +779,6 @@ def _law_path(path):
 
 def _run_map(args):
     import numpy as np
-    from tqdm import tqdm
 
     from .errors import InputError
     from .recovery import grid, recovery_map
@@ -792,11 +814,9 @@ def _run_map(args):
     if args.scheduler is not None:
         _quiet_dask()
         kw.update(scheduler=args.scheduler, connect_timeout=timeout)
-    with tqdm(total=n, unit="cell", file=sys.stderr,
-              disable=progress_disabled(args.no_progress),
-              desc="map") as bar:
+    with _bar(args.no_progress, total=n, unit="cell", desc="map") as bar:
         tab = recovery_map(ac, np.array(Vs), np.radians(phi), np.radians(gam),
-                           chunk_size=256 if args.scheduler is not None else 2048,
+                           chunk_size=256 if args.scheduler is not None else 8192,
                            progress=bar.update, **kw)
     lm = None
     if args.law:
@@ -812,9 +832,7 @@ def _run_map(args):
         except TrimError as e:
             raise UsageError(f"map --law: the law's design point (the Fig. 4 case) does not "
                              f"trim for this aircraft: {e}") from None
-        with tqdm(total=n, unit="cell", file=sys.stderr,
-                  disable=progress_disabled(args.no_progress),
-                  desc="law map") as bar:
+        with _bar(args.no_progress, total=n, unit="cell", desc="law map") as bar:
             lm = lawmod.law_map(law, ac_law, np.array(Vs), np.radians(phi), np.radians(gam),
                                 T=args.T, chunk_size=2048, progress=bar.update,
                                 criterion=args.criterion, **mkw)

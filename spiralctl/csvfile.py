@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 __all__ = ["SIGNIFICANT_DIGITS", "format_number", "write_columns"]
 
 #: Significant digits of every number written by :func:`write_columns`.
@@ -52,7 +54,16 @@ def write_columns(path, cols, flag: str = "--out") -> Path:
     from .output import write_csv
 
     names = list(cols)
-    n = len(cols[names[0]]) if names else 0
-    rows = ([v if isinstance(v, str) else format_number(v)
-             for v in (cols[k][i] for k in names)] for i in range(n))
-    return write_csv(path, names, rows, flag)
+    # column by column: a numeric array's values formatted in one pass (the
+    # format gives nan, inf and -inf as format_number does)
+    fmt = f"{{:.{SIGNIFICANT_DIGITS}g}}".format
+    text = []
+    for k in names:
+        c = cols[k]
+        if isinstance(c, np.ndarray) and c.dtype.kind in "fiub":
+            text.append(list(map(fmt, c.astype(float).ravel().tolist())))
+        else:
+            text.append([v if isinstance(v, str) else format_number(v) for v in c])
+    if len({len(t) for t in text}) > 1:
+        raise ValueError("write_columns: columns of unequal length")
+    return write_csv(path, names, zip(*text), flag)
