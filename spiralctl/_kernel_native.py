@@ -42,6 +42,7 @@ import hashlib
 import json
 import os
 import re
+import stat
 import struct
 import sys
 import tempfile
@@ -267,8 +268,14 @@ def build(path: str, key: str) -> None:
 
 def _read(path: str, key: str):
     """(header, machine code) of the file if it is whole and for this key, else None."""
+    try:  # (non-blocking: a FIFO in its place would otherwise hang the open)
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
+    except OSError:
+        return None
     try:
-        with open(path, "rb") as f:
+        with os.fdopen(fd, "rb") as f:
+            if not stat.S_ISREG(os.fstat(f.fileno()).st_mode):
+                return None
             data = f.read(_MAX_BYTES + 1)
     except OSError:
         return None

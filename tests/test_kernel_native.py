@@ -69,6 +69,10 @@ def test_the_file_is_verified_before_it_is_trusted(tmp_path):
         p = tmp_path / name
         p.write_bytes(bytes(blob))
         assert kn._read(str(p), key) is None, name
+    fifo = tmp_path / "fifo"  # not a file: refused at once, not waited on
+    os.mkfifo(fifo)
+    assert kn._read(str(fifo), key) is None
+    assert kn._read(str(tmp_path / "absent"), key) is None
 
 
 def test_a_damaged_file_is_built_again(tmp_path, monkeypatch):
