@@ -1841,7 +1841,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "recovery maps. Degrees at the command line, SI inside.",
                 epilog="Run 'spiralctl COMMAND --help' for each command's options. Errors "
                        "exit with code 2.")
-    p.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
+    p.add_argument("--version", action=_VersionAction)
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
                            help="one of the commands below")
     for name, (add, _run) in COMMANDS.items():
@@ -1869,6 +1869,19 @@ def limit_arg(text: str):
     v = positive_float(val)
     return name, (int(v) if v == int(v) and name not in ("horizon", "scheduler_timeout")
                   and v < 2**62 else v)
+
+
+class _VersionAction(argparse.Action):
+    """``--version``: the installed version, looked up only when asked (reading
+    the package's metadata costs about 30 ms of every command's start)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
+                 help="show the program's version and exit"):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog} {_version()}")
+        parser.exit()
 
 
 def _version():
