@@ -18,7 +18,7 @@ In one run, on this machine:
    arithmetic bound (flops x calls / the machine's measured peak: a float64
    matrix product on every core).
 
-Targets (2-core machine): CLI map <= 1.0 s wall; >= 1000x faster per cell
+Targets (2-core machine): CLI map <= 1.0 s wall (the median of a few runs); >= 1000x faster per cell
 than the per-case reference; within 4x of the arithmetic bound; >= 99.5 %
 agreement with the rtol 1e-10 reference.
 
@@ -83,6 +83,7 @@ def main():
     ap.add_argument("--sample", type=int, default=40, help="rtol 1e-8 reference cells")
     ap.add_argument("--tight", type=int, default=30, help="rtol 1e-10 reference cells")
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--cli-runs", type=int, default=7, help="timed runs of the CLI")
     a = ap.parse_args()
     from spiralctl import kernel
 
@@ -92,14 +93,14 @@ def main():
     Vg, Pg, Gg = (x.ravel() for x in np.meshgrid([V], phi, gam, indexing="ij"))
     n = Vg.size
     import numba
-    print(f"machine: {os.cpu_count()} cores, numba {numba.__version__} with "
-          f"{numba.get_num_threads()} threads; grid {phi.size} x {gam.size} = {n} cells at "
+    print(f"machine: {os.cpu_count()} cores, numba {numba.__version__}, the kernel on "
+          f"{kernel.cores()} threads; grid {phi.size} x {gam.size} = {n} cells at "
           f"V = {V:g} m/s, T = 20 s, criterion Eq. (21)")
 
     t0 = time.perf_counter()
     classify_cells(ac, Vg[:4], Pg[:4], Gg[:4], engine="kernel")
-    print(f"kernel first call (compile, or load numba's cache): "
-          f"{time.perf_counter() - t0:.2f} s")
+    print(f"kernel first call (compile, or load its cache): "
+          f"{time.perf_counter() - t0:.2f} s; loaded {kernel.loader()}")
     t0 = time.perf_counter()
     tab = classify_cells(ac, Vg, Pg, Gg, engine="kernel")
     t_k = time.perf_counter() - t0
@@ -119,11 +120,19 @@ def main():
     with tempfile.TemporaryDirectory() as d:
         cmd = [sys.executable, "-m", "spiralctl", "map", "--V", "35", "--phi", "0:70:1",
                "--gamma", "-25:0:0.5", "--out", os.path.join(d, "m.csv"), "--no-progress"]
-        subprocess.run(cmd, capture_output=True, check=True)  # warm the OS and numba caches
-        t0 = time.perf_counter()
-        subprocess.run(cmd, capture_output=True, check=True)
-        t_cli = time.perf_counter() - t0
-    print(f"CLI 'spiralctl map ... --out m.csv' (fresh process): {t_cli:.2f} s wall")
+        # As after an install, which compiles the package's bytecode: the first run
+        # writes it (and warms the OS's and the kernel's caches), the others are timed.
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        subprocess.run(cmd, capture_output=True, check=True, env=env)
+        runs = []
+        for _ in range(a.cli_runs):
+            t0 = time.perf_counter()
+            subprocess.run(cmd, capture_output=True, check=True, env=env)
+            runs.append(time.perf_counter() - t0)
+        t_cli = float(np.median(runs))
+    print(f"CLI 'spiralctl map ... --out m.csv' (a fresh process each, kernel loaded "
+          f"{kernel.loader().split(':')[0]}): median {t_cli:.2f} s wall of {a.cli_runs} runs "
+          f"(fastest {min(runs):.2f} s, slowest {max(runs):.2f} s)")
 
     t0 = time.perf_counter()
     tnp = classify_cells(ac, Vg, Pg, Gg, engine="numpy")

@@ -58,6 +58,8 @@ API_MODULES = [
     "spiralctl.compare_models",
     "spiralctl.recovery",
     "spiralctl.kernel",
+    "spiralctl._kernel_jit",
+    "spiralctl._kernel_native",
     "spiralctl.study",
     "spiralctl.sweep",
     "spiralctl.law",

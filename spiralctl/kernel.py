@@ -47,7 +47,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-__all__ = ["available", "classify_chunk", "fly_chunk", "set_threads", "N_OUT"]
+__all__ = ["available", "classify_chunk", "fly_chunk", "loader", "set_threads", "N_OUT"]
 
 
 #: Codes of the integration status (as :data:`spiralctl.simulate.BATCH_STATUS`).
