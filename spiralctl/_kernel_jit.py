@@ -10,6 +10,7 @@ needs nothing of numba's run time and can be loaded without numba
 
 from __future__ import annotations
 
+import contextlib
 import math
 from functools import partial
 
@@ -28,7 +29,10 @@ from .kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C
 # options, delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
 #: numba's options of every kernel function (and cache=True).
 JIT_OPTIONS = {"error_model": "numpy"}
-_jit = partial(njit, cache=True, **JIT_OPTIONS)
+# (numba's cache off when spiralctl._kernel_native runs this module anew to build
+# the kernel's file: see there)
+_CACHE = globals().get("_NUMBA_CACHE", True)
+_jit = partial(njit, cache=_CACHE, **JIT_OPTIONS)
 
 _rhs = _jit()(_gs.rhs_q)
 _outputs = _jit()(_gs.outputs_q)
@@ -660,7 +664,8 @@ def compile_kernel():
     compile a variant. The whole is done under the kernel's compile lock.
     Returns the two entries, :func:`_classify_range` and :func:`_fly_range`."""
     if not _COMPILED[0]:
-        with _compile_lock():
+        # (numba's cache, its files shared by processes, is what the lock guards)
+        with _compile_lock() if _CACHE else contextlib.nullcontext():
             for f, sig in ((integrate, _INTEGRATE_SIG), (_classify_range, CLASSIFY_SIG),
                            (_fly_range, FLY_SIG)):
                 if not f.signatures:

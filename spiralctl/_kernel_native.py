@@ -16,15 +16,22 @@ is written once per machine and version, by a process that has compiled the
 kernel with numba (or loaded numba's cache), and it is trusted only if:
 
 * its key is the one of this process: a digest of the kernel's sources
-  (this package's ``kernel.py``, ``_kernel_jit.py`` and the generated
-  scalar models), the versions of numba, llvmlite and Python, the host
-  CPU's name and features, and numba's ``NUMBA_*`` settings; and
-* the SHA-256 digest of its machine code, kept in its header, matches.
+  (this package's ``kernel.py``, ``_kernel_jit.py``, this module and the
+  generated scalar models), the versions of numba, llvmlite and Python,
+  the host CPU's name and features, and numba's settings that change code
+  (the ``NUMBA_*`` variables but those of threads, caching and messages,
+  and a ``.numba_config.yaml`` in the working directory); and
+* the SHA-256 digest of its header and machine code, kept in front of
+  them, matches.
 
-Otherwise it is built again. Any failure to load it (another platform, a
-symbol the process does not have) falls back to numba's own loading, with
-the same machine code. The cache directory must be as trusted as the
-package itself: the file is machine code, as numba's cache files are.
+Otherwise it is built again, from a compilation of the whole kernel that
+does not use numba's cache (numba tells its cached functions apart by their
+own source files only: a cached integrator would survive a change of the
+generated model it calls). Any failure to load a verified file (another
+platform, a symbol the process does not have) falls back to numba's own
+loading, with code compiled from the same sources. The cache directory
+must be as trusted as the package itself: the file is machine code, as
+numba's cache files are.
 
 The calling convention is numba's own for compiled functions (a status
 word, a return slot, an exception slot, then every argument flattened: an
@@ -49,14 +56,23 @@ import tempfile
 
 import numpy as np
 
-_MAGIC = b"SPIRALCTL-KERNEL-1\n"
+_MAGIC = b"SPIRALCTL-KERNEL-2\n"
 #: The entries of the kernel (name in _kernel_jit, signature attribute).
 _ENTRIES = (("_classify_range", "CLASSIFY_SIG"), ("_fly_range", "FLY_SIG"))
-#: The largest file accepted [bytes] (the kernel's code is about a megabyte).
+#: The largest file accepted [bytes] (the kernel's code is about 170 kB).
 _MAX_BYTES = 64 * 2**20
 _CTYPES = {"ptr": ctypes.c_void_p, "i64": ctypes.c_int64, "double": ctypes.c_double,
            "i8": ctypes.c_uint8}
-_SOURCES = ("kernel.py", "_kernel_jit.py", "_generated_scalar.py", "_generated_scalar_free.py")
+_SOURCES = ("kernel.py", "_kernel_jit.py", "_kernel_native.py", "_generated_scalar.py",
+            "_generated_scalar_free.py")
+#: numba settings that do not change the code (left out of the key).
+_NOT_CODE = frozenset({"NUMBA_CACHE_DIR", "NUMBA_NUM_THREADS", "NUMBA_THREADING_LAYER",
+                       "NUMBA_THREADING_LAYER_PRIORITY", "NUMBA_DEBUG_CACHE",
+                       "NUMBA_DISABLE_PERFORMANCE_WARNINGS", "NUMBA_WARNINGS",
+                       "NUMBA_COLOR_SCHEME", "NUMBA_HIGHLIGHT_DUMPS", "NUMBA_SHOW_HELP",
+                       "NUMBA_CAPTURED_ERRORS", "NUMBA_DEVELOPER_MODE", "NUMBA_FULL_TRACEBACKS"})
+#: Files of other keys kept in the cache directory (the newest; the rest removed).
+_KEEP = 4
 
 
 class NativeKernel:
@@ -67,13 +83,16 @@ class NativeKernel:
         self._funcs = funcs
         self._kinds = kinds
         self._keep = keep
-        self._ret = ctypes.c_uint64()
 
     def call(self, name, *args):
         """Run entry `name` on `args` (arrays C-contiguous float64, as numba's
         signature); returns numba's status word (0: success)."""
+        kinds = self._kinds[name]
+        if len(args) != len(kinds):
+            raise TypeError(f"kernel entry {name}: {len(kinds)} arguments expected, "
+                            f"got {len(args)}")
         packed = []
-        for kind, a in zip(self._kinds[name], args):
+        for kind, a in zip(kinds, args):
             if kind.startswith("a"):
                 nd = int(kind[1])
                 if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == nd
@@ -119,7 +138,11 @@ def _key(ll) -> str:
     for f in _SOURCES:
         with open(os.path.join(pkg, f), "rb") as fh:
             h.update(f.encode() + b"\0" + fh.read() + b"\0")
-    env = sorted((k, v) for k, v in os.environ.items() if k.startswith("NUMBA_"))
+    env = sorted((k, v) for k, v in os.environ.items()
+                 if k.startswith("NUMBA_") and k not in _NOT_CODE)
+    for f in (".numba_config.yaml", ".numba_config.yml"):  # numba reads them from here
+        with contextlib.suppress(OSError), open(f, "rb") as fh:
+            env.append((f, fh.read(65536).decode("utf-8", "replace")))
     h.update(json.dumps([llvmlite.__version__,
                          sys.version, sys.platform, ll.get_host_cpu_name(),
                          ll.get_host_cpu_features().flatten(), env]).encode())
@@ -183,11 +206,13 @@ def _flat(kinds) -> list:
     return out
 
 
-def _target_machine(ll):
-    """The host's target machine, as numba's code generator sets it up."""
+def _target_machine(ll, cpu=None, features=None, opt=3):
+    """A target machine for this host (or the CPU and features given), as numba's
+    code generator sets one up."""
     return ll.Target.from_default_triple().create_target_machine(
-        cpu=ll.get_host_cpu_name(), features=ll.get_host_cpu_features().flatten(), opt=3,
-        codemodel="jitdefault", jit=True)
+        cpu=cpu or ll.get_host_cpu_name(),
+        features=ll.get_host_cpu_features().flatten() if features is None else features,
+        opt=opt, codemodel="jitdefault", jit=True)
 
 
 def _wrapper_only(ir: str, names) -> list:
@@ -195,45 +220,58 @@ def _wrapper_only(ir: str, names) -> list:
     time), those that only numba's Python and C wrappers of the entries use, or
     NRT_decref (which calls a destructor only for memory numba allocated: the
     kernel's arrays all come from the caller); raises if the kernel's own code
-    uses one."""
+    (or a global's initializer) refers to one, called or not."""
     process = ctypes.CDLL(None)
     missing = [n for n in names if not hasattr(process, n)]
-    users = {n: set() for n in missing}
+    refs = {n: re.compile(r'@"?' + re.escape(n) + r'"?(?![\w.$])') for n in missing}
     fn = None
     for line in ir.splitlines():
         if line.startswith("define"):
             fn = re.search(r'@("[^"]+"|[\w.$]+)\(', line).group(1).strip('"')
-        elif line.startswith("}"):
+            continue
+        if line.startswith("}"):
             fn = None
-        elif fn is not None and "@" in line:
-            for n in missing:
-                if f"@{n}(" in line:
-                    users[n].add(fn)
-    for n, fns in users.items():
-        own = [f for f in fns if not (f.startswith(("_ZN7cpython", "cfunc.")) or f == "NRT_decref")]
-        if own:
-            raise RuntimeError(f"the kernel's code calls {n} of numba's run time (in {own[0]})")
+            continue
+        if "@" not in line or line.startswith("declare"):
+            continue
+        for n, pat in refs.items():
+            if pat.search(line) and not (fn is not None and (
+                    fn.startswith(("_ZN7cpython", "cfunc.")) or fn == "NRT_decref")):
+                raise RuntimeError(f"the kernel's code refers to {n} of numba's run time "
+                                   f"(in {fn or 'a global'})")
     return missing
 
 
+def _fresh_kernel():
+    """The kernel's code compiled anew, outside numba's cache: its module run
+    once more under another name, with caching off."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location(
+        "spiralctl._kernel_jit_build", os.path.join(os.path.dirname(__file__), "_kernel_jit.py"))
+    mod = importlib.util.module_from_spec(spec)
+    mod._NUMBA_CACHE = False  # read by the module as it is run
+    spec.loader.exec_module(mod)
+    mod.compile_kernel()
+    return mod
+
+
 def build(path: str, key: str) -> None:
-    """Compile the kernel's entries with numba and write their machine code to `path`.
+    """Compile the kernel with numba and write its entries' machine code to `path`.
 
-    The functions they call come from numba's cache (or are compiled into
-    it); each entry is compiled once more outside the cache, so that numba
-    gives its whole code as LLVM IR, which is then compiled for this host."""
+    The whole kernel is compiled without numba's cache (see the module), so
+    that numba gives each entry's code, with everything it calls, as LLVM IR,
+    which is then compiled for this host (or numba's ``NUMBA_CPU_NAME``)."""
     import llvmlite.binding as ll
-    import numba
+    from numba.core import config
 
-    from . import _kernel_jit as kj
-
-    kj.compile_kernel()
-    tm = _target_machine(ll)
+    kj = _fresh_kernel()
+    cpu, features = config.CPU_NAME, config.CPU_FEATURES
+    opt = min(max(int(config.OPT), 0), 3)
+    tm = _target_machine(ll, cpu, features, opt)
     entries, blobs, stubs = {}, [], set()
     for name, sig_attr in _ENTRIES:
-        fresh = numba.njit(nogil=True, **kj.JIT_OPTIONS)(getattr(kj, name).py_func)
-        fresh.compile(getattr(kj, sig_attr))
-        (cres,) = fresh.overloads.values()
+        (cres,) = getattr(kj, name).overloads.values()
         ir = cres.library.get_llvm_str()
         mod = ll.parse_assembly(ir)
         symbol = cres.fndesc.llvm_func_name
@@ -249,25 +287,46 @@ def build(path: str, key: str) -> None:
         blobs.append(obj)
     body = b"".join(blobs)
     header = json.dumps({"key": key, "entries": entries, "stubs": sorted(stubs),
-                         "sha256": hashlib.sha256(body).hexdigest()}).encode()
-    os.makedirs(os.path.dirname(path), exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(path), suffix=".tmp")
+                         "cpu": cpu or ll.get_host_cpu_name(), "opt": opt}).encode()
+    rest = struct.pack("<Q", len(header)) + header + body
+    d = os.path.dirname(path)
+    os.makedirs(d, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=d, prefix="spiralctl-kernel-", suffix=".tmp")
     try:
         os.fchmod(fd, 0o644)
         with os.fdopen(fd, "wb") as f:
-            f.write(_MAGIC + struct.pack("<Q", len(header)) + header + body)
+            f.write(_MAGIC + hashlib.sha256(rest).digest() + rest)
         os.replace(tmp, path)
     except BaseException:
         os.unlink(tmp)
         raise
-    for old in glob.glob(os.path.join(os.path.dirname(path), "spiralctl-kernel-*.bin")):
-        if old != path:  # built for other sources or versions: not loaded again
-            with contextlib.suppress(OSError):
-                os.unlink(old)
+    _tidy(d, path)
+
+
+def _tidy(d: str, path: str) -> None:
+    """Keep the newest _KEEP files of other keys (other settings or versions that
+    share the directory would otherwise rebuild each other's); remove older
+    ones, and temporary files left for more than an hour by a killed build."""
+    import time
+
+    def mtime(f):
+        try:
+            return os.path.getmtime(f)
+        except OSError:
+            return 0.0
+
+    others = sorted((f for f in glob.glob(os.path.join(d, "spiralctl-kernel-*.bin"))
+                     if f != path), key=mtime, reverse=True)
+    old_tmp = [f for f in glob.glob(os.path.join(d, "spiralctl-kernel-*.tmp"))
+               if time.time() - mtime(f) > 3600]
+    for f in others[_KEEP:] + old_tmp:
+        with contextlib.suppress(OSError):
+            os.unlink(f)
 
 
 def _read(path: str, key: str):
-    """(header, machine code) of the file if it is whole and for this key, else None."""
+    """(header, machine code) of the file if it is whole, verified and for this
+    key, else None."""
     try:  # (non-blocking: a FIFO in its place would otherwise hang the open)
         fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
     except OSError:
@@ -279,19 +338,27 @@ def _read(path: str, key: str):
             data = f.read(_MAX_BYTES + 1)
     except OSError:
         return None
-    n0 = len(_MAGIC) + 8
-    if len(data) > _MAX_BYTES or len(data) < n0 or not data.startswith(_MAGIC):
+    n0 = len(_MAGIC) + 32
+    if (len(data) > _MAX_BYTES or len(data) < n0 + 8 or not data.startswith(_MAGIC)
+            or hashlib.sha256(data[n0:]).digest() != data[len(_MAGIC):n0]):
         return None
-    (hl,) = struct.unpack_from("<Q", data, len(_MAGIC))
+    (hl,) = struct.unpack_from("<Q", data, n0)
     try:
-        header = json.loads(data[n0:n0 + hl])
-        body = data[n0 + hl:]
-        ok = (header["key"] == key
-              and hashlib.sha256(body).hexdigest() == header["sha256"]
-              and {n for n, _ in _ENTRIES} == set(header["entries"]))
-    except (ValueError, KeyError, TypeError):
+        header = json.loads(data[n0 + 8:n0 + 8 + hl])
+        body = data[n0 + 8 + hl:]
+        ok = (header["key"] == key and {n for n, _ in _ENTRIES} == set(header["entries"])
+              and all(isinstance(x, str) for x in header["stubs"])
+              and all(isinstance(e["symbol"], str) and set(e["kinds"]) <= set(_KINDS)
+                      and 0 <= e["offset"] and 0 < e["size"]
+                      and e["offset"] + e["size"] <= len(body)
+                      for e in header["entries"].values()))
+    except (ValueError, KeyError, TypeError, AttributeError):
         return None
     return (header, body) if ok else None
+
+
+#: The argument kinds of the header (see _kind).
+_KINDS = ("a1", "a2", "f8", "b1", "i8")
 
 
 @ctypes.CFUNCTYPE(None)
@@ -302,7 +369,8 @@ def _never():  # pragma: no cover - reached only if numba's wrapper code were ru
 
 def load(*, build_missing: bool = True):
     """The native kernel (a NativeKernel), built first if its file is missing or
-    stale; None where it cannot be used here (the caller then uses numba)."""
+    does not verify; None where this platform is not supported. Raises where a
+    verified file cannot be linked here (the caller then uses numba)."""
     if sys.platform != "linux" or struct.calcsize("P") != 8 or sys.byteorder != "little":
         return None
     from .kernel import _compile_lock
@@ -312,16 +380,19 @@ def load(*, build_missing: bool = True):
     path = _path(key)
     got = _read(path, key)
     if got is None and build_missing:
-        with _compile_lock():
+        with _compile_lock("native"):
             got = _read(path, key)  # another process may have built it meanwhile
             if got is None:
                 build(path, key)
                 got = _read(path, key)
     if got is None:
-        return None
-    header, body = got
+        raise RuntimeError(f"the kernel's file {path} was not written or does not verify")
+    return _link(ll, *got)
+
+
+def _link(ll, header, body) -> NativeKernel:
+    """Link the verified machine code into this process (llvmlite's MCJIT)."""
     process = ctypes.CDLL(None)
-    keep = [_never]
     engine = ll.create_mcjit_compiler(ll.parse_assembly(""), _target_machine(ll))
     funcs, kinds = {}, {}
     for name, e in header["entries"].items():
@@ -333,7 +404,8 @@ def load(*, build_missing: bool = True):
                 addr = ctypes.addressof(ctypes.c_char.in_dll(process, sym))
             except ValueError:
                 if sym not in header["stubs"]:
-                    return None  # the code needs something this process lacks
+                    raise RuntimeError(f"the kernel's code needs {sym}, which this process "
+                                       f"does not have") from None
                 addr = ctypes.cast(_never, ctypes.c_void_p).value
             ll.add_symbol(sym, addr)
         engine.add_object_file(ll.ObjectFileRef.from_data(obj))
@@ -342,7 +414,7 @@ def load(*, build_missing: bool = True):
     for name, e in header["entries"].items():
         addr = engine.get_function_address(e["symbol"])
         if not addr:
-            return None
+            raise RuntimeError(f"the kernel's entry {e['symbol']} is not in its code")
         argt = [_CTYPES[t] for t in ["ptr", "ptr"] + _flat(e["kinds"])]
         funcs[name] = ctypes.CFUNCTYPE(ctypes.c_int32, *argt)(addr)
-    return NativeKernel(engine, funcs, kinds, keep)
+    return NativeKernel(engine, funcs, kinds, [_never])

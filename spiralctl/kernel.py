@@ -91,39 +91,43 @@ def set_threads(n: int) -> int:
 
 
 @contextlib.contextmanager
-def _compile_lock():
-    """Hold a lock file while numba compiles or loads its cache.
+def _compile_lock(name: str = "numba"):
+    """Hold a lock file while numba compiles or loads its cache (`name`
+    ``numba``), or while the kernel's machine-code file is built (``native``).
 
     Two processes that compile the same function at once race on numba's
     cache files, and one of them can load a half-written entry and crash
     (numba issues 4807 and 10128): the pool workers of a sweep on a fresh
     install, or the workers of a parallel test run. The first process
     compiles; the others wait, then load the cache. Within a process the lock
-    is re-entrant (building the native kernel compiles it under the lock)."""
+    is re-entrant. The two locks are apart: the native build compiles without
+    numba's cache, so it may run while another process fills that cache."""
     try:
         import fcntl
     except ImportError:  # pragma: no cover - not on POSIX: no lock
         yield
         return
-    with _LOCK_HELD[0]:
-        if _LOCK_HELD[1]:  # this process holds the file lock already
+    with _LOCK_HELD[name]:
+        if _HELD[name]:  # this process holds the file lock already
             yield
             return
-        _LOCK_HELD[1] = True
+        _HELD[name] = True
         try:
-            with _file_lock(fcntl):
+            with _file_lock(fcntl, name):
                 yield
         finally:
-            _LOCK_HELD[1] = False
+            _HELD[name] = False
 
 
-#: [a lock of this process's threads, whether the file lock is held].
-_LOCK_HELD = [threading.RLock(), False]
+#: Per lock: a lock of this process's threads, and whether the file lock is held.
+_LOCK_HELD = {"numba": threading.RLock(), "native": threading.RLock()}
+_HELD = {"numba": False, "native": False}
+_LOAD_LOCK = threading.Lock()
 
 
 @contextlib.contextmanager
-def _file_lock(fcntl):
-    path = os.path.join(tempfile.gettempdir(), f"spiralctl-numba-{os.getuid()}.lock")
+def _file_lock(fcntl, name):
+    path = os.path.join(tempfile.gettempdir(), f"spiralctl-{name}-{os.getuid()}.lock")
     try:
         f = open(path, "a")
     except OSError:  # pragma: no cover - an unwritable temporary directory
@@ -149,7 +153,7 @@ def _load():
     (:mod:`spiralctl._kernel_native`, built on the first call on a machine),
     or through numba's dispatcher where that cannot be used (another platform)
     or ``SPIRALCTL_KERNEL_LOADER=numba`` asks for it. Both run the same code."""
-    with _LOCK_HELD[0]:
+    with _LOAD_LOCK:
         if not _LOADED:
             _load_now()
     return _LOADED[1]
@@ -163,7 +167,7 @@ def _load_now():
         try:
             native = _kernel_native.load()
             why = "not supported here" if native is None else ""
-        except (OSError, RuntimeError, ValueError, TypeError, ImportError) as e:
+        except Exception as e:  # noqa: BLE001 - any failure of the fast path: numba's
             why = f"{type(e).__name__}: {e}"
     if native is None:
         from . import _kernel_jit

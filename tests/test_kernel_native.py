@@ -18,35 +18,52 @@ pytestmark = [
 
 
 def _map_script(out):
+    """Maps through every path of the two entries: both criteria, Eq. (21) alone
+    (runs stop at t*), speed free, the recovery law (the law's flights)."""
     return f"""
 import sys, numpy as np
-from spiralctl import kernel
+from spiralctl import kernel, law
 from spiralctl.aircraft import default_aircraft
 from spiralctl.recovery import classify_cells
-V, P, G = np.meshgrid([35.0], np.radians(np.arange(0, 71, 10)),
-                      np.radians(np.arange(-25, 1, 2.5)), indexing="ij")
-t = classify_cells(default_aircraft(), V.ravel(), P.ravel(), G.ravel(), engine="kernel",
-                   both=True)
-np.save({str(out)!r}, np.stack([t.t_recovery, t.height_lost, t.step, t.alpha_max]))
+ac = default_aircraft()
+V, P, G = (a.ravel() for a in np.meshgrid([35.0], np.radians(np.arange(0, 71, 10)),
+                                          np.radians(np.arange(-25, 1, 2.5)), indexing="ij"))
+cols = {{}}
+for name, kw in (("both", dict(both=True)), ("eq21", dict(both=False)),
+                 ("free", dict(both=True, model="speed-free"))):
+    t = classify_cells(ac, V, P, G, engine="kernel", **kw)
+    for k, c in t.columns(degrees=False).items():
+        cols[name + "." + k] = np.asarray(c).astype(str) if np.asarray(c).dtype == object else c
+lm = law.law_cells(law.design(ac), ac, V, P, G, engine="kernel")
+for k, c in lm.columns(degrees=False).items():
+    cols["law." + k] = np.asarray(c).astype(str) if np.asarray(c).dtype == object else c
+np.savez({str(out)!r}, **cols)
 print(kernel.loader(), "numba" in sys.modules)
 """
 
 
 def test_native_and_numba_give_the_same_numbers(tmp_path):
-    """One map, in a process that loads the machine code (and never imports numba)
-    and in one that runs numba's dispatcher: every number bit for bit."""
+    """The same maps in a process that loads the machine code (and never imports
+    numba) and in one that runs numba's dispatcher: every column bit for bit."""
     outs = {}
     for how in ("native", "numba"):
         env = dict(os.environ, SPIRALCTL_KERNEL_LOADER=how)
-        out = tmp_path / f"{how}.npy"
+        out = tmp_path / f"{how}.npz"
         r = subprocess.run([sys.executable, "-c", _map_script(out)], env=env,
                            capture_output=True, text=True, timeout=600)
         assert r.returncode == 0, r.stderr
-        outs[how] = (np.load(out), r.stdout.split())
+        outs[how] = (dict(np.load(out, allow_pickle=False)), r.stdout.split())
     assert outs["native"][1] == ["native", "False"]
     assert outs["numba"][1][0] == "numba:" and outs["numba"][1][-1] == "True"
-    np.testing.assert_array_equal(outs["native"][0], outs["numba"][0])
-    assert np.isfinite(outs["native"][0][0]).sum() > 10  # recovered cells compared
+    a, b = outs["native"][0], outs["numba"][0]
+    assert a.keys() == b.keys()
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    # the comparison covers every class of the maps and the sustained verdict
+    cls = set(a["both.class_sustained"]) | set(a["both.class_eq21"]) | set(a["free.class_eq21"])
+    assert {"recovered", "not_recovered", "stall_limited"} <= cls
+    assert np.isfinite(a["both.t_star_s"]).sum() > 10
+    assert np.isfinite(a["law.t_star_s"]).sum() > 10
 
 
 def _built():
@@ -62,9 +79,13 @@ def test_the_file_is_verified_before_it_is_trusted(tmp_path):
     data = open(path, "rb").read()
     assert kn._read(path, key) is not None
     assert kn._read(path, "0" * 32) is None  # another key: built for something else
-    cases = {"flipped": bytearray(data), "truncated": data[:-100], "empty": b"",
-             "foreign": b"\x7fELF" + data[4:], "oversized": data + b"\0" * (kn._MAX_BYTES + 1)}
-    cases["flipped"][-50] ^= 0xFF  # one bit of machine code: the digest differs
+    n0 = len(kn._MAGIC)
+    cases = {"code": bytearray(data), "header": bytearray(data), "digest": bytearray(data),
+             "truncated": data[:-100], "empty": b"", "foreign": b"\x7fELF" + data[4:],
+             "oversized": data + b"\0" * (kn._MAX_BYTES + 1)}
+    cases["code"][-50] ^= 0xFF  # one bit of machine code
+    cases["header"][n0 + 32 + 8 + 20] ^= 0x01  # one bit of the header (offsets, kinds)
+    cases["digest"][n0 + 3] ^= 0x01
     for name, blob in cases.items():
         p = tmp_path / name
         p.write_bytes(bytes(blob))
@@ -76,39 +97,68 @@ def test_the_file_is_verified_before_it_is_trusted(tmp_path):
 
 
 def test_a_damaged_file_is_built_again(tmp_path, monkeypatch):
-    """load() with a damaged file in its cache directory writes a good one and runs."""
+    """load() with a damaged file of its key builds it again (here the build copies
+    the good file: a real build compiles the whole kernel, tested by the first load
+    of every fresh installation), then links and runs it."""
     path, key = _built()
-    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
-    key2 = kn._key(kn._llvm())  # NUMBA_CACHE_DIR is part of the key
-    bad = kn._path(key2)
-    data = bytearray(open(path, "rb").read())
-    data[-50] ^= 0xFF
+    good = open(path, "rb").read()
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # (not part of the key)
+    assert kn._key(kn._llvm()) == key
+    bad = kn._path(key)
+    assert os.path.dirname(bad) == str(tmp_path)
+    damaged = bytearray(good)
+    damaged[-50] ^= 0xFF
     with open(bad, "wb") as f:
-        f.write(bytes(data))
+        f.write(bytes(damaged))
+    built = []
+
+    def fake_build(p, k):
+        built.append((p, k))
+        with open(p, "wb") as f:
+            f.write(good)
+
+    monkeypatch.setattr(kn, "build", fake_build)
     nk = kn.load()
-    assert nk is not None and kn._read(bad, key2) is not None
-    # and the reloaded code runs: one response of the law's integrator, none of work
-    out = np.empty((0, kernel.N_RES))
-    args = [np.zeros((0, 13)), np.zeros(0), np.zeros((0, 1)), np.zeros((0, kernel.N_LAW)),
-            1.0, 0.3, 1e-6, 1e-8, 0.5, -1.0, out, 0, 0, np.empty(kernel.WORK)]
-    assert nk.call("_fly_range", *args) == 0
+    assert built == [(bad, key)] and kn._read(bad, key) is not None
+    # the reloaded code runs: the law flown from three trims
+    from spiralctl import law as lawmod
+    from spiralctl.aircraft import default_aircraft
+
+    ac = default_aircraft()
+    lm = lawmod.law_cells(lawmod.design(ac), ac, 35.0, np.radians([20.0, 40.0, 50.0]),
+                          np.radians([-5.0, -5.0, -5.0]), engine="kernel")
+    assert np.isfinite(lm.cells.t_recovery).all()
+    assert nk.call("_fly_range", *_fly_args(0)) == 0
 
 
-def test_the_key_follows_numba_settings(monkeypatch):
+def _fly_args(n):
+    return [np.zeros((n, 13)), np.zeros(n), np.zeros((n, 1)), np.zeros((n, kernel.N_LAW)),
+            1.0, 0.3, 1e-6, 1e-8, 0.5, -1.0, np.empty((n, kernel.N_RES)), 0, 0,
+            np.empty(kernel.WORK)]
+
+
+def test_the_key_follows_numba_settings_that_change_code(monkeypatch, tmp_path):
     ll = kn._llvm()
     k0 = kn._key(ll)
+    monkeypatch.setenv("NUMBA_NUM_THREADS", "1")  # threads: the same code
+    assert kn._key(ll) == k0
     monkeypatch.setenv("NUMBA_OPT", "0")
+    assert kn._key(ll) != k0
+    monkeypatch.delenv("NUMBA_OPT")
+    monkeypatch.chdir(tmp_path)  # numba reads its configuration file from here
+    (tmp_path / ".numba_config.yaml").write_text("boundscheck: 1\n")
     assert kn._key(ll) != k0
 
 
-def test_calls_refuse_arrays_of_another_layout():
+def test_calls_refuse_arrays_of_another_layout_and_a_wrong_count():
     _built()
     nk = kernel._load()
-    X = np.zeros((13, 2)).T  # not C-contiguous
-    args = [X, np.zeros(2), np.zeros((2, 1)), np.zeros((2, kernel.N_LAW)), 1.0, 0.3, 1e-6,
-            1e-8, 0.5, -1.0, np.empty((2, kernel.N_RES)), 0, 0, np.empty(kernel.WORK)]
+    args = _fly_args(2)
+    args[0] = np.zeros((13, 2)).T  # not C-contiguous
     with pytest.raises(TypeError, match="C-contiguous float64"):
         nk.call("_fly_range", *args)
+    with pytest.raises(TypeError, match="14 arguments expected, got 13"):
+        nk.call("_fly_range", *_fly_args(2)[:-1])
 
 
 def test_the_objects_need_only_the_c_library_and_stubbed_wrapper_helpers():
@@ -132,6 +182,10 @@ def test_numba_runtime_use_outside_the_wrappers_is_refused():
         "}"])
     with pytest.raises(RuntimeError, match="numba_gil_ensure"):
         kn._wrapper_only(ir, ["numba_gil_ensure", "sin"])
+    # a use that is not a call (a function pointer passed on) counts too
+    stored = ir.replace("call void @numba_gil_ensure(ptr %a)", "store ptr @numba_gil_ensure, ptr %a")
+    with pytest.raises(RuntimeError, match="numba_gil_ensure"):
+        kn._wrapper_only(stored, ["numba_gil_ensure"])
     wrapper_only = "\n".join(ir.splitlines()[3:])
     assert kn._wrapper_only(wrapper_only, ["numba_gil_ensure", "sin"]) == ["numba_gil_ensure"]
 
