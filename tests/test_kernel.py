@@ -11,6 +11,12 @@ from spiralctl.recovery import CLASSES, classify_cells
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba not installed")
 
 
+#: Tests of the kernel's inner functions through numba's dispatcher: they compile
+#: the kernel once more in numba's cache (the quick suite runs the kernel as its
+#: machine code, spiralctl._kernel_native), so they run with the slow tests.
+_NUMBA_PATH = pytest.mark.slow
+
+
 def _jit():
     """The kernel's numba functions, compiled (or loaded from numba's cache)."""
     from spiralctl import _kernel_jit
@@ -54,6 +60,7 @@ def test_kernel_per_cell_parameters(ac):
         np.testing.assert_allclose(one.t_recovery, t.t_recovery[i:i + 1], equal_nan=True)
 
 
+@_NUMBA_PATH
 def test_a_division_by_zero_is_a_numerical_fault(ac):
     """The kernel is compiled with numpy's error model: a division by zero (here a
     quaternion of zero norm, gravity divided by |e|^2) gives inf or NaN and the run
@@ -184,6 +191,7 @@ def test_fallback_without_the_kernel(ac, monkeypatch):
 
 # -- the speed-free model through the kernel ----------------------------------------
 
+@_NUMBA_PATH
 def test_speed_free_kernel_run_equals_simulate(ac):
     """One speed-free response in the kernel (V a state, thrust held at trim) against
     simulate(model="speed-free") (scipy DOP853): t*, height lost, peak speed."""
@@ -267,6 +275,7 @@ def model_quaternion(x):
     return model.quaternion_state(x)
 
 
+@_NUMBA_PATH
 def test_law_rates_in_the_kernel_equal_the_controllers(ac):
     """The compiled law (servo rates, anti-windup) is the batch controller's, to
     1e-12 (the batch controller sums K x by BLAS, in another order; a rate inside

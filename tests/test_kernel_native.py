@@ -42,6 +42,7 @@ print(kernel.loader(), "numba" in sys.modules)
 """
 
 
+@pytest.mark.slow  # (numba's dispatcher compiles the kernel in numba's cache)
 def test_native_and_numba_give_the_same_numbers(tmp_path):
     """The same maps in a process that loads the machine code (and never imports
     numba) and in one that runs numba's dispatcher: every column bit for bit."""
