@@ -27,14 +27,15 @@ def main():
     ap.add_argument("--chunk", type=int, default=20000)
     ap.add_argument("--limit", type=int, default=None)
     a = ap.parse_args()
-    import numba
+    from spiralctl import kernel
 
     ac = default_aircraft()
     V, phi, gam = grid(25, 55, 1), np.radians(grid(0, 70, 0.5)), np.radians(grid(-25, 0, 0.1))
     Vg, Pg, Gg = (x.ravel() for x in np.meshgrid(V, phi, gam, indexing="ij"))
     n = Vg.size if a.limit is None else min(a.limit, Vg.size)
-    cores = numba.get_num_threads()
-    print(f"machine: {os.cpu_count()} cores, kernel on {cores} threads; atlas "
+    cores = kernel.set_threads(kernel.cores())
+    print(f"machine: {os.cpu_count()} cores, kernel on {cores} threads "
+          f"(loaded {kernel.loader().split(':')[0]}); atlas "
           f"{V.size} x {phi.size} x {gam.size} = {Vg.size} cells; classifying {n}")
     classify_cells(ac, 35.0, np.radians(40.0), np.radians(-11.5))  # compile or load the cache
     counts = dict.fromkeys(CLASSES, 0)
