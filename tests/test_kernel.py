@@ -31,7 +31,8 @@ def _grid():
     return V.ravel(), P.ravel(), G.ravel()
 
 
-@pytest.mark.parametrize("both", [False, True])
+# (Eq. 21 alone with the slow tests: both criteria exercise the same search and more)
+@pytest.mark.parametrize("both", [pytest.param(False, marks=pytest.mark.slow), True])
 def test_kernel_equals_numpy_engine(ac, both):
     V, P, G = _grid()
     k = classify_cells(ac, V, P, G, engine="kernel", both=both)
@@ -334,7 +335,7 @@ def test_law_map_in_the_kernel_equals_the_numpy_engine(ac, model_, changes, seen
     np.testing.assert_allclose(k.t_wings_level, n.t_wings_level, atol=2e-3, equal_nan=True)
 
 
-@pytest.mark.parametrize("recoverer", ["law", "elevator"])
+@pytest.mark.parametrize("recoverer", ["law", pytest.param("elevator", marks=pytest.mark.slow)])
 def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
     """A recovery engaged after a reaction time (the surfaces held at the pilot's
     pull until then), flown by the kernel and by the numpy engine: the same

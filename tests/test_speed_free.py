@@ -19,6 +19,7 @@ F = models.SPEED_FREE
 DE = math.radians(-5.0)
 
 
+@pytest.mark.slow  # (a whole derivation; the scalar module's check stays quick)
 def test_generated_free_module_is_what_the_model_gives():
     assert symbolic.GENERATED_FREE.read_text() == symbolic.generate_free()
 

@@ -11,6 +11,7 @@ from spiralctl import model, symbolic
 from spiralctl.aircraft import AERO_NAMES
 
 
+@pytest.mark.slow  # (a whole derivation; the scalar module's check stays quick)
 def test_generated_module_is_what_the_model_gives():
     assert symbolic.GENERATED.read_text() == symbolic.generate()
 
