@@ -109,7 +109,8 @@ class NativeKernel:
 def cache_dir() -> str:
     """Where the file is kept: ``NUMBA_CACHE_DIR`` if set, else the package's
     ``__pycache__`` if writable (where numba keeps its cache), else the
-    user's cache directory."""
+    user's cache directory (``~/.cache/spiralctl``, or a directory of the
+    user's in the temporary directory without a home)."""
     if os.environ.get("NUMBA_CACHE_DIR"):
         return os.environ["NUMBA_CACHE_DIR"]
     here = os.path.join(os.path.dirname(os.path.abspath(__file__)), "__pycache__")
@@ -119,7 +120,10 @@ def cache_dir() -> str:
             return here
     except OSError:
         pass
-    return os.path.join(os.path.expanduser("~"), ".cache", "spiralctl")
+    home = os.path.expanduser("~")
+    if home.startswith("~"):  # no home directory: the temporary one, per user
+        return os.path.join(tempfile.gettempdir(), f"spiralctl-kernel-{os.getuid()}")
+    return os.path.join(home, ".cache", "spiralctl")
 
 
 def _key(ll) -> str:

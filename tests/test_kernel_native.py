@@ -208,3 +208,15 @@ def test_threads_share_a_chunk_with_the_native_code(ac):
     assert kernel.loader() == "native"
     np.testing.assert_array_equal(cols[0], cols[1])
     assert not math.isnan(np.nanmax(cols[0][0]))
+
+
+def test_the_cache_directory_falls_back_to_the_users(monkeypatch, tmp_path):
+    """NUMBA_CACHE_DIR first; then the package's __pycache__ if writable; else the
+    user's cache directory (a read-only installation)."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    assert kn.cache_dir() == str(tmp_path)
+    monkeypatch.delenv("NUMBA_CACHE_DIR")
+    assert kn.cache_dir().endswith(os.path.join("spiralctl", "__pycache__"))
+    monkeypatch.setattr(os, "access", lambda *a, **k: False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    assert kn.cache_dir() == os.path.join(str(tmp_path), ".cache", "spiralctl")
