@@ -75,6 +75,11 @@ _NOT_CODE = frozenset({"NUMBA_CACHE_DIR", "NUMBA_NUM_THREADS", "NUMBA_THREADING_
 _KEEP = 4
 
 
+class BuildRefused(RuntimeError):
+    """The kernel's code is not fit for loading without numba (a check of
+    :func:`build` failed): a property of the sources, the same on every try."""
+
+
 class NativeKernel:
     """The two entries loaded from machine code, called through ctypes."""
 
@@ -241,7 +246,7 @@ def _wrapper_only(ir: str, names) -> list:
         for n, pat in refs.items():
             if pat.search(line) and not (fn is not None and (
                     fn.startswith(("_ZN7cpython", "cfunc.")) or fn == "NRT_decref")):
-                raise RuntimeError(f"the kernel's code refers to {n} of numba's run time "
+                raise BuildRefused(f"the kernel's code refers to {n} of numba's run time "
                                    f"(in {fn or 'a global'})")
     return missing
 
@@ -282,7 +287,7 @@ def build(path: str, key: str) -> None:
         kinds = [_kind(t) for t in cres.signature.args]
         llvm = [str(a.type) for a in mod.get_function(symbol).arguments]
         if llvm != ["ptr", "ptr"] + _flat(kinds):
-            raise RuntimeError(f"kernel entry {name}: numba's arguments {llvm} are not the "
+            raise BuildRefused(f"kernel entry {name}: numba's arguments {llvm} are not the "
                                f"expected ones of {kinds}")
         obj = tm.emit_object(mod)
         stubs.update(_wrapper_only(ir, _undefined(obj)))
@@ -382,12 +387,22 @@ def load(*, build_missing: bool = True):
     ll = _llvm()
     key = _key(ll)
     path = _path(key)
+    refused = path[:-4] + ".refused"  # a build of this key that a check refused
     got = _read(path, key)
     if got is None and build_missing:
         with _compile_lock("native"):
             got = _read(path, key)  # another process may have built it meanwhile
             if got is None:
-                build(path, key)
+                if os.path.isfile(refused):
+                    with open(refused, "rb") as f:
+                        why = f.read(500).decode("utf-8", "replace")
+                    raise BuildRefused(f"refused when built: {why}")
+                try:
+                    build(path, key)
+                except BuildRefused as e:  # (not retried by every later process)
+                    with contextlib.suppress(OSError), open(refused, "w") as f:
+                        f.write(str(e))
+                    raise
                 got = _read(path, key)
     if got is None:
         raise RuntimeError(f"the kernel's file {path} was not written or does not verify")

@@ -220,3 +220,22 @@ def test_the_cache_directory_falls_back_to_the_users(monkeypatch, tmp_path):
     monkeypatch.setattr(os, "access", lambda *a, **k: False)
     monkeypatch.setenv("HOME", str(tmp_path))
     assert kn.cache_dir() == os.path.join(str(tmp_path), ".cache", "spiralctl")
+
+
+def test_a_refused_build_is_not_tried_again_by_every_process(tmp_path, monkeypatch):
+    """A build that a check refuses (the code would need numba's run time) leaves a
+    note for its key: later loads fall back to numba at once instead of compiling
+    the kernel again, each one, for nothing."""
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))
+    calls = []
+
+    def refusing_build(p, k):
+        calls.append(p)
+        raise kn.BuildRefused("the kernel's code refers to NRT_MemInfo_alloc_aligned")
+
+    monkeypatch.setattr(kn, "build", refusing_build)
+    for _ in range(2):
+        with pytest.raises(kn.BuildRefused, match="NRT_MemInfo_alloc_aligned"):
+            kn.load()
+    assert len(calls) == 1
+    assert os.path.isfile(calls[0][:-4] + ".refused")
