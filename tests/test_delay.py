@@ -66,7 +66,7 @@ def test_before_tau_the_controls_are_held(law, fig4):
 
 
 @pytest.mark.parametrize("rec,taus", [
-    ("law", (0.0, 0.5, 1.0, 2.0, 3.0)),
+    pytest.param("law", (0.0, 0.5, 1.0, 2.0, 3.0), marks=pytest.mark.slow),
     # The pilot relaxes the pull while rolling out; a short held pull first raises gamma
     # (phase A), so tau = 0.25 s loses less than tau = 0 (measured 15.5 against 16.2 m).
     # From 0.25 s on the height grows with the delay.

@@ -266,6 +266,7 @@ def test_batch_controller_is_the_scalar_law(law, ac):
     np.testing.assert_array_equal(bc.x0, np.stack([LawController(law, t).x0 for t in turns], 1))
 
 
+@pytest.mark.slow  # (a per-case reference: solve_ivp flights of sample cells)
 def test_batch_law_matches_fly_on_sample_cells(law, ac):
     """Same verdict; t* within 1e-3 s, height lost within 1e-2 m; wings-level time within
     fly's 0.02 s output sampling; peak alpha and load factor close."""

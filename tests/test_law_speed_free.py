@@ -50,6 +50,7 @@ def test_batch_engine_speed_free_equals_simulate(ac, fig4):
     assert stalled < des.size
 
 
+@pytest.mark.slow  # (a per-case reference: solve_ivp flights)
 def test_law_batch_equals_the_per_case_flight(ac, law):
     """law_cells on the speed-free model against fly() (scipy) with the idle thrust."""
     cells = [(40.0, -11.5), (50.0, -15.0), (20.0, -2.0)]
