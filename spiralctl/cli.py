@@ -814,6 +814,10 @@ def _run_map(args):
     if args.scheduler is not None:
         _quiet_dask()
         kw.update(scheduler=args.scheduler, connect_timeout=timeout)
+    if args.scheduler is None:  # the kernel loads while the cells are trimmed
+        from . import kernel
+
+        kernel.prefetch()
     with _bar(args.no_progress, total=n, unit="cell", desc="map") as bar:
         tab = recovery_map(ac, np.array(Vs), np.radians(phi), np.radians(gam),
                            chunk_size=256 if args.scheduler is not None else 8192,

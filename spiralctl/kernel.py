@@ -176,6 +176,21 @@ def _load_now():
     _LOADED[:] = ["native" if native else "numba", native, why]
 
 
+def prefetch() -> None:
+    """Start loading the kernel in a background thread, so that it loads while
+    the caller trims its cells (llvmlite's library is a large file to map);
+    the first call then finds it loaded, or waits for it. A failure here is
+    left for that call to meet (and report, or fall back)."""
+    if _LOADED or not available():
+        return
+
+    def run():
+        with contextlib.suppress(Exception):
+            _load()
+
+    threading.Thread(target=run, name="spiralctl-kernel-load", daemon=True).start()
+
+
 def loader() -> str:
     """How this process runs the kernel: ``native`` (machine code loaded
     without numba) or ``numba: <why>``."""

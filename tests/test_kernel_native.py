@@ -239,3 +239,22 @@ def test_a_refused_build_is_not_tried_again_by_every_process(tmp_path, monkeypat
             kn.load()
     assert len(calls) == 1
     assert os.path.isfile(calls[0][:-4] + ".refused")
+
+
+def test_prefetch_loads_the_kernel_in_the_background():
+    """kernel.prefetch() (the CLI map calls it before the trims) loads the kernel on a
+    thread of its own; the first call then finds it loaded."""
+    code = """
+import threading, time
+from spiralctl import kernel
+assert not kernel._LOADED
+kernel.prefetch()
+t = [th for th in threading.enumerate() if th.name == "spiralctl-kernel-load"]
+assert len(t) == 1
+t[0].join(300)
+print(kernel._LOADED[0], kernel.loader())
+"""
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       timeout=600)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.split() == ["native", "native"]
