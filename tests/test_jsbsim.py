@@ -195,6 +195,7 @@ def test_cli_import_then_eig(tmp_path):
     assert p.returncode == 0, p.stderr
 
 
+@pytest.mark.slow  # (two flights in JSBSim and the model, a figure)
 def test_cli_crosscheck_json_and_plot(tmp_path):
     import json
 

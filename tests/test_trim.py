@@ -38,6 +38,7 @@ def test_level_turn_physics(ac):
     assert b.psi_dot == pytest.approx(ac.g * math.tan(math.radians(30)) / 40.0, rel=0.02)
 
 
+@pytest.mark.slow  # (250 trims drawn over the envelope)
 @settings(max_examples=250, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(phi_deg=st.floats(-75, 75), gamma_deg=st.floats(-30, 0), frac=st.floats(0, 1))
 def test_trim_residual_over_the_envelope(ac, phi_deg, gamma_deg, frac):
