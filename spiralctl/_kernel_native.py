@@ -57,8 +57,8 @@ import tempfile
 import numpy as np
 
 _MAGIC = b"SPIRALCTL-KERNEL-2\n"
-#: The entries of the kernel (name in _kernel_jit, signature attribute).
-_ENTRIES = (("_classify_range", "CLASSIFY_SIG"), ("_fly_range", "FLY_SIG"))
+#: The entries of the kernel (their names in _kernel_jit).
+_ENTRIES = ("_classify_range", "_fly_range")
 #: The largest file accepted [bytes] (the kernel's code is about 170 kB).
 _MAX_BYTES = 64 * 2**20
 _CTYPES = {"ptr": ctypes.c_void_p, "i64": ctypes.c_int64, "double": ctypes.c_double,
@@ -279,7 +279,7 @@ def build(path: str, key: str) -> None:
     opt = min(max(int(config.OPT), 0), 3)
     tm = _target_machine(ll, cpu, features, opt)
     entries, blobs, stubs = {}, [], set()
-    for name, sig_attr in _ENTRIES:
+    for name in _ENTRIES:
         (cres,) = getattr(kj, name).overloads.values()
         ir = cres.library.get_llvm_str()
         mod = ll.parse_assembly(ir)
@@ -298,24 +298,21 @@ def build(path: str, key: str) -> None:
     header = json.dumps({"key": key, "entries": entries, "stubs": sorted(stubs),
                          "cpu": cpu or ll.get_host_cpu_name(), "opt": opt}).encode()
     rest = struct.pack("<Q", len(header)) + header + body
+    from .output import write_atomic
+
     d = os.path.dirname(path)
     os.makedirs(d, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=d, prefix="spiralctl-kernel-", suffix=".tmp")
-    try:
-        os.fchmod(fd, 0o644)
-        with os.fdopen(fd, "wb") as f:
-            f.write(_MAGIC + hashlib.sha256(rest).digest() + rest)
-        os.replace(tmp, path)
-    except BaseException:
-        os.unlink(tmp)
-        raise
+    write_atomic(path, _MAGIC + hashlib.sha256(rest).digest() + rest, "the kernel's cache")
+    with contextlib.suppress(OSError):  # readable by the others sharing the directory
+        os.chmod(path, 0o644)
     _tidy(d, path)
 
 
 def _tidy(d: str, path: str) -> None:
     """Keep the newest _KEEP files of other keys (other settings or versions that
     share the directory would otherwise rebuild each other's); remove older
-    ones, and temporary files left for more than an hour by a killed build."""
+    ones, and temporary files (spiralctl.output.write_atomic's) left for more
+    than an hour by a killed build."""
     import time
 
     def mtime(f):
@@ -326,7 +323,7 @@ def _tidy(d: str, path: str) -> None:
 
     others = sorted((f for f in glob.glob(os.path.join(d, "spiralctl-kernel-*.bin"))
                      if f != path), key=mtime, reverse=True)
-    old_tmp = [f for f in glob.glob(os.path.join(d, "spiralctl-kernel-*.tmp"))
+    old_tmp = [f for f in glob.glob(os.path.join(d, ".tmp-*.bin"))
                if time.time() - mtime(f) > 3600]
     for f in others[_KEEP:] + old_tmp:
         with contextlib.suppress(OSError):
@@ -355,7 +352,7 @@ def _read(path: str, key: str):
     try:
         header = json.loads(data[n0 + 8:n0 + 8 + hl])
         body = data[n0 + 8 + hl:]
-        ok = (header["key"] == key and {n for n, _ in _ENTRIES} == set(header["entries"])
+        ok = (header["key"] == key and set(_ENTRIES) == set(header["entries"])
               and all(isinstance(x, str) for x in header["stubs"])
               and all(isinstance(e["symbol"], str) and set(e["kinds"]) <= set(_KINDS)
                       and 0 <= e["offset"] and 0 < e["size"]
