@@ -9,7 +9,6 @@ as they are.
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,8 @@ __all__ = ["SIGNIFICANT_DIGITS", "format_number", "write_columns"]
 
 #: Significant digits of every number written by :func:`write_columns`.
 SIGNIFICANT_DIGITS = 10
+#: The format of one number (it writes NaN and the infinities nan, inf, -inf).
+_FORMAT = f"{{:.{SIGNIFICANT_DIGITS}g}}".format
 
 
 def format_number(v) -> str:
@@ -25,10 +26,7 @@ def format_number(v) -> str:
 
     NaN and infinities are written ``nan``, ``inf``, ``-inf``.
     """
-    v = float(v)
-    if not math.isfinite(v):
-        return str(v)
-    return f"{v:.{SIGNIFICANT_DIGITS}g}"
+    return _FORMAT(float(v))
 
 
 def write_columns(path, cols, flag: str = "--out") -> Path:
@@ -54,14 +52,11 @@ def write_columns(path, cols, flag: str = "--out") -> Path:
     from .output import write_csv
 
     names = list(cols)
-    # column by column: a numeric array's values formatted in one pass (the
-    # format gives nan, inf and -inf as format_number does)
-    fmt = f"{{:.{SIGNIFICANT_DIGITS}g}}".format
-    text = []
+    text = []  # column by column: a numeric array's values formatted in one pass
     for k in names:
         c = cols[k]
         if isinstance(c, np.ndarray) and c.dtype.kind in "fiub":
-            text.append(list(map(fmt, c.astype(float).ravel().tolist())))
+            text.append(list(map(_FORMAT, c.astype(float).ravel().tolist())))
         else:
             text.append([v if isinstance(v, str) else format_number(v) for v in c])
     if len({len(t) for t in text}) > 1:
