@@ -1027,3 +1027,15 @@ def _warn_if_odd(ac: Aircraft, where: str):
     if ac.deriv("Cnb", 0.0) <= 0:
         warnings.warn(f"{where}: aero.Cnb = {ac.deriv('Cnb', 0.0):.4g} <= 0: the aircraft is "
                       "directionally unstable", AircraftWarning, stacklevel=3)
+    # The damping derivatives: >= 0 is almost always a sign error in the data (a
+    # negative Clp, Cmq, Cnr damps the rates); with one of them >= 0 the rate
+    # grows on its own and a response can run away (the integrators then stop
+    # at their step limits: numerical faults in a map, a failed response).
+    alphas = np.linspace(0.0, max(ac.alpha_stall, 0.0), 16)
+    for name, axis in (("Clp", "roll"), ("Cmq", "pitch"), ("Cnr", "yaw")):
+        vals = np.asarray(ac.deriv(name, alphas), float)
+        if np.any(vals >= 0):
+            i = int(np.argmax(vals >= 0))
+            warnings.warn(f"{where}: aero.{name} = {vals[i]:.4g} >= 0 at alpha = "
+                          f"{math.degrees(alphas[i]):.3g} deg: no {axis} damping (a sign "
+                          f"error in the data?)", AircraftWarning, stacklevel=3)

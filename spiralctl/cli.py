@@ -479,6 +479,9 @@ def _verdict_line(r):
     """RECOVERED / NOT RECOVERED by Eq. (21), and the sustained verdict."""
     if r.recovered:
         eq = f"RECOVERED at t* = {r.t_recovery:.2f} s by Eq. (21) (gamma > 0 and rising)"
+    elif r.status == "failed":  # no t* before the failure: no verdict either way
+        return ("NO VERDICT: the integration failed before T without meeting Eq. (21) "
+                "(see the note)")
     else:
         eq = "NOT RECOVERED by the criterion of Eq. (21)"
     if r.sustained:

@@ -261,7 +261,7 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
     if not (math.isfinite(dt) and 0 < dt <= T):
         raise InputError(f"output interval dt must be in (0, T], got {dt}")
-    from .validate import check_horizon
+    from .validate import check_horizon, limit
 
     check_horizon(T, dt)  # horizon and samples within the limits, before any allocation
     if T / dt + 1 > MAX_SAMPLES:
@@ -295,7 +295,18 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         def uof(t, y):
             return u0
 
+    # The work of one response is bounded (the limit "evaluations"): a response
+    # that runs away (a rate growing without damping, an aircraft file with a
+    # sign error) would otherwise take the integrator's steps down for minutes.
+    # Once the budget is spent, the terminal event `spent` stops the run at the
+    # time of that evaluation, and the response is "failed" up to there.
+    budget = int(limit("evaluations"))
+    calls = [0, T + 1.0]  # evaluations so far; the time at which the budget ran out
+
     def f(t, y):
+        calls[0] += 1
+        if calls[0] >= budget:  # (the earliest time evaluated since: within the next step)
+            calls[1] = min(calls[1], t)
         u = uof(t, y)
         xd = mdl.rhs_q(y[:NQ], u, V, P)
         kd = mdl.ned_q(y[:NQ], V)
@@ -315,14 +326,25 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[1]
     pull_up.terminal, pull_up.direction = False, 1
 
+    def spent(t, y):  # > 0 until the evaluation budget runs out, then 0 at its time
+        return calls[1] - t
+    spent.terminal, spent.direction = True, -1
+
     y0 = np.concatenate([mdl.quaternion_state(mdl.state(turn)), [0.0, 0.0, 0.0]]
                         + ([np.asarray(controller.x0, float)] if nc else []))
     t_eval = np.arange(0.0, T + 0.5 * dt, dt)
     t_eval = t_eval[t_eval <= T]
     sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
-                    events=[stall, climb, pull_up])
+                    events=[stall, climb, pull_up, spent])
     if sol.status == -1:
         status, msg = "failed", f"integrator failed: {sol.message}"
+    elif sol.status == 1 and sol.t_events[3].size:
+        rates = np.degrees(np.max(np.abs(np.column_stack([sol.y[2:5], sol.y_events[3][0][2:5]])),
+                                  axis=1))
+        status, msg = "failed", (
+            f"integrator stopped at t = {sol.t_events[3][0]:.3g} s of {T:g} s after {budget} "
+            f"right-hand-side evaluations (the limit 'evaluations'): the response runs away "
+            f"(largest |p|, |q|, |r| {rates[0]:.3g}, {rates[1]:.3g}, {rates[2]:.3g} deg/s)")
     elif sol.status == 1 and sol.t_events[0].size:
         status, msg = "stalled", (f"alpha reached alpha_stall = {math.degrees(ac.alpha_stall):g}"
                                   f" deg at t = {sol.t_events[0][0]:.2f} s")
@@ -330,9 +352,10 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         status, msg = "completed", STATUS["completed"]
     t, y = sol.t, sol.y
     # Append the terminal event's point so the history ends where it stopped.
-    if sol.t_events[0].size:
-        t = np.append(t, sol.t_events[0][0])
-        y = np.concatenate([y, sol.y_events[0][0][:, None]], axis=1)
+    k = 3 if sol.t_events[3].size else 0
+    if sol.t_events[k].size:
+        t = np.append(t, sol.t_events[k][0])
+        y = np.concatenate([y, sol.y_events[k][0][:, None]], axis=1)
     if t.size == 0:
         raise NumericalError(f"integration produced no output: {sol.message}")
     xq = y[:NQ]

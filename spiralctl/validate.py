@@ -48,6 +48,7 @@ LIMITS = {
     "chunks": 20_000,
     "samples": 1_000_000,
     "horizon": 600.0,
+    "evaluations": 100_000,
     "file_bytes": 1 << 20,
     "workers": 256,
     "scheduler_timeout": 600.0,
@@ -62,6 +63,8 @@ LIMIT_HELP = {
     "chunks": "chunks (part files) of one sweep",
     "samples": "output samples of one response (horizon T / sample interval dt + 1)",
     "horizon": "horizon T of one response [s]",
+    "evaluations": "right-hand-side evaluations of one response (simulate, recover, "
+                   "compare-linear): a response that runs away stops there, failed",
     "file_bytes": "bytes of an aircraft data file",
     "workers": "local worker processes of one sweep (--workers)",
     "scheduler_timeout": "seconds to wait for a Dask scheduler [s] (--scheduler-timeout)",

@@ -127,6 +127,26 @@ def test_unstable_in_pitch_warns_but_loads(tmp_path):
     assert ac.aero["Cma"] == (0.3,)
 
 
+@pytest.mark.parametrize("old, new, words", [
+    ("Clp = -0.48", "Clp = 0.41", r"Clp = 0\.41 >= 0 at alpha = 0 deg: no roll damping"),
+    ("Cmq = -16.3", "Cmq = 0.0", r"Cmq = 0 >= 0 at alpha = 0 deg: no pitch damping"),
+    # negative at alpha = 0, zero at 10 deg: found on the way to the stall
+    ("Cnr = -0.081", f"Cnr = [-0.081, {0.081 / math.radians(10)!r}]",
+     r"Cnr = .* >= 0 at alpha = 1\d(\.\d)? deg: no yaw damping"),
+])
+def test_damping_of_the_wrong_sign_warns_but_loads(tmp_path, old, new, words):
+    f = tmp_path / "undamped.toml"
+    f.write_text(_mutate(old, new))
+    with pytest.warns(AircraftWarning, match=words):
+        load_aircraft(f)
+
+
+def test_the_shipped_aircraft_loads_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        parse_aircraft(BASE, "appendix_a.toml")
+
+
 def test_optional_derivatives_default_to_zero(tmp_path):
     text = BASE
     for k in ("CLadot", "Cmadot", "Cyp", "Cyr"):

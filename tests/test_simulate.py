@@ -131,6 +131,58 @@ def test_integration_failure_is_reported_not_hidden(fig4, monkeypatch):
     assert r.t[-1] < 1.5
 
 
+def test_the_evaluation_budget_stops_a_response(fig4, monkeypatch):
+    """Past the limit 'evaluations', a response stops 'failed' within the next
+    step, its history ending at the stop; under it, nothing changes."""
+    import spiralctl.simulate as sim
+    from spiralctl import validate
+
+    from scipy.integrate import solve_ivp as real_solve
+
+    n = [0]
+
+    def solve_ivp(f, span, y0, **kw):
+        def counted(t, y):
+            n[0] += 1
+            return f(t, y)
+        return real_solve(counted, span, y0, **kw)
+
+    monkeypatch.setattr(sim, "solve_ivp", solve_ivp)
+    full = simulate(fig4, DE, 5.0)
+    used = n[0]
+    assert full.status == "completed" and used < validate.LIMITS["evaluations"]
+    n[0] = 0
+    with validate.raised(evaluations=used // 2):
+        r = simulate(fig4, DE, 5.0)
+    assert r.status == "failed" and "after %d right-hand-side evaluations" % (used // 2) in r.message
+    assert used // 2 <= n[0] <= used // 2 + 16  # DOP853: 12 evaluations a step, 3 more for output
+    assert 0 < r.t[-1] < 5.0 and np.all(np.diff(r.t) > 0)
+    # the history up to the stop is the full run's
+    m = r.t < r.t[-1]
+    np.testing.assert_allclose(r.x[:, m], full.x[:, :m.sum()], rtol=0, atol=1e-12)
+    with validate.raised(evaluations=used + 1):
+        assert simulate(fig4, DE, 5.0).status == "completed"
+
+
+def test_a_runaway_response_stops_at_the_evaluation_limit(ac, tmp_path, capsys):
+    """An aircraft without roll damping (Clp > 0: a sign error) warns on loading;
+    its response runs away (the roll rate grows without bound, the steps
+    shrink) and stops at the evaluation limit, 'failed', with no verdict."""
+    from spiralctl.aircraft import AircraftWarning, default_aircraft_path
+    from spiralctl.cli import main
+
+    f = tmp_path / "undamped.toml"
+    f.write_text(default_aircraft_path().read_text().replace("Clp = -0.48", "Clp = 0.41"))
+    with pytest.warns(AircraftWarning, match="no roll damping"):
+        code = main(["simulate", "--aircraft", str(f), "--phi", "30", "--gamma", "-5",
+                     "--de", "-5", "--limit", "evaluations=5000"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "status                        failed" in out
+    assert "after 5000 right-hand-side evaluations" in out and "runs away" in out
+    assert "NO VERDICT" in out and "NOT RECOVERED" not in out and "RECOVERED" not in out
+
+
 def test_overflow_in_a_response_is_a_failure(fig4):
     """A response driven to overflow (an absurd elevator command after 0.2 s) ends
     'failed': the one-state model, evaluated on Python floats, where those
