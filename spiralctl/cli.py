@@ -1662,8 +1662,8 @@ def _add_import_jsbsim(sub):
                                    "aircraft file: mass, inertias (Ixz too), geometry, limits "
                                    "and every derivative fitted as a polynomial in alpha over "
                                    "the flown alpha range, each key with its provenance note. "
-                                   "Warns, naming the key, on a fit residual above 5 %%, a "
-                                   "table kink in the range, Ixz/Ixx above 2 %% and an "
+                                   "Warns, naming the key, on a fit residual above 5 %, a "
+                                   "table kink in the range, Ixz/Ixx above 2 % and an "
                                    "asymmetric aircraft (with the equivalent aileron).")
     p.add_argument("aircraft", metavar="AIRCRAFT", help="JSBSim aircraft name (e.g. c172p)")
     p.add_argument("--out", metavar="FILE.toml", required=True, help="aircraft file to write")

@@ -48,6 +48,7 @@ def test_help_is_complete(cmd, capsys):
     assert e.value.code == 0
     out = capsys.readouterr().out
     assert out.startswith("usage: spiralctl")
+    assert "%%" not in out and "%(" not in out  # argparse's escapes all resolved
     parser = build_parser()
     if cmd:
         parser = parser._subparsers._group_actions[0].choices[cmd[0]]
