@@ -1027,6 +1027,18 @@ def _warn_if_odd(ac: Aircraft, where: str):
     if ac.deriv("Cnb", 0.0) <= 0:
         warnings.warn(f"{where}: aero.Cnb = {ac.deriv('Cnb', 0.0):.4g} <= 0: the aircraft is "
                       "directionally unstable", AircraftWarning, stacklevel=3)
+    # The controls' signs (spiralctl's conventions: a negative elevator is the
+    # nose-up pull, a positive aileron rolls right, a positive rudder yaws left).
+    for name, bad, what in (("Cmde", lambda v: v >= 0, ">= 0: a pull (negative elevator) "
+                             "pitches the nose down"),
+                            ("Clda", lambda v: v <= 0, "<= 0: a positive aileron rolls left; "
+                             "spiralctl's positive aileron rolls right"),
+                            ("Cndr", lambda v: v >= 0, ">= 0: a positive rudder yaws right; "
+                             "spiralctl's positive rudder yaws left")):
+        v = float(ac.deriv(name, 0.0))
+        if bad(v):
+            warnings.warn(f"{where}: aero.{name} = {v:.4g} {what} (a sign error in the data?)",
+                          AircraftWarning, stacklevel=3)
     # The damping derivatives: >= 0 is almost always a sign error in the data (a
     # negative Clp, Cmq, Cnr damps the rates); with one of them >= 0 the rate
     # grows on its own and a response can run away (the integrators then stop

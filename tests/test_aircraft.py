@@ -133,8 +133,12 @@ def test_unstable_in_pitch_warns_but_loads(tmp_path):
     # negative at alpha = 0, zero at 10 deg: found on the way to the stall
     ("Cnr = -0.081", f"Cnr = [-0.081, {0.081 / math.radians(10)!r}]",
      r"Cnr = .* >= 0 at alpha = 1\d(\.\d)? deg: no yaw damping"),
+    ("Cmde = -1.72", "Cmde = 1.72", r"Cmde = 1\.72 >= 0: a pull \(negative elevator\) "
+     r"pitches the nose down"),
+    ("Clda = 0.092", "Clda = -0.092", r"Clda = -0\.092 <= 0: a positive aileron rolls left"),
+    ("Cndr = -0.052", "Cndr = 0.052", r"Cndr = 0\.052 >= 0: a positive rudder yaws right"),
 ])
-def test_damping_of_the_wrong_sign_warns_but_loads(tmp_path, old, new, words):
+def test_damping_or_control_of_the_wrong_sign_warns_but_loads(tmp_path, old, new, words):
     f = tmp_path / "undamped.toml"
     f.write_text(_mutate(old, new))
     with pytest.warns(AircraftWarning, match=words):
