@@ -288,8 +288,9 @@ def _check_search(T, step_tol, step_spacing, rtol=1e-6, atol=1e-8):
     if not (math.isfinite(atol) and atol > 0):
         raise InputError(f"atol must be a finite number > 0 (the error scale of a state "
                          f"that is 0), got {atol}")
-    if not (math.isfinite(T) and T > 0):
-        raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
+    from .validate import check_horizon
+
+    check_horizon(T)  # finite, > 0 and within the limit 'horizon'
     if not (math.isfinite(step_tol) and step_tol > 0):
         raise InputError(f"step_tol must be > 0 rad, got {step_tol}")
     if not (math.isfinite(step_spacing) and step_spacing > 0):

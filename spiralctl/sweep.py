@@ -249,8 +249,10 @@ class SweepSpec:
                 or self.chunk_size < 1:
             raise InputError(f"--chunk-size must be an integer >= 1, got {self.chunk_size}")
         object.__setattr__(self, "chunk_size", int(self.chunk_size))
-        from .validate import check_size
+        from .validate import check_horizon, check_size
 
+        if "T" in self.criterion:  # the horizon within its limit, before the store is made
+            check_horizon(self.criterion["T"])
         check_size(len(self.variants), "variants", "sweep variants")
         for v in self.variants:  # each variant is a physical aircraft, checked before any work
             try:

@@ -62,7 +62,7 @@ LIMIT_HELP = {
     "variants": "aircraft variants of one sweep (Monte Carlo draws or family members)",
     "chunks": "chunks (part files) of one sweep",
     "samples": "output samples of one response (horizon T / sample interval dt + 1)",
-    "horizon": "horizon T of one response [s]",
+    "horizon": "horizon T of one response or of the runs of a map [s]",
     "evaluations": "right-hand-side evaluations of one response (simulate, recover, "
                    "compare-linear): a response that runs away stops there, failed",
     "file_bytes": "bytes of an aircraft data file",
@@ -148,8 +148,11 @@ def range_count(start: float, stop: float, step: float) -> int:
     return check_size(math.floor(q) + 1.0, "grid_points", what)
 
 
-def check_horizon(T: float, dt: float) -> int:
+def check_horizon(T: float, dt: float | None = None) -> int:
     """Check a response's horizon `T` [s] and sample interval `dt` [s]; the sample count.
+
+    Without `dt` (the runs of a map, which keep no samples), the horizon only;
+    the count is then 0.
 
     Raises
     ------
@@ -159,6 +162,12 @@ def check_horizon(T: float, dt: float) -> int:
     """
     if not (isinstance(T, (int, float, np.floating, np.integer)) and math.isfinite(T) and T > 0):
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
+    if dt is None:
+        lim = limit("horizon")
+        if T > lim:
+            raise InputError(f"horizon T = {T:g} s is more than the limit of {lim:g} s; "
+                             f"{_how('horizon')}")
+        return 0
     if not (isinstance(dt, (int, float, np.floating, np.integer)) and math.isfinite(dt)
             and 0 < dt <= T):
         raise InputError(f"output interval dt must be in (0, T], got {dt}")

@@ -379,3 +379,20 @@ def test_documented_limits_are_the_limits():
     for name, v in validate.LIMITS.items():
         assert f"* - ``{name}``\n     - {shown.get(name, v)}\n" in text, name
     assert validate.LIMITS["file_bytes"] == 1 << 20 and validate.LIMITS["horizon"] == 600
+
+
+@pytest.mark.parametrize("cmd", ["map", "sweep"])
+def test_map_and_sweep_horizon_is_checked_before_any_work(cmd, tmp_path, capsys):
+    """The horizon limit holds for the runs of a map or sweep as for a response:
+    T = 1e6 s is refused in one line before a store or file is made."""
+    out = tmp_path / ("m.csv" if cmd == "map" else "store")
+    code = main([cmd, "--phi", "40:50:5", "--gamma", "-12:-10:2", "--T", "1e6",
+                 "--out", str(out)])
+    err = capsys.readouterr().err
+    assert code == 2 and "horizon T = 1e+06 s is more than the limit of 600 s" in err
+    assert err.count("\n") == 1 and not out.exists()
+    with pytest.raises(InputError, match="horizon T"):
+        from spiralctl.aircraft import default_aircraft
+        from spiralctl.recovery import classify_cells
+
+        classify_cells(default_aircraft(), 35.0, 0.5, -0.1, T=1e6)
