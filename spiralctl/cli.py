@@ -62,6 +62,19 @@ def positive_float(text: str) -> float:
     return v
 
 
+#: The output interval of the responses the CLI asks for [s] (simulate's dt).
+RESPONSE_DT = 0.02
+
+
+def horizon_float(text: str) -> float:
+    """argparse type: a response's horizon, at least one output interval."""
+    v = finite_float(text)
+    if not v >= RESPONSE_DT:
+        raise argparse.ArgumentTypeError(f"must be at least {RESPONSE_DT:g} s (the output "
+                                         f"interval of the response), got {text!r}")
+    return v
+
+
 def _aircraft_arg(p):
     p.add_argument("--aircraft", metavar="FILE", default=None,
                    help="aircraft data file (TOML, see the docs); default: the shipped "
@@ -83,8 +96,8 @@ def _step_args(p, what="elevator step"):
     """--de (the elevator step) and --T (the horizon) of the response commands."""
     p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
                    help=f"{what} [deg], negative = nose-up pull (default {DEFAULT_DE_DEG:g})")
-    p.add_argument("--T", type=positive_float, default=20.0, metavar="S",
-                   help="horizon [s] (default 20)")
+    p.add_argument("--T", type=horizon_float, default=20.0, metavar="S",
+                   help=f"horizon [s], at least {RESPONSE_DT:g} (default 20)")
 
 
 class _NoBar:
