@@ -1561,14 +1561,15 @@ def _run_hq(args):
     from . import hq
     from .errors import InputError
     from .recovery import grid
+    from .validate import check_size, range_count
 
     try:
+        # Sizes from the range arithmetic, checked before any grid is built.
+        n = check_size(range_count(*args.V) * range_count(*args.phi), "hq_cells",
+                       "hq grid (V x phi0) has too many cells")
         Vs, phis = grid(*args.V), grid(*args.phi)
     except InputError as e:
         raise UsageError(f"hq: {e}") from None
-    n = Vs.size * phis.size
-    if n > 2000:
-        raise UsageError(f"hq: {n} cells is more than the maximum of 2000")
     for flag, path in (("--plot", args.plot), ("--out", args.out)):
         if path:
             _check_writable(path, flag)

@@ -43,6 +43,7 @@ __all__ = [
 LIMITS = {
     "grid_points": 1_000_000,
     "cells": 20_000,
+    "hq_cells": 2_000,
     "sweep_cells": 1_000_000,
     "variants": 10_000,
     "chunks": 20_000,
@@ -58,6 +59,7 @@ LIMITS = {
 LIMIT_HELP = {
     "grid_points": "points of one range start:stop:step (one axis of a map or a --vary family)",
     "cells": "cells of one map (V x phi0 x gamma0); 'map --force' lifts it",
+    "hq_cells": "cells of one handling-qualities grid (hq: V x phi0)",
     "sweep_cells": "cells of one sweep (variants x V x phi0 x gamma0)",
     "variants": "aircraft variants of one sweep (Monte Carlo draws or family members)",
     "chunks": "chunks (part files) of one sweep",
