@@ -86,6 +86,9 @@ class Producer:
     captions : dict
         PNG file name -> caption shown under the figure in the index: what the
         figure shows, in a sentence or three. A PNG without one gets the title.
+    needs_drag : bool
+        It flies the speed-free model, which needs the aircraft's drag model:
+        skipped (and the index says why) for an aircraft without one.
     """
 
     name: str
@@ -94,6 +97,7 @@ class Producer:
     requires: tuple[str, ...] = ()
     source: str = ""
     captions: dict = field(default_factory=dict, compare=False)
+    needs_drag: bool = False
 
 
 @dataclass(frozen=True)
@@ -1082,6 +1086,7 @@ REGISTRY: list[Producer] = [
              "constant-speed and the speed-free models", _speed_free,
              requires=("spiralctl.compare_models",),
              source="spiralctl.compare_models.compare_models",
+             needs_drag=True,
              captions={"speed_free_fig4_fig5.png":
                        "The Fig. 4 (left) and Fig. 5 (right) cases, -5 deg elevator step "
                        "from the same trim, on the paper's constant-speed model (dashed) and "
@@ -1094,6 +1099,7 @@ REGISTRY: list[Producer] = [
              "model over the maps of Figs. 6-7", _law_speed_free,
              requires=("spiralctl.law", "spiralctl.kernel"),
              source="spiralctl.law.law_map (model='speed-free')",
+             needs_drag=True,
              captions={"recovery_law_speed_free.png":
                        "Speed free. Left: elevator-only maps (-1 to the full travel, thrust "
                        "held at trim) at 30 and 35 m/s; right: the same grid flown by the "
@@ -1103,6 +1109,7 @@ REGISTRY: list[Producer] = [
     Producer("maps_both_models", "Beyond the paper: the maps of Figs. 6-7 with speed free "
              "(what the constant-speed assumption costs)", _model_maps,
              requires=("spiralctl.kernel", "numba"), source="spiralctl.kernel (speed-free)",
+             needs_drag=True,
              captions={"maps_both_models.png":
                        "Left, the paper's constant-speed maps at 30 and 35 m/s; right, the "
                        "same cells and the same elevator search with the speed free (thrust "
@@ -1228,6 +1235,12 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
             continue
         if p.func is None:
             outcomes.append(Outcome(p, skipped=f"planned, no producer yet ({p.source})"))
+            continue
+        if p.needs_drag and aircraft.drag is None:
+            outcomes.append(Outcome(p, skipped="the speed-free model needs a drag model, and "
+                                               f"{aircraft.name} has none (give [aero] CD, or "
+                                               "CD0 with span_efficiency or "
+                                               "induced_drag_factor)"))
             continue
         t1 = time.perf_counter()
         try:

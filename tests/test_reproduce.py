@@ -129,6 +129,28 @@ def test_unimportable_module_is_skipped_and_failure_is_reported(tmp_path):
     assert "FAILED: RuntimeError: kaput" in text and "Figure 99: later" in text
 
 
+def test_speed_free_producers_skip_an_aircraft_without_drag(tmp_path, ac):
+    """An aircraft without a drag model cannot fly the speed-free model: its
+    producers are skipped, saying why, and the others run (nothing fails)."""
+    import dataclasses
+
+    def wrote(outdir, aircraft):
+        (outdir / "x.csv").write_text("a\n1\n")
+        return [outdir / "x.csv"]
+
+    nodrag = dataclasses.replace(ac, drag=None, name="No-drag test aircraft")
+    free = [p for p in rp.REGISTRY if p.needs_drag]
+    assert {p.name for p in free} == {"speed_free_fig4_fig5", "recovery_law_speed_free",
+                                      "maps_both_models"}
+    other = rp.Producer("other", "Figure 96: other", wrote)
+    rep = rp.reproduce(tmp_path, aircraft=nodrag, producers=free + [other], progress=False)
+    assert not rep.failed
+    for o in rep.outcomes[:-1]:
+        assert "needs a drag model, and No-drag test aircraft has none" in o.skipped
+    assert rep.outcomes[-1].files and not rep.outcomes[-1].skipped
+    assert rep.index.read_text(encoding="utf-8").count("needs a drag model") >= len(free)
+
+
 def test_cli_reports_failure_in_one_line(tmp_path, monkeypatch, capsys):
     def boom(outdir, aircraft):
         raise RuntimeError("kaput")
