@@ -1180,10 +1180,12 @@ def _sweep_summary(res, spec, args) -> dict:
                 x = np.array([spec.variants[i].overrides[0][1][0] for i in idx])
                 slopes = []
                 for c in range(spec.gamma.size):
+                    # Only where every member has a boundary in the grid: where one
+                    # has none ('-'), the boundary leaves the grid there, and a fit
+                    # over the others (often all at the grid's edge) would read 0.
                     y = bnd[idx, c]
-                    ok = np.isfinite(y)
-                    slopes.append(float(np.polyfit(x[ok], y[ok], 1)[0]) if ok.sum() >= 2
-                                  and np.ptp(x[ok]) > 0 else math.nan)
+                    slopes.append(float(np.polyfit(x, y, 1)[0]) if len(idx) >= 2
+                                  and np.all(np.isfinite(y)) and np.ptp(x) > 0 else math.nan)
                 d["slope_deg_per_unit"][name] = slopes
         elif nv > 1:
             with warnings.catch_warnings():
@@ -1230,7 +1232,8 @@ def _print_sweep_summary(summary, spec):
         for name, sl in d.get("slope_deg_per_unit", {}).items():
             rows.append((f"d phi_b/d {name}", [round(sl[j], 1) + 0.0 if math.isfinite(sl[j])
                                                else math.nan for j in pick], ".1f"))
-            tail = "; slopes in deg per 1/rad, least squares over the family"
+            tail = ("; slopes in deg per 1/rad, least squares over the family, '-' if a "
+                    "member has none")
         for q, v in d.get("percentiles", {}).items():
             rows.append((f"percentile {q}", [v[j] for j in pick], ".4g"))
         w = max([len(r[0]) for r in rows] + [len("gamma0 [deg]")])

@@ -225,6 +225,29 @@ def test_monte_carlo_refuses_bad_input(ac, n, p, msg):
         variants_monte_carlo(ac, n, p, seed=0)
 
 
+def test_family_slope_only_where_every_member_has_a_boundary(tmp_path, capsys):
+    """At gamma0 = -1 deg the boundary leaves the grid for Cnb 0.085 and 0.09
+    while Cnb 0.075 and 0.08 have it at 55 deg: no slope there (a fit over the
+    members that have one would read 0), elsewhere the least-squares one."""
+    import json
+
+    from spiralctl.cli import main
+
+    code = main(["sweep", "--V", "35", "--phi", "0:70:5", "--gamma", "-5:-1:4", "--vary",
+                 "Cnb=0.075:0.09:0.005", "--out", str(tmp_path / "s"), "--json",
+                 "--no-progress"])
+    assert code == 0
+    b = json.loads(capsys.readouterr().out)["boundary"][0]
+    assert b["gamma0_deg"] == [-5.0, -1.0]
+    ph = [b["phi_b_deg"][f"Cnb={c}"] for c in ("0.075", "0.08", "0.085", "0.09")]
+    assert [p[1] for p in ph] == [55.0, 55.0, None, None]
+    assert b["slope_deg_per_unit"]["Cnb"][1] is None
+    y = np.array([p[0] for p in ph])
+    assert np.all(np.isfinite(y))
+    assert b["slope_deg_per_unit"]["Cnb"][0] == pytest.approx(
+        np.polyfit([0.075, 0.08, 0.085, 0.09], y, 1)[0], rel=1e-9, abs=1e-9)
+
+
 def test_cli_sweep_summary_and_plot(tmp_path):
     out, png = tmp_path / "s", tmp_path / "f.png"
     r = subprocess.run([sys.executable, "-m", "spiralctl", "sweep", "--phi", "30:50:10",
