@@ -153,6 +153,13 @@ _DIMENSIONAL = {
         "angle", False, "25 deg", lambda v: 0 < v < math.pi / 2, "must be in (0, 90) deg"),
     ("limits", "surface_rate_max"): (
         "angular rate", False, "60 deg/s", _positive, "must be > 0"),
+    # The alpha range the aerodynamic data hold over (both or neither; no default).
+    ("limits", "alpha_data_min"): (
+        "angle", False, None, lambda v: -math.pi / 2 < v < math.pi / 2,
+        "must be in (-90, 90) deg"),
+    ("limits", "alpha_data_max"): (
+        "angle", False, None, lambda v: -math.pi / 2 < v < math.pi / 2,
+        "must be in (-90, 90) deg"),
 }
 _TEXT = {("aircraft", "name"): True, ("aircraft", "source"): True}
 _TABLES = ("aircraft", "mass", "geometry", "environment", "limits", "aero", "notes")
@@ -226,6 +233,10 @@ class Aircraft:
     max_thrust_speed: float | None = None
     V_NE: float = math.inf  #: Never-exceed speed [m/s] (inf: not given).
     n_limit: float = N_LIMIT_DEFAULT  #: Limit load factor [-].
+    #: Alpha range the aerodynamic data hold over [rad] (None: not given); a trim
+    #: outside it warns: the derivatives are extrapolated there.
+    alpha_data_min: float | None = None
+    alpha_data_max: float | None = None
 
     def __post_init__(self):
         aero = {}
@@ -372,7 +383,9 @@ def check_physical(ac: "Aircraft") -> None:
     tensor (with the product ``Ixz`` when the aircraft has one) positive
     definite and its principal moments obeying the triangle inequality of a
     rigid body (each at most the sum of the other two, to 0.1 % for rounded
-    data); a positive lift slope ``CLa`` from alpha = 0 to the stall.
+    data); a positive lift slope ``CLa`` from alpha = 0 to the stall; the
+    alpha range of the data (``alpha_data_min``, ``alpha_data_max``) both or
+    neither given, finite, min < max.
 
     Raises
     ------
@@ -423,6 +436,11 @@ def check_physical(ac: "Aircraft") -> None:
                 raise InputError(msg)
             warnings.warn(f"{msg}; by {100 * (v / others - 1):.2f} %, taken as rounding of "
                           "the data", AircraftWarning, stacklevel=4)
+    lo, hi = getattr(ac, "alpha_data_min", None), getattr(ac, "alpha_data_max", None)
+    if (lo is None) != (hi is None) or lo is not None and not (
+            math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+        raise InputError(f"limits.alpha_data_min: the alpha range of the data needs both "
+                         f"ends or neither, finite, min < max; got {lo!r}, {hi!r} rad")
     a = np.linspace(0.0, ac.alpha_stall, 16)
     cla = np.polynomial.polynomial.polyval(a, ac.aero["CLa"]) if "CLa" in ac.aero else None
     if cla is not None and not np.all(cla > 0):
@@ -610,6 +628,9 @@ def _parse_aircraft(text: str, where: str) -> Aircraft:
             v = _quantity(doc[t][k], dim, f"{t}.{k}", fail)
         elif required:
             fail(f"{t}.{k}", "missing key")
+        elif default is None:  # optional, no default: not given
+            values[k] = None
+            continue
         else:
             v = _quantity(default, dim, f"{t}.{k}", fail)
         if not check(v):
@@ -619,6 +640,15 @@ def _parse_aircraft(text: str, where: str) -> Aircraft:
         values[k] = v
     if values["delta_e_min"] >= values["delta_e_max"]:
         fail("limits.delta_e_min", "must be below limits.delta_e_max")
+    lo, hi = values["alpha_data_min"], values["alpha_data_max"]
+    if (lo is None) != (hi is None):
+        given, other = ("alpha_data_min", "alpha_data_max") if hi is None else \
+            ("alpha_data_max", "alpha_data_min")
+        fail(f"limits.{given}", f"needs limits.{other} (the alpha range of the data: both "
+             "or neither)")
+    if lo is not None and lo >= hi:
+        fail("limits.alpha_data_min", f"must be below limits.alpha_data_max, got "
+             f"{math.degrees(lo):.6g} deg >= {math.degrees(hi):.6g} deg")
 
     aero = {}
     for name in AERO_NAMES:

@@ -5,7 +5,8 @@
 speed and altitude, fits every derivative of the spiralctl model as a
 polynomial in alpha over the flown alpha range and writes an aircraft file
 in the format of :mod:`spiralctl.aircraft`, each key with a provenance note
-(method, alpha range, fit residual).
+(method, alpha range, fit residual). The fitted alpha range is written as
+``[limits] alpha_data_min``, ``alpha_data_max``: a trim outside it warns.
 
 How the FDM is probed (:class:`FDM`)
 ------------------------------------
@@ -26,7 +27,8 @@ How the FDM is probed (:class:`FDM`)
   the commands: the FCS rewrites the positions every frame.
 * Alpha ascends (stall hysteresis) from -2 deg up to 20 deg; the probe
   altitude must be above 1.1 spans (no ground effect); the engine is off
-  (no prop-wash), one file per flap setting.
+  (no prop-wash), one file per flap setting. A lift still rising at 20 deg
+  warns: alpha_stall is then the probe's edge, not the stall.
 * Each derivative is a central difference (sideslip +-1 deg, each
   non-dimensional rate +-0.01, each surface command +-0.1).
 
@@ -65,6 +67,8 @@ __all__ = [
     "bundled_aircraft",
     "probe",
     "fit_probe",
+    "alpha_stall",
+    "stall_beyond_probe",
     "import_jsbsim",
     "NEW_TERMS",
     "loader_knows_new_terms",
@@ -657,7 +661,11 @@ def fit_probe(pr: Probe, alpha_range=None) -> tuple[dict, tuple]:
 
 
 def alpha_stall(pr: Probe) -> float:
-    """alpha [rad] of the largest static CL on the ascending probe (parabola-refined)."""
+    """alpha [rad] of the largest static CL on the ascending probe (parabola-refined).
+
+    When the largest CL is at the top of the probe (:func:`stall_beyond_probe`),
+    that is the probe's edge, not the stall.
+    """
     CL = pr.static["CL"]
     i = int(np.argmax(CL))
     if 0 < i < CL.size - 1:
@@ -667,6 +675,12 @@ def alpha_stall(pr: Probe) -> float:
         off = 0.5 * (y0 - y2) / den if den < 0 else 0.0
         return float(pr.alpha[i] + np.clip(off, -0.5, 0.5) * h)
     return float(pr.alpha[i])
+
+
+def stall_beyond_probe(pr: Probe) -> bool:
+    """Is the largest static CL at the top end of the probe (CL still rising there)?"""
+    CL = pr.static["CL"]
+    return CL.size > 1 and int(np.argmax(CL)) == CL.size - 1
 
 
 def one_g_alpha(pr: Probe) -> float:
@@ -782,6 +796,12 @@ def _checks(pr, fits, rng, new_terms):
     out = []
     deg = math.degrees
     rtxt = f"{deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
+    if stall_beyond_probe(pr):
+        out.append(f"limits.alpha_stall: the static CL still rises at the top of the probe "
+                   f"(CL = {pr.static['CL'][-1]:.4g} at alpha = {deg(pr.alpha[-1]):g} deg): the "
+                   f"stall lies beyond the probe and alpha_stall is only the probe's edge; the "
+                   f"probe range ({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg) cannot be raised "
+                   f"from the command line (--alpha chooses the fit range within it)")
     for name, f in fits.items():
         if name in ("CL0", "Cm0"):
             continue  # reported once under CLa / Cma
@@ -841,7 +861,8 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w(f"# Imported from the JSBSim aircraft '{pr.aircraft}' by spiralctl import-jsbsim.")
     w(f"# Probe: V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps {pr.flaps_deg:g} deg, "
       f"engine off, {pr.evaluations} run_ic() evaluations in {pr.seconds:.2f} s.")
-    w(f"# Fitted over {rtxt} ({n_pts} probe points): valid there only.")
+    w(f"# Fitted over {rtxt} ({n_pts} probe points): valid there only (limits.alpha_data_min, "
+      "alpha_data_max; a trim outside warns).")
     w(f"# Body axes, forces and moments about the CG (CG at x, y, z = "
       f"{mp['cg_in'][0]:.2f}, {mp['cg_in'][1]:.2f}, {mp['cg_in'][2]:.2f} in, JSBSim "
       "structural frame).")
@@ -876,6 +897,8 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w(f'delta_a_max = "{deg(lim["delta_a_max"]):.4f} deg"')
     w(f'delta_r_max = "{deg(lim["delta_r_max"]):.4f} deg"')
     w('surface_rate_max = "60 deg/s"')
+    w(f'alpha_data_min = "{deg(rng[0]):.4f} deg"')
+    w(f'alpha_data_max = "{deg(rng[1]):.4f} deg"')
     w("")
     w("[aero]")
     order = ["CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
@@ -903,8 +926,16 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w('cbar = "metrics/cbarw-ft."')
     w(f'rho = "atmosphere/rho-slugs_ft3 at the probe altitude {pr.altitude:g} m."')
     w(f'g = "accelerations/gravity-ft_sec2 at the probe point."')
-    w(f'alpha_stall = "alpha of the largest static CL on the ascending probe '
-      f'({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg, parabola-refined)."')
+    if stall_beyond_probe(pr):
+        w(f'alpha_stall = "The top of the ascending probe ({ALPHA_PROBE[0]:g}..'
+          f'{ALPHA_PROBE[1]:g} deg): the static CL still rises there, so the stall lies beyond '
+          f'the probe and this is only the probe\'s edge."')
+    else:
+        w(f'alpha_stall = "alpha of the largest static CL on the ascending probe '
+          f'({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg, parabola-refined)."')
+    for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high")):
+        w(f'{n} = "The {end} end of the alpha range the derivatives were fitted over '
+          f'({rtxt}); outside it they are extrapolated."')
     for n, what in (("delta_e_min", "elevator at command -1 / +1"),
                     ("delta_e_max", "elevator at command -1 / +1"),
                     ("delta_a_max", "differential aileron (left - right)/2, the smaller of "

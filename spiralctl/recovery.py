@@ -531,7 +531,16 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
         (``trim_infeasible`` or ``numerical_fault``).
     reason : ndarray of object, shape (n,)
         Why a cell is not flyable ("" otherwise).
+
+    Warns
+    -----
+    AircraftWarning
+        Once per call, with their number, when flyable trims lie outside the
+        alpha range of the aircraft's data (``[limits] alpha_data_min``,
+        ``alpha_data_max``): their derivatives are extrapolated.
     """
+    from .trim import _trim
+
     ac = aircraft
     a_s = ac.alpha_stall
     n = V.size
@@ -582,14 +591,31 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
                 cls[i], reason[i] = INFEAS, "no gliding turn below the stall"
                 continue
             try:
-                t_i = trim(ac, V[i], phi[i], gamma[i])
+                t_i = _trim(ac, V[i], phi[i], gamma[i])  # (counted below, not warned each)
             except TrimError as e:
                 cls[i] = INFEAS if _trim_infeasible(e) else FAULT
                 reason[i] = str(e)
                 continue
             z[:, i] = [t_i.alpha, t_i.beta, t_i.theta, t_i.psi_dot, t_i.delta_e, t_i.delta_a,
                        t_i.delta_r]
+    _warn_cells_outside_data(ac, z[0], cls < 0)
     return z, cls, reason
+
+
+def _warn_cells_outside_data(ac: Aircraft, alpha, flyable):
+    """One AircraftWarning for the flyable cells trimmed outside the data's alpha range."""
+    import warnings
+
+    from .aircraft import AircraftWarning
+    from .trim import _data_range_text, _outside_data
+
+    out = flyable & _outside_data(ac, alpha)
+    if out.any():
+        a = np.degrees(alpha[out])
+        warnings.warn(f"{ac.path or ac.name}: {int(out.sum())} of {int(flyable.sum())} trimmed "
+                      f"cells trim at alpha {a.min():.2f}..{a.max():.2f} deg, outside "
+                      f"{_data_range_text(ac)}: the derivatives are extrapolated there",
+                      AircraftWarning, stacklevel=2)  # (one location: the same text shows once)
 
 
 class _Best:

@@ -27,12 +27,13 @@ References
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from . import model
-from .aircraft import Aircraft
+from .aircraft import Aircraft, AircraftWarning
 from .errors import InputError, StallError, TrimError
 
 __all__ = [
@@ -347,6 +348,13 @@ def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float =
         No solution (reports the best residual), or it needs a control
         beyond its travel.
 
+    Warns
+    -----
+    AircraftWarning
+        The trim alpha lies outside the alpha range of the aerodynamic data
+        (``[limits] alpha_data_min``, ``alpha_data_max``, when the file gives
+        them): the derivatives are extrapolated there.
+
     Examples
     --------
     >>> from spiralctl.aircraft import default_aircraft
@@ -355,6 +363,43 @@ def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float =
     >>> t.residual < 1e-10
     True
     """
+    turn = _trim(aircraft, V, phi, gamma, tol=tol, climb=climb)
+    _warn_outside_data(turn)
+    return turn
+
+
+def _outside_data(aircraft: Aircraft, alpha) -> np.ndarray:
+    """Where alpha [rad] lies outside the alpha range of the aircraft's aerodynamic
+    data (all False when the aircraft has none; NaN is not outside)."""
+    a = np.asarray(alpha, float)
+    lo, hi = aircraft.alpha_data_min, aircraft.alpha_data_max
+    if lo is None or hi is None:
+        return np.zeros(a.shape, bool)
+    with np.errstate(invalid="ignore"):
+        return (a < lo) | (a > hi)
+
+
+def _data_range_text(aircraft: Aircraft) -> str:
+    lo, hi = (math.degrees(a) for a in (aircraft.alpha_data_min, aircraft.alpha_data_max))
+    return (f"the alpha range of its aerodynamic data, {lo:.2f}..{hi:.2f} deg "
+            "(limits.alpha_data_min, alpha_data_max)")
+
+
+def _warn_outside_data(turn: "GlidingTurn") -> None:
+    """An AircraftWarning if the trim alpha lies outside the aircraft's data range."""
+    ac = turn.aircraft
+    if _outside_data(ac, turn.alpha):
+        warnings.warn(f"{ac.path or ac.name}: the gliding turn at V = {turn.V:g} m/s, phi = "
+                      f"{math.degrees(turn.phi):g} deg, gamma = {math.degrees(turn.gamma):g} "
+                      f"deg trims at alpha = {math.degrees(turn.alpha):.2f} deg, outside "
+                      f"{_data_range_text(ac)}: the derivatives are extrapolated there",
+                      AircraftWarning, stacklevel=3)
+
+
+def _trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float = TRIM_TOL,
+          climb: bool = False) -> GlidingTurn:
+    """:func:`trim` without its warning of a trim outside the data range (the batch
+    trims count such trims and warn once)."""
     check_condition(V, phi, gamma)
     from .validate import check_tolerance
 
@@ -847,7 +892,7 @@ def trim_power_off(aircraft: Aircraft, V: float, phi: float, *, tol: float = TRI
     where = f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg"
 
     def excess(g):
-        t = trim(aircraft, V, phi, g, tol=tol)
+        t = _trim(aircraft, V, phi, g, tol=tol)  # (the final trim warns, once)
         return float(models.trim_thrust(t.x, t.u, t.V, P)) - T_idle
 
     # First estimate: the wings-level polar at the lift of the turn.

@@ -97,6 +97,39 @@ BAD = [
      r"aircraft\.name: must be a string"),
 ]
 
+#: The alpha range of the data, [limits] alpha_data_min / alpha_data_max.
+RANGE = 'surface_rate_max = "60 deg/s"\n'
+
+
+def _with_range(lo, hi):
+    keys = "".join(f"alpha_data_{k} = {v}\n" for k, v in (("min", lo), ("max", hi))
+                   if v is not None)
+    return _mutate(RANGE, RANGE + keys)
+
+
+BAD += [
+    ("range reversed", _with_range('"12 deg"', '"2 deg"'),
+     r"limits\.alpha_data_min: must be below limits\.alpha_data_max, got 12 deg >= 2 deg"),
+    ("range empty", _with_range('"5 deg"', '"5 deg"'),
+     r"limits\.alpha_data_min: must be below limits\.alpha_data_max"),
+    ("range min only", _with_range('"2 deg"', None),
+     r"limits\.alpha_data_min: needs limits\.alpha_data_max \(the alpha range"),
+    ("range max only", _with_range(None, '"12 deg"'),
+     r"limits\.alpha_data_max: needs limits\.alpha_data_min"),
+    ("range bare number", _with_range("5.5", '"16 deg"'),
+     r"limits\.alpha_data_min: must be in \(-90, 90\) deg, got 315\.1\d* deg; a bare number is "
+     r"read as radians, write e\.g\. \"5\.5 deg\""),
+    ("range no unit in text", _with_range('"2 deg"', '"12"'),
+     r"limits\.alpha_data_max: must be in \(-90, 90\) deg, got 687\.5\d* deg; a bare number"),
+    ("range nan", _with_range("nan", '"12 deg"'), r"limits\.alpha_data_min: must be finite"),
+    ("range nan text", _with_range('"2 deg"', '"nan deg"'),
+     r"limits\.alpha_data_max: cannot read"),
+    ("range not an angle", _with_range('"2 deg"', '"12 m"'),
+     r"limits\.alpha_data_max: unit 'm' not an angle unit"),
+    ("range misspelt", _mutate(RANGE, RANGE + 'alpha_data_mn = "2 deg"\n'),
+     r"limits\.alpha_data_mn: unknown key \(did you mean 'alpha_data_min'\?\)"),
+]
+
 
 @pytest.mark.parametrize("label,text,pattern", BAD, ids=[b[0] for b in BAD])
 def test_bad_file_is_refused_with_key_and_reason(tmp_path, label, text, pattern):
@@ -172,3 +205,44 @@ def test_aircraft_pickles_for_worker_processes(ac):
         hash(tuple(ac.param_vector()))
     with pytest.raises(TypeError):
         back.aero["Cnb"] = (0.1,)  # still read-only
+
+
+def test_alpha_range_of_the_data_is_read_in_radians_and_carried(tmp_path, monkeypatch):
+    import dataclasses
+    import pickle
+
+    from spiralctl import aircraft
+
+    monkeypatch.setenv("SPIRALCTL_CACHE_DIR", str(tmp_path / "cache"))
+    f = tmp_path / "range.toml"
+    f.write_text(_with_range('"5.5 deg"', '"0.28 rad"').replace(
+        "[notes]\n", '[notes]\nalpha_data_min = "the fitted range"\n'))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        ac = load_aircraft(f)
+    assert ac.alpha_data_min == pytest.approx(math.radians(5.5), rel=1e-12)
+    assert ac.alpha_data_max == 0.28
+    assert ac.notes["alpha_data_min"] == "the fitted range"
+    # absent: None, and an aircraft with a range is another aircraft
+    assert default_aircraft().alpha_data_min is None is default_aircraft().alpha_data_max
+    assert ac != dataclasses.replace(ac, alpha_data_min=None, alpha_data_max=None)
+    # variants keep it; a second load (the parse cache) gives the same numbers
+    v = ac.with_derivatives(Cnb=0.05)
+    assert (v.alpha_data_min, v.alpha_data_max) == (ac.alpha_data_min, ac.alpha_data_max)
+    back = pickle.loads(pickle.dumps(ac))
+    assert back == ac and back.alpha_data_max == 0.28
+    monkeypatch.setattr(aircraft, "_parse_aircraft", None)  # the second load is a cache hit
+    again = load_aircraft(f)
+    assert again == ac
+    assert (again.alpha_data_min, again.alpha_data_max) == (ac.alpha_data_min, ac.alpha_data_max)
+
+
+@pytest.mark.parametrize("lo, hi", [(0.2, None), (None, 0.2), (0.2, 0.1), (math.nan, 0.2)])
+def test_alpha_range_of_an_aircraft_made_in_python_is_checked(ac, lo, hi):
+    import dataclasses
+
+    from spiralctl.errors import InputError
+
+    with pytest.raises(InputError, match=r"^limits\.alpha_data_min: the alpha range of the "
+                                         r"data needs both ends or neither"):
+        dataclasses.replace(ac, alpha_data_min=lo, alpha_data_max=hi)

@@ -8,6 +8,7 @@ mirror image of a symmetric loading.
 """
 
 import math
+import re
 import subprocess
 import sys
 import warnings
@@ -253,3 +254,37 @@ def test_ixz_warning_names_the_key():
     assert any(w.startswith("mass.Ixz: Ixz/Ixx = ") for w in warns)
     _r, warns = _import("c172p")
     assert not any(w.startswith("mass.Ixz") for w in warns)
+
+
+def test_file_carries_the_fitted_alpha_range_and_trims_outside_warn(c172p, tmp_path):
+    from spiralctl.aircraft import AircraftWarning, load_aircraft
+    from spiralctl.trim import trim
+
+    r, _ = c172p
+    lo, hi = r.alpha_range
+    assert math.radians(5.0) <= lo < math.radians(6.5) and hi == r.alpha_stall
+    f = tmp_path / "c172p.toml"
+    f.write_text(r.text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # (the asymmetry of the pilot's seat)
+        ac = load_aircraft(f)
+    assert ac.alpha_data_min == pytest.approx(lo, abs=math.radians(5e-5))  # 4 decimals in deg
+    assert ac.alpha_data_max == pytest.approx(hi, abs=math.radians(5e-5))
+    assert ac.alpha_data_max == ac.alpha_stall
+    # 55 m/s trims near 2.7 deg, below the data; 35 m/s inside
+    with pytest.warns(AircraftWarning, match=re.escape(f"{f}: the gliding turn at V = 55 m/s")
+                      + r".* trims at alpha = 2\.\d\d deg, outside .*extrapolated"):
+        trim(ac, 55.0, math.radians(30), math.radians(-8))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        trim(ac, 35.0, math.radians(30), math.radians(-8))
+
+
+def test_f16_lift_rising_at_the_probe_top_warns_alpha_stall():
+    r, warns = _import("f16", V=120.0, altitude=3000.0)
+    assert r.alpha_stall == pytest.approx(math.radians(20.0), abs=1e-12)
+    (w,) = [x for x in warns if x.startswith("limits.alpha_stall:")]
+    assert "only the probe's edge" in w
+    assert "only the probe's edge" in parse_aircraft(r.text, "f16.toml").notes["alpha_stall"]
+    _r, warns = _import("c172p")  # its lift peaks at 16 deg, inside the probe
+    assert not any(x.startswith("limits.alpha_stall") for x in warns)

@@ -151,3 +151,43 @@ def test_cli_map_bad_input(args, words, capsys):
     assert main(["map", "--no-progress", *args]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and err.startswith("spiralctl: error:") and words in err
+
+
+def test_batch_trims_warn_once_with_the_count_outside_the_data_range(monkeypatch):
+    import dataclasses
+    import warnings
+
+    from spiralctl import recovery as rec
+    from spiralctl.aircraft import AircraftWarning, default_aircraft_path, parse_aircraft
+
+    text = default_aircraft_path().read_text().replace(
+        'surface_rate_max = "60 deg/s"\n',
+        'surface_rate_max = "60 deg/s"\nalpha_data_min = "5 deg"\nalpha_data_max = "15 deg"\n')
+    ac = parse_aircraft(text, "ranged.toml")
+    # alpha 9.1, 2.8, 1.0, 2.8, 9.1 deg, and a cell below the stall (not trimmed)
+    V = np.array([35.0, 50.0, 60.0, 50.0, 35.0, 25.0])
+    phi, gam = np.full(V.size, math.radians(30)), np.full(V.size, math.radians(-5))
+    want = r"^ranged\.toml: 3 of 5 trimmed cells trim at alpha 0\.97\.\.2\.81 deg, outside the " \
+           r"alpha range of its aerodynamic data, 5\.00\.\.15\.00 deg \(limits\.alpha_data_min, " \
+           r"alpha_data_max\): the derivatives are extrapolated there$"
+    with pytest.warns(AircraftWarning, match=want) as w:
+        z, cls, _ = rec.trim_cells(ac, V, phi, gam)
+    assert len(w) == 1 and list(cls < 0) == [True] * 5 + [False]
+    # the per-cell fallback (continuation in bank) counts too, without a warning per cell
+    real = rec.solve_trim
+
+    def not_converged(*a, **k):
+        z, res, its = real(*a, **k)
+        return z, np.full(res.shape, np.inf), its
+
+    monkeypatch.setattr(rec, "solve_trim", not_converged)
+    with pytest.warns(AircraftWarning, match=want) as w:
+        z2, cls2, _ = rec.trim_cells(ac, V, phi, gam)
+    assert len(w) == 1 and list(cls2) == list(cls)
+    np.testing.assert_allclose(z2[:, :5], z[:, :5], atol=1e-9)
+    # inside the range, or with no range in the file: silent
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        rec.trim_cells(ac, V[[0, 4]], phi[:2], gam[:2])
+        rec.trim_cells(dataclasses.replace(ac, alpha_data_min=None, alpha_data_max=None),
+                       V, phi, gam)

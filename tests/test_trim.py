@@ -109,3 +109,79 @@ def test_longitudinal_quasi_equilibrium(ac, fig4):
     assert abs(f[0]) < 1e-12 and abs(f[3]) < 1e-12
     np.testing.assert_array_equal(x1[[1, 2, 4, 5, 6]], fig4.x[[1, 2, 4, 5, 6]])
     assert x1[0] > fig4.alpha  # the pull raises alpha (Sec. III.A)
+
+
+def _ranged(lo="5 deg", hi="15 deg"):
+    """The shipped aircraft with the alpha range of its data given in the file."""
+    from spiralctl.aircraft import default_aircraft_path, parse_aircraft
+
+    text = default_aircraft_path().read_text().replace(
+        'surface_rate_max = "60 deg/s"\n',
+        f'surface_rate_max = "60 deg/s"\nalpha_data_min = "{lo}"\nalpha_data_max = "{hi}"\n')
+    assert "alpha_data_min" in text
+    return parse_aircraft(text, "ranged.toml")
+
+
+def test_trim_outside_the_data_range_warns_inside_does_not():
+    import warnings
+
+    from spiralctl.aircraft import AircraftWarning
+
+    ac = _ranged()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        inside = trim(ac, 35.0, math.radians(30), math.radians(-5))  # alpha 9.1 deg
+    assert ac.alpha_data_min < inside.alpha < ac.alpha_data_max
+    with pytest.warns(AircraftWarning) as w:
+        out = trim(ac, 50.0, math.radians(30), math.radians(-5))  # alpha 2.8 deg
+    (msg,) = [str(x.message) for x in w]
+    assert msg == ("ranged.toml: the gliding turn at V = 50 m/s, phi = 30 deg, gamma = -5 deg "
+                   f"trims at alpha = {math.degrees(out.alpha):.2f} deg, outside the alpha range "
+                   "of its aerodynamic data, 5.00..15.00 deg (limits.alpha_data_min, "
+                   "alpha_data_max): the derivatives are extrapolated there")
+    assert "\n" not in msg and out.alpha < ac.alpha_data_min
+    # the same trim without a range in the file: silent
+    import dataclasses
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        trim(dataclasses.replace(ac, alpha_data_min=None, alpha_data_max=None), 50.0,
+             math.radians(30), math.radians(-5))
+
+
+def test_speed_free_trims_warn_once_outside_the_data_range():
+    from spiralctl.aircraft import AircraftWarning
+    from spiralctl.trim import trim_power_off, trim_speed_free
+
+    ac = _ranged()
+    with pytest.warns(AircraftWarning, match=r"trims at alpha = 2\.\d\d deg, outside") as w:
+        trim_speed_free(ac, 50.0, math.radians(30), math.radians(-5))
+    assert len(w) == 1
+    # the power-off glide solves gamma by many trims: one warning, for the answer
+    with pytest.warns(AircraftWarning, match="extrapolated") as w:
+        t = trim_power_off(ac, 50.0, math.radians(30))
+    assert len(w) == 1 and f"gamma = {math.degrees(t.gamma):g} deg" in str(w[0].message)
+
+
+def test_cli_trim_outside_the_data_range_prints_one_warning_line(tmp_path):
+    import subprocess
+    import sys
+
+    from spiralctl.aircraft import default_aircraft_path
+
+    f = tmp_path / "ranged.toml"
+    f.write_text(default_aircraft_path().read_text().replace(
+        'surface_rate_max = "60 deg/s"\n',
+        'surface_rate_max = "60 deg/s"\nalpha_data_min = "5 deg"\nalpha_data_max = "15 deg"\n'))
+
+    def run(V):
+        return subprocess.run([sys.executable, "-m", "spiralctl", "trim", "--aircraft", str(f),
+                               "--V", V, "--phi", "30", "--gamma", "-5"], capture_output=True,
+                              text=True, timeout=120)
+
+    p = run("50")
+    assert p.returncode == 0 and "alpha" in p.stdout
+    assert p.stderr.startswith(f"spiralctl: warning: {f}: the gliding turn at V = 50 m/s") and \
+        p.stderr.count("\n") == 1 and "derivatives are extrapolated" in p.stderr
+    p = run("35")
+    assert p.returncode == 0 and p.stderr == ""
