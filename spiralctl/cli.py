@@ -1211,8 +1211,6 @@ def _every_kth(m: int, most: int) -> list[int]:
 
 
 def _print_sweep_summary(summary, spec):
-    import numpy as np
-
     nv = len(spec.variants)
     for d in summary["boundary"]:
         V, g = d["V"], d["gamma0_deg"]
@@ -1927,7 +1925,7 @@ def main(argv=None) -> int:
             return 2
         with warnings.catch_warnings():
             warnings.simplefilter("default")
-            warnings.formatwarning = _format_warning
+            warnings.showwarning = _WarnOnce()
             code = _run_with_limits(args)
         if sys.stdout is None:  # started with stdout closed: the output went nowhere
             return _error("standard output is closed: the output was lost")
@@ -1965,10 +1963,27 @@ def _run_with_limits(args):
         return COMMANDS[args.command][1](args) or 0
 
 
-def _format_warning(msg, cat, *a, **k):
-    from .output import escape
+class _WarnOnce:
+    """warnings.showwarning of a command: one line per distinct message, however
+    often it is raised (numpy's or a library's filter changes reset the
+    warnings module's own once-per-place record)."""
 
-    return f"spiralctl: warning: {escape(msg)}\n"
+    def __init__(self):
+        self.seen = set()
+
+    def __call__(self, message, category, filename, lineno, file=None, line=None):
+        from .output import escape
+
+        text = escape(str(message))
+        if text in self.seen:
+            return
+        self.seen.add(text)
+        out = sys.stderr if file is None else file
+        if out is not None:
+            try:
+                out.write(f"spiralctl: warning: {text}\n")
+            except OSError:
+                pass
 
 
 def _error(message: str) -> int:

@@ -109,3 +109,25 @@ def test_user_aircraft_file_is_used(tmp_path):
     d = json.loads(out)
     assert code == 0 and d["Cs"] == pytest.approx(-0.109 * -0.081 - 0.09 * (
         0.1 + 1.2 * math.radians(d["alpha_deg"])), rel=1e-9)
+
+
+def test_a_warning_shows_once_per_command(capsys, monkeypatch):
+    """The same warning raised again (after a filter change, which resets the
+    warnings module's own record) is one line; another message is its own."""
+    import warnings
+
+    from spiralctl import cli
+
+    def run(args):
+        for _ in range(3):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)
+            warnings.warn("same words\nsecond line", UserWarning)
+        warnings.warn("other words", UserWarning)
+        return 0
+
+    monkeypatch.setitem(cli.COMMANDS, "trim", (cli.COMMANDS["trim"][0], run))
+    assert main(["trim"]) == 0
+    err = capsys.readouterr().err
+    assert err.count("spiralctl: warning: same words") == 1
+    assert "spiralctl: warning: other words\n" in err and err.count("\n") == 2  # escaped

@@ -168,16 +168,16 @@ def test_a_runaway_response_stops_at_the_evaluation_limit(ac, tmp_path, capsys):
     """An aircraft without roll damping (Clp > 0: a sign error) warns on loading;
     its response runs away (the roll rate grows without bound, the steps
     shrink) and stops at the evaluation limit, 'failed', with no verdict."""
-    from spiralctl.aircraft import AircraftWarning, default_aircraft_path
+    from spiralctl.aircraft import default_aircraft_path
     from spiralctl.cli import main
 
     f = tmp_path / "undamped.toml"
     f.write_text(default_aircraft_path().read_text().replace("Clp = -0.48", "Clp = 0.41"))
-    with pytest.warns(AircraftWarning, match="no roll damping"):
-        code = main(["simulate", "--aircraft", str(f), "--phi", "30", "--gamma", "-5",
-                     "--de", "-5", "--limit", "evaluations=5000"])
-    out = capsys.readouterr().out
+    code = main(["simulate", "--aircraft", str(f), "--phi", "30", "--gamma", "-5",
+                 "--de", "-5", "--limit", "evaluations=5000"])
+    out, err = capsys.readouterr()
     assert code == 0
+    assert err.count("spiralctl: warning: ") == 1 and "no roll damping" in err
     assert "status                        failed" in out
     assert "after 5000 right-hand-side evaluations" in out and "runs away" in out
     assert "NO VERDICT" in out and "NOT RECOVERED" not in out and "RECOVERED" not in out

@@ -12,6 +12,7 @@ through the command line once.
 import json
 import math
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -205,9 +206,10 @@ def test_cli_resume_recomputes_a_flipped_class(tmp_path, capsys):
            if c in text][0]
     p.write_text(text.replace(cls, "numerical_fault", 1))
     capsys.readouterr()
-    with pytest.warns(sweep.SweepWarning, match=r"part-000001\.csv is damaged \(checksum"):
-        assert main(argv + [str(b), "--resume"]) == 0
-    assert "1 run" in capsys.readouterr().out
+    assert main(argv + [str(b), "--resume"]) == 0
+    out, err = capsys.readouterr()
+    assert "1 run" in out
+    assert re.search(r"spiralctl: warning: .*part-000001\.csv is damaged \(checksum", err)
     assert parts(a) == parts(b)
     # the damage and the warning through python -m spiralctl: one line on stderr
     p.write_text(text.replace(cls, "numerical_fault", 1))
