@@ -1676,10 +1676,14 @@ def _add_import_jsbsim(sub):
                                    "one speed and altitude, engine off, and write a spiralctl "
                                    "aircraft file: mass, inertias (Ixz too), geometry, limits "
                                    "and every derivative fitted as a polynomial in alpha over "
-                                   "the flown alpha range, each key with its provenance note. "
+                                   "the flown alpha range, each key with its provenance note; "
+                                   "the file carries that range (a trim outside it warns that "
+                                   "the derivatives are extrapolated). "
                                    "Warns, naming the key, on a fit residual above 5 %, a "
-                                   "table kink in the range, Ixz/Ixx above 2 % and an "
-                                   "asymmetric aircraft (with the equivalent aileron).")
+                                   "table kink in the range, Ixz/Ixx above 2 %, an "
+                                   "asymmetric aircraft (with the equivalent aileron) and a "
+                                   "lift still rising at the top of the probe (alpha_stall "
+                                   "is then only the probe's edge).")
     p.add_argument("aircraft", metavar="AIRCRAFT", help="JSBSim aircraft name (e.g. c172p)")
     p.add_argument("--out", metavar="FILE.toml", required=True, help="aircraft file to write")
     p.add_argument("--V", type=positive_float, default=35.0, metavar="M_S",

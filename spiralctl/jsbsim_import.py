@@ -77,7 +77,8 @@ __all__ = [
 SLUG = 14.593902937206364  #: kg
 FT = 0.3048  #: m
 LBF = 4.4482216152605  #: N
-#: Keys the model gained for real aircraft; omitted with ``new_terms=False``.
+#: Keys the model gained for real aircraft; omitted with ``new_terms=False``
+#: (and so are ``[limits] alpha_data_min``, ``alpha_data_max``).
 NEW_TERMS = ("Ixz", "Cy0", "Cl0", "Cn0")
 #: Fit residual (max abs error over the range / max abs value) that warns.
 RESIDUAL_WARN = 0.05
@@ -897,8 +898,9 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w(f'delta_a_max = "{deg(lim["delta_a_max"]):.4f} deg"')
     w(f'delta_r_max = "{deg(lim["delta_r_max"]):.4f} deg"')
     w('surface_rate_max = "60 deg/s"')
-    w(f'alpha_data_min = "{deg(rng[0]):.4f} deg"')
-    w(f'alpha_data_max = "{deg(rng[1]):.4f} deg"')
+    if new_terms:  # (keys a loader of older spiralctl does not know)
+        w(f'alpha_data_min = "{deg(rng[0]):.4f} deg"')
+        w(f'alpha_data_max = "{deg(rng[1]):.4f} deg"')
     w("")
     w("[aero]")
     order = ["CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
@@ -933,7 +935,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     else:
         w(f'alpha_stall = "alpha of the largest static CL on the ascending probe '
           f'({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg, parabola-refined)."')
-    for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high")):
+    for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high"))[:2 * new_terms]:
         w(f'{n} = "The {end} end of the alpha range the derivatives were fitted over '
           f'({rtxt}); outside it they are extrapolated."')
     for n, what in (("delta_e_min", "elevator at command -1 / +1"),

@@ -244,7 +244,7 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     if solve_ivp is None:  # scipy.integrate costs 0.4 s to import: only when needed
         from scipy.integrate import solve_ivp
     from .models import get_model
-    from .trim import SpeedFreeTurn, speed_free_turn
+    from .trim import SpeedFreeTurn, check_elevator_step, speed_free_turn
 
     mdl = get_model(model)
     law = None
@@ -255,8 +255,7 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     else:
         turn = getattr(turn, "turn", turn)  # a SpeedFreeTurn's states and controls
     ac = turn.aircraft
-    if not math.isfinite(d_delta_e):
-        raise InputError(f"elevator step must be a finite number, got {d_delta_e}")
+    check_elevator_step(turn, d_delta_e)
     if not (math.isfinite(T) and T > 0):
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
     if not (math.isfinite(dt) and 0 < dt <= T):
@@ -268,11 +267,6 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         raise InputError(f"T / dt = {T / dt:.3g} output samples; at most {MAX_SAMPLES} "
                          "(raise dt or shorten T)")
     de = turn.delta_e + d_delta_e
-    if not ac.delta_e_min <= de <= ac.delta_e_max:
-        raise InputError(
-            f"elevator step {math.degrees(d_delta_e):g} deg puts the elevator at "
-            f"{math.degrees(de):.1f} deg, beyond its travel [{math.degrees(ac.delta_e_min):g}, "
-            f"{math.degrees(ac.delta_e_max):g}] deg")
     if controller is not None and (control is not None or d_delta_e != 0):
         raise InputError("a controller flies the elevator itself: pass d_delta_e = 0 "
                          "and no control function with it")

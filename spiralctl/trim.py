@@ -46,6 +46,7 @@ __all__ = [
     "stall_bank",
     "SteadyState",
     "steady_state",
+    "check_elevator_step",
     "unphysical",
     "TRIM_TOL",
     "V_MAX",
@@ -682,6 +683,20 @@ def _steady_newton(P, V, u, z, tol, max_iter):
     return z, float(np.max(np.abs(model.rhs(x, u, V, P)[:5])))
 
 
+def check_elevator_step(turn: GlidingTurn, d_delta_e: float) -> None:
+    """Refuse an elevator step [rad] that is not finite or puts the elevator beyond
+    its travel from `turn` (an InputError naming both, in degrees)."""
+    if not math.isfinite(d_delta_e):
+        raise InputError(f"elevator step must be a finite number, got {d_delta_e}")
+    ac = turn.aircraft
+    de = turn.delta_e + d_delta_e
+    if not ac.delta_e_min <= de <= ac.delta_e_max:
+        raise InputError(
+            f"elevator step {math.degrees(d_delta_e):g} deg puts the elevator at "
+            f"{math.degrees(de):.4g} deg, beyond its travel [{math.degrees(ac.delta_e_min):g}, "
+            f"{math.degrees(ac.delta_e_max):g}] deg")
+
+
 def steady_state(turn: GlidingTurn, d_delta_e: float, *, tol: float = 1e-11,
                  n_steps: int = 20) -> SteadyState:
     """The steady turn with the controls fixed after an elevator step (Sec. III.C of [1]_).
@@ -708,12 +723,11 @@ def steady_state(turn: GlidingTurn, d_delta_e: float, *, tol: float = 1e-11,
     Raises
     ------
     InputError
-        A non-finite step.
+        A non-finite step, or one beyond the elevator's travel.
     TrimError
         The continuation lost the branch (no steady turn near it).
     """
-    if not math.isfinite(d_delta_e):
-        raise InputError(f"elevator step must be a finite number, got {d_delta_e}")
+    check_elevator_step(turn, d_delta_e)
     ac = turn.aircraft
     P = ac.param_vector()
     V = turn.V

@@ -288,3 +288,17 @@ def test_f16_lift_rising_at_the_probe_top_warns_alpha_stall():
     assert "only the probe's edge" in parse_aircraft(r.text, "f16.toml").notes["alpha_stall"]
     _r, warns = _import("c172p")  # its lift peaks at 16 deg, inside the probe
     assert not any(x.startswith("limits.alpha_stall") for x in warns)
+
+
+def test_no_new_terms_leaves_out_every_newer_key():
+    """A file for a loader that does not know the newer keys has none of them
+    (Ixz, Cy0, Cl0, Cn0 and the data's alpha range) and still loads here."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = import_jsbsim("c172p", None, new_terms=False)
+    for k in ("Ixz", "Cy0", "Cl0", "Cn0", "alpha_data_min", "alpha_data_max"):
+        assert not re.search(rf"^{k} = ", r.text, re.M), k
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ac = parse_aircraft(r.text, "c172p.toml")
+    assert ac.alpha_data_min is None and ac.alpha_data_max is None
