@@ -3,18 +3,16 @@
 import csv
 import json
 import math
-import subprocess
-import sys
 
 import pytest
 
+from forked import run_forked
 from spiralctl.cli import COMMANDS, build_parser, main
 
 
 def run(*args):
-    p = subprocess.run([sys.executable, "-m", "spiralctl", *args], capture_output=True,
-                       text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+    """(exit code, stdout, stderr) of the command line, in a forked child (tests/forked.py)."""
+    return run_forked(list(args))
 
 
 def test_trim_table_and_json(capsys):

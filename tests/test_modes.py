@@ -3,8 +3,6 @@ decoupling at wings level, mirror symmetry, Cs and Cl_alpha, time scales."""
 
 import json
 import math
-import subprocess
-import sys
 
 import control
 import numpy as np
@@ -222,8 +220,9 @@ def test_cli_eig_help_states_defaults(capsys):
     (["eig", "--aircraft", "/nonexistent.toml"], "nonexistent.toml"),
 ])
 def test_cli_eig_bad_input_one_line_exit_2(argv, word):
-    p = subprocess.run([sys.executable, "-m", "spiralctl", *argv], capture_output=True,
-                       text=True, timeout=60)
-    assert p.returncode == 2 and p.stdout == ""
-    assert p.stderr.count("\n") == 1 and p.stderr.startswith("spiralctl: error:")
-    assert word in p.stderr
+    from forked import run_forked
+
+    code, out, err = run_forked(argv)
+    assert code == 2 and out == ""
+    assert err.count("\n") == 1 and err.startswith("spiralctl: error:")
+    assert word in err
