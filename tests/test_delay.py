@@ -1,8 +1,6 @@
 """Reaction time: the recovery engaged after a delay (spiralctl.law, spiralctl.pilot)."""
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -25,9 +23,10 @@ def pilot(ac):
 
 
 def run(*args):
-    p = subprocess.run([sys.executable, "-m", "spiralctl", *args], capture_output=True,
-                       text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+    """(exit code, stdout, stderr) of the command line, in a forked child (tests/forked.py)."""
+    from forked import run_forked
+
+    return run_forked(list(args))
 
 
 def test_tau_zero_is_the_undelayed_law_exactly(law, fig4):

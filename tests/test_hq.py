@@ -2,8 +2,6 @@
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -16,9 +14,10 @@ LN2 = math.log(2.0)
 
 
 def run(*args):
-    p = subprocess.run([sys.executable, "-m", "spiralctl", *args], capture_output=True,
-                       text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+    """(exit code, stdout, stderr) of the command line, in a forked child (tests/forked.py)."""
+    from forked import run_forked
+
+    return run_forked(list(args))
 
 
 # -- table look-ups ------------------------------------------------------------

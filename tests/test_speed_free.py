@@ -2,8 +2,6 @@
 
 import dataclasses
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -283,8 +281,13 @@ def test_drag_and_propulsion_data():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "spiralctl", *args], capture_output=True,
-                          text=True, timeout=120)
+    """The command line in a forked child (tests/forked.py), as a completed process."""
+    from types import SimpleNamespace
+
+    from forked import run_forked
+
+    code, out, err = run_forked(list(args))
+    return SimpleNamespace(returncode=code, stdout=out, stderr=err)
 
 
 def test_cli_simulate_speed_free():

@@ -4,8 +4,6 @@ criterion, the post-pull equilibrium, the horizon, the trimmed stall speed."""
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -21,9 +19,10 @@ DEG = math.pi / 180
 
 
 def cli(*argv):
-    p = subprocess.run([sys.executable, "-m", "spiralctl", *argv], capture_output=True,
-                       text=True, timeout=120)
-    return p.returncode, p.stdout, p.stderr
+    """(exit code, stdout, stderr) of the command line, in a forked child (tests/forked.py)."""
+    from forked import run_forked
+
+    return run_forked(list(argv))
 
 
 # -- the attitude ------------------------------------------------------------------
