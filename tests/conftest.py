@@ -1,6 +1,8 @@
 import math
 import os
+import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 from hypothesis import settings
@@ -34,3 +36,40 @@ def fig5(ac):
 settings.register_profile("ci", derandomize=True, deadline=None, print_blob=True)
 settings.register_profile("explore", deadline=None)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
+
+
+#: The test files whose tests run the map kernel (measured: those that load it).
+#: They run after the others, and a parallel run of the whole suite starts the
+#: kernel's loading in a process of its own as it begins: on a fresh
+#: installation that is the kernel's first build (20-35 s on 2 cores), which then
+#: overlaps with the tests that do not need it instead of holding the workers
+#: up. Only the order of the tests changes, not what they test.
+KERNEL_FILES = {
+    "test_catalogue.py", "test_cli_json.py", "test_delay.py", "test_figures.py",
+    "test_hardening.py", "test_kernel.py", "test_kernel_native.py", "test_law.py",
+    "test_law_speed_free.py", "test_recovery.py", "test_speed_free.py", "test_store.py",
+    "test_study.py", "test_sweep.py", "test_verdicts.py",
+}
+
+
+def pytest_collection_modifyitems(config, items):
+    items.sort(key=lambda item: Path(str(item.fspath)).name in KERNEL_FILES)  # stable
+
+
+def pytest_configure(config):
+    workers = getattr(config.option, "numprocesses", None)
+    if hasattr(config, "workerinput") or not workers:  # a worker, or not a parallel run
+        return
+    from spiralctl import kernel
+
+    if kernel.available():
+        config._kernel_loader = subprocess.Popen(
+            [sys.executable, "-c", "from spiralctl import kernel; kernel._load()"],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def pytest_unconfigure(config):
+    proc = getattr(config, "_kernel_loader", None)
+    if proc is not None and proc.poll() is None:  # not needed after all (a partial run)
+        proc.terminate()
+        proc.wait()

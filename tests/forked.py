@@ -25,7 +25,11 @@ def limit_memory():
     resource.setrlimit(resource.RLIMIT_AS, (ROW_MEMORY, ROW_MEMORY))
 
 
-def _preimport():
+#: Commands that run the map kernel (its machine code loaded before the fork).
+KERNEL_COMMANDS = {"map", "sweep", "reproduce"}
+
+
+def _preimport(kernel_too=False):
     """What the commands import, imported once before the children are forked."""
     import matplotlib
 
@@ -39,16 +43,17 @@ def _preimport():
 
     aircraft._ureg()
     aircraft.default_aircraft()
-    # The map kernel loaded (built, on a fresh install: 20-35 s) before any child
-    # is forked, not by a child against its deadline.
-    from spiralctl import kernel
+    if kernel_too:
+        # The map kernel loaded (built, on a fresh install: 20-35 s) before the
+        # child is forked, not by the child against its deadline.
+        from spiralctl import kernel
 
-    kernel._load()
+        kernel._load()
 
 
 def run_forked(argv):
     """Run ``spiralctl.cli.main(argv)`` in a forked child: (exit code, stdout, stderr)."""
-    _preimport()
+    _preimport(kernel_too=bool(set(argv) & KERNEL_COMMANDS))
 
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         pid = os.fork()
