@@ -935,9 +935,10 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     else:
         w(f'alpha_stall = "alpha of the largest static CL on the ascending probe '
           f'({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg, parabola-refined)."')
-    for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high"))[:2 * new_terms]:
-        w(f'{n} = "The {end} end of the alpha range the derivatives were fitted over '
-          f'({rtxt}); outside it they are extrapolated."')
+    if new_terms:
+        for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high")):
+            w(f'{n} = "The {end} end of the alpha range the derivatives were fitted over '
+              f'({rtxt}); outside it they are extrapolated."')
     for n, what in (("delta_e_min", "elevator at command -1 / +1"),
                     ("delta_e_max", "elevator at command -1 / +1"),
                     ("delta_a_max", "differential aileron (left - right)/2, the smaller of "

@@ -256,13 +256,11 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         turn = getattr(turn, "turn", turn)  # a SpeedFreeTurn's states and controls
     ac = turn.aircraft
     check_elevator_step(turn, d_delta_e)
-    if not (math.isfinite(T) and T > 0):
-        raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
-    if not (math.isfinite(dt) and 0 < dt <= T):
-        raise InputError(f"output interval dt must be in (0, T], got {dt}")
     from .validate import check_horizon, limit
 
-    check_horizon(T, dt)  # horizon and samples within the limits, before any allocation
+    # T finite and > 0, 0 < dt <= T, horizon and samples within the limits, before
+    # any allocation
+    check_horizon(T, dt)
     if T / dt + 1 > MAX_SAMPLES:
         raise InputError(f"T / dt = {T / dt:.3g} output samples; at most {MAX_SAMPLES} "
                          "(raise dt or shorten T)")

@@ -164,19 +164,15 @@ def check_horizon(T: float, dt: float | None = None) -> int:
     """
     if not (isinstance(T, (int, float, np.floating, np.integer)) and math.isfinite(T) and T > 0):
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
-    if dt is None:
-        lim = limit("horizon")
-        if T > lim:
-            raise InputError(f"horizon T = {T:g} s is more than the limit of {lim:g} s; "
-                             f"{_how('horizon')}")
-        return 0
-    if not (isinstance(dt, (int, float, np.floating, np.integer)) and math.isfinite(dt)
-            and 0 < dt <= T):
+    if dt is not None and not (isinstance(dt, (int, float, np.floating, np.integer))
+                               and math.isfinite(dt) and 0 < dt <= T):
         raise InputError(f"output interval dt must be in (0, T], got {dt}")
     lim = limit("horizon")
     if T > lim:
         raise InputError(f"horizon T = {T:g} s is more than the limit of {lim:g} s; "
                          f"{_how('horizon')}")
+    if dt is None:
+        return 0
     what = f"T = {T:g} s at dt = {dt:g} s gives too many output samples"
     check_size(T / dt + 1.0, "samples", what)  # T / dt may be inf: refused, not floored
     return check_size(math.floor(T / dt) + 1.0, "samples", what)
