@@ -19,6 +19,8 @@ __all__ = ["SIGNIFICANT_DIGITS", "format_number", "write_columns"]
 SIGNIFICANT_DIGITS = 10
 #: The format of one number (it writes NaN and the infinities nan, inf, -inf).
 _FORMAT = f"{{:.{SIGNIFICANT_DIGITS}g}}".format
+#: The same format for %-formatting a whole row (the same digits, nan, inf, -inf).
+_PERCENT = f"%.{SIGNIFICANT_DIGITS}g"
 
 
 def format_number(v) -> str:
@@ -32,8 +34,10 @@ def format_number(v) -> str:
 def write_columns(path, cols, flag: str = "--out") -> Path:
     """Write named columns of equal length as a CSV with a header row.
 
-    The bytes go through :func:`spiralctl.output.write_csv` (the real path
-    reported, a write error one line naming `flag`).
+    The bytes are those of the csv module's default dialect (minimal quoting,
+    ``\\r\\n`` line ends), formatted a row at a time; they go through
+    :func:`spiralctl.output.write_text` (the real path reported, a write error
+    one line naming `flag`).
 
     Parameters
     ----------
@@ -49,16 +53,30 @@ def write_columns(path, cols, flag: str = "--out") -> Path:
     Path
         The path written.
     """
-    from .output import write_csv
+    from .output import write_text
 
     names = list(cols)
-    text = []  # column by column: a numeric array's values formatted in one pass
+    fields, formats = [], []  # column by column: a numeric array is formatted by one %
     for k in names:
         c = cols[k]
         if isinstance(c, np.ndarray) and c.dtype.kind in "fiub":
-            text.append(list(map(_FORMAT, c.astype(float).ravel().tolist())))
+            fields.append(c.astype(float).ravel().tolist())
+            formats.append(_PERCENT)
         else:
-            text.append([v if isinstance(v, str) else format_number(v) for v in c])
-    if len({len(t) for t in text}) > 1:
+            fields.append([_quoted(v if isinstance(v, str) else format_number(v)) for v in c])
+            formats.append("%s")
+    if len({len(f) for f in fields}) > 1:
         raise ValueError("write_columns: columns of unequal length")
-    return write_csv(path, names, zip(*text), flag)
+    head = ",".join(_quoted(str(k)) for k in names)
+    if len(names) == 1:  # the csv module writes a row of one empty field as ""
+        lines = [head] + [_FORMAT(v) if formats[0] == _PERCENT else v for v in fields[0]]
+        return write_text(path, "".join((v or '""') + "\r\n" for v in lines), flag)
+    row = ",".join(formats) + "\r\n"
+    return write_text(path, head + "\r\n" + "".join([row % r for r in zip(*fields)]), flag)
+
+
+def _quoted(v: str) -> str:
+    # As the csv module writes a field (its default dialect, minimal quoting).
+    if any(ch in v for ch in ',"\r\n'):
+        return '"' + v.replace('"', '""') + '"'
+    return v

@@ -260,10 +260,10 @@ def _solve_trim(aircraft, V, phi, gamma, z0, tol, max_iter, P):
     P = aircraft.param_vector() if P is None else P
     z = initial_guess(aircraft, V, phi, gamma) if z0 is None else np.array(z0, float).reshape(7, -1)
     z = np.broadcast_to(z, (7,) + V.shape).copy()
-    def resid(zz):
-        return np.max(np.abs(model.trim_residual(zz, phi, gamma, V, P)), axis=0)
-
-    res = resid(z)
+    # The residual vector at z is kept (that of the last accepted trial): Newton's
+    # right-hand side is not computed again.
+    Rz = np.array(model.trim_residual(z, phi, gamma, V, P), float)
+    res = np.max(np.abs(Rz), axis=0)
     its = np.zeros(V.shape, int)
     with np.errstate(all="ignore"):
         for _ in range(max_iter):
@@ -271,7 +271,7 @@ def _solve_trim(aircraft, V, phi, gamma, z0, tol, max_iter, P):
             if not active.any():
                 break
             idx = np.flatnonzero(active)
-            R = model.trim_residual(z[:, idx], phi[idx], gamma[idx], V[idx], _cols(P, idx))
+            R = Rz[:, idx]
             J = model.trim_jacobian(z[:, idx], phi[idx], gamma[idx], V[idx], _cols(P, idx))
             step = np.full((7, idx.size), np.nan)
             fin = np.all(np.isfinite(J), axis=(0, 1)) & np.all(np.isfinite(R), axis=0)
@@ -291,11 +291,12 @@ def _solve_trim(aircraft, V, phi, gamma, z0, tol, max_iter, P):
             taken = np.zeros(idx.size, bool)
             for _ls in range(15):
                 trial = z[:, idx] + lam * step
-                tres = np.max(np.abs(model.trim_residual(
-                    trial, phi[idx], gamma[idx], V[idx], _cols(P, idx))), axis=0)
+                Rt = model.trim_residual(trial, phi[idx], gamma[idx], V[idx], _cols(P, idx))
+                tres = np.max(np.abs(Rt), axis=0)
                 good = ~taken & np.isfinite(tres) & ~(tres >= res[idx])
                 sel = idx[good]
                 z[:, sel] = trial[:, good]
+                Rz[:, sel] = Rt[:, good]
                 res[sel] = tres[good]
                 taken |= good
                 if taken.all():
