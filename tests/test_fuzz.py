@@ -118,12 +118,16 @@ tokens = st.one_of(st.sampled_from(FLAGS), st.sampled_from(list(COMMANDS)),
                    st.text(max_size=8))
 
 
+_PARSER = []  # built once (16 ms): parse_args leaves the parser as it was
+
+
 @settings(max_examples=300)
 @given(st.lists(tokens, max_size=8))
 def test_fuzz_parser(argv):
-    parser = build_parser()
+    if not _PARSER:
+        _PARSER.append(build_parser())
     try:
-        parser.parse_args(argv)
+        _PARSER[0].parse_args(argv)
     except SpiralctlError as e:
         assert "\n" not in str(e)
     except SystemExit as e:  # only --help / --version exit, with status 0

@@ -25,21 +25,23 @@ def _jit():
     return _kernel_jit
 
 
-def _grid():
-    V, P, G = np.meshgrid([30.0, 35.0], np.radians(np.arange(0, 71, 7)),
+def _grid(speeds=(30.0, 35.0)):
+    V, P, G = np.meshgrid(speeds, np.radians(np.arange(0, 71, 7)),
                           np.radians(np.arange(-25, 1, 5)), indexing="ij")
     return V.ravel(), P.ravel(), G.ravel()
 
 
-# (Eq. 21 alone with the slow tests: both criteria exercise the same search and more)
+# (Eq. 21 alone with the slow tests, at both speeds; the quick one at 30 m/s, which has
+# every class by both criteria: the numpy engine's time goes by its iterations more
+# than by its cells)
 @pytest.mark.parametrize("both", [pytest.param(False, marks=pytest.mark.slow), True])
 def test_kernel_equals_numpy_engine(ac, both):
-    V, P, G = _grid()
+    V, P, G = _grid() if not both else _grid((30.0,))
     k = classify_cells(ac, V, P, G, engine="kernel", both=both)
     n = classify_cells(ac, V, P, G, engine="numpy", both=both)
     # the sample crosses every class the map has (not a fault: none occur)
     assert {"recovered", "not_recovered", "stall_limited", "trim_infeasible"} <= set(
-        k.classification)
+        k.class_eq21) & set(k.class_sustained if both else k.class_eq21)
     np.testing.assert_array_equal(k.class_eq21, n.class_eq21)
     np.testing.assert_array_equal(k.class_sustained, n.class_sustained)
     for f in ("step", "stall_step", "t_recovery", "gamma_min", "height_lost",
