@@ -42,6 +42,10 @@ _outputs_f = _jit()(_gsf.outputs_q)
 _rhs_out = _jit()(_gs.rhs_outputs_q)
 _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
 
+#: spiralctl.criteria.SIGN_TOL, written here so that the kernel's caches follow it
+#: (tests/test_kernel.py checks the two are equal).
+_SIGN_TOL = 1e-9
+
 # Dormand-Prince 5(4) (the tableau of spiralctl.simulate).
 _A21 = 1 / 5
 _A31, _A32 = 3 / 40, 9 / 40
@@ -187,7 +191,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     h_at = nan
     s_after = nan
     steps = 0
-    if s0 > 0 and sd0 > 0:
+    if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
         t_rec, s_at, h_at, s_after = 0.0, s0, 0.0, s0
         if stop_at_rec:
             status = _REC
@@ -299,15 +303,15 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
             am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
             pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
             sm = min(sm, pt)
-            if not had and math.isinf(frac) and pt > 0 and prev <= 0:
-                frac = 0.25 * j + 0.25 * (-prev / (pt - prev))
+            if not had and math.isinf(frac) and pt > _SIGN_TOL and prev <= _SIGN_TOL:
+                frac = 0.25 * j + 0.25 * ((_SIGN_TOL - prev) / (pt - prev))
             prev = pt
-        if not had and math.isinf(frac) and s1 > 0 and prev <= 0:
-            frac = 0.75 + 0.25 * (-prev / (s1 - prev))
-        if not had and math.isinf(frac) and s1 > 0 and sd1 > 0:
+        if not had and math.isinf(frac) and s1 > _SIGN_TOL and prev <= _SIGN_TOL:
+            frac = 0.75 + 0.25 * ((_SIGN_TOL - prev) / (s1 - prev))
+        if not had and math.isinf(frac) and s1 > _SIGN_TOL and sd1 > _SIGN_TOL:
             frac = 1.0
-            if s0 > 0 and sd0 <= 0:
-                frac = -sd0 / (sd1 - sd0)
+            if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
+                frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
         if had:
             s_after = min(s_after, sm)
         elif not math.isinf(frac):
@@ -393,7 +397,8 @@ def _verdicts(res, gamma0, phi_level, v_ne, n_lim):
     if not (eq and res[0] == _DONE):
         return eq, False, over_v, over_n
     ph = (res[10] + math.pi) % (2 * math.pi) - math.pi
-    sus = _asin(res[8]) >= gamma0 and (_asin(res[9]) >= 0 or abs(ph) <= phi_level)
+    sus = _asin(res[8]) >= gamma0 - _SIGN_TOL and (_asin(res[9]) >= -_SIGN_TOL
+                                                  or abs(ph) <= phi_level)
     return eq, sus, over_v, over_n
 
 @_jit()
@@ -461,7 +466,7 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
         cls[c] = -1
         limit[c] = math.nan
     early = False  # the best run of Eq. (21) stopped early (numbers over [0, t_end])
-    sg0 = math.sin(gamma0)
+    sg0 = math.sin(gamma0 - _SIGN_TOL)  # (a run below it has failed the sustained bound)
     if not want_sus:
         cls[1] = _NOT_C  # not asked: runs may stop at t*
     stop_t = not want_sus

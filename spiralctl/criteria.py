@@ -34,6 +34,14 @@ functions of this module, so one trim and one elevator step get one verdict.
     wings-level pull keeps looping: such a response fails condition 1 on the
     back of the loop, and the constant-speed model can say no more.)
 
+Signs and bounds are read beyond round-off: a sign of sin(gamma) or of its
+rate counts only beyond :data:`SIGN_TOL` (1e-9), and gamma is below gamma0
+(or below 0 at T) only by more than SIGN_TOL. The trim is solved to a
+residual of 1e-10, which leaves sin(gamma) and its rate of order 1e-11 at a
+level trim; read literally, Eq. (21) would then "recover" a level turn held
+by no pull at whatever time both signs of that noise were positive. A real
+recovery crosses the tolerance within nanoseconds of crossing zero.
+
 References
 ----------
 .. [1] Seed paper, Sec. IV, Eq. (21).
@@ -45,16 +53,26 @@ import math
 
 import numpy as np
 
-__all__ = ["CRITERIA", "PHI_LEVEL", "eq21_time", "sustained", "sustained_from_summary"]
+__all__ = ["CRITERIA", "PHI_LEVEL", "SIGN_TOL", "eq21_time", "sustained",
+           "sustained_from_summary"]
 
 #: The criteria by name.
 CRITERIA = ("eq21", "sustained")
 #: Bank within which the wings count as level at T for the sustained verdict [rad].
 PHI_LEVEL = math.radians(15.0)
+#: Below this, sin(gamma) [-] and its rate [1/s] have no sign for Eq. (21), and a
+#: flight-path angle [rad] is below a bound of the sustained verdict only by more. A
+#: trim is solved to a residual of 1e-10, which leaves sin(gamma) and its rate of
+#: order 1e-11 at a level trim: held there by no pull, a response would otherwise
+#: meet Eq. (21) whenever both signs of that round-off happened to be positive.
+SIGN_TOL = 1e-9
 
 
 def eq21_time(t, sin_gamma, sin_gamma_dot, events=()):
     """First t* with gamma > 0 and gamma_dot > 0, Eq. (21), or None.
+
+    A sign counts beyond :data:`SIGN_TOL` only: sin(gamma) and its rate must
+    both exceed it.
 
     Parameters
     ----------
@@ -66,11 +84,13 @@ def eq21_time(t, sin_gamma, sin_gamma_dot, events=()):
         itself is undefined, its sign is not).
     events : iterable of float
         Exact crossing times found by the integrator's event location (sin
-        gamma crossing 0 upwards, or d sin gamma/dt crossing 0 upwards while
-        gamma > 0); the earliest of these and the samples is returned.
+        gamma crossing SIGN_TOL upwards, or d sin gamma/dt crossing SIGN_TOL
+        upwards while sin gamma > SIGN_TOL); the earliest of these and the
+        samples is returned.
     """
     cand = [float(e) for e in events]
-    hit = np.flatnonzero((np.asarray(sin_gamma) > 0) & (np.asarray(sin_gamma_dot) > 0))
+    hit = np.flatnonzero((np.asarray(sin_gamma) > SIGN_TOL)
+                         & (np.asarray(sin_gamma_dot) > SIGN_TOL))
     if hit.size:
         cand.append(float(np.asarray(t)[hit[0]]))
     return min(cand) if cand else None
@@ -119,6 +139,6 @@ def sustained_from_summary(gamma_min_after, gamma_end, phi_end, gamma0, *,
     """
     phi_end = np.mod(np.asarray(phi_end, float) + math.pi, 2 * math.pi) - math.pi  # the bank
     with np.errstate(invalid="ignore"):
-        ok = (np.asarray(gamma_min_after) >= np.asarray(gamma0)) & (
-            (np.asarray(gamma_end) >= 0) | (np.abs(phi_end) <= phi_level))
+        ok = (np.asarray(gamma_min_after) >= np.asarray(gamma0) - SIGN_TOL) & (
+            (np.asarray(gamma_end) >= -SIGN_TOL) | (np.abs(phi_end) <= phi_level))
     return ok if np.ndim(ok) else bool(ok)

@@ -154,10 +154,12 @@ class Response:
 
     @property
     def dives_after_recovery(self) -> bool:
-        """Eq. (21) met, but the glide later gets steeper than at the start."""
+        """Eq. (21) met, but the glide later gets steeper than at the start (by more
+        than :data:`spiralctl.criteria.SIGN_TOL`)."""
         if self.t_recovery is None:
             return False
-        return bool(np.min(self.gamma[self.t >= self.t_recovery]) < self.turn.gamma)
+        return bool(np.min(self.gamma[self.t >= self.t_recovery])
+                    < self.turn.gamma - criteria.SIGN_TOL)
 
     def columns(self, degrees: bool = True) -> dict:
         """Time histories as named columns (deg, deg/s if `degrees`), for CSV."""
@@ -310,12 +312,14 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         return y[0] - ac.alpha_stall
     stall.terminal, stall.direction = True, 1
 
-    def climb(t, y):  # sin(gamma), Eq. (8): crosses 0 upwards
-        return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[0]
+    tol = criteria.SIGN_TOL
+
+    def climb(t, y):  # sin(gamma), Eq. (8): crosses SIGN_TOL upwards
+        return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[0] - tol
     climb.terminal, climb.direction = False, 1
 
-    def pull_up(t, y):  # d sin(gamma)/dt crosses 0 upwards (t* if gamma > 0 then)
-        return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[1]
+    def pull_up(t, y):  # d sin(gamma)/dt crosses SIGN_TOL upwards (t* if gamma > 0 then)
+        return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[1] - tol
     pull_up.terminal, pull_up.direction = False, 1
 
     def spent(t, y):  # > 0 until the evaluation budget runs out, then 0 at its time
@@ -363,7 +367,7 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     # Eq. (21): the first t* with gamma > 0 and gamma_dot > 0 (events and samples).
     ev = list(sol.t_events[1])
     for te, ye in zip(sol.t_events[2], sol.y_events[2]):
-        if mdl.outputs_q(ye[:NQ], uof(te, ye), V, P)[0] > 0:
+        if mdl.outputs_q(ye[:NQ], uof(te, ye), V, P)[0] > tol:
             ev.append(te)
     t_rec = criteria.eq21_time(t, sg, sgd, ev)
     recovered = t_rec is not None and status != "stalled"
@@ -586,7 +590,10 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
                              (n,)).copy()
     stop_rec = np.broadcast_to(np.asarray(stop_at_recovery, bool), (n,)).copy()
     decide = np.broadcast_to(np.asarray(stop_when_decided, bool), (n,)).copy()
-    sg0 = np.sin(np.broadcast_to(np.asarray(0.0 if gamma0 is None else gamma0, float), (n,)))
+    # (a run whose sin(gamma) falls below sin(gamma0 - SIGN_TOL) after t* has failed
+    # the sustained bound: spiralctl.criteria)
+    sg0 = np.sin(np.broadcast_to(np.asarray(0.0 if gamma0 is None else gamma0, float), (n,))
+                 - criteria.SIGN_TOL)
 
     def Pc(idx):
         return P[:, idx] if per_case_P else P
@@ -634,7 +641,8 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     h_at = np.full(n, np.nan)
     s_after = np.full(n, np.nan)  # lowest sin(gamma) from t* on
     nsteps = np.zeros(n, int)
-    at0 = (sgam > 0) & (sgdot > 0)  # Eq. (21) already holds at t = 0
+    tol = criteria.SIGN_TOL  # signs beyond round-off (spiralctl.criteria)
+    at0 = (sgam > tol) & (sgdot > tol)  # Eq. (21) already holds at t = 0
     t_rec[at0], s_at[at0], h_at[at0], s_after[at0] = 0.0, sgam[at0], 0.0, sgam[at0]
     stop0 = at0 & stop_rec
     bad = ~np.all(np.isfinite(k1), axis=0)
@@ -695,16 +703,17 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
             had = ~np.isnan(t_rec[a_])
             s_after[a_[had]] = np.minimum(s_after[a_[had]], sm[had])
             # Eq. (21): first step end with gamma > 0 and gamma_dot > 0.
-            # sin(gamma) crossing 0 upwards (there gamma_dot > 0) is found on the
+            # sin(gamma) crossing SIGN_TOL upwards (there gamma_dot > 0) is found on the
             # interpolant too, so that a brief climb inside a long step is seen.
             frac = np.full(a_.size, np.inf)
             for j in range(1, len(pts)):
-                c = ~had & np.isinf(frac) & (pts[j] > 0) & (pts[j - 1] <= 0)
-                frac[c] = _FRACS[j - 1] + 0.25 * (-pts[j - 1][c] / (pts[j][c] - pts[j - 1][c]))
-            end = ~had & np.isinf(frac) & (s1 > 0) & (sd1 > 0)
+                c = ~had & np.isinf(frac) & (pts[j] > tol) & (pts[j - 1] <= tol)
+                frac[c] = _FRACS[j - 1] + 0.25 * ((tol - pts[j - 1][c])
+                                                  / (pts[j][c] - pts[j - 1][c]))
+            end = ~had & np.isinf(frac) & (s1 > tol) & (sd1 > tol)
             frac[end] = 1.0
-            c = end & (s0 > 0) & (sd0 <= 0)
-            frac[c] = -sd0[c] / (sd1[c] - sd0[c])
+            c = end & (s0 > tol) & (sd0 <= tol)
+            frac[c] = (tol - sd0[c]) / (sd1[c] - sd0[c])
             new_rec = np.isfinite(frac)
             if new_rec.any():
                 frac = np.clip(frac, 0.0, 1.0)

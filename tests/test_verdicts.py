@@ -124,6 +124,49 @@ def test_batch_verdicts_equal_the_per_case_ones(ac):
         assert b.height_lost_total[i] == pytest.approx(r.height_lost_total, rel=1e-3, abs=0.05)
 
 
+def test_a_level_trim_held_by_no_pull_does_not_recover(ac):
+    """A level trim (gamma0 = 0) is solved to a residual of 1e-10, which leaves
+    sin(gamma) and its rate of order 1e-11: with no pull the response stays there,
+    and neither engine may read Eq. (21) into that round-off (a level turn held
+    reported RECOVERED at t* = 0 and 'then dives to -0.0 deg'). A pull of a
+    hundredth of a degree still recovers, at the same t* in both engines."""
+    turns = [trim(ac, 35.0, ph * DEG, 0.0) for ph in (0.0, 30.0, 45.0)]
+    # the round-off this is about is there (and below the tolerance)
+    sg = [abs(model.outputs_q(model.quaternion_state(t.x), t.u, 35.0, ac.param_vector())[0])
+          for t in turns]
+    assert max(sg) < criteria.SIGN_TOL
+    x0 = np.stack([t.x for t in turns], axis=1)
+    u = np.stack([t.u for t in turns], axis=1)
+    b = integrate_batch(x0, u, 35.0, ac.param_vector(), 20.0, alpha_stop=ac.alpha_stall,
+                        gamma0=np.zeros(len(turns)))
+    assert not b.eq21().any() and np.all(np.isnan(b.t_recovery))
+    for t in turns:
+        r = simulate(t, 0.0, 20.0)
+        assert r.t_recovery is None and not r.recovered and not r.sustained
+        assert not r.dives_after_recovery
+    lvl = turns[0]
+    r = simulate(lvl, -0.01 * DEG, 20.0)
+    u1 = u[:, :1].copy()
+    u1[0] -= 0.01 * DEG
+    b1 = integrate_batch(x0[:, :1], u1, 35.0, ac.param_vector(), 20.0, rtol=1e-9, atol=1e-11)
+    assert r.recovered and b1.eq21()[0]
+    assert b1.t_recovery[0] == pytest.approx(r.t_recovery, abs=2e-3)
+
+
+def test_the_kernel_reads_signs_with_the_same_tolerance():
+    """The compiled kernel keeps its own copy of SIGN_TOL (so that its caches follow
+    a change): the two must be equal. Read from its source, without numba."""
+    import ast
+    import pathlib
+
+    import spiralctl
+
+    src = pathlib.Path(spiralctl.__file__).with_name("_kernel_jit.py").read_text()
+    vals = [n.value.value for n in ast.walk(ast.parse(src)) if isinstance(n, ast.Assign)
+            and any(getattr(t, "id", None) == "_SIGN_TOL" for t in n.targets)]
+    assert vals == [criteria.SIGN_TOL]
+
+
 @pytest.mark.slow
 def test_map_classes_equal_the_per_case_search(ac):
     """The batch map and the per-case search (scipy, rtol 1e-8) give the same class
