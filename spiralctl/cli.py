@@ -188,12 +188,23 @@ def _trim_from(args):
                            thrust=thrust)
 
 
+def _bank(phi):
+    """A bank angle [rad] in [-pi, pi] (unchanged when it is already)."""
+    return phi if abs(phi) <= math.pi else math.remainder(phi, 2 * math.pi)
+
+
+def _thrust_law_text(law, digits):
+    """'T0 + T1 V N' of a thrust law, the sign of T1 written once ('2200 - 14.1 V N')."""
+    sign = "-" if law.T_1 < 0 else "+"
+    return f"{law.T_0:.{digits}g} {sign} {abs(law.T_1):.{digits}g} V N"
+
+
 def _free_rows(t):
     """Table rows of a speed-free trim: thrust, drag and the drag-device flag."""
     rows = [("model", "speed-free", ""),
             ("thrust", t.thrust, "N (trim unknown: V' = 0)"), ("drag", t.drag, "N"),
             ("thrust law", t.thrust_law.kind,
-             f"T = {t.thrust_law.T_0:.6g} + {t.thrust_law.T_1:.6g} V N")]
+             f"T = {_thrust_law_text(t.thrust_law, 6)}")]
     if t.power_off:
         rows.append(("power-off glide", "yes", "gamma solved for with the idle thrust"))
     if t.needs_drag_device:
@@ -329,7 +340,8 @@ def _run_trim(args):
                 if ss is not None else {"d_delta_e_deg": args.de, "error": why}
         print_json("trim", d)
         return 0
-    rows = [(k, d.get(k + "_deg", d.get(k)), unit) for k, unit in _TRIM_ROWS]
+    rows = [(k, d.get(k + "_deg", d.get(k + "_deg_s", d.get(k))), unit)
+            for k, unit in _TRIM_ROWS]
     if args.model == "speed-free":
         rows += _free_rows(t)
     _print_table(rows, f"Equilibrium gliding turn of {_esc(t.aircraft.name)}: V = {t.V:g} m/s, "
@@ -397,7 +409,9 @@ def _run_simulate(args):
         "T": args.T, "status": r.status, "message": r.message,
         "t_end": float(r.t[-1]),
         "gamma_min_deg": float(deg(r.gamma.min())), "gamma_max_deg": float(deg(r.gamma.max())),
-        "phi_final_deg": float(deg(r.phi[-1])), "gamma_final_deg": float(deg(r.gamma[-1])),
+        # (the history's bank is unwrapped, continuous through a roll; the final bank
+        # is given in (-180, 180] deg)
+        "phi_final_deg": float(deg(_bank(float(r.phi[-1])))), "gamma_final_deg": float(deg(r.gamma[-1])),
         "alpha_max_deg": float(deg(r.alpha.max())),
         "theta_max_deg": float(deg(r.theta.max())),
         "load_factor_max": float(r.load_factor.max()),
@@ -475,8 +489,8 @@ def _free_sim_rows(s, t):
             ("overspeed", "YES" if s["overspeed"] else "no", f"(V > V_NE = {vne})"),
             ("overstress", "YES" if s["overstress"] else "no",
              f"(load factor > n_limit = {s['n_limit']:g})"),
-            ("thrust", f"{t.thrust_law.kind}", f"T = {t.thrust_law.T_0:.6g} + "
-             f"{t.thrust_law.T_1:.6g} V N (trim thrust {t.thrust:.1f} N)"),
+            ("thrust", f"{t.thrust_law.kind}", f"T = {_thrust_law_text(t.thrust_law, 6)} "
+             f"(trim thrust {t.thrust:.1f} N)"),
             ("leaves constant speed",
              "never" if s["t_depart_constant_speed_s"] is None else s["t_depart_constant_speed_s"],
              f"s (|gamma - gamma_constant_speed| > {s['gamma_tol_deg']:g} deg)"),
@@ -577,7 +591,7 @@ def _run_eig(args):
           f"V = {args.V:g} m/s, phi0 = {args.phi:g} deg, gamma0 = {args.gamma:g} deg "
           f"(alpha = {math.degrees(t.alpha):.2f} deg)"
           + (f", speed-free model (8 states, thrust {t.thrust_law.kind}: "
-             f"{t.thrust_law.T_0:.1f} + {t.thrust_law.T_1:.4g} V N)"
+             f"{_thrust_law_text(t.thrust_law, 4)})"
              if args.model == "speed-free" else ""))
     print(f"  {'mode':<16} {'eigenvalue [1/s]':>24} {'wn [rad/s]':>10} {'zeta [-]':>9} "
           f"{'period [s]':>10} {'t_half [s]':>10} {'t_double[s]':>11}  dominant states")
@@ -728,9 +742,11 @@ def _grid_args(g, parser=None):
 def _add_map(sub):
     p = sub.add_parser("map", help="non-recovery map over bank and glide angle (Figs. 6-7)",
                        description="Classify a grid of gliding turns by the recovery-by-"
-                                   "elevator-only criterion of Eq. (21): recovered, "
-                                   "not_recovered, stall_limited, trim_infeasible or "
-                                   "numerical_fault (see spiralctl.recovery). Ranges are "
+                                   "elevator-only criterion of Eq. (21) (or --criterion "
+                                   "sustained): recovered, not_recovered, stall_limited, "
+                                   "trim_infeasible, numerical_fault, and with --model "
+                                   "speed-free overspeed or overstress (see "
+                                   "spiralctl.recovery). Ranges are "
                                    "start:stop:step in degrees, stop included when on the "
                                    "grid.")
     _grid_args(p)
@@ -1870,14 +1886,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action=_VersionAction)
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser,
                            help="one of the commands below")
+    from .validate import LIMITS  # (numbers only: cheap to import)
+
+    names = ", ".join(k + (" [s]" if k in ("horizon", "scheduler_timeout") else "")
+                      for k in LIMITS)
     for name, (add, _run) in COMMANDS.items():
         sp = add(sub)
         sp.add_argument("--limit", type=limit_arg, action="append", metavar="NAME=N",
                         default=None,
-                        help="raise (or lower) a size limit checked before any work: "
-                             "grid_points, cells, sweep_cells, variants, chunks, samples, "
-                             "horizon [s], file_bytes, workers, scheduler_timeout [s] (see "
-                             "spiralctl.validate.LIMITS); repeat for several")
+                        help=f"raise (or lower) a size limit checked before any work: {names} "
+                             "(see spiralctl.validate.LIMITS); repeat for several")
     return p
 
 

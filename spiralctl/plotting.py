@@ -321,7 +321,9 @@ def map_figure(table, title=None):
     if title is None:
         vs = ", ".join(f"{v:g}" for v in V_all)
         fig_no = "Fig. 6" if V_all.size == 1 else "Fig. 7"
-        title = (f"Non-recovery domain by elevator only, Eq. (21) (cf. paper {fig_no})\n"
+        crit = ("Eq. (21)" if getattr(table, "criterion", "eq21") == "eq21"
+                else "sustained criterion")
+        title = (f"Non-recovery domain by elevator only, {crit} (cf. paper {fig_no})\n"
                  f"V = {vs} m/s, T = {table.T:g} s, "
                  f"alpha_stall = {table.alpha_stall * DEG:g} deg")
     ax.set_title(title)

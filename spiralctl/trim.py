@@ -125,16 +125,17 @@ class GlidingTurn:
 
     def as_dict(self, degrees: bool = False) -> dict:
         """Plain dict of the numbers; angles and rates in deg, deg/s if `degrees`."""
-        angles = {"phi", "gamma", "alpha", "beta", "theta", "psi_dot", "p", "q", "r",
-                  "delta_e", "delta_a", "delta_r"}
+        angles = {"phi", "gamma", "alpha", "beta", "theta", "delta_e", "delta_a", "delta_r"}
+        rates = {"psi_dot", "p", "q", "r"}
         out = {}
         for k in ("V", "phi", "gamma", "alpha", "beta", "theta", "psi_dot", "p", "q", "r",
                   "delta_e", "delta_a", "delta_r", "load_factor", "turn_radius", "Cs",
                   "Cl_alpha", "residual", "iterations"):
             v = getattr(self, k)
-            if degrees and k in angles:
+            if degrees and (k in angles or k in rates):
                 v = math.degrees(v)
-            out[(k + "_deg") if degrees and k in angles else k] = v
+                k += "_deg" if k in angles else "_deg_s"  # (as every other command names them)
+            out[k] = v
         return out
 
 
@@ -200,9 +201,14 @@ def unphysical(z, V, phi, gamma, P, *, climb=False):
     out[low] = [f"the solution has load factor {v:.3g} <= 0 (a spurious, inverted root of the "
                 "trim equations)" for v in n[low]]
     up = (gamma > 0) & (not climb)
-    out[up] = ("a steady climbing turn (gamma > 0) needs thrust and the model has none "
-                  "(a glider); give gamma <= 0")
+    out[up] = CLIMB_REFUSED
     return out
+
+
+#: Why a climb (gamma > 0) is refused, in the words of the error.
+CLIMB_REFUSED = ("a steady climbing turn (gamma > 0) needs thrust: spiralctl trims gliding "
+                 "turns only (the constant-speed model has no thrust, and the speed-free "
+                 "model starts from the same trims); give gamma <= 0")
 
 
 def initial_guess(aircraft: Aircraft, V, phi, gamma) -> np.ndarray:
@@ -410,8 +416,7 @@ def _trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float 
     where = (f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg, "
              f"gamma = {math.degrees(gamma):g} deg")
     if gamma > 0 and not climb:
-        raise TrimError(f"no gliding turn at {where}: a steady climbing turn (gamma > 0) "
-                        "needs thrust and the model has none (a glider); give gamma <= 0")
+        raise TrimError(f"no gliding turn at {where}: {CLIMB_REFUSED}")
     if stall_bank(aircraft, V, gamma) == 0.0:
         raise StallError(f"no gliding turn below the stall at {where}: even wings level this "
                          f"speed is below the stall speed ({_stall_speed(aircraft, gamma):.1f} m/s"

@@ -283,7 +283,7 @@ ROWS += [
     ("spurious trim root (climbing, n < 0)", ["trim", "--V", "150", "--phi", "80", "--gamma",
                                               "80"], None, "needs thrust"),
     ("climbing turn", ["trim", "--gamma", "5"], None,
-     "a steady climbing turn (gamma > 0) needs thrust and the model has none"),
+     "a steady climbing turn (gamma > 0) needs thrust: spiralctl trims gliding turns only"),
     ("climbing turn: eig", ["eig", "--gamma", "0.1"], None, "needs thrust"),
     ("spurious root turning against the bank", ["trim", "--V", "20", "--phi", "-24.72",
                                                 "--gamma", "-89"], None,
