@@ -829,6 +829,12 @@ def _run_map(args):
         gam = grid(*args.gamma)
     except InputError as e:
         raise UsageError(f"map: {e}") from None
+    if args.metric and not args.plot:
+        raise UsageError("map --metric chooses what the plot draws: give --plot FILE.png too "
+                         "(the CSV of --out has every metric)")
+    if args.metric and args.law:
+        raise UsageError("map --metric is not drawn with --law (its plot shows the classes "
+                         "of both maps); leave out one of them")
     law_out = _law_path(args.out) if args.law and args.out else None
     for flag, path in (("--out", args.out), ("--plot", args.plot), ("--out", law_out)):
         if path:
@@ -905,6 +911,8 @@ def _run_map(args):
                                 "plot": written[-1] if args.plot else None})
         return 0
     where = f"V = {', '.join(f'{v:g}' for v in Vs)} m/s, T = {args.T:g} s"
+    if args.model == "speed-free":
+        where += ", speed-free model"
     for c in ("eq21", "sustained") if both else ("eq21",):
         counts = tab.counts(c)
         mark = " (the 'class' column)" if both and c == args.criterion else ""

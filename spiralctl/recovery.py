@@ -578,7 +578,9 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
     if todo.size and params is not None:
         cls[todo] = FAULT
         reason[todo] = "trim did not converge (per-cell params: no continuation fallback)"
-    elif todo.size:
+    if params is None:  # a spurious root (not a refused climb) is retried as trim() does
+        todo = np.flatnonzero(~conv | (spur & ~(gamma > 0)))
+    if todo.size and params is None:
         # As trim(): beyond the stall bank -> infeasible; else retry the one cell
         # with trim()'s continuation in bank.
         phis = {}
@@ -596,6 +598,7 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
                 cls[i] = INFEAS if _trim_infeasible(e) else FAULT
                 reason[i] = str(e)
                 continue
+            cls[i], reason[i] = -1, ""  # (a spurious root that the continuation replaced)
             z[:, i] = [t_i.alpha, t_i.beta, t_i.theta, t_i.psi_dot, t_i.delta_e, t_i.delta_a,
                        t_i.delta_r]
     _warn_cells_outside_data(ac, z[0], cls < 0)

@@ -200,6 +200,9 @@ def unphysical(z, V, phi, gamma, P, *, climb=False):
     low = ~(n > 0)
     out[low] = [f"the solution has load factor {v:.3g} <= 0 (a spurious, inverted root of the "
                 "trim equations)" for v in n[low]]
+    wild = ~(np.abs(alpha) < math.pi / 2)
+    out[wild] = [f"the solution has alpha = {math.degrees(v):.5g} deg, beyond +-90 deg (a "
+                 "spurious root of the trim equations)" for v in alpha[wild]]
     up = (gamma > 0) & (not climb)
     out[up] = CLIMB_REFUSED
     return out
@@ -436,9 +439,7 @@ def _trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float 
         if zc is not None and rc[0] < tol and ph == phi:
             if not unphysical(zc, V, phi, gamma, P, climb=climb)[0]:
                 z, res, its, bad = zc, rc, its + ic, ""
-    if bad:
-        raise TrimError(f"no physical gliding turn found at {where}: {bad}")
-    if not res[0] < tol:
+    if bad or not res[0] < tol:
         # Is the turn beyond the stall? Find the bank at which this V and gamma
         # reach alpha_stall; a larger bank needs more lift than the stall gives.
         phi_s = stall_bank(aircraft, V, gamma)
@@ -447,6 +448,9 @@ def _trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float 
                 f"no gliding turn below the stall at {where}: at this speed and glide angle "
                 f"alpha reaches alpha_stall = {math.degrees(aircraft.alpha_stall):g} deg at "
                 f"a bank of {math.degrees(phi_s):.2f} deg")
+    if bad:
+        raise TrimError(f"no physical gliding turn found at {where}: {bad}")
+    if not res[0] < tol:
         raise TrimError(f"no gliding turn found at {where}: best residual {res[0]:.3g} "
                         f"after {its[0]} Newton iterations (the turn may not exist: past a "
                         "fold of the trim equations)")

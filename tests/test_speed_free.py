@@ -330,18 +330,14 @@ def test_cli_model_errors_are_one_line(capsys, args, msg):
     assert len(lines) == 1 and lines[0].startswith("spiralctl: error:") and msg in lines[0]
 
 
-def test_cli_map_speed_free_until_the_engine_runs_it(capsys):
-    import inspect
-
-    from spiralctl.recovery import classify_cells
-
+def test_cli_map_speed_free_names_its_model(capsys):
     code, out, err = _main(capsys, "map", "--model", "speed-free", "--V", "35", "--phi", "10",
                            "--gamma", "-5", "--no-progress")
-    if "model" in inspect.signature(classify_cells).parameters:
-        assert code == 0, err
-    else:
-        assert code == 2 and "not yet supported" in err
-        assert len(err.strip().splitlines()) == 1
+    assert code == 0, err
+    assert "1 cells (V = 35 m/s, T = 20 s, speed-free model), criterion eq21:" in out
+    code, out, err = _main(capsys, "map", "--V", "35", "--phi", "10", "--gamma", "-5",
+                           "--no-progress")
+    assert code == 0 and "speed-free" not in out
 
 
 def test_cli_trim_power_off_and_eig(capsys):

@@ -185,3 +185,28 @@ def test_cli_trim_outside_the_data_range_prints_one_warning_line(tmp_path):
         p.stderr.count("\n") == 1 and "derivatives are extrapolated" in p.stderr
     p = run("35")
     assert p.returncode == 0 and p.stderr == ""
+
+
+def test_a_root_beyond_90_deg_of_alpha_is_spurious_and_beyond_the_stall_is_a_stall(ac):
+    """At V = 55 m/s, gamma = -25 deg the stall bank is 71.02 deg. Newton from the
+    coordinated-turn guess at 89 deg of bank lands on a root with alpha = 209.56 deg,
+    which was reported as a turn that 'needs alpha = 209.56 deg': a spurious root,
+    now refused as such, and the error is the stall's, with its bank. The batch
+    trims of a map give the same verdict and reason."""
+    from spiralctl.recovery import INFEAS, trim_cells
+    from spiralctl.trim import unphysical
+
+    V, g = 55.0, math.radians(-25.0)
+    z, res, _ = solve_trim(ac, V, math.radians(89.0), g)
+    assert res[0] < 1e-10 and math.degrees(z[0, 0]) > 90  # the spurious root is there
+    why = unphysical(z, V, math.radians(89.0), g, ac.param_vector())[0]
+    assert "beyond +-90 deg" in why and "spurious" in why
+    ps = stall_bank(ac, V, g)
+    assert math.degrees(ps) == pytest.approx(71.02, abs=0.01)
+    for ph in (72.0, 80.0, 89.0):
+        with pytest.raises(StallError, match="at a bank of 71.02 deg"):
+            trim(ac, V, math.radians(ph), g)
+    _, cls, reason = trim_cells(ac, np.full(3, V), np.radians([70.0, 72.0, 89.0]),
+                                np.full(3, g))
+    assert cls[0] == -1 and list(cls[1:]) == [INFEAS, INFEAS]
+    assert list(reason[1:]) == ["no gliding turn below the stall"] * 2
