@@ -841,8 +841,9 @@ def law_map_figure(table, law_table, title=None, model=None):
     handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5", label=c.replace("_", " "))
                for c in CLASSES if c in seen]
     line_h, _ = axes[0, 0].get_legend_handles_labels()
-    axes[0, 1].legend(handles=line_h[:1] + handles, fontsize="small", loc="lower right",
-                      framealpha=0.95)
+    # Outside the axes, below: a legend inside a panel hides its cells.
+    fig.legend(handles=line_h[:1] + handles, fontsize="small", loc="outside lower center",
+               ncol=min(4, 1 + len(handles)), frameon=False)
     if title is None:
         title = (f"Non-recovery domain by elevator only (cf. paper {fig_no}) and with the "
                  f"recovery law; T = {table.T:g} s, alpha_stall = {table.alpha_stall * DEG:g} deg"
@@ -1107,7 +1108,9 @@ def study_figure(res, default_boundary=None, title=None):
         ax.grid(True, alpha=0.3)
     axes[0].scatter([0.065], [0.0], marker="*", s=160, color="k", label="shipped reading")
     axes[1].scatter([15.0], [20.0], marker="*", s=160, color="k")
-    axes[0].legend(fontsize="small")
+    # Outside the axes, below: inside, the legend hid some of the readings.
+    fig.legend(*axes[0].get_legend_handles_labels(), fontsize="small",
+               loc="outside lower left", ncol=3, frameon=False)
     ax = axes[2]
     g = res.gamma_grid * DEG
     b = res.boundary[ok, 1] * DEG
@@ -1160,7 +1163,7 @@ def hq_figure(grid, title=None):
         title, a caption under the figure.
     """
     from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch, Rectangle
 
     from .hq import LEVEL_NAMES, QUANTITIES
 
@@ -1202,15 +1205,13 @@ def hq_figure(grid, title=None):
                     elif np.isinf(v) and V.size * ph.size <= 120:
                         ax.text(V[i], ph[j], "stable", ha="center", va="center", fontsize=7)
         if q in ("spiral_t2", "worst"):
-            off = np.abs(ph) > 1e-9
-            if off.any():  # the spiral requirement applied as an extension: hatched
-                y0, y1 = ph[off].min() - dp / 2, ph[off].max() + dp / 2
-                ax.fill_between([xe[0], xe[-1]], y0, y1, facecolor="none", hatch="//",
-                                edgecolor="0.35", linewidth=0)
-                if ph.min() < 0 < ph.max():
-                    ax.fill_between([xe[0], xe[-1]], ph[ph < 0].min() - dp / 2,
-                                    ph[ph < 0].max() + dp / 2, facecolor="none", hatch="//",
-                                    edgecolor="0.35", linewidth=0)
+            # The spiral requirement applied as an extension, in a bank: each banked
+            # cell that trims is hatched (wings level, the requirement itself, is not).
+            for j in np.flatnonzero(np.abs(ph) > 1e-9):
+                for i in np.flatnonzero(lev[:, j] != 0):
+                    ax.add_patch(Rectangle((xe[i], ye[j]), xe[i + 1] - xe[i],
+                                           ye[j + 1] - ye[j], facecolor="none", hatch="//",
+                                           edgecolor="0.35", linewidth=0))
         ax.set_xlim(xe[0], xe[-1])
         ax.set_ylim(ye[0], ye[-1])
     for ax in axes[-1]:
@@ -1445,8 +1446,10 @@ def model_comparison_figure(comparisons, titles, title=None):
             ax.grid(True, alpha=0.3)
         axes[0, j].set_title(head, fontsize="medium")
         axes[-1, j].set_xlabel("time t [s]")
-        for i in (0, 2, 4):
-            axes[i, j].legend(fontsize="x-small", loc="best")
+    # One legend per row, outside the axes at the right: inside, it hid the curves.
+    for i in range(len(rows)):
+        axes[i, -1].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0),
+                           borderaxespad=0.0)
     if title:
         fig.suptitle(title)
     return fig
@@ -1477,8 +1480,9 @@ def model_maps_figure(cs_table, sf_table, title=None):
     handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5", label=c.replace("_", " "))
                for c in CLASSES if c in seen]
     line_h, _ = axes[0, 0].get_legend_handles_labels()
-    axes[0, 1].legend(handles=line_h[:1] + handles, fontsize="small", loc="lower right",
-                      framealpha=0.95)
+    # Outside the axes, below: a legend inside a panel hides its cells.
+    fig.legend(handles=line_h[:1] + handles, fontsize="small", loc="outside lower center",
+               ncol=min(4, 1 + len(handles)), frameon=False)
     fig.suptitle(title or "What the constant-speed assumption costs: the elevator-only maps "
                           f"(Eq. 21, T = {cs_table.T:g} s) on both models")
     return fig

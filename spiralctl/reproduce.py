@@ -990,7 +990,10 @@ REGISTRY: list[Producer] = [
                        "phase. Below: the Fig. 4 response with the three phases shaded: A, "
                        "alpha and q settle (until alpha reaches the longitudinal "
                        "quasi-equilibrium); B, the lateral divergence; C, from the highest "
-                       "gamma on, bank up, pitch and flight path down."}),
+                       "gamma on, bank up, pitch and flight path down, to the deepest point "
+                       "of the dive near 10 s. After it, with the controls held, the motion "
+                       "swings back: a lightly damped oscillation about the post-pull "
+                       "equilibrium (Fig. 4)."}),
     Producer("fig4_spiral_dive", "Figure 4: time history of the spiral dive",
              _response_producer(FIG4, 4, "fig4_spiral_dive", "spiral dive"),
              source="spiralctl.simulate",
@@ -998,7 +1001,10 @@ REGISTRY: list[Producer] = [
                        "Response of the nonlinear model to a -5 deg elevator step from the "
                        "gliding turn V = 35 m/s, phi0 = 40 deg, gamma0 = -11.5 deg, aileron "
                        "and rudder held: gamma first rises, then falls far below gamma0 as "
-                       "the bank grows: the spiral dive. Not recovered by Eq. (21)."}),
+                       "the bank grows: the spiral dive. With the controls held the motion "
+                       "is then a lightly damped oscillation about the post-pull "
+                       "equilibrium (dashed), a steady spiral steeper than the start. Not "
+                       "recovered by Eq. (21)."}),
     Producer("fig5_recovery", "Figure 5: time history of a recovery",
              _response_producer(FIG5, 5, "fig5_recovery", "recovery"),
              source="spiralctl.simulate",
@@ -1156,7 +1162,11 @@ REGISTRY: list[Producer] = [
                        "recovered at each gamma0, the values of the table below, marked) "
                        "for Cnb from 0.04 to 0.09 per rad; widest line first, so that "
                        "coinciding boundaries stay visible. The assumed 0.065 lies between "
-                       "0.06 and 0.07; its boundary is the table's first row."}),
+                       "0.06 and 0.07; its boundary is the table's first row (not drawn). "
+                       "The sweep's grid is 2 deg of bank (0-60 deg) by 1 deg of gamma0, so "
+                       "its boundaries can differ from Fig. 6's by one bank step; a blank "
+                       "means that no cell of that gamma0 on the grid is not recovered (the "
+                       "turns stop trimming first)."}),
     Producer("published_modes", "Validation: aircraft with published modes (the Navion of "
              "NASA CR-96008, the NT-33A of NASA CR-2144) loaded from their files and compared "
              "mode by mode", _published_modes, source="spiralctl.published"),
