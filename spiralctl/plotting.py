@@ -351,7 +351,7 @@ def _equal_3d(ax, responses):
     from matplotlib.ticker import MaxNLocator
 
     for axis, name, s in ((ax.xaxis, "east [m]", span[0]), (ax.yaxis, "north [m]", span[1]),
-                          (ax.zaxis, "height [m]", span[2])):
+                          (ax.zaxis, "height from the start [m]", span[2])):
         # Few ticks on a short (to-scale) axis, so that its labels do not collide.
         axis.set_major_locator(MaxNLocator(max(2, min(6, int(round(6 * s / span.max())) + 1))))
         axis.set_label_text(name)
@@ -489,7 +489,8 @@ def events_figure(resp, t_a, t_c, title=None):
             ax.axvspan(t0, t1, color=_PHASE_COLOURS[p2], alpha=0.6, lw=0)
         for name, unit in grp:
             ax.plot(resp.t, getters[name](resp), lw=1.8, label=f"{_GREEK[name]} [{unit}]")
-        ax.set_ylabel("[deg], [deg/s]")
+        units = sorted({u for _n, u in grp}, key=len)
+        ax.set_ylabel(", ".join(_GREEK[n] for n, _u in grp) + " [" + ", ".join(units) + "]")
         ax.grid(True, alpha=0.3)
         ax.legend(loc="upper right", fontsize=10, ncol=len(grp),
                   title=_PHASE_NAMES[ph].split(": ")[1] + " variables", title_fontsize=9)
@@ -874,8 +875,8 @@ def crosscheck_figure(cc, title=None):
               {"color": "C3", "ls": "--", "lw": 1.5}]
     jt = cc.jsbsim_trim
     if title is None:
-        title = (f"Cross-check: {cc.d_delta_e * DEG:+.1f} deg elevator step in JSBSim and "
-                 f"in spiralctl\nV = {jt.V:g} m/s, phi0 = {jt.phi * DEG:g} deg, gamma0 = "
+        title = (f"Cross-check of {cc.turn.aircraft.name}: {cc.d_delta_e * DEG:+.1f} deg "
+                 f"elevator step in JSBSim and in spiralctl\nV = {jt.V:g} m/s, phi0 = {jt.phi * DEG:g} deg, gamma0 = "
                  f"{jt.gamma * DEG:.2f} deg")
     return response_figure(hs, labels=[h.label for h in hs], title=title, styles=styles)
 
@@ -1274,11 +1275,11 @@ def delay_map_figure(maps, d_delta_e, title=None):
     matplotlib.figure.Figure
         Rows: recoverers; columns: delays. Recovered cells coloured by the
         height lost from t = 0 to t* (Eq. 21) on one shared scale; cells not
-        recovered in red (dark red: stalled before the recovery engaged),
+        recovered in red (hatched: stalled before the recovery engaged),
         cells that do not trim in grey.
     """
     from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch
+    from matplotlib.patches import Patch, Rectangle
 
     from .law import stalled_before_recovery
 
@@ -1308,8 +1309,12 @@ def delay_map_figure(maps, d_delta_e, title=None):
             code[cls == "trim_infeasible"] = 0
             code[(cls != "trim_infeasible") & (cls != "recovered")] = 1
             code[stall] = 2
-            ax.pcolormesh(xe, ye, code.T, cmap=ListedColormap(["#bababa", "#d6604d", "#67001f"]),
+            ax.pcolormesh(xe, ye, code.T, cmap=ListedColormap(["#bababa", "#d6604d", "#d6604d"]),
                           vmin=-0.5, vmax=2.5, shading="flat")
+            for a_, b_ in zip(*np.nonzero(stall)):  # stalled first: hatched over the red
+                ax.add_patch(Rectangle((xe[a_], ye[b_]), xe[a_ + 1] - xe[a_],
+                                       ye[b_ + 1] - ye[b_], facecolor="none", hatch="xxx",
+                                       edgecolor="k", linewidth=0))
             h = np.where(cls == "recovered", c.height_lost.reshape(shape), np.nan)
             mesh = ax.pcolormesh(xe, ye, h.T, cmap="viridis", vmin=0.0, vmax=hmax,
                                  shading="flat")
@@ -1326,7 +1331,8 @@ def delay_map_figure(maps, d_delta_e, title=None):
              "t = 0 to t* (Eq. 21). Constant-speed model.", fontsize="small", va="bottom",
              ha="left")
     fig.legend(handles=[Patch(facecolor="#d6604d", label="not recovered within T"),
-                        Patch(facecolor="#67001f", label="stalled before the recovery started"),
+                        Patch(facecolor="#d6604d", hatch="xxx", edgecolor="k",
+                              label="not recovered: stalled before the recovery started"),
                         Patch(facecolor="#bababa", label="turn does not trim")],
                loc="outside lower right", ncol=3, fontsize="small")
     V = float(np.unique(next(iter(maps[recs[0]].values())).cells.V)[0])
@@ -1356,6 +1362,9 @@ def minimum_altitude_figure(tables, title=None):
         the recovery does not save.
     """
     styles = {"law": "-", "pilot": "--", "elevator": ":"}
+    # distinct markers (hollow and large, filled and small): curves that coincide show both
+    marks = {"law": dict(marker="o", ms=7, mfc="none"), "pilot": dict(marker="s", ms=3),
+             "elevator": dict(marker="^", ms=5, mfc="none")}
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5.2), layout="constrained")
     taus = sorted(next(iter(tables.values()))[0]["height_m"])
     colours = plt.cm.plasma(np.linspace(0.0, 0.8, len(taus)))
@@ -1363,13 +1372,15 @@ def minimum_altitude_figure(tables, title=None):
         b = [row["bank_max_deg"] for row in rows]
         for tau, col in zip(taus, colours):
             lab = f"{_RECOVERER_LABELS.get(r, r)}, tau = {tau:g} s"
+            mk = marks.get(r, dict(marker="o", ms=3))
             ax.plot(b, [row["height_m"][tau] for row in rows], styles.get(r, "-"), color=col,
-                    marker="o", ms=3, label=lab)
+                    label=lab, **mk)
             ax2.plot(b, [row["lost"][tau] for row in rows], styles.get(r, "-"), color=col,
-                     marker="o", ms=3, label=lab)
+                     label=lab, **mk)
     ax.set_xlabel(r"bank limit: every spiral dive with $|\phi_0|$ up to [deg]")
     ax.set_ylabel("height needed to recover [m]")
-    ax.set_title("minimum altitude for recovery (worst recovered case)")
+    ax.set_title("minimum altitude for recovery (worst recovered case;\n"
+                 "the dives not recovered are counted on the right only)", fontsize="medium")
     ax2.set_xlabel(r"bank limit [deg]")
     ax2.set_ylabel("spiral dives not recovered [cells]")
     ax2.set_title("dives the recovery does not save (not counted on the left)")
@@ -1378,13 +1389,14 @@ def minimum_altitude_figure(tables, title=None):
     ax2.legend(fontsize="x-small", ncol=1, loc="upper left")
     if title is not None:
         fig.suptitle(title)
-    fig.get_layout_engine().set(rect=(0, 0.07, 1, 0.93))
+    fig.get_layout_engine().set(rect=(0, 0.10, 1, 0.90))
     fig.text(0.01, 0.005,
              "Height needed = the largest height lost from t = 0 to t* (Eq. 21: gamma > 0 and "
              "rising) over every recovered dive with |phi0| up to the bank limit and any glide "
-             "angle of the map.\nThe model flies at constant speed (no speed build-up in the "
-             "dive), so the heights are those of the paper's model, not of a real aircraft "
-             "gaining speed.", fontsize="small", va="bottom", ha="left")
+             "angle of the map.\nCurves that coincide are drawn over one another (the "
+             "markers tell them apart). The model flies at constant speed (no speed build-up "
+             "in the dive),\nso the heights are those of the paper's model, not of a real "
+             "aircraft gaining speed.", fontsize="small", va="bottom", ha="left")
     return fig
 
 

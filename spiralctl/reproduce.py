@@ -1010,14 +1010,17 @@ REGISTRY: list[Producer] = [
              source="spiralctl.simulate",
              captions={"fig5_recovery.png":
                        "The same -5 deg step from the shallower glide gamma0 = -0.5 deg: "
-                       "gamma becomes positive while rising, which is recovery by Eq. (21)."}),
+                       "gamma becomes positive while rising, which is recovery by Eq. (21) "
+                       "(t* = 0.37 s); with the controls held the aircraft then banks further "
+                       "and dives below gamma0, as the figure's title says: not a recovery "
+                       "by the sustained criterion."}),
     Producer("fig6_nonrecovery_map", "Figure 6: non-recovery domain (V = 35 m/s)",
              _map_producer((35.0,), "fig6_nonrecovery_map"),
              requires=("spiralctl.recovery",), source="spiralctl.recovery.recovery_map",
              captions={"fig6_nonrecovery_map.png":
                        "Every gliding turn of the (phi0, gamma0) grid at V = 35 m/s, "
                        "classified by recovery by elevator only (Eq. 21, T = 20 s): green "
-                       "recovered, red not recovered, orange stall limited (only a pull that "
+                       "recovered, red not recovered, salmon stall limited (only a pull that "
                        "stalls first would recover), grey no trim below the stall, blue "
                        "numerical fault. The black staircase is the boundary of "
                        "non-recovery: the left edge of the first not-recovered or "
@@ -1267,6 +1270,23 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
     return report
 
 
+#: Widest the index page shows a figure [px] (its CSS: the body's max-width); a
+#: figure twice as wide says so in its caption (every figure links to its file).
+_PAGE_PX = 1200
+
+
+def _png_width(path) -> int:
+    """Width [px] of a PNG from its header (0 if it is not one)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(24)
+    except OSError:
+        return 0
+    if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
+        return 0
+    return int.from_bytes(head[16:20], "big")
+
+
 def _csv_table(path: Path, max_rows: int = 60) -> str:
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
@@ -1332,8 +1352,11 @@ def write_index(report: Report, aircraft: Aircraft) -> Path:
             href = html.escape(rel, quote=True)
             if f.suffix == ".png":
                 cap = p.captions.get(f.name, p.title)
-                parts.append(f"<figure><img src='{href}' alt='{html.escape(cap, quote=True)}'>"
-                             f"<figcaption>{html.escape(cap)}</figcaption></figure>")
+                full = (" (The page shows it reduced: select the figure for its full size.)"
+                        if _png_width(f) >= 2 * _PAGE_PX else "")
+                parts.append(f"<figure><a href='{href}'><img src='{href}' "
+                             f"alt='{html.escape(cap, quote=True)}'></a>"
+                             f"<figcaption>{html.escape(cap + full)}</figcaption></figure>")
             elif f.suffix == ".csv":
                 parts.append(_csv_table(f))
                 parts.append(f"<p><a href='{href}'>{html.escape(rel)}</a></p>")

@@ -210,3 +210,19 @@ def test_event_phases_fast_then_slow(fig4):
     assert 0.2 < t_a < 2.0
     assert t_a < t_c < 10.0
     assert r.gamma[np.searchsorted(r.t, t_c)] > r.gamma[0]
+
+
+def test_png_width_is_read_from_the_header(tmp_path):
+    """The index tells a figure shown reduced from its PNG header's width."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig = plt.figure(figsize=(3.0, 2.0), dpi=100)
+    fig.savefig(tmp_path / "f.png", dpi=100)
+    plt.close(fig)
+    assert rp._png_width(tmp_path / "f.png") == 300
+    (tmp_path / "x.png").write_bytes(b"not a png at all, but long enough")
+    assert rp._png_width(tmp_path / "x.png") == 0
+    assert rp._png_width(tmp_path / "missing.png") == 0
