@@ -277,6 +277,7 @@ def map_figure(table, title=None):
     starts (a grid-step staircase).
     """
     from matplotlib.colors import ListedColormap
+    from matplotlib import patheffects
     from matplotlib.patches import Patch
 
     from .recovery import CLASSES, NON_RECOVERY
@@ -306,8 +307,11 @@ def map_figure(table, title=None):
         # a colour, a line style and a width each, the wider drawn first, so
         # that where two boundaries coincide both stay visible.
         xs, ys = _staircase(b - dp / 2, gam_deg, dg)
+        lw = 3.2 - 1.4 * k / max(1, V_all.size - 1)
+        # the other speeds' boundaries cross the first speed's shading: a white halo
+        halo = [patheffects.withStroke(linewidth=lw + 2.5, foreground="w")] if k else None
         ax.plot(xs, ys, color=_SPEED_COLOURS[k % len(_SPEED_COLOURS)], ls=styles[k % 4],
-                lw=3.2 - 1.4 * k / max(1, V_all.size - 1), zorder=3 + k,
+                lw=lw, zorder=3 + k, path_effects=halo,
                 label=f"{BOUNDARY_LABEL}, V = {V:g} m/s")
     shaded = "" if V_all.size == 1 else f" (V = {V_all[0]:g} m/s)"
     handles = [Patch(facecolor=_MAP_COLOURS[c], edgecolor="0.5",

@@ -1030,9 +1030,9 @@ REGISTRY: list[Producer] = [
              requires=("spiralctl.recovery",), source="spiralctl.recovery.recovery_map",
              captions={"fig7_nonrecovery_speeds.png":
                        "The boundary of non-recovery at 30 m/s (black, solid, wide) and "
-                       "35 m/s (purple, dashed, narrow; drawn on top, so that where the two "
-                       "coincide both show), over the classes of the 30 m/s map: the "
-                       "domain grows at the lower speed."}),
+                       "35 m/s (purple, dashed, with a white edge), over the classes of the "
+                       "30 m/s map (the 35 m/s classes are those of Fig. 6): the domain "
+                       "grows at the lower speed, its boundary 15-18 deg of bank lower."}),
     Producer("criteria", "Beyond the paper: Eq. (21) against the sustained criterion "
              "(the cells where they differ, 30 and 35 m/s)", _criteria,
              requires=("spiralctl.recovery",), source="spiralctl.criteria",
