@@ -98,8 +98,11 @@ def test_every_figure_has_its_own_caption(report):
             if f.suffix == ".png":
                 cap = o.producer.captions.get(f.name)
                 assert cap and cap != o.producer.title and len(cap) > 60, f.name
-                assert f"<img src='{f.name}'" in text
-                assert f"<figcaption>{html.escape(cap)}</figcaption>" in text
+                assert f"<a href='{f.name}'><img src='{f.name}'" in text  # full size a click away
+                note = html.escape(" (The page shows it reduced: select the figure for its "
+                                   "full size.)")
+                wide = rp._png_width(f) >= 2 * rp._PAGE_PX
+                assert f"<figcaption>{html.escape(cap)}{note if wide else ''}</figcaption>" in text
 
 
 @pytest.mark.slow
