@@ -968,8 +968,12 @@ def horizon_figure(boundaries, V, title=None):
     items = sorted(boundaries.items())
     for k, ((T, (g, pb)), st) in enumerate(zip(items, styles * 3)):
         # widest first, so that coinciding boundaries all show
+        none = np.asarray(g)[~np.isfinite(pb)] * DEG
+        where = (f" (no boundary at gamma0 = {', '.join(f'{v:g}' for v in none)} deg)"
+                 if 0 < none.size <= 4 else
+                 f" (no boundary at {none.size} gamma0)" if none.size else "")
         ax.plot(pb * DEG, g * DEG, st, ms=9 - 1.5 * k, lw=3.2 - 0.7 * k, mfc="none",
-                label=f"T = {T:g} s")
+                label=f"T = {T:g} s{where}")
     ax.set_xlabel(r"boundary bank $\phi_b$ [deg] (smallest bank not recovered)")
     ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     ax.grid(True, alpha=0.3)

@@ -458,7 +458,8 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
     table = _write_csv(outdir / "cnb_sensitivity_boundary.csv",
                        ["variant"] + [f"phi_b at gamma0 = {math.degrees(x):g} deg" for x in g],
                        rows)
-    return [png, table]
+    # (the sweep's store, its parts verified when loaded: spiralctl.sweep.load(work))
+    return [png, table, work / "manifest.json"]
 
 
 def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:

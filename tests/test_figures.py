@@ -88,3 +88,19 @@ def test_figures_8_and_9_are_separate_and_page_wide(ac):
         assert f"Fig. {no}" in fig.subfigs[0].get_suptitle()
         plotting.plt.close(fig)
     assert plotting.DPI >= 150
+
+
+def test_horizon_figure_says_where_a_horizon_has_no_boundary():
+    """A horizon with no boundary at some gamma0 (every bank recovers there) says so
+    in its legend, instead of a line that just stops."""
+    import numpy as np
+
+    from spiralctl.plotting import horizon_figure
+
+    g = np.radians(np.arange(-25.0, 0.0, 1.0))
+    pb = np.radians(np.linspace(20.0, 50.0, g.size))
+    cut = pb.copy()
+    cut[-1] = np.nan
+    fig = horizon_figure({20.0: (g, pb), 40.0: (g, cut)}, 35.0)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels == ["T = 20 s", "T = 40 s (no boundary at gamma0 = -1 deg)"]
