@@ -355,7 +355,7 @@ def _equal_3d(ax, responses):
     from matplotlib.ticker import MaxNLocator
 
     for axis, name, s in ((ax.xaxis, "east [m]", span[0]), (ax.yaxis, "north [m]", span[1]),
-                          (ax.zaxis, "height from the start [m]", span[2])):
+                          (ax.zaxis, "height from start [m]", span[2])):
         # Few ticks on a short (to-scale) axis, so that its labels do not collide.
         axis.set_major_locator(MaxNLocator(max(2, min(6, int(round(6 * s / span.max())) + 1))))
         axis.set_label_text(name)
@@ -763,8 +763,11 @@ def recovery_figure(responses, labels, title=None, alpha_stall=None):
         ax3.plot(e, n, h, label=lab)
         ax3.scatter([e[0]], [n[0]], [h[0]], color="k", s=12)
     _equal_3d(ax3, responses)
+    # The to-scale box is long and thin here: drawn larger in its column, its ticks sparse.
+    ax3.set_box_aspect(ax3.get_box_aspect(), zoom=1.1)
+    ax3.yaxis.labelpad = 16
     ax3.set_title("flight paths (cf. paper Fig. 2), axes to scale")
-    ax3.legend(fontsize="small")
+    ax3.legend(fontsize="small", loc="upper left")
     if title:
         fig.suptitle(title)
     return fig

@@ -67,7 +67,7 @@ def test_recovery_figure_3d_axes_to_scale_and_labelled(ac):
     r = simulate(turn, math.radians(-5), 8.0)
     fig = plotting.recovery_figure([r], ["elevator only"], alpha_stall=ac.alpha_stall)
     ax3 = fig.axes[-1]
-    assert ax3.get_zlabel() == "height from the start [m]"
+    assert ax3.get_zlabel() == "height from start [m]"
     n, e, h = r.position
     span = np.array([np.ptp(e), np.ptp(n), np.ptp(h)])
     box = np.asarray(ax3.get_box_aspect())
