@@ -411,7 +411,8 @@ def _run_simulate(args):
         "gamma_min_deg": float(deg(r.gamma.min())), "gamma_max_deg": float(deg(r.gamma.max())),
         # (the history's bank is unwrapped, continuous through a roll; the final bank
         # is given in (-180, 180] deg)
-        "phi_final_deg": float(deg(_bank(float(r.phi[-1])))), "gamma_final_deg": float(deg(r.gamma[-1])),
+        "phi_final_deg": float(deg(_bank(float(r.phi[-1])))),
+        "gamma_final_deg": float(deg(r.gamma[-1])),
         "alpha_max_deg": float(deg(r.alpha.max())),
         "theta_max_deg": float(deg(r.theta.max())),
         "load_factor_max": float(r.load_factor.max()),

@@ -341,6 +341,15 @@ def plot_map(table, path, **kw):
 
 # -- paper Fig. 2: the gliding-turn flight path in 3-D ----------------------
 
+def _hatch_cells(ax, xe, ye, mask, hatch, edgecolor):
+    """Hatch the cells of a pcolormesh grid (edges `xe`, `ye`) where mask[i, j]."""
+    from matplotlib.patches import Rectangle
+
+    for i, j in zip(*np.nonzero(mask)):
+        ax.add_patch(Rectangle((xe[i], ye[j]), xe[i + 1] - xe[i], ye[j + 1] - ye[j],
+                               facecolor="none", hatch=hatch, edgecolor=edgecolor, linewidth=0))
+
+
 def _equal_3d(ax, responses):
     """Label the 3-D axes (east, north, height [m]) and draw them to one scale."""
     e = np.concatenate([r.position[1] for r in responses])
@@ -883,8 +892,8 @@ def crosscheck_figure(cc, title=None):
     jt = cc.jsbsim_trim
     if title is None:
         title = (f"Cross-check of {cc.turn.aircraft.name}: {cc.d_delta_e * DEG:+.1f} deg "
-                 f"elevator step in JSBSim and in spiralctl\nV = {jt.V:g} m/s, phi0 = {jt.phi * DEG:g} deg, gamma0 = "
-                 f"{jt.gamma * DEG:.2f} deg")
+                 f"elevator step in JSBSim and in spiralctl\nV = {jt.V:g} m/s, phi0 = "
+                 f"{jt.phi * DEG:g} deg, gamma0 = {jt.gamma * DEG:.2f} deg")
     return response_figure(hs, labels=[h.label for h in hs], title=title, styles=styles)
 
 
@@ -1175,7 +1184,7 @@ def hq_figure(grid, title=None):
         title, a caption under the figure.
     """
     from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch, Rectangle
+    from matplotlib.patches import Patch
 
     from .hq import LEVEL_NAMES, QUANTITIES
 
@@ -1219,11 +1228,7 @@ def hq_figure(grid, title=None):
         if q in ("spiral_t2", "worst"):
             # The spiral requirement applied as an extension, in a bank: each banked
             # cell that trims is hatched (wings level, the requirement itself, is not).
-            for j in np.flatnonzero(np.abs(ph) > 1e-9):
-                for i in np.flatnonzero(lev[:, j] != 0):
-                    ax.add_patch(Rectangle((xe[i], ye[j]), xe[i + 1] - xe[i],
-                                           ye[j + 1] - ye[j], facecolor="none", hatch="//",
-                                           edgecolor="0.35", linewidth=0))
+            _hatch_cells(ax, xe, ye, (lev != 0) & (np.abs(ph) > 1e-9)[None, :], "//", "0.35")
         ax.set_xlim(xe[0], xe[-1])
         ax.set_ylim(ye[0], ye[-1])
     for ax in axes[-1]:
@@ -1290,7 +1295,7 @@ def delay_map_figure(maps, d_delta_e, title=None):
         cells that do not trim in grey.
     """
     from matplotlib.colors import ListedColormap
-    from matplotlib.patches import Patch, Rectangle
+    from matplotlib.patches import Patch
 
     from .law import stalled_before_recovery
 
@@ -1319,13 +1324,9 @@ def delay_map_figure(maps, d_delta_e, title=None):
             code = np.full(shape, np.nan)
             code[cls == "trim_infeasible"] = 0
             code[(cls != "trim_infeasible") & (cls != "recovered")] = 1
-            code[stall] = 2
-            ax.pcolormesh(xe, ye, code.T, cmap=ListedColormap(["#bababa", "#d6604d", "#d6604d"]),
-                          vmin=-0.5, vmax=2.5, shading="flat")
-            for a_, b_ in zip(*np.nonzero(stall)):  # stalled first: hatched over the red
-                ax.add_patch(Rectangle((xe[a_], ye[b_]), xe[a_ + 1] - xe[a_],
-                                       ye[b_ + 1] - ye[b_], facecolor="none", hatch="xxx",
-                                       edgecolor="k", linewidth=0))
+            ax.pcolormesh(xe, ye, code.T, cmap=ListedColormap(["#bababa", "#d6604d"]),
+                          vmin=-0.5, vmax=1.5, shading="flat")
+            _hatch_cells(ax, xe, ye, stall, "xxx", "k")  # stalled first: over the red
             h = np.where(cls == "recovered", c.height_lost.reshape(shape), np.nan)
             mesh = ax.pcolormesh(xe, ye, h.T, cmap="viridis", vmin=0.0, vmax=hmax,
                                  shading="flat")

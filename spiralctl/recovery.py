@@ -574,17 +574,15 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
             reason[b] = f"trim {nm} beyond its travel" if j != 2 else "pitch beyond +-90 deg"
             bad_trim |= b
     cls[bad_trim] = INFEAS
-    todo = np.flatnonzero(~conv)
-    if todo.size and params is not None:
-        cls[todo] = FAULT
-        reason[todo] = "trim did not converge (per-cell params: no continuation fallback)"
-    if params is None:  # a spurious root (not a refused climb) is retried as trim() does
-        todo = np.flatnonzero(~conv | (spur & ~(gamma > 0)))
-    if todo.size and params is None:
-        # As trim(): beyond the stall bank -> infeasible; else retry the one cell
-        # with trim()'s continuation in bank.
+    if params is not None:
+        cls[~conv] = FAULT
+        reason[~conv] = "trim did not converge (per-cell params: no continuation fallback)"
+    else:
+        # As trim(), for the cells not converged and the spurious roots (not the
+        # refused climbs): beyond the stall bank -> infeasible; else retry the one
+        # cell with trim()'s continuation in bank.
         phis = {}
-        for i in todo:
+        for i in np.flatnonzero(~conv | (spur & ~(gamma > 0))):
             key = (V[i], gamma[i])
             if key not in phis:
                 phis[key] = stall_bank(ac, V[i], gamma[i])
