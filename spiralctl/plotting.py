@@ -7,6 +7,7 @@ its unit, each title naming the paper figure it reproduces.
 from __future__ import annotations
 
 import math
+import textwrap
 
 import matplotlib
 
@@ -123,9 +124,10 @@ def response_figure(responses, labels=None, title=None, styles=None, steady=None
     return fig
 
 
-#: Resolution of every PNG written by :func:`save` [dots per inch]. The
-#: figures are 8-10 in wide, so that at the width of a page (about 1200 px)
-#: a 10 pt tick label is about 16 px high; the dpi keeps it sharp.
+#: Resolution of every PNG written by :func:`save` [dots per inch]. Most
+#: figures are 8-10 in wide, so that at the width of a page (about 1200 px) a
+#: 10 pt tick label is about 16 px high, none over 14 in (about 12 px); the
+#: dpi keeps it sharp.
 DPI = 150
 
 
@@ -348,6 +350,19 @@ def _hatch_cells(ax, xe, ye, mask, hatch, edgecolor):
     for i, j in zip(*np.nonzero(mask)):
         ax.add_patch(Rectangle((xe[i], ye[j]), xe[i + 1] - xe[i], ye[j + 1] - ye[j],
                                facecolor="none", hatch=hatch, edgecolor=edgecolor, linewidth=0))
+
+
+def _legend_and_caption(fig, handles, caption, ncol):
+    """Under the panels: the legend (`ncol` columns, centred), then the caption
+    (wrapped to the figure's width); the layout keeps room for both."""
+    w, h = fig.get_size_inches()
+    text = textwrap.fill(caption, int(w * 14))  # about 14 characters per inch, small
+    cap_h = 0.17 * (text.count("\n") + 1) + 0.05  # [in]
+    leg_h = 0.25 * math.ceil(len(handles) / ncol) + 0.12
+    fig.get_layout_engine().set(rect=(0, (cap_h + leg_h) / h, 1, 1 - (cap_h + leg_h) / h))
+    fig.text(0.01, 0.005, text, fontsize="small", va="bottom", ha="left")
+    fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, cap_h / h),
+               ncol=ncol, fontsize="small")
 
 
 def _equal_3d(ax, responses):
@@ -986,7 +1001,7 @@ def horizon_figure(boundaries, V, title=None):
                  f" (no boundary at {none.size} gamma0)" if none.size else "")
         ax.plot(pb * DEG, g * DEG, st, ms=9 - 1.5 * k, lw=3.2 - 0.7 * k, mfc="none",
                 label=f"T = {T:g} s{where}")
-    ax.set_xlabel(r"boundary bank $\phi_b$ [deg] (smallest bank not recovered)")
+    ax.set_xlabel(r"boundary bank $\phi_b$ [deg] (smallest not recovered)")
     ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     ax.grid(True, alpha=0.3)
     ax.legend(title="horizon of Eq. (21)")
@@ -1116,7 +1131,7 @@ def study_figure(res, default_boundary=None, title=None):
     Cnr1 = np.array([r.Cnr_1 for r in res.readings])
     a_s = np.degrees([r.alpha_stall for r in res.readings])
     T = np.array([r.T for r in res.readings])
-    fig, axes = plt.subplots(1, 3, figsize=(16, 5), layout="constrained")
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4.8), layout="constrained")
     for ax, (x, y, xl, yl) in zip(axes[:2], ((Cnb, Cnr1, r"$C_{n_\beta}$ [1/rad]",
                                               r"alpha term of $C_{n_r}$ [1/rad$^2$]"),
                                              (a_s, T, r"$\alpha_{stall}$ [deg]",
@@ -1146,7 +1161,7 @@ def study_figure(res, default_boundary=None, title=None):
         ax.plot(p50, g, color="tab:blue", lw=2, label="median")
     if default_boundary is not None:
         ax.plot(np.asarray(default_boundary) * DEG, g, "k--", lw=1.5, label="shipped reading")
-    ax.set_xlabel(r"boundary bank $\phi_b$ [deg] (smallest bank not recovered)")
+    ax.set_xlabel(r"boundary bank $\phi_b$ [deg] (smallest not recovered)")
     ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     ax.set_title("boundary of non-recovery at V = 35 m/s")
     ax.grid(True, alpha=0.3)
@@ -1197,7 +1212,7 @@ def hq_figure(grid, title=None):
     worst = np.max(np.stack([grid.levels[q] for q in QUANTITIES]), axis=0)
     worst = np.where(np.min(np.stack([grid.levels[q] for q in QUANTITIES]), axis=0) == 0, 0, worst)
     panels = [(q, grid.levels[q]) for q in QUANTITIES] + [("worst", worst)]
-    fig, axes = plt.subplots(2, 3, figsize=(16, 10), layout="constrained", sharex=True,
+    fig, axes = plt.subplots(2, 3, figsize=(12.5, 10), layout="constrained", sharex=True,
                              sharey=True)
     symbols = {"roll_tau": r"$\tau_R$", "spiral_t2": "$T_2$", "dr_zeta": r"$\zeta_d$",
                "dr_wn": r"$\omega_{n,d}$", "dr_zeta_wn": r"$\zeta_d\omega_{n,d}$"}
@@ -1243,20 +1258,18 @@ def hq_figure(grid, title=None):
                for k in range(5) if k in present]
     handles.append(Patch(facecolor="none", hatch="//", edgecolor="0.35",
                          label="spiral requirement applied in a bank (extension)"))
-    fig.legend(handles=handles, loc="outside right upper", fontsize="small")
     if title is None:
         title = (f"Handling-qualities levels (MIL-F-8785C), Class {grid.cls}, category "
                  f"{grid.category}, gamma = {grid.gamma * DEG:g} deg")
     fig.suptitle(title)
-    fig.get_layout_engine().set(rect=(0, 0.07, 1, 0.93))
-    fig.text(0.01, 0.005,
-             "Each cell: the level of the mode of the linear model about the gliding turn "
-             "(exact Jacobians of Eqs. (1)-(7), constant speed), numbers = the value judged "
-             "(tau_R, T2 in s; wn, zeta*wn in rad/s). MIL-F-8785C 3.3.1.3 is stated wings "
-             "level;\nin a bank the time to double of the slow lateral mode (the spiral-path "
-             "pair's envelope) is compared with Table VIII as an extension (hatched). A value "
-             "at a limit meets it; worse than Level 3 = fails the Level 3 limit.",
-             fontsize="small", va="bottom", ha="left")
+    _legend_and_caption(
+        fig, handles,
+        "Each cell: the level of the mode of the linear model about the gliding turn (exact "
+        "Jacobians of Eqs. (1)-(7), constant speed), numbers = the value judged (tau_R, T2 "
+        "in s; wn, zeta*wn in rad/s). MIL-F-8785C 3.3.1.3 is stated wings level; in a bank "
+        "the time to double of the slow lateral mode (the spiral-path pair's envelope) is "
+        "compared with Table VIII as an extension (hatched). A value at a limit meets it; "
+        "worse than Level 3 = fails the Level 3 limit.", ncol=3)
     return fig
 
 
@@ -1305,8 +1318,10 @@ def delay_map_figure(maps, d_delta_e, title=None):
                                         m.cells.height_lost, np.nan)))
                for r in recs for m in maps[r].values()
                if np.any(m.cells.classification == "recovered"))
-    fig, axes = plt.subplots(len(recs), len(taus), figsize=(4.2 * len(taus) + 1.5,
-                                                            3.9 * len(recs) + 0.8),
+    # Narrow panels (the delay over the columns, the recoverer at each row's left), at
+    # least 9 in wide in all, so that the page shows their text large enough to read.
+    fig, axes = plt.subplots(len(recs), len(taus), figsize=(max(3.0 * len(taus) + 1.6, 9.0),
+                                                            3.0 * len(recs) + 1.2),
                              layout="constrained", squeeze=False, sharex=True, sharey=True)
     mesh = None
     for i, r in enumerate(recs):
@@ -1330,29 +1345,32 @@ def delay_map_figure(maps, d_delta_e, title=None):
             h = np.where(cls == "recovered", c.height_lost.reshape(shape), np.nan)
             mesh = ax.pcolormesh(xe, ye, h.T, cmap="viridis", vmin=0.0, vmax=hmax,
                                  shading="flat")
-            ax.set_title(f"{_RECOVERER_LABELS.get(r, r)}, tau = {tau:g} s", fontsize="medium")
+            if i == 0:
+                ax.set_title(f"reaction time tau = {tau:g} s", fontsize="medium")
             _condition_plane(ax)
             if i < len(recs) - 1:
                 ax.set_xlabel("")
             if k > 0:
                 ax.set_ylabel("")
-    fig.colorbar(mesh, ax=axes, label="height needed to recover [m] (lost from t = 0 to t*)",
-                 shrink=0.8)
-    fig.text(0.01, 0.005, "Each cell: a gliding turn (phi0, gamma0) trimmed, the elevator "
-             "stepped at t = 0, the recovery engaged at t = tau; colour = height lost from "
-             "t = 0 to t* (Eq. 21). Constant-speed model.", fontsize="small", va="bottom",
-             ha="left")
-    fig.legend(handles=[Patch(facecolor="#d6604d", label="not recovered within T"),
-                        Patch(facecolor="#d6604d", hatch="xxx", edgecolor="k",
-                              label="not recovered: stalled before the recovery started"),
-                        Patch(facecolor="#bababa", label="turn does not trim")],
-               loc="outside lower right", ncol=3, fontsize="small")
+            else:
+                ax.set_ylabel(f"{_RECOVERER_LABELS.get(r, r)}\n" + ax.get_ylabel())
+    fig.colorbar(mesh, ax=axes, label="height needed to recover [m]",
+                 shrink=0.8 if len(recs) > 1 else 1.0)
+    handles = [Patch(facecolor="#d6604d", label="not recovered within T"),
+               Patch(facecolor="#d6604d", hatch="xxx", edgecolor="k",
+                     label="not recovered: stalled before the recovery started"),
+               Patch(facecolor="#bababa", label="turn does not trim")]
+    _legend_and_caption(
+        fig, handles, "Each cell: a gliding turn (phi0, gamma0) trimmed, the elevator stepped "
+        "at t = 0, the recovery engaged at t = tau; colour = height lost from t = 0 to t* "
+        "(Eq. 21). Constant-speed model.", ncol=3)
+    width = fig.get_figwidth()
     V = float(np.unique(next(iter(maps[recs[0]].values())).cells.V)[0])
     if title is None:
         title = (f"Reaction time: height needed to recover, V = {V:g} m/s; the elevator "
                  f"{d_delta_e * DEG:+g} deg step (as in paper Fig. 4) is flown until t = tau, "
                  "then the recovery starts")
-    fig.suptitle(title)
+    fig.suptitle(textwrap.fill(title, int(width * 10)))
     return fig
 
 

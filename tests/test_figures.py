@@ -104,3 +104,52 @@ def test_horizon_figure_says_where_a_horizon_has_no_boundary():
     fig = horizon_figure({20.0: (g, pb), 40.0: (g, cut)}, 35.0)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels == ["T = 20 s", "T = 40 s (no boundary at gamma0 = -1 deg)"]
+
+
+def _boxes_apart(fig):
+    """The window extents of the axes, the figure legends and the figure texts
+    (the caption; the title is above the layout) after a draw: inside the figure,
+    and no legend or caption overlapping anything else. Returns the three lists."""
+    fig.canvas.draw()
+    r = fig.canvas.get_renderer()
+    axes = [a.get_tightbbox(r) for a in fig.axes if a.get_visible()]
+    legends = [lg.get_window_extent(r) for lg in fig.legends]
+    texts = [t.get_window_extent(r) for t in fig.texts
+             if t.get_text() and t is not fig._suptitle]
+    W, H = fig.bbox.width, fig.bbox.height
+    for b in axes + legends + texts:
+        assert b.x0 >= -1 and b.y0 >= -1 and b.x1 <= W + 1 and b.y1 <= H + 1
+    for b in legends + texts:
+        assert sum(b.overlaps(o) for o in axes + legends + texts) == 1  # itself only
+    return axes, legends, texts
+
+
+def test_legend_and_caption_sit_under_the_panels_apart():
+    """The wide figures' legend and wrapped caption: below every panel, apart from
+    each other and from the panels, inside the figure, whatever its width."""
+    from matplotlib.patches import Patch
+
+    for w, n in ((9.0, 2), (13.6, 4)):
+        fig, axes = plotting.plt.subplots(2, n, figsize=(w, 6), layout="constrained")
+        for a in axes.flat:
+            a.pcolormesh(np.arange(5.0)[None, :] * np.ones((4, 1)))
+            a.set_xlabel("initial bank angle [deg]")
+        fig.suptitle("a title")
+        handles = [Patch(facecolor=c, label=f"class {c}") for c in ("red", "grey", "blue")]
+        plotting._legend_and_caption(fig, handles, "A caption long enough to wrap. " * 12,
+                                     ncol=3)
+        axes_boxes, (leg,), (cap,) = _boxes_apart(fig)
+        assert "\n" in fig.texts[-1].get_text()  # wrapped to the width
+        assert cap.y1 <= leg.y0 + 1  # the caption under the legend
+        assert leg.y1 <= min(b.y0 for b in axes_boxes) + 1  # both under the panels
+        plotting.plt.close(fig)
+
+
+def test_handling_qualities_figure_is_page_sized_and_apart(ac):
+    from spiralctl.hq import assess_grid
+
+    g = assess_grid(ac, [30.0, 40.0, 50.0], np.radians([-30.0, 0.0, 30.0]))
+    fig = plotting.hq_figure(g)
+    assert fig.get_size_inches()[0] * plotting.DPI < 2 * 1200  # not halved on the page
+    _boxes_apart(fig)
+    plotting.plt.close(fig)
