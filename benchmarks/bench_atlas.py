@@ -9,7 +9,9 @@ cost a trim only).
 Target (2-core machine): 1,000,000 cells in at most 5 minutes.
 
 Run: ``python benchmarks/bench_atlas.py [--chunk 20000] [--limit N]``
-(``--limit`` classifies the first N cells only, for a quick look).
+(``--limit N``, for a quick look: about N cells, whole gamma0 columns of
+(V, phi0) spread evenly over the atlas, so that the sample has its mix of
+cells that trim and cells that do not, and its chains of neighbouring cells).
 """
 
 import argparse
@@ -32,11 +34,20 @@ def main():
     ac = default_aircraft()
     V, phi, gam = grid(25, 55, 1), np.radians(grid(0, 70, 0.5)), np.radians(grid(-25, 0, 0.1))
     Vg, Pg, Gg = (x.ravel() for x in np.meshgrid(V, phi, gam, indexing="ij"))
-    n = Vg.size if a.limit is None else min(a.limit, Vg.size)
+    total = Vg.size
+    if a.limit is not None:
+        if a.limit < 1:
+            ap.error("--limit must be >= 1")
+        cols = V.size * phi.size  # (V, phi0) columns of gam.size cells each
+        take = np.unique(np.linspace(0, cols - 1, min(cols, -(-a.limit // gam.size)))
+                         .round().astype(int))
+        keep = (take[:, None] * gam.size + np.arange(gam.size)).ravel()
+        Vg, Pg, Gg = Vg[keep], Pg[keep], Gg[keep]
+    n = Vg.size
     cores = kernel.set_threads(kernel.cores())
     print(f"machine: {os.cpu_count()} cores, kernel on {cores} threads "
           f"(loaded {kernel.loader().split(':')[0]}); atlas "
-          f"{V.size} x {phi.size} x {gam.size} = {Vg.size} cells; classifying {n}")
+          f"{V.size} x {phi.size} x {gam.size} = {total} cells; classifying {n}")
     classify_cells(ac, 35.0, np.radians(40.0), np.radians(-11.5))  # compile or load the cache
     counts = dict.fromkeys(CLASSES, 0)
     t0 = time.perf_counter()

@@ -11,8 +11,9 @@ In one run, on this machine:
 3. the per-case ``solve_ivp`` reference (:func:`spiralctl.recovery.recovery_at`,
    DOP853, rtol 1e-8) on a sample, its time per cell and the ratio;
 4. the agreement of the classes with a tight reference (the same per-case
-   search at rtol 1e-10) on a sample that includes the cells next to every
-   class boundary;
+   search at rtol 1e-10) on a sample that includes a cell on each side of
+   every kind of class boundary of the map (each ordered pair of neighbouring
+   classes);
 5. the right-hand-side calls per cell, the flops of one call (counted on the
    generated expressions), and the ratio of the measured time to the
    arithmetic bound (flops x calls / the machine's measured peak: a float64
@@ -48,6 +49,21 @@ def near_boundary(cls2d):
     nb[:, 1:] |= c[:, 1:] != c[:, :-1]
     nb[:, :-1] |= c[:, :-1] != c[:, 1:]
     return nb
+
+
+def boundary_sides(cls2d):
+    """{(class, neighbouring class): flat indices of the cells of the first class
+    with a 4-neighbour of the second}, trimmable cells only: each side of every
+    kind of class boundary."""
+    c = np.asarray(cls2d)
+    sides = {}
+    for i, j in np.ndindex(c.shape):
+        for ii, jj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+            if (c[i, j] != "trim_infeasible" and 0 <= ii < c.shape[0] and 0 <= jj < c.shape[1]
+                    and c[ii, jj] != c[i, j]):
+                sides.setdefault((str(c[i, j]), str(c[ii, jj])), set()).add(
+                    int(np.ravel_multi_index((i, j), c.shape)))
+    return {k: np.array(sorted(v)) for k, v in sides.items()}
 
 
 def flops_per_call():
@@ -188,17 +204,27 @@ def main():
     agree8 = np.mean([r.classification == tab.classification[i] for r, i in zip(ref, idx)])
     print(f"  classes equal to it on {100 * agree8:.1f} % of {idx.size} cells")
 
-    cand = np.flatnonzero(nb)
-    half = min(cand.size, a.tight // 2)
-    pick = np.unique(np.concatenate([rng.choice(cand, size=half, replace=False),
-                                     rng.choice(n, size=a.tight - half, replace=False)]))
+    # Half the sample next to a class boundary: first a cell on each side of every
+    # kind of boundary (drawn among that side's cells), the rest of the half drawn
+    # among all the boundary cells; the other half drawn over the whole map.
+    sides = boundary_sides(cls2d)
+    each = [int(rng.choice(v)) for _, v in sorted(sides.items())]
+    cand = np.setdiff1d(np.flatnonzero(nb), each)
+    half = max(0, min(cand.size, a.tight // 2 - len(each)))
+    pick = np.unique(np.concatenate([each, rng.choice(cand, size=half, replace=False),
+                                     rng.choice(n, size=max(0, a.tight - len(each) - half),
+                                                replace=False)]).astype(int))
     t0 = time.perf_counter()
     tight = [recovery_at(ac, V, float(tab.phi[i]), float(tab.gamma[i]), rtol=1e-10,
                          atol=1e-12) for i in pick]
     t_tight = time.perf_counter() - t0
     agree = np.array([r.classification == tab.classification[i] for r, i in zip(tight, pick)])
     print(f"tight reference (rtol 1e-10) on {pick.size} cells ({int(nb[pick].sum())} next to a "
-          f"class boundary) in {t_tight:.0f} s: classes equal on {100 * agree.mean():.1f} %")
+          f"class boundary, a cell on each of the map's {len(sides)} sides of a boundary "
+          f"among them) in {t_tight:.0f} s: classes equal on {100 * agree.mean():.1f} %")
+    hit = {k: bool(np.isin(v, pick).any()) for k, v in sides.items()}
+    print("  sides of the boundaries sampled: " + ", ".join(
+        f"{x} next to {y}" + ("" if h else " (NOT)") for (x, y), h in sorted(hit.items())))
     for r, i in zip(tight, pick):
         if r.classification != tab.classification[i]:
             print(f"  differs: phi0 {math.degrees(r.phi):g} deg, gamma0 {math.degrees(r.gamma):g}"

@@ -98,6 +98,33 @@ def test_batch_agrees_with_reference(ac):
             assert tab.step[i] == pytest.approx(ref.step, abs=math.radians(1.05))
 
 
+@pytest.mark.slow
+def test_kernel_at_every_class_boundary_matches_tight_reference(ac):
+    """Both criteria: on each side of every kind of class boundary of the map (one
+    cell per ordered pair of neighbouring classes, the middle one of its list), the
+    map's class is the per-case search's at rtol 1e-10. 30 m/s has every class of
+    both criteria next to every other."""
+    phi, gam = grid(0, 70, 2), grid(-25, 0, 1)
+    tab = recovery_map(ac, 30.0, np.radians(phi), np.radians(gam), criterion="sustained")
+    checked = set()
+    for crit in ("eq21", "sustained"):
+        c = np.asarray(getattr(tab, f"class_{crit}")).reshape(phi.size, gam.size)
+        sides = {}
+        for i, j in np.ndindex(c.shape):
+            for ii, jj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+                if (c[i, j] != "trim_infeasible" and 0 <= ii < phi.size
+                        and 0 <= jj < gam.size and c[ii, jj] != c[i, j]):
+                    sides.setdefault((c[i, j], c[ii, jj]), []).append((i, j))
+        assert {"recovered", "not_recovered", "stall_limited"} <= {a for a, _ in sides}
+        for (a, b), cells in sorted(sides.items()):
+            i, j = cells[len(cells) // 2]
+            ref = recovery_at(ac, 30.0, math.radians(phi[i]), math.radians(gam[j]),
+                              rtol=1e-10, atol=1e-12, criterion=crit)
+            assert ref.classification == a, (crit, a, b, phi[i], gam[j])
+            checked.add((crit, a, b))
+    assert len(checked) >= 12
+
+
 def test_integrate_batch_matches_simulate(fig5, ac):
     des = np.radians([-2.0, -5.0, -8.0])
     x0 = np.repeat(fig5.x[:, None], 3, 1)
