@@ -866,7 +866,12 @@ def _connect(scheduler: str, timeout: float):
     except ImportError:
         raise InputError("--scheduler needs dask.distributed: pip install "
                          "'spiralctl[distributed]'") from None
+    import socket
+
     try:
+        # A port that refuses, or a host name that does not resolve, fails here at
+        # once (Dask's client would retry it until the timeout).
+        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
         return Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
         msg = " ".join(str(e).split()) or type(e).__name__

@@ -136,6 +136,21 @@ def _free_port():
     return port
 
 
+def test_scheduler_that_refuses_fails_at_once_not_after_the_timeout(capsys):
+    """A port nobody listens on (or a host name that does not resolve) is refused
+    before Dask's client would retry it for the whole --scheduler-timeout."""
+    pytest.importorskip("distributed")
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.monotonic()
+    code = main(["map", "--phi", "0:10:5", "--gamma", "-5:0:5", "--scheduler", addr,
+                 "--scheduler-timeout", "60"])
+    took = time.monotonic() - t0
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1
+    assert f"--scheduler {addr}: cannot connect" in err and "refused" in err
+    assert took < 30  # the 60 s of the timeout were not waited out
+
+
 @pytest.mark.slow
 def test_dask_scheduler_dying_mid_run_is_one_line(tmp_path):
     pytest.importorskip("distributed")
