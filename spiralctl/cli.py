@@ -740,6 +740,18 @@ def _grid_args(g, parser=None):
                         "and writes both verdicts (class_eq21, class_sustained)")
 
 
+def _speeds(args, command):
+    """The speeds of --V [m/s] (35 by default), each once: a speed given twice
+    would classify every cell of its grid twice."""
+    Vs = args.V or [35.0]
+    seen = set()
+    for v in Vs:
+        if v in seen:
+            raise UsageError(f"{command}: --V {v:g} is given twice")
+        seen.add(v)
+    return Vs
+
+
 def _add_map(sub):
     p = sub.add_parser("map", help="non-recovery map over bank and glide angle (Figs. 6-7)",
                        description="Classify a grid of gliding turns by the recovery-by-"
@@ -818,7 +830,7 @@ def _run_map(args):
 
     from .validate import limit, range_count
 
-    Vs = args.V or [35.0]
+    Vs = _speeds(args, "map")
     try:
         # Sizes from the range arithmetic, checked before any grid is built.
         n = len(Vs) * range_count(*args.phi) * range_count(*args.gamma)
@@ -1054,7 +1066,7 @@ def _sweep_spec(args):
         raise UsageError("sweep: --perturb and --seed need --monte-carlo")
     try:
         # Sizes from the arithmetic alone, checked before anything is built.
-        n_grid = len(args.V or [35.0]) * range_count(*args.phi) * range_count(*args.gamma)
+        n_grid = len(_speeds(args, "sweep")) * range_count(*args.phi) * range_count(*args.gamma)
         n_var = (1 + sum(range_count(*rg) for _name, rg in args.vary) if args.vary else
                  args.monte_carlo if mc and args.monte_carlo >= 1 else 1)
         check_size(n_var, "variants", "sweep variants")
@@ -1087,7 +1099,7 @@ def _sweep_spec(args):
         crit["criterion"] = args.criterion
     if args.alpha_stall is not None:
         crit["alpha_stall"] = math.radians(args.alpha_stall)
-    return SweepSpec(ac, np.array(args.V or [35.0]), np.radians(phi), np.radians(gam),
+    return SweepSpec(ac, np.array(_speeds(args, "sweep")), np.radians(phi), np.radians(gam),
                      variants=variants, criterion=crit, chunk_size=args.chunk_size)
 
 

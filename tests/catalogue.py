@@ -156,6 +156,10 @@ ROWS = [
     ("map: --workers with --scheduler", ["map", "--workers", "2", "--scheduler",
                                          "tcp://127.0.0.1:9"], None,
      "argument --scheduler: not allowed with argument --workers"),
+    ("map: a speed given twice", ["map", "--V", "35", "--V", "35.0"], None,
+     "map: --V 35 is given twice"),
+    ("sweep: a speed given twice", ["sweep", "--V", "30", "--V", "40", "--V", "30", "--out",
+                                    "/tmp/x"], None, "sweep: --V 30 is given twice"),
     # -- aircraft files -------------------------------------------------------
     ("missing aircraft file", ["trim", "--aircraft", "/no/such/aircraft.toml"], None,
      "aircraft file not found"),
