@@ -738,6 +738,9 @@ def _grid_args(g, parser=None):
                         "(default) or 'sustained' (gamma stays above gamma0 after t*, ends "
                         "climbing or wings level); with 'sustained' a map searches, prints "
                         "and writes both verdicts (class_eq21, class_sustained)")
+    g.add_argument("--model", choices=MODEL_CHOICES, default="constant-speed",
+                   help="flight model of every cell: constant-speed (the paper's, default) or "
+                        "speed-free")
 
 
 def _speeds(args, command):
@@ -750,6 +753,14 @@ def _speeds(args, command):
             raise UsageError(f"{command}: --V {v:g} is given twice")
         seen.add(v)
     return Vs
+
+
+def _grid_cells(args, command):
+    """The cells of the grid options, from the range arithmetic alone (checked
+    before any grid is built; an InputError for a range that is not one)."""
+    from .validate import range_count
+
+    return len(_speeds(args, command)) * range_count(*args.phi) * range_count(*args.gamma)
 
 
 def _add_map(sub):
@@ -777,7 +788,8 @@ def _add_map(sub):
                    help=f"allow a grid of more than {MAP_MAX_CELLS} cells")
     ex = p.add_mutually_exclusive_group()
     ex.add_argument("--workers", type=_int_at_least_1("--workers"), default=None, metavar="N",
-                    help="threads of the compiled map kernel (default: every core)")
+                    help="threads of the compiled map kernel, at most the machine's cores "
+                         "(default: every core)")
     _scheduler_args(ex, p)
     p.add_argument("--no-progress", action="store_true",
                    help="no progress bar (none either when stderr is not a terminal)")
@@ -787,9 +799,6 @@ def _add_map(sub):
                         "the Fig. 4 case) from every cell: --out then writes the law's map to "
                         "FILE_law.csv next to FILE.csv, --plot draws the two maps side by side "
                         "(the law's flights run on this machine, also with --scheduler)")
-    p.add_argument("--model", choices=MODEL_CHOICES, default="constant-speed",
-                   help="flight model of every cell: constant-speed (the paper's, default) or "
-                        "speed-free")
     return p
 
 
@@ -827,13 +836,12 @@ def _run_map(args):
 
     from .errors import InputError
     from .recovery import grid, recovery_map
-
-    from .validate import limit, range_count
+    from .validate import limit
 
     Vs = _speeds(args, "map")
     try:
         # Sizes from the range arithmetic, checked before any grid is built.
-        n = len(Vs) * range_count(*args.phi) * range_count(*args.gamma)
+        n = _grid_cells(args, "map")
         max_cells = limit("cells")
         if n > max_cells and not args.force:
             raise InputError(f"{n} cells is more than the maximum of {max_cells:g} without "
@@ -1046,9 +1054,6 @@ def _add_sweep(sub):
     r.add_argument("--no-progress", action="store_true",
                    help="no progress bar (none either when stderr is not a terminal)")
     _json_arg(r)
-    p.add_argument("--model", choices=MODEL_CHOICES, default="constant-speed",
-                   help="flight model of every cell: constant-speed (the paper's, default) or "
-                        "speed-free")
     return p
 
 
@@ -1066,7 +1071,7 @@ def _sweep_spec(args):
         raise UsageError("sweep: --perturb and --seed need --monte-carlo")
     try:
         # Sizes from the arithmetic alone, checked before anything is built.
-        n_grid = len(_speeds(args, "sweep")) * range_count(*args.phi) * range_count(*args.gamma)
+        n_grid = _grid_cells(args, "sweep")
         n_var = (1 + sum(range_count(*rg) for _name, rg in args.vary) if args.vary else
                  args.monte_carlo if mc and args.monte_carlo >= 1 else 1)
         check_size(n_var, "variants", "sweep variants")
