@@ -173,6 +173,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     vmax = y[9] if free else V  # largest speed and load factor up to t*
     vmax_all = vmax  # and the largest speed of the whole run
     n_to = n0
+    n_y = n0  # the load factor at y (the outputs are computed at each new state)
     t = 0.0
     h = h0
     status = _RUN
@@ -312,6 +313,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
             frac = 1.0
             if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
                 frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
+        fr = 1.0  # the part of the step up to t* (all of it while t* is not met)
         if had:
             s_after = min(s_after, sm)
         elif not math.isinf(frac):
@@ -322,10 +324,11 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
             s_after = s1
         if free:
             vmax_all = max(vmax_all, acc[9])
-        if not had:  # speed and load factor up to t* (the limits of the search)
-            n_to = max(n_to, n1)
+        if not had:  # speed and load factor up to t* (the limits of the search): in
+            # the step of t*, their values at t* (linear in the step), not at its end
+            n_to = max(n_to, n_y + fr * (n1 - n_y))
             if free:
-                vmax = max(vmax, acc[9])
+                vmax = max(vmax, y[9] + fr * (acc[9] - y[9]))
         if phi_level >= 0 and math.isnan(t_lvl):
             p0, p1 = abs(_bank(y)), abs(_bank(acc))
             if p1 < phi_level:
@@ -337,6 +340,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
             k[0, i] = k[6, i]
         t = t + hi
         s0, sd0 = s1, sd1
+        n_y = n1
         hgt = h1
         hmin = min(hmin, h1)
         if not had:

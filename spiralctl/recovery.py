@@ -350,12 +350,16 @@ def _check_criterion(criterion):
 def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | None = None,
              step_tol: float = STEP_TOL, step_spacing: float = STEP_SPACING,
              rtol: float = _sim.RTOL, atol: float = _sim.ATOL,
-             criterion: str = "eq21") -> Recovery:
+             criterion: str = "eq21", model: str = "constant-speed") -> Recovery:
     """Recovery by elevator only from one gliding turn, Eq. (21) of [1]_ (per-case reference).
 
     Each response is :func:`spiralctl.simulate.simulate` (scipy ``solve_ivp``,
     DOP853). The search and the classes are those of the module docstring;
     both verdicts (:mod:`spiralctl.criteria`) are found in the one search.
+    With the speed free, a step that meets Eq. (21) only by exceeding the
+    aircraft's V_NE or its limit load factor before t* (the output samples up
+    to t*, and t* itself) is refused, as in the map's kernel: a cell that no
+    step recovers but one was refused so is ``overspeed`` (or ``overstress``).
 
     Parameters
     ----------
@@ -373,6 +377,9 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
         Integrator tolerances.
     criterion : {"eq21", "sustained"}
         The criterion of ``classification`` and of the reported step.
+    model : {"constant-speed", "speed-free"}
+        The flight model of every response (speed free: from the same trim,
+        the thrust law of the aircraft's ``[propulsion]``).
 
     Returns
     -------
@@ -390,6 +397,9 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     """
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
+    if model not in ("constant-speed", "speed-free"):
+        raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
+    free = model == "speed-free"
     ac = _with_stall(turn.aircraft, alpha_stall)
     if ac is not turn.aircraft:
         turn = dataclasses.replace(turn, aircraft=ac)
@@ -400,14 +410,31 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
                         reason="trim angle of attack at or above alpha_stall")
 
     def run(d, tr=turn):
-        return _sim.simulate(tr, d, T, rtol=rtol, atol=atol)
+        return _sim.simulate(tr, d, T, rtol=rtol, atol=atol, model=model if free else None)
+
+    def refused(r):
+        """OVERSPEED or OVERSTRESS if `r` meets Eq. (21) only beyond V_NE or the limit
+        load factor before t* (speed free), else None."""
+        if not (free and r.recovered):
+            return None
+        ts, upto = r.t_recovery, r.t <= r.t_recovery
+        for k, y, lim in ((OVERSPEED, r.V, ac.V_NE), (OVERSTRESS, r.load_factor, ac.n_limit)):
+            if max(float(np.max(y[upto], initial=-np.inf)), float(np.interp(ts, r.t, y))) > lim:
+                return k
+        return None
 
     def verdict(r, c):
+        if refused(r) is not None:
+            return False
         return r.recovered if c == "eq21" else r.sustained
 
     best = {c: None for c in criteria.CRITERIA}  # (step, response) of the largest pull
+    over = set()  # the limits that refused a step (speed free)
 
     def consider(d, r):
+        k = refused(r)
+        if k is not None:
+            over.add(k)
         for c in best:
             if verdict(r, c) and (best[c] is None or d < best[c][0]):
                 best[c] = (d, r)
@@ -455,6 +482,8 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     for c in best:
         if best[c] is not None:
             cls[c] = REC
+        elif over:
+            cls[c] = min(over)  # overspeed before overstress
         elif faults:
             cls[c] = FAULT
         elif not stall_reachable:
@@ -493,7 +522,8 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
                    gamma_min=float(np.min(np.append(r.gamma[r.t <= tr],
                                                     np.interp(tr, r.t, r.gamma)))),
                    height_lost_total=r.height_lost_total, alpha_max=float(r.alpha.max()),
-                   load_factor_max=float(r.load_factor.max()))
+                   load_factor_max=float(r.load_factor.max()),
+                   V_max=float(np.max(r.V)) if free else float(turn.V))
     elif cls[c] == STALL_LIM:
         out["step"] = limit_step[c]
     return Recovery(**out)

@@ -8,6 +8,8 @@ import pytest
 from spiralctl import kernel
 from spiralctl.recovery import CLASSES, classify_cells
 
+from boundaries import covering_cells
+
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba not installed")
 
 
@@ -240,6 +242,52 @@ def test_speed_free_limits_refuse_steps(ac):
     cs = classify_cells(dataclasses.replace(ac, V_NE=20.0, n_limit=1.01), V, P, G)
     np.testing.assert_array_equal(cs.classification,
                                   classify_cells(ac, V, P, G).classification)
+
+
+def test_speed_free_load_limit_is_judged_up_to_t_star(ac):
+    """The limit load factor refuses a step only if exceeded before t*: at 40 m/s,
+    phi0 36 deg, gamma0 -1 deg, with n_limit 2, the largest admissible pull meets
+    Eq. (21) at n = 1.99 and reaches 2.07 0.05 s after t*. No step is refused, so
+    the sustained verdict (which no step meets) is not_recovered, not overstress."""
+    import dataclasses
+
+    from spiralctl.simulate import simulate
+    from spiralctl.trim import trim
+
+    a2 = dataclasses.replace(ac, V_NE=45.0, n_limit=2.0)
+    phi, gam = math.radians(36.0), math.radians(-1.0)
+    t = classify_cells(a2, 40.0, phi, gam, model="speed-free", criterion="sustained")
+    r = simulate(trim(a2, 40.0, phi, gam), float(t.stall_step[0]), 20.0, model="speed-free")
+    up = r.t <= r.t_recovery
+    assert r.recovered and r.load_factor[up].max() < 2.0 < r.load_factor.max()  # the case
+    assert (t.class_eq21[0], t.class_sustained[0]) == ("recovered", "not_recovered")
+
+
+@pytest.mark.slow
+def test_speed_free_kernel_at_every_class_boundary_matches_tight_reference(ac):
+    """The speed-free map (40 m/s, V_NE 45 m/s, limit load factor 2: every class of
+    Eq. 21) against the per-case search (spiralctl.recovery.recovery, speed free) at
+    rtol 1e-10, both verdicts, on cells that hold each side of every kind of class
+    boundary of either criterion."""
+    import dataclasses
+
+    from spiralctl.recovery import grid, recovery_at, recovery_map
+
+    a2 = dataclasses.replace(ac, V_NE=45.0, n_limit=2.0)
+    phi, gam = grid(0, 70, 2), grid(-25, 0, 1)
+    tab = recovery_map(a2, 40.0, np.radians(phi), np.radians(gam), model="speed-free",
+                       criterion="sustained")
+    c = [np.asarray(col).reshape(phi.size, gam.size)
+         for col in (tab.class_eq21, tab.class_sustained)]
+    assert set(c[0].ravel()) >= {"recovered", "not_recovered", "stall_limited", "overspeed",
+                                 "overstress"}
+    cells, sides = covering_cells(*c)
+    assert len(sides) >= 20
+    for i, j in cells:
+        ref = recovery_at(a2, 40.0, math.radians(phi[i]), math.radians(gam[j]), rtol=1e-10,
+                          atol=1e-12, criterion="sustained", model="speed-free")
+        assert (ref.class_eq21, ref.class_sustained) == (c[0][i, j], c[1][i, j]), (phi[i],
+                                                                                  gam[j])
 
 
 def test_speed_free_map_needs_the_kernel(ac):

@@ -13,6 +13,8 @@ from spiralctl.recovery import (CLASSES, CellTable, classify_cells, grid, recove
                                 recovery_at, recovery_map)
 from spiralctl.simulate import integrate_batch, simulate
 
+from boundaries import covering_cells
+
 NONREC = ("not_recovered", "stall_limited")
 PHI = grid(0, 56, 4)        # deg, coarse
 GAM = grid(-25, 0, 5)       # deg, coarse
@@ -100,29 +102,21 @@ def test_batch_agrees_with_reference(ac):
 
 @pytest.mark.slow
 def test_kernel_at_every_class_boundary_matches_tight_reference(ac):
-    """Both criteria: on each side of every kind of class boundary of the map (one
-    cell per ordered pair of neighbouring classes, the middle one of its list), the
-    map's class is the per-case search's at rtol 1e-10. 30 m/s has every class of
-    both criteria next to every other."""
+    """The map's classes, both criteria, against the per-case search at rtol 1e-10 on
+    cells that hold each side of every kind of class boundary of either criterion
+    (30 m/s has every class of both next to every other)."""
     phi, gam = grid(0, 70, 2), grid(-25, 0, 1)
     tab = recovery_map(ac, 30.0, np.radians(phi), np.radians(gam), criterion="sustained")
-    checked = set()
-    for crit in ("eq21", "sustained"):
-        c = np.asarray(getattr(tab, f"class_{crit}")).reshape(phi.size, gam.size)
-        sides = {}
-        for i, j in np.ndindex(c.shape):
-            for ii, jj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-                if (c[i, j] != "trim_infeasible" and 0 <= ii < phi.size
-                        and 0 <= jj < gam.size and c[ii, jj] != c[i, j]):
-                    sides.setdefault((c[i, j], c[ii, jj]), []).append((i, j))
-        assert {"recovered", "not_recovered", "stall_limited"} <= {a for a, _ in sides}
-        for (a, b), cells in sorted(sides.items()):
-            i, j = cells[len(cells) // 2]
-            ref = recovery_at(ac, 30.0, math.radians(phi[i]), math.radians(gam[j]),
-                              rtol=1e-10, atol=1e-12, criterion=crit)
-            assert ref.classification == a, (crit, a, b, phi[i], gam[j])
-            checked.add((crit, a, b))
-    assert len(checked) >= 12
+    c = [np.asarray(col).reshape(phi.size, gam.size)
+         for col in (tab.class_eq21, tab.class_sustained)]
+    cells, sides = covering_cells(*c)
+    assert {a for _k, a, _b in sides} >= {"recovered", "not_recovered", "stall_limited"}
+    assert len(sides) >= 12
+    for i, j in cells:
+        ref = recovery_at(ac, 30.0, math.radians(phi[i]), math.radians(gam[j]), rtol=1e-10,
+                          atol=1e-12, criterion="sustained")
+        assert (ref.class_eq21, ref.class_sustained) == (c[0][i, j], c[1][i, j]), (phi[i],
+                                                                                  gam[j])
 
 
 def test_integrate_batch_matches_simulate(fig5, ac):
