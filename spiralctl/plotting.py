@@ -126,8 +126,9 @@ def response_figure(responses, labels=None, title=None, styles=None, steady=None
 
 #: Resolution of every PNG written by :func:`save` [dots per inch]. Most
 #: figures are 8-10 in wide, so that at the width of a page (about 1200 px) a
-#: 10 pt tick label is about 16 px high, none over 14 in (about 12 px); the
-#: dpi keeps it sharp.
+#: 10 pt tick label is about 16 px high; those of several panels put at most two
+#: to a row, at most 14 in wide (12 px; only the two linearisations side by side
+#: of ``compare-linear --plot`` take 20 in). The dpi keeps it sharp.
 DPI = 150
 
 
@@ -350,6 +351,18 @@ def _hatch_cells(ax, xe, ye, mask, hatch, edgecolor):
     for i, j in zip(*np.nonzero(mask)):
         ax.add_patch(Rectangle((xe[i], ye[j]), xe[i + 1] - xe[i], ye[j + 1] - ye[j],
                                facecolor="none", hatch=hatch, edgecolor=edgecolor, linewidth=0))
+
+
+def _panels(n, w, h, **kw):
+    """A figure of `n` panels of `w` x `h` in, at most two to a row (wider, a page or a
+    screen would show its text too small); returns it and the `n` axes."""
+    cols = min(n, 2)
+    fig, axes = plt.subplots(-(-n // cols), cols, figsize=(w * cols, h * -(-n // cols)),
+                             squeeze=False, layout="constrained", **kw)
+    flat = list(axes.ravel())
+    for a in flat[n:]:
+        fig.delaxes(a)
+    return fig, flat[:n]
 
 
 def _legend_and_caption(fig, handles, caption, ncol):
@@ -621,10 +634,9 @@ def sweep_family_figure(res, title=None):
     if not fam:
         raise ValueError("no one-derivative variants in this sweep")
     Vs = np.unique(res.V)
-    fig, axes = plt.subplots(1, len(fam), figsize=(7.5 * len(fam), 6), layout="constrained",
-                             squeeze=False)
+    fig, axes = _panels(len(fam), 7.5, 6)
     styles = ("-", "--", ":", "-.")
-    for ax, (name, members) in zip(axes[0], fam.items()):
+    for ax, (name, members) in zip(axes, fam.items()):
         vals = np.array([v for v, _ in members])
         norm = colors.Normalize(vals.min(), vals.max() if vals.max() > vals.min()
                                 else vals.min() + 1)
@@ -681,10 +693,9 @@ def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
     from .sweep import boundary, fraction_recovered
 
     Vs = np.unique(res.V)
-    fig, axes = plt.subplots(1, Vs.size, figsize=(8 * Vs.size, 6), layout="constrained",
-                             squeeze=False)
+    fig, axes = _panels(Vs.size, 8, 6)
     nv = len(res.labels)
-    for ax, V in zip(axes[0], Vs):
+    for ax, V in zip(axes, Vs):
         phi, gam, frac, _n = fraction_recovered(res, V)
         pd, gd = phi * DEG, gam * DEG
         dp = np.diff(pd).min() if pd.size > 1 else 1.0
@@ -945,10 +956,9 @@ def criteria_figure(table, title=None):
     from matplotlib.patches import Patch
 
     speeds = np.unique(table.V)
-    fig, axes = plt.subplots(1, speeds.size, figsize=(6.5 * speeds.size, 5.2), squeeze=False,
-                             layout="constrained")
+    fig, axes = _panels(speeds.size, 6.5, 5.2)
     cmap = ListedColormap([c for _l, c in _CRIT_SHADES])
-    for ax, V in zip(axes[0], speeds):
+    for ax, V in zip(axes, speeds):
         sel = table.V == V
         ph, gm = np.unique(table.phi[sel]), np.unique(table.gamma[sel])
         e, su = table.class_eq21[sel], table.class_sustained[sel]
@@ -1082,12 +1092,11 @@ def metric_map_figure(table, metric, title=None):
         raise ValueError(f"metric must be one of {', '.join(MAP_METRICS)}, got {metric!r}")
     label, unit, k = MAP_METRICS[metric]
     speeds = np.unique(table.V)
-    fig, axes = plt.subplots(1, speeds.size, figsize=(6.8 * speeds.size, 5.6), squeeze=False,
-                             layout="constrained")
+    fig, axes = _panels(speeds.size, 6.8, 5.6)
     vals_all = np.asarray(getattr(table, metric), float) * k
     vmax = np.nanmax(vals_all) if np.any(np.isfinite(vals_all)) else 1.0
     vmin = np.nanmin(vals_all) if np.any(np.isfinite(vals_all)) else 0.0
-    for ax, V in zip(axes[0], speeds):
+    for ax, V in zip(axes, speeds):
         sel = table.V == V
         ph, gm = np.unique(table.phi[sel]), np.unique(table.gamma[sel])
         Z = np.full((gm.size, ph.size), np.nan)
@@ -1105,7 +1114,7 @@ def metric_map_figure(table, metric, title=None):
         ax.set_title(f"V = {V:g} m/s ({n_rec} cells recover; white: no recovery, grey: no "
                      "trim)", fontsize="medium")
         _condition_plane(ax)
-    fig.colorbar(m, ax=axes[0].tolist(), label=f"{label} [{unit}]", shrink=0.9)
+    fig.colorbar(m, ax=axes, label=f"{label} [{unit}]", shrink=0.9)
     fig.suptitle(title or f"{label[0].upper() + label[1:]} of the largest recovering elevator "
                           f"step (criterion {table.criterion}, T = {table.T:g} s)")
     return fig

@@ -153,3 +153,17 @@ def test_handling_qualities_figure_is_page_sized_and_apart(ac):
     assert fig.get_size_inches()[0] * plotting.DPI < 2 * 1200  # not halved on the page
     _boxes_apart(fig)
     plotting.plt.close(fig)
+
+
+def test_figures_of_several_speeds_wrap_at_two_panels_a_row(ac):
+    """Three speeds: two rows of at most two panels, not one row three panels wide."""
+    tab = recovery_map(ac, np.array([30.0, 35.0, 40.0]), np.radians(grid(0, 60, 20)),
+                       np.radians(grid(-20, 0, 10)), T=5.0, criterion="sustained")
+    for fig in (plotting.metric_map_figure(tab, "height_lost"), plotting.criteria_figure(tab)):
+        panels = [a for a in fig.axes if a.get_title().startswith("V = ")]
+        assert [a.get_title().split(" m/s")[0] for a in panels] == ["V = 30", "V = 35",
+                                                                     "V = 40"]
+        assert fig.get_size_inches()[0] <= 14.0
+        rows = {round(a.get_position().y0, 3) for a in panels}
+        assert len(rows) == 2
+        plotting.plt.close(fig)
