@@ -867,7 +867,7 @@ def law_map_figure(table, law_table, title=None, model=None):
     """
     from matplotlib.patches import Patch
 
-    from .recovery import CLASSES, NON_RECOVERY
+    from .recovery import CLASSES
 
     lt = getattr(law_table, "cells", law_table)
     V_all = np.unique(table.V)
