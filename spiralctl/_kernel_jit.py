@@ -423,27 +423,24 @@ def _take(best, c, d, res):
         best[c, 7] = res[15]
 
 @_jit()
-def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, gamma0, phi_level, v_ne, n_lim,
-           best, flags, nolaw, W):
-    """One run of the stall-limit search at step `d`, to T or the stall; its
-    verdicts kept (best, flags: over V_NE, over the load limit, fault, rhs
-    calls). True if it does not stall."""
+def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
+    """One run of the stall-limit search at step `d`, to T or the stall (flags:
+    over V_NE, over the load limit, fault, rhs calls). True if it does not
+    stall; its summary is then kept in `safe` (the latest safe run: at the end
+    of either search, that of the stall-limit step). The verdicts of the
+    search's runs are not kept: the steps judged are the stall-limit step and
+    the admissible grid below it, the same whichever search found the limit."""
     u[0] = de0 + d
     integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
               nolaw, -1.0, W)
     flags[3] += res[12]
-    eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
-    if ov:
-        flags[0] = 1.0
-    if on:
-        flags[1] = 1.0
-    if eq:
-        _take(best, 0, d, res)
-    if sus:
-        _take(best, 1, d, res)
     if res[0] == _FAIL:
         flags[2] = 1.0
-    return res[0] == _DONE
+    if res[0] == _DONE:
+        for i in range(res.shape[0]):
+            safe[i] = res[i]
+        return True
+    return False
 
 @_jit()
 def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
@@ -460,6 +457,7 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
     cls = W[14, :2]  # per criterion: the class code (-1: not yet known)
     limit = W[14, 2:4]  # per criterion: the stall-limited step
     nolaw = W[15, :0]  # no controller: the controls are u
+    safe = W[15]  # the summary of the search's latest safe run (see _probe)
     for i in range(4):
         flags[i] = 0.0
     u[1], u[2] = da0, dr0
@@ -484,8 +482,7 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
         ds = 0.0
     else:
         # the full travel, then the stall-limit search: runs to T or the stall
-        if _probe(x9, u, de0, dT, V, P, T, a_s, rtol, atol, res, gamma0, phi_level,
-                  v_ne, n_lim, best, flags, nolaw, W):
+        if _probe(x9, u, de0, dT, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
             ds = dT
         else:
             stall_reachable = True
@@ -501,13 +498,13 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
             jl, jh = 0, N
             if guess < 0 and guess > dT and N > 2:
                 j0 = min(max(int(round(guess / dT * N)), 1), N - 1)
-                if _probe(x9, u, de0, dT * (j0 / N), V, P, T, a_s, rtol, atol, res,
-                          gamma0, phi_level, v_ne, n_lim, best, flags, nolaw, W):
+                if _probe(x9, u, de0, dT * (j0 / N), V, P, T, a_s, rtol, atol, res, flags,
+                          safe, nolaw, W):
                     jl, w = j0, 1
                     while jl + w < jh:
                         j = jl + w
                         if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
-                                  res, gamma0, phi_level, v_ne, n_lim, best, flags, nolaw, W):
+                                  res, flags, safe, nolaw, W):
                             jl, w = j, 2 * w
                         else:
                             jh = j
@@ -517,24 +514,30 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
                     while jh - w > jl:
                         j = jh - w
                         if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
-                                  res, gamma0, phi_level, v_ne, n_lim, best, flags, nolaw, W):
+                                  res, flags, safe, nolaw, W):
                             jl = j
                             break
                         jh, w = j, 2 * w
             while jh - jl > 1:
                 j = (jl + jh) // 2
-                if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol, res,
-                          gamma0, phi_level, v_ne, n_lim, best, flags, nolaw, W):
+                if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol, res, flags,
+                          safe, nolaw, W):
                     jl = j
                 else:
                     jh = j
             ds = dT * (jl / N)
         calls += flags[3]
-        over_v, over_n, fault = flags[0] > 0, flags[1] > 0, flags[2] > 0
+        fault = flags[2] > 0
         if ds < 0:
+            # the stall-limit step, judged on its run of the search (the latest safe one)
+            eq, sus, over_v, over_n = _verdicts(safe, gamma0, phi_level, v_ne, n_lim)
+            if eq:
+                _take(best, 0, ds, safe)
+            if sus:
+                _take(best, 1, ds, safe)
             # the admissible grid ds k / m, the largest pull first: the first that
-            # meets a criterion is its best among the grid (a larger bisection probe
-            # may already be better); runs stop once both verdicts are known
+            # meets a criterion is its best among the grid (the stall-limit step may
+            # already be better); runs stop once both verdicts are known
             m = _n_between(ds, step_spacing)
             for kk in range(m - 1, 0, -1):
                 d = ds * kk / m

@@ -24,9 +24,11 @@ The search, the same in the per-case reference (:func:`recovery`, with
    bracket is at most ``step_tol`` (0.05 deg) wide; ``d_s`` is the admissible
    end of the bracket. (Bisection assumes that a larger pull reaches a larger
    alpha, which the short-period response makes so.)
-3. The admissible steps tested: every non-stalling step met in the
-   bisection, and the grid ``d_s k / m``, k = 1..m, m = ceil(|d_s| /
-   step_spacing) (1 deg by default).
+3. The admissible steps tested: the stall-limit step ``d_s`` itself and
+   the grid ``d_s k / m``, k = 1..m - 1, m = ceil(|d_s| / step_spacing)
+   (1 deg by default). The other runs of the bisection only find ``d_s``:
+   the verdict is the same whichever search finds the limit (the map's
+   kernel starts its search from a neighbouring cell's limit).
 4. Classes, exactly one per cell (:data:`CLASSES`):
 
    ``recovered``
@@ -453,20 +455,23 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
         consider(dT, r)
         ds = dT
     else:
-        consider(dT, r)  # a failed run that met Eq. (21) first still counts
-        lo, hi = 0.0, dT
+        # The bisection's runs find the limit; only the last safe one, that of the
+        # stall-limit step, is judged (with the grid below it), so that the verdict
+        # does not depend on which search found the limit.
+        lo, hi, r_lo = 0.0, dT, None
         while lo - hi > step_tol:
             mid = 0.5 * (lo + hi)
             r = run(mid)
-            consider(mid, r)
             if r.status == "completed":
-                lo = mid
+                lo, r_lo = mid, r
             else:  # stalled; or failed, taken as inadmissible (never decides alone)
                 hi = mid
                 if r.status == "failed":
                     faults.append(f"stall search at step {math.degrees(mid):.2f} deg: "
                                   f"{r.message}")
         ds = lo
+        if r_lo is not None:
+            consider(ds, r_lo)
     base["stall_step"] = ds
     if ds < 0:
         m = _n_between(ds, step_spacing)
@@ -673,6 +678,22 @@ class _Best:
                                               r.load_factor_max)):
                     self.v[k][c] = arr[i]
 
+    def forget(self, cells):
+        """Nothing kept for `cells` (their latest run replaces what was kept)."""
+        self.d[cells] = np.nan
+        self.partial[cells] = False
+        for k in self.KEYS:
+            self.v[k][cells] = np.nan
+
+    def merge(self, other):
+        """Keep, per cell, the larger pull of this and `other`."""
+        for c in np.flatnonzero(~np.isnan(other.d)):
+            if not (self.d[c] <= other.d[c]):
+                self.d[c] = other.d[c]
+                self.partial[c] = other.partial[c]
+                for k in self.KEYS:
+                    self.v[k][c] = other.v[k][c]
+
 
 def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
                    alpha_stall: float | None = None, params=None,
@@ -821,13 +842,16 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     stall_reachable = np.zeros(m_ok, bool)
     if sel.size:
         r = run(sel, dT[sel])
-        consider(sel, dT[sel], r)
         f = r.status == _sim._FAIL
         fault[sel[f]] = "travel step: integrator failed"
         done = r.status == _sim._DONE
+        consider(sel, dT[sel], r, mask=done)  # the travel step is the stall-limit step
         stall_reachable[sel[~done]] = True
         ds[sel[done]] = dT[sel[done]]
         # ---- bisection on the stall-limit step, all cells together ----
+        # (the verdicts of its runs are not kept, but for the last safe one of each
+        # cell: the run of its stall-limit step, judged with the grid below it)
+        at_ds = {c: _Best(m_ok) for c in (best if want_sus else ("eq21",))}
         lo = np.zeros(m_ok)
         hi = dT.copy()
         act = sel[~done]
@@ -837,14 +861,18 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
                 break
             mid = 0.5 * (lo[act] + hi[act])
             r = run(act, mid)
-            consider(act, mid, r)
             c = r.status == _sim._DONE
             lo[act[c]] = mid[c]
             hi[act[~c]] = mid[~c]  # stalled, or failed: taken as inadmissible
+            for cr, b in at_ds.items():
+                b.forget(act[c])
+                b.take(act, mid, r, c & (r.eq21() if cr == "eq21" else r.sustained(g0[act])))
             f = r.status == _sim._FAIL
             for i in act[f]:
                 fault[i] = fault[i] or "stall search: integrator failed"
         ds[stall_reachable] = lo[stall_reachable]
+        for cr, b in at_ds.items():
+            best[cr].merge(b)
     # ---- the admissible steps between ----
     live = np.flatnonzero(ds < 0)
     if live.size:

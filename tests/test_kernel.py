@@ -244,6 +244,25 @@ def test_speed_free_limits_refuse_steps(ac):
                                   classify_cells(ac, V, P, G).classification)
 
 
+def test_verdicts_do_not_depend_on_the_stall_search(ac):
+    """The seeded search and the bisection run different steps to find the stall
+    limit; only the limit's own run and the grid below it are judged, so every
+    column is the same. Speed free with binding limits, where a band of pulls
+    recovering within the load limit is narrower than the grid: at phi0 16 deg,
+    gamma0 -23.5 deg a bisection run (-10.5 deg) recovers and the grid's do not."""
+    import dataclasses
+
+    a2 = dataclasses.replace(ac, V_NE=45.0, n_limit=2.0)
+    G = np.radians(np.arange(-25.0, -21.9, 0.5))
+    P = np.full(G.size, math.radians(16.0))
+    kw = dict(model="speed-free", criterion="sustained")
+    a, b = (classify_cells(a2, 40.0, P, G, seed=s, **kw) for s in (True, False))
+    for k, col in a.columns(degrees=False).items():
+        assert np.array_equal(col, b.columns(degrees=False)[k],
+                              equal_nan=col.dtype.kind == "f"), k
+    assert "recovered" not in set(a.class_eq21[3:4])  # the cell of the band (overstress)
+
+
 def test_speed_free_load_limit_is_judged_up_to_t_star(ac):
     """The limit load factor refuses a step only if exceeded before t*: at 40 m/s,
     phi0 36 deg, gamma0 -1 deg, with n_limit 2, the largest admissible pull meets
