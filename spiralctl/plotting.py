@@ -127,8 +127,9 @@ def response_figure(responses, labels=None, title=None, styles=None, steady=None
 #: Resolution of every PNG written by :func:`save` [dots per inch]. Most
 #: figures are 8-10 in wide, so that at the width of a page (about 1200 px) a
 #: 10 pt tick label is about 16 px high; those of several panels put at most two
-#: to a row, at most 14 in wide (12 px; only the two linearisations side by side
-#: of ``compare-linear --plot`` take 20 in). The dpi keeps it sharp.
+#: to a row (13-16 in); the reaction-time maps take 3 in per delay, and the two
+#: linearisations side by side of ``compare-linear --plot`` 20 in. The dpi keeps
+#: it sharp.
 DPI = 150
 
 
@@ -1115,8 +1116,9 @@ def metric_map_figure(table, metric, title=None):
                      "trim)", fontsize="medium")
         _condition_plane(ax)
     fig.colorbar(m, ax=axes, label=f"{label} [{unit}]", shrink=0.9)
-    fig.suptitle(title or f"{label[0].upper() + label[1:]} of the largest recovering elevator "
-                          f"step (criterion {table.criterion}, T = {table.T:g} s)")
+    fig.suptitle(textwrap.fill(title or f"{label[0].upper() + label[1:]} of the largest "
+                               f"recovering elevator step (criterion {table.criterion}, "
+                               f"T = {table.T:g} s)", int(fig.get_figwidth() * 10)))
     return fig
 
 

@@ -867,12 +867,16 @@ def _connect(scheduler: str, timeout: float):
         raise InputError("--scheduler needs dask.distributed: pip install "
                          "'spiralctl[distributed]'") from None
     import socket
+    import time
 
     try:
         # A port that refuses, or a host name that does not resolve, fails here at
-        # once (Dask's client would retry it until the timeout).
+        # once (Dask's client would retry it until the timeout); the client then
+        # has what is left of the timeout.
+        t0 = time.monotonic()
         socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
-        return Client(scheduler, timeout=f"{timeout}s", set_as_default=False)
+        left = max(timeout - (time.monotonic() - t0), min(timeout, 1.0))
+        return Client(scheduler, timeout=f"{left}s", set_as_default=False)
     except (OSError, TimeoutError, ValueError) as e:
         msg = " ".join(str(e).split()) or type(e).__name__
         raise InputError(f"--scheduler {escape(scheduler)}: cannot connect "
