@@ -425,7 +425,7 @@ def _take(best, c, d, res):
 @_jit()
 def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
     """One run of the stall-limit search at step `d`, to T or the stall (flags:
-    over V_NE, over the load limit, fault, rhs calls). True if it does not
+    fault, rhs calls). True if it does not
     stall; its summary is then kept in `safe` (the latest safe run: at the end
     of either search, that of the stall-limit step). The verdicts of the
     search's runs are not kept: the steps judged are the stall-limit step and
@@ -433,9 +433,9 @@ def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
     u[0] = de0 + d
     integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
               nolaw, -1.0, W)
-    flags[3] += res[12]
+    flags[1] += res[12]
     if res[0] == _FAIL:
-        flags[2] = 1.0
+        flags[0] = 1.0
     if res[0] == _DONE:
         for i in range(res.shape[0]):
             safe[i] = res[i]
@@ -452,13 +452,13 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
     array, shape WORK (rows 0-8 integrate's, then the views below)."""
     res = W[9]  # the summary of the last run
     u = W[10]  # the controls (3)
-    flags = W[11, :4]  # over V_NE, over the load limit, fault, rhs calls
+    flags = W[11, :2]  # the search's runs: a fault, their rhs calls
     best = W[12:14]  # per criterion: the best step and its numbers (8)
     cls = W[14, :2]  # per criterion: the class code (-1: not yet known)
     limit = W[14, 2:4]  # per criterion: the stall-limited step
     nolaw = W[15, :0]  # no controller: the controls are u
     safe = W[15]  # the summary of the search's latest safe run (see _probe)
-    for i in range(4):
+    for i in range(2):
         flags[i] = 0.0
     u[1], u[2] = da0, dr0
     over_v, over_n = False, False
@@ -526,8 +526,8 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
                 else:
                     jh = j
             ds = dT * (jl / N)
-        calls += flags[3]
-        fault = flags[2] > 0
+        calls += flags[1]
+        fault = flags[0] > 0
         if ds < 0:
             # the stall-limit step, judged on its run of the search (the latest safe one)
             eq, sus, over_v, over_n = _verdicts(safe, gamma0, phi_level, v_ne, n_lim)
