@@ -39,31 +39,9 @@ import numpy as np
 from spiralctl.aircraft import default_aircraft
 from spiralctl.recovery import classify_cells, grid, recovery_at, trim_cells
 
-
-def near_boundary(cls2d):
-    """Cells with a 4-neighbour (one grid step away) of another class."""
-    c = np.asarray(cls2d)
-    nb = np.zeros(c.shape, bool)
-    nb[1:, :] |= c[1:, :] != c[:-1, :]
-    nb[:-1, :] |= c[:-1, :] != c[1:, :]
-    nb[:, 1:] |= c[:, 1:] != c[:, :-1]
-    nb[:, :-1] |= c[:, :-1] != c[:, 1:]
-    return nb
-
-
-def boundary_sides(cls2d):
-    """{(class, neighbouring class): flat indices of the cells of the first class
-    with a 4-neighbour of the second}, trimmable cells only: each side of every
-    kind of class boundary."""
-    c = np.asarray(cls2d)
-    sides = {}
-    for i, j in np.ndindex(c.shape):
-        for ii, jj in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
-            if (c[i, j] != "trim_infeasible" and 0 <= ii < c.shape[0] and 0 <= jj < c.shape[1]
-                    and c[ii, jj] != c[i, j]):
-                sides.setdefault((str(c[i, j]), str(c[ii, jj])), set()).add(
-                    int(np.ravel_multi_index((i, j), c.shape)))
-    return {k: np.array(sorted(v)) for k, v in sides.items()}
+# The class boundaries of a map, as the tests find them.
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+from boundaries import boundary_sides, near_boundary  # noqa: E402
 
 
 def flops_per_call():
@@ -207,7 +185,8 @@ def main():
     # Half the sample next to a class boundary: first a cell on each side of every
     # kind of boundary (drawn among that side's cells), the rest of the half drawn
     # among all the boundary cells; the other half drawn over the whole map.
-    sides = boundary_sides(cls2d)
+    sides = {k: np.ravel_multi_index(tuple(np.array(v).T), cls2d.shape)
+             for k, v in boundary_sides(cls2d).items()}  # flat indices
     each = [int(rng.choice(v)) for _, v in sorted(sides.items())]
     cand = np.setdiff1d(np.flatnonzero(nb), each)
     half = max(0, min(cand.size, a.tight // 2 - len(each)))

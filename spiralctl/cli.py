@@ -755,12 +755,13 @@ def _speeds(args, command):
     return Vs
 
 
-def _grid_cells(args, command):
-    """The cells of the grid options, from the range arithmetic alone (checked
-    before any grid is built; an InputError for a range that is not one)."""
+def _grid_cells(Vs, args):
+    """The cells of the speeds `Vs` (:func:`_speeds`) and the grid options' ranges, from
+    the range arithmetic alone (checked before any grid is built; an InputError for a
+    range that is not one)."""
     from .validate import range_count
 
-    return len(_speeds(args, command)) * range_count(*args.phi) * range_count(*args.gamma)
+    return len(Vs) * range_count(*args.phi) * range_count(*args.gamma)
 
 
 def _add_map(sub):
@@ -841,7 +842,7 @@ def _run_map(args):
     Vs = _speeds(args, "map")
     try:
         # Sizes from the range arithmetic, checked before any grid is built.
-        n = _grid_cells(args, "map")
+        n = _grid_cells(Vs, args)
         max_cells = limit("cells")
         if n > max_cells and not args.force:
             raise InputError(f"{n} cells is more than the maximum of {max_cells:g} without "
@@ -1069,9 +1070,10 @@ def _sweep_spec(args):
     mc = args.monte_carlo is not None
     if not mc and (args.perturb is not None or args.seed is not None):
         raise UsageError("sweep: --perturb and --seed need --monte-carlo")
+    Vs = _speeds(args, "sweep")
     try:
         # Sizes from the arithmetic alone, checked before anything is built.
-        n_grid = _grid_cells(args, "sweep")
+        n_grid = _grid_cells(Vs, args)
         n_var = (1 + sum(range_count(*rg) for _name, rg in args.vary) if args.vary else
                  args.monte_carlo if mc and args.monte_carlo >= 1 else 1)
         check_size(n_var, "variants", "sweep variants")
@@ -1104,7 +1106,7 @@ def _sweep_spec(args):
         crit["criterion"] = args.criterion
     if args.alpha_stall is not None:
         crit["alpha_stall"] = math.radians(args.alpha_stall)
-    return SweepSpec(ac, np.array(_speeds(args, "sweep")), np.radians(phi), np.radians(gam),
+    return SweepSpec(ac, np.array(Vs), np.radians(phi), np.radians(gam),
                      variants=variants, criterion=crit, chunk_size=args.chunk_size)
 
 

@@ -1,6 +1,19 @@
-"""The sides of the class boundaries of a map, for the checks against a tight reference."""
+"""The class boundaries of a map, for the checks against a reference (the tests and
+``benchmarks/bench_map.py``)."""
 
 import numpy as np
+
+
+def near_boundary(c):
+    """Cells of a 2-D array of classes with a 4-neighbour (one grid step away) of
+    another class."""
+    c = np.asarray(c)
+    nb = np.zeros(c.shape, bool)
+    nb[1:] |= c[1:] != c[:-1]
+    nb[:-1] |= c[:-1] != c[1:]
+    nb[:, 1:] |= c[:, 1:] != c[:, :-1]
+    nb[:, :-1] |= c[:, :-1] != c[:, 1:]
+    return nb
 
 
 def boundary_sides(c):

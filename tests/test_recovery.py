@@ -13,7 +13,7 @@ from spiralctl.recovery import (CLASSES, CellTable, classify_cells, grid, recove
                                 recovery_at, recovery_map)
 from spiralctl.simulate import integrate_batch, simulate
 
-from boundaries import covering_cells
+from boundaries import covering_cells, near_boundary
 
 NONREC = ("not_recovered", "stall_limited")
 PHI = grid(0, 56, 4)        # deg, coarse
@@ -74,21 +74,12 @@ def test_mirror_symmetry(ac):
     assert set(a.classification) & {"recovered"} and set(a.classification) & set(NONREC)
 
 
-def _near_boundary(c):
-    nb = np.zeros(c.shape, bool)
-    nb[1:] |= c[1:] != c[:-1]
-    nb[:-1] |= c[:-1] != c[1:]
-    nb[:, 1:] |= c[:, 1:] != c[:, :-1]
-    nb[:, :-1] |= c[:, :-1] != c[:, 1:]
-    return nb
-
-
 @pytest.mark.slow
 def test_batch_agrees_with_reference(ac):
     phi, gam = grid(12, 52, 8), grid(-24, 0, 8)
     tab = recovery_map(ac, 35.0, np.radians(phi), np.radians(gam))
     c = tab.classification.reshape(phi.size, gam.size)
-    nb = _near_boundary(c).ravel()
+    nb = near_boundary(c).ravel()
     assert (~nb).sum() >= 6
     # six cells away from the boundary, drawn once (each per-case search takes seconds)
     pick = np.random.default_rng(3).choice(np.flatnonzero(~nb), size=6, replace=False)
