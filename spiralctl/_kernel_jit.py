@@ -24,11 +24,14 @@ from .kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C
 # numpy's error model: a division by zero gives inf or NaN (which the integrator
 # turns into a numerical fault) instead of raising; without the check behind
 # every division, the model's sin and cos of one angle also merge into one
-# sincos call: the right-hand side costs about 40 % less.
-# (numba's cache does not tell the error models apart: after changing these
-# options, delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
+# sincos call: the right-hand side costs about 40 % less. Fused multiply-adds
+# ("contract", the one fast-math flag: no reassociation, NaN and infinities kept):
+# the map about 2.5 % faster, its classes and steps the same bits, t* and the
+# heights within 1e-11 (docs/kernel.rst).
+# (numba's cache does not tell these options apart: after changing them,
+# delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
 #: numba's options of every kernel function (and cache=True).
-JIT_OPTIONS = {"error_model": "numpy"}
+JIT_OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}}
 # (numba's cache off when spiralctl._kernel_native runs this module anew to build
 # the kernel's file: see there)
 _CACHE = globals().get("_NUMBA_CACHE", True)
