@@ -63,7 +63,7 @@ def write_columns(path, cols, flag: str = "--out") -> Path:
             fields.append(c.astype(float).ravel().tolist())
             formats.append(_PERCENT)
         else:
-            fields.append([_quoted(v if isinstance(v, str) else format_number(v)) for v in c])
+            fields.append(_text_fields(c))
             formats.append("%s")
     if len({len(f) for f in fields}) > 1:
         raise ValueError("write_columns: columns of unequal length")
@@ -75,8 +75,23 @@ def write_columns(path, cols, flag: str = "--out") -> Path:
     return write_text(path, head + "\r\n" + "".join([row % r for r in zip(*fields)]), flag)
 
 
+def _text_fields(c) -> list:
+    """The fields of a column of strings (or numbers among them), quoted as needed."""
+    memo = {}  # a column of strings holds few values (a map's classes): each quoted once
+    out = []
+    for v in c:
+        if isinstance(v, str):
+            f = memo.get(v)
+            if f is None:
+                f = memo[v] = _quoted(v)
+        else:
+            f = _quoted(format_number(v))
+        out.append(f)
+    return out
+
+
 def _quoted(v: str) -> str:
     # As the csv module writes a field (its default dialect, minimal quoting).
-    if any(ch in v for ch in ',"\r\n'):
+    if "," in v or '"' in v or "\r" in v or "\n" in v:
         return '"' + v.replace('"', '""') + '"'
     return v
