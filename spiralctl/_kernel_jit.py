@@ -44,6 +44,9 @@ _rhs_f = _jit()(_gsf.rhs_q)
 _outputs_f = _jit()(_gsf.outputs_q)
 _rhs_out = _jit()(_gs.rhs_outputs_q)
 _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
+# The trim equations (both models trim the gliding turn at constant speed).
+_trim_res = _jit()(_gs.trim_residual)
+_trim_jac = _jit()(_gs.trim_jacobian)
 
 #: spiralctl.criteria.SIGN_TOL, written here so that the kernel's caches follow it
 #: (tests/test_kernel.py checks the two are equal).
@@ -658,6 +661,107 @@ def _fly_range(X, V, P, C, T, a_s, rtol, atol, h_max, phi_level, out, lo, hi, W)
 
 
 
+@_jit()
+def _max_abs(R):
+    """max |R_i| of the 7 trim residuals; NaN if one is NaN (as numpy's max)."""
+    m = 0.0
+    for i in range(7):
+        a = abs(R[i])
+        if math.isnan(a):
+            return math.nan
+        m = max(m, a)
+    return m
+
+@_jit()
+def _lu_solve(A, x):
+    """x := A^-1 x for the 7 x 7 trim Jacobian A (overwritten): Gaussian
+    elimination with partial pivoting, the algorithm of LAPACK's dgesv, which
+    numpy.linalg.solve calls (the kernel's code calls no library but the C
+    library's mathematics: see the module). False if a pivot is zero (A
+    singular: numpy raises LinAlgError)."""
+    n = 7
+    for k in range(n):
+        p = k
+        m = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > m:
+                p, m = i, abs(A[i, k])
+        if m == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= f * A[k, j]
+            x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        t = x[k]
+        for j in range(k + 1, n):
+            t -= A[k, j] * x[j]
+        x[k] = t / A[k, k]
+    return True
+
+@_jit()
+def _trim_one(z, phi0, gamma0, V, P, tol, max_iter, W):
+    """The damped Newton solve of spiralctl.trim.solve_trim for one cell: `z`
+    (the 7 unknowns) from its starting point to the solution, in place;
+    returns the max abs residual. Each iteration: the Newton step, halved (up
+    to 15 times) until the residual falls; a cell whose step does not make it
+    fall (or is not finite) stops there, as its next iterations in
+    solve_trim would repeat the same step. ``W``: rows 0-6 the Jacobian,
+    7 the residual, 8 the step, 9 the trial point, 10 its residual."""
+    J = W[0:7]
+    R, step, trial, Rt = W[7], W[8], W[9], W[10]
+    r = _trim_res(z, phi0, gamma0, V, P)
+    for i in range(7):
+        R[i] = r[i]
+    res = _max_abs(R)
+    for _ in range(max_iter):
+        if res < tol:
+            break
+        jt = _trim_jac(z, phi0, gamma0, V, P)
+        fin = True
+        for i in range(7):
+            step[i] = R[i]
+            fin = fin and math.isfinite(R[i])
+            for j in range(7):
+                J[i, j] = jt[7 * i + j]
+                fin = fin and math.isfinite(J[i, j])
+        if not (fin and _lu_solve(J, step)):
+            break  # no step: solve_trim's line search would find no fall
+        lam = 1.0
+        taken = False
+        for _ls in range(15):
+            for i in range(7):
+                trial[i] = z[i] - lam * step[i]
+            rt = _trim_res(trial, phi0, gamma0, V, P)
+            for i in range(7):
+                Rt[i] = rt[i]
+            tres = _max_abs(Rt)
+            if math.isfinite(tres) and not tres >= res:
+                for i in range(7):
+                    z[i] = trial[i]
+                    R[i] = Rt[i]
+                res = tres
+                taken = True
+                break
+            lam = lam / 2
+        if not taken:
+            break
+    return res
+
+@_jit(nogil=True)
+def _trim_range(Z, phi0, gamma0, V, P, tol, max_iter, res, lo, hi, W):
+    """Trims lo..hi-1 of kernel.solve_trims (without the GIL): row Z[i], the
+    cell's 7 unknowns, from its starting point to its solution; res[i] its
+    max abs residual. ``W``: a work array of shape WORK."""
+    for i in range(lo, hi):
+        res[i] = _trim_one(Z[i], phi0[i], gamma0[i], V[i], P[i], tol, max_iter, W)
+
+
 #: The one signature of each compiled entry (see :func:`compile_kernel`).
 _A1, _A2 = "float64[::1]", "float64[:, ::1]"
 _INTEGRATE_SIG = (f"void({_A1}, {_A1}, float64, {_A1}, float64, float64, boolean, float64, "
@@ -668,6 +772,8 @@ CLASSIFY_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, floa
                 f"{_A1}, {_A2}, int64, int64, {_A2})")
 FLY_SIG = (f"void({_A2}, {_A1}, {_A2}, {_A2}, float64, float64, float64, float64, float64, "
            f"float64, {_A2}, int64, int64, {_A2})")
+TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int64, int64, "
+            f"{_A2})")
 _COMPILED = [False]
 
 
@@ -682,7 +788,7 @@ def compile_kernel():
         # (numba's cache, its files shared by processes, is what the lock guards)
         with _compile_lock() if _CACHE else contextlib.nullcontext():
             for f, sig in ((integrate, _INTEGRATE_SIG), (_classify_range, CLASSIFY_SIG),
-                           (_fly_range, FLY_SIG)):
+                           (_fly_range, FLY_SIG), (_trim_range, TRIM_SIG)):
                 if not f.signatures:
                     f.compile(sig)
                 f.disable_compile()

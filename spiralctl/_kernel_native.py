@@ -8,7 +8,7 @@ tables: about a second before the first cell is flown, longer than the
 no memory and raises no exception, so its machine code calls only the C
 library's mathematics. This module keeps that machine code, as numba
 compiled it, in one file, and loads it with llvmlite's MCJIT linker (about
-50 ms); the two entries are called through ctypes, which releases the GIL,
+50 ms); the entries are called through ctypes, which releases the GIL,
 so the threads of :mod:`spiralctl.kernel` run in parallel.
 
 The file (``spiralctl-kernel-<key>.bin`` in the kernel's cache directory)
@@ -58,7 +58,7 @@ import numpy as np
 
 _MAGIC = b"SPIRALCTL-KERNEL-2\n"
 #: The entries of the kernel (their names in _kernel_jit).
-_ENTRIES = ("_classify_range", "_fly_range")
+_ENTRIES = ("_classify_range", "_fly_range", "_trim_range")
 #: The largest file accepted [bytes] (the kernel's code is about 170 kB).
 _MAX_BYTES = 64 * 2**20
 _CTYPES = {"ptr": ctypes.c_void_p, "i64": ctypes.c_int64, "double": ctypes.c_double,
@@ -81,7 +81,7 @@ class BuildRefused(RuntimeError):
 
 
 class NativeKernel:
-    """The two entries loaded from machine code, called through ctypes."""
+    """The entries loaded from machine code, called through ctypes."""
 
     def __init__(self, engine, funcs, kinds, keep):
         self._engine = engine  # the MCJIT engine owns the code: keep it alive

@@ -27,7 +27,7 @@ the numpy engine the fallback and the cross-check.
 
 Compilation happens on the first call on a machine (about 20 s) and is
 cached on disk by numba next to this module (or in ``NUMBA_CACHE_DIR``); the
-machine code of the kernel's two entries is also kept in one verified file
+machine code of the kernel's entries is also kept in one verified file
 that later processes load without importing numba
 (:mod:`spiralctl._kernel_native`), in about 50 ms instead of about a second.
 
@@ -47,7 +47,8 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-__all__ = ["available", "classify_chunk", "fly_chunk", "loader", "set_threads", "N_OUT"]
+__all__ = ["available", "classify_chunk", "fly_chunk", "loader", "set_threads", "solve_trims",
+           "N_OUT"]
 
 
 #: Codes of the integration status (as :data:`spiralctl.simulate.BATCH_STATUS`).
@@ -376,6 +377,62 @@ def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
             float(atol), float(h_max), -1.0 if phi_level is None else float(phi_level), out)
     _run_blocks("_fly_range", args, [(lo, min(n, lo + BLOCK)) for lo in range(0, n, BLOCK)])
     return out
+
+
+#: Trims of one block of :func:`solve_trims` (a few microseconds each).
+TRIM_BLOCK = 512
+
+
+def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
+    """Solve n gliding-turn trims with the compiled damped Newton method.
+
+    The algorithm of :func:`spiralctl.trim.solve_trim` (the same equations,
+    step and line search) cell by cell in machine code, on the machine's
+    cores: the same solutions to round-off (tests/test_kernel.py compares
+    them), without holding the interpreter while a map's cells are trimmed.
+
+    Parameters
+    ----------
+    z0 : ndarray, shape (7, n)
+        Starting points (:func:`spiralctl.trim.initial_guess`).
+    phi, gamma, V : ndarray, shape (n,)
+        Bank [rad], flight-path angle [rad], speed [m/s].
+    P : ndarray, shape (P,) or (P, n)
+        Parameter vector(s) of the constant-speed model.
+    tol : float
+        Max abs residual to reach.
+    max_iter : int
+        Newton iterations at most.
+
+    Returns
+    -------
+    z : ndarray, shape (7, n)
+        alpha, beta, theta, psi_dot, delta_e, delta_a, delta_r.
+    residual : ndarray, shape (n,)
+        Max abs residual (NaN where it is not a number).
+    """
+    from . import _generated_scalar
+    from .errors import InputError
+
+    z0 = np.asarray(z0, float)
+    P = np.asarray(P, float)
+    n = z0.shape[1] if z0.ndim == 2 else -1
+    need = _generated_scalar.N_PARAMS
+    if (z0.ndim != 2 or z0.shape[0] != 7 or P.ndim not in (1, 2) or P.shape[0] != need
+            or (P.ndim == 2 and P.shape[1] != n)):
+        raise InputError(f"solve_trims: starting points of shape (7, n) and {need} "
+                         f"parameters (per cell or shared) expected; got {z0.shape} and "
+                         f"{P.shape}")
+    if not (math.isfinite(tol) and tol > 0):
+        raise InputError(f"tol must be a finite number > 0, got {tol}")
+    Z = np.array(z0.T, float, order="C")
+    res = np.empty(n)
+    if n:
+        P2 = np.broadcast_to(P[:, None] if P.ndim == 1 else P, (P.shape[0], n)).T
+        args = tuple(_arg(np.broadcast_to(np.asarray(a, float), (n,))) for a in (phi, gamma, V))
+        _run_blocks("_trim_range", (Z,) + args + (_arg(P2), float(tol), int(max_iter), res),
+                    [(lo, min(n, lo + TRIM_BLOCK)) for lo in range(0, n, TRIM_BLOCK)])
+    return Z.T.copy(), res
 
 
 def _blocks(seed) -> list:

@@ -82,7 +82,8 @@ from . import criteria
 from . import simulate as _sim
 from .aircraft import Aircraft
 from .errors import InputError, StallError, TrimError
-from .trim import GlidingTurn, TRIM_TOL, check_condition, solve_trim, stall_bank, trim, unphysical
+from .trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim, stall_bank,
+                   trim, unphysical)
 
 __all__ = [
     "CLASSES",
@@ -536,12 +537,27 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 
 # -- the batch engine ------------------------------------------------------------
 
+def _solve_trims(ac, V, phi, gamma, P):
+    """:func:`spiralctl.trim.solve_trim` of n cells (z, residual): by the compiled
+    kernel where it runs (:func:`spiralctl.kernel.solve_trims`, the same method
+    and solutions to round-off, on every core without holding the interpreter),
+    else by numpy."""
+    from . import kernel
+
+    if kernel.available():
+        return kernel.solve_trims(initial_guess(ac, V, phi, gamma), phi, gamma, V, P,
+                                  tol=TRIM_TOL)
+    z, res, _its = solve_trim(ac, V, phi, gamma, P=P)
+    return z, res
+
+
 def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
     """Trim n cells together and classify the ones that cannot be flown.
 
     The trims of the maps (:func:`classify_cells`, and the law's map in
-    :mod:`spiralctl.law`): :func:`spiralctl.trim.solve_trim` for all cells,
-    a per-cell :func:`spiralctl.trim.trim` (its continuation in bank) where
+    :mod:`spiralctl.law`): :func:`spiralctl.trim.solve_trim` for all cells
+    (its method in the compiled kernel where that runs: the same solutions to
+    round-off, :func:`spiralctl.kernel.solve_trims`), a per-cell :func:`spiralctl.trim.trim` (its continuation in bank) where
     that did not converge, and the checks of the model reference, section Trim (alpha
     below the stall, controls within their travel, |theta| < 90 deg).
 
@@ -588,7 +604,7 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
     # ---- trims ----
     z = np.full((7, n), np.nan)
     if n:
-        z, res, _its = solve_trim(ac, V, phi, gamma, P=Pfull)
+        z, res = _solve_trims(ac, V, phi, gamma, Pfull)
     else:
         res = np.zeros(0)
     conv = res < TRIM_TOL

@@ -321,8 +321,8 @@ def _scalar_function(name, args, exprs, doc):
     for s_, e in replacements:
         lines.append(f"    {s_} = {pr(e)}")
     lines.append("    return (")
-    for e in reduced:
-        lines.append(f"        {pr(e)},")
+    for e in reduced:  # (a constant as a float: the tuple is then of one type, indexable)
+        lines.append(f"        {float(e)!r}," if e.is_number else f"        {pr(e)},")
     lines.append("    )")
     return "\n".join(lines) + "\n"
 
@@ -334,6 +334,7 @@ def generate_scalar() -> str:
     U = ("u", [str(s) for s in M.u])
     Vv = ("V", None)
     Pp = ("P", [str(s) for s in M.P])
+    Z = ("z", [str(s) for s in M.trim_z])
     sgq_dot = (sp.Matrix([M.sin_gamma_q]).jacobian(M.xq) * M.fq)[0]
     parts = [
         f"N_PARAMS = {len(M.P)}\n\n\n",
@@ -351,8 +352,17 @@ def generate_scalar() -> str:
         "\n\n",
         _scalar_function("ned_q", [XQ, Vv], [M.north_dot_q, M.east_dot_q, M.h_dot_q],
                          "north_dot, east_dot, h_dot (height up)."),
+        "\n\n",
+        _scalar_function("trim_residual", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
+                         list(M.trim_residual),
+                         "Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns (7)."),
+        "\n\n",
+        _scalar_function("trim_jacobian", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
+                         list(M.trim_residual.jacobian(M.trim_z)),
+                         "Jacobian of trim_residual, row-major, 49 entries."),
     ]
-    return _SCALAR_HEADER + "".join(parts)
+    return _SCALAR_HEADER.replace("quaternion model,", "quaternion model and of the trim\n"
+                                  "equations,") + "".join(parts)
 
 
 def generate() -> str:

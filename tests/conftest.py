@@ -48,7 +48,7 @@ KERNEL_FILES = {
     "test_catalogue.py", "test_cli_json.py", "test_delay.py", "test_figures.py",
     "test_hardening.py", "test_kernel.py", "test_kernel_native.py", "test_law.py",
     "test_law_speed_free.py", "test_recovery.py", "test_speed_free.py", "test_store.py",
-    "test_study.py", "test_sweep.py", "test_verdicts.py",
+    "test_study.py", "test_sweep.py", "test_trim.py", "test_verdicts.py",
 }
 
 

@@ -453,3 +453,78 @@ def test_fly_chunk_checks_its_input(ac):
     for y, p, c in bad:
         with pytest.raises(InputError, match="fly_chunk"):
             kernel.fly_chunk(y, np.full(2, 35.0), p, c, **kw)
+
+
+# -- the trims in the kernel ------------------------------------------------------------
+
+def _trim_grid(speeds):
+    V, P, G = np.meshgrid(speeds, np.radians(np.arange(0, 71, 2.5)),
+                          np.radians(np.arange(-25, 0.1, 1)), indexing="ij")
+    return V.ravel(), P.ravel(), G.ravel()
+
+
+@pytest.mark.parametrize("speeds", [(25.0, 35.0), (50.0, 55.0)])
+def test_compiled_trims_are_the_numpy_trims_to_round_off(ac, speeds):
+    """kernel.solve_trims runs solve_trim's method cell by cell: over maps with
+    every kind of trim (converged, beyond the stall, no solution) the same cells
+    converge, to the same solutions within round-off."""
+    from spiralctl.trim import TRIM_TOL, initial_guess, solve_trim
+
+    V, P, G = _trim_grid(speeds)
+    zn, rn, _ = solve_trim(ac, V, P, G)
+    zk, rk = kernel.solve_trims(initial_guess(ac, V, P, G), P, G, V, ac.param_vector(),
+                                tol=TRIM_TOL)
+    cn, ck = rn < TRIM_TOL, rk < TRIM_TOL
+    np.testing.assert_array_equal(cn, ck)
+    assert cn.sum() > 0.5 * cn.size and (~cn).sum() + np.sum(zn[0] >= ac.alpha_stall) > 0
+    np.testing.assert_allclose(zk[:, ck], zn[:, cn], rtol=0, atol=1e-12)
+    # where neither converges, both stop at a point that is no solution
+    assert np.all(~(rk[~ck] < TRIM_TOL)) and np.all(~(rn[~cn] < TRIM_TOL))
+
+
+def test_compiled_trims_per_cell_parameters_and_bad_points(ac):
+    """Per-cell parameter vectors are each cell's own; a starting point that is not
+    a number is left as it is (residual NaN), as numpy's solve leaves it."""
+    from spiralctl.trim import TRIM_TOL, initial_guess, solve_trim
+
+    acs = [ac.with_derivatives(Cnb=c) for c in (0.02, 0.085, 0.15)]
+    V, phi, gam = np.full(3, 35.0), np.radians([40.0] * 3), np.radians([-11.5] * 3)
+    Pn = np.stack([a.param_vector() for a in acs], axis=1)
+    z0 = initial_guess(ac, V, phi, gam)
+    zk, rk = kernel.solve_trims(z0, phi, gam, V, Pn, tol=TRIM_TOL)
+    for i, a in enumerate(acs):
+        zi, ri, _ = solve_trim(a, V[i], phi[i], gam[i])
+        np.testing.assert_allclose(zk[:, i], zi[:, 0], rtol=0, atol=1e-12)
+    assert np.ptp(zk[1]) > 1e-3  # (the sideslip of the three differs)
+    z0[:, 1] = np.nan
+    zb, rb = kernel.solve_trims(z0, phi, gam, V, Pn, tol=TRIM_TOL)
+    zn, rn, _ = solve_trim(ac, V, phi, gam, z0=z0, P=Pn)
+    assert np.isnan(rb[1]) and np.isnan(rn[1]) and np.all(np.isnan(zb[:, 1]))
+    np.testing.assert_allclose(zb[:, [0, 2]], zk[:, [0, 2]], rtol=0, atol=0)
+
+
+def test_map_trims_with_and_without_the_kernel_give_the_same_cells(ac, monkeypatch):
+    """trim_cells trims in the kernel where it runs, else with numpy: the same
+    classes and reasons cell for cell, the same trims within round-off."""
+    from spiralctl.recovery import trim_cells
+
+    V, P, G = _trim_grid((30.0, 50.0))
+    zk, ck, rk = trim_cells(ac, V, P, G)
+    monkeypatch.setenv("SPIRALCTL_NO_KERNEL", "1")
+    zn, cn, rn = trim_cells(ac, V, P, G)
+    np.testing.assert_array_equal(ck, cn)
+    np.testing.assert_array_equal(rk, rn)
+    assert len(set(ck)) >= 2
+    np.testing.assert_allclose(zk[:, ck < 0], zn[:, cn < 0], rtol=0, atol=1e-12)
+
+
+def test_solve_trims_checks_its_input(ac):
+    from spiralctl.errors import InputError
+
+    z0, P = np.zeros((7, 2)), ac.param_vector()
+    one = np.ones(2)
+    for bad in [(z0[:6], P), (z0[0], P), (z0, P[:-1]), (z0, np.stack([P] * 3, axis=1))]:
+        with pytest.raises(InputError, match="solve_trims"):
+            kernel.solve_trims(bad[0], one, one, 35 * one, bad[1], tol=1e-10)
+    with pytest.raises(InputError, match="tol"):
+        kernel.solve_trims(z0, one, one, 35 * one, P, tol=float("nan"))

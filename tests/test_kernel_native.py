@@ -165,9 +165,11 @@ def test_calls_refuse_arrays_of_another_layout_and_a_wrong_count():
 def test_the_objects_need_only_the_c_library_and_stubbed_wrapper_helpers():
     path, key = _built()
     header, body = kn._read(path, key)
-    for e in header["entries"].values():
+    assert set(header["entries"]) == {"_classify_range", "_fly_range", "_trim_range"}
+    for name, e in header["entries"].items():
         undefined = set(kn._undefined(body[e["offset"]:e["offset"] + e["size"]]))
-        assert {"sincos", "atan2", "asin"} <= undefined
+        # (the trims need no bank or flight-path angle: no atan2, no asin)
+        assert ({"sincos"} if name == "_trim_range" else {"sincos", "atan2", "asin"}) <= undefined
         runtime = {s for s in undefined if s.startswith(("NRT_", "numba_"))}
         assert runtime <= set(header["stubs"])
         assert not any(s.startswith("NRT_MemInfo_alloc") for s in undefined)
