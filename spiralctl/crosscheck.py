@@ -59,7 +59,7 @@ from pathlib import Path
 import numpy as np
 
 from .errors import InputError, TrimError
-from .jsbsim_import import FDM, FT, SLUG, JSBSimError, require_jsbsim
+from .jsbsim_import import FDM, FT, JSBSimError, require_jsbsim
 
 __all__ = [
     "JSBSimTrim",

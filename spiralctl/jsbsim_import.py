@@ -913,7 +913,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
         w(f"{n} = {_poly_text(f.coeffs)}  # fit residual {100 * f.residual:.2f} %")
     w("")
     w("[notes]")
-    w(f'm = "inertia/mass-slugs of the loaded model (empty weight, point masses, fuel)."')
+    w('m = "inertia/mass-slugs of the loaded model (empty weight, point masses, fuel)."')
     for n in ("Ix", "Iy", "Iz"):
         w(f'{n} = "inertia/{n[0].lower()}{n[1].lower()}{n[1].lower()}-slugs_ft2, body axes '
           f'about the CG."')
@@ -927,7 +927,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w('b = "metrics/bw-ft."')
     w('cbar = "metrics/cbarw-ft."')
     w(f'rho = "atmosphere/rho-slugs_ft3 at the probe altitude {pr.altitude:g} m."')
-    w(f'g = "accelerations/gravity-ft_sec2 at the probe point."')
+    w('g = "accelerations/gravity-ft_sec2 at the probe point."')
     if stall_beyond_probe(pr):
         w(f'alpha_stall = "The top of the ascending probe ({ALPHA_PROBE[0]:g}..'
           f'{ALPHA_PROBE[1]:g} deg): the static CL still rises there, so the stall lies beyond '

@@ -416,7 +416,6 @@ def _map_producer(speeds, stem):
         png = outdir / f"{stem}.png"
         save(map_figure(sub), png)
         cols = sub.columns(degrees=True)
-        names = list(cols)
         csv_path = write_columns(outdir / f"{stem}.csv", cols)  # as map --out writes it
         counts = _write_csv(outdir / f"{stem}_counts.csv", ["V [m/s]"] + list(sub.counts()), [
             [f"{v:g}"] + [int(np.sum((sub.V == v) & (sub.classification == c)))

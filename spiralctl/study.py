@@ -166,7 +166,6 @@ def study(aircraft: Aircraft, readings, *, phi_deg=(0.0, 70.0, 5.0),
     phi, gam = np.radians(grid(*phi_deg)), np.radians(grid(*gamma_deg))
     n = len(readings)
     holds = np.zeros((n, len(STATEMENTS)), bool)
-    s4, s5 = np.zeros(n, bool), np.zeros(n, bool)
     bnd = np.full((n, 2, gam.size), np.nan)
     f4s, f5s, tdbl = np.zeros(n, bool), np.zeros(n, bool), np.full(n, np.nan)
     for i, rd in enumerate(readings):

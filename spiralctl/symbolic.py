@@ -37,7 +37,7 @@ from pathlib import Path
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
-from .aircraft import AERO_NAMES, MAX_POLY_TERMS, PARAM_NAMES, PHYSICAL_NAMES
+from .aircraft import MAX_POLY_TERMS, PARAM_NAMES, PHYSICAL_NAMES
 
 __all__ = [
     "STATE_NAMES",

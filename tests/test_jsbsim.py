@@ -22,7 +22,7 @@ from spiralctl.jsbsim_import import loader_knows_new_terms
 jsbsim = pytest.importorskip("jsbsim")
 
 from spiralctl import crosscheck as cc  # noqa: E402
-from spiralctl.jsbsim_import import FDM, JSBSimError, import_jsbsim  # noqa: E402
+from spiralctl.jsbsim_import import FDM, SLUG, JSBSimError, import_jsbsim  # noqa: E402
 
 #: Does the loader know the terms for asymmetric aircraft yet?
 NEW_TERMS = loader_knows_new_terms()
@@ -99,7 +99,7 @@ def test_ixz_convention_from_jsbsim_accelerations():
     g = f.get
     pd, qd, rd = (g(f"accelerations/{a}dot-rad_sec2") for a in "pqr")
     mp = f.mass_properties()
-    k = cc.SLUG * cc.FT**2
+    k = SLUG * cc.FT**2
     Ix, Iz, Ixz, Ixy, Iyz = (mp[n] / k for n in ("Ix", "Iz", "Ixz", "Ixy", "Iyz"))
     assert abs(Ixz) > 5  # c172x: a product of inertia large enough to tell the sign
     L, N = g("moments/l-total-lbsft"), g("moments/n-total-lbsft")
@@ -123,7 +123,7 @@ def test_speed_hold_force_is_along_the_velocity():
     a, b = np.array(out)
     assert np.allclose(a[:5], b[:5], rtol=1e-6, atol=1e-9)
     dV = (b[5] - a[5]) * cc.FT  # m/s^2
-    assert dV == pytest.approx(800.0 / (m.mass * cc.SLUG), rel=1e-3)
+    assert dV == pytest.approx(800.0 / (m.mass * SLUG), rel=1e-3)
 
 
 @pytest.fixture(scope="module")

@@ -19,7 +19,7 @@ import pytest
 from spiralctl import cli
 from spiralctl.errors import InputError
 from spiralctl.recovery import recovery_map
-from spiralctl.sweep import (SweepSpec, Variant, load, run_sweep, variants_monte_carlo,
+from spiralctl.sweep import (SweepSpec, load, run_sweep, variants_monte_carlo,
                              variants_vary)
 
 # Two Monte Carlo variants x 30 cells, T = 5 s, chunks of 7: 9 chunks; chunk 4
