@@ -423,13 +423,17 @@ def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
         raise InputError(f"solve_trims: starting points of shape (7, n) and {need} "
                          f"parameters (per cell or shared) expected; got {z0.shape} and "
                          f"{P.shape}")
+    cond = [np.asarray(a, float) for a in (phi, gamma, V)]
+    if any(a.ndim > 1 or a.size not in (1, max(n, 0)) for a in cond):
+        raise InputError(f"solve_trims: phi, gamma and V of {n} values each (or one) "
+                         f"expected; got {', '.join(str(a.size) for a in cond)}")
     if not (math.isfinite(tol) and tol > 0):
         raise InputError(f"tol must be a finite number > 0, got {tol}")
     Z = np.array(z0.T, float, order="C")
     res = np.empty(n)
     if n:
         P2 = np.broadcast_to(P[:, None] if P.ndim == 1 else P, (P.shape[0], n)).T
-        args = tuple(_arg(np.broadcast_to(np.asarray(a, float), (n,))) for a in (phi, gamma, V))
+        args = tuple(_arg(np.broadcast_to(a.ravel(), (n,))) for a in cond)
         _run_blocks("_trim_range", (Z,) + args + (_arg(P2), float(tol), int(max_iter), res),
                     [(lo, min(n, lo + TRIM_BLOCK)) for lo in range(0, n, TRIM_BLOCK)])
     return Z.T.copy(), res

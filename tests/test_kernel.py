@@ -526,5 +526,7 @@ def test_solve_trims_checks_its_input(ac):
     for bad in [(z0[:6], P), (z0[0], P), (z0, P[:-1]), (z0, np.stack([P] * 3, axis=1))]:
         with pytest.raises(InputError, match="solve_trims"):
             kernel.solve_trims(bad[0], one, one, 35 * one, bad[1], tol=1e-10)
+    with pytest.raises(InputError, match="phi, gamma and V of 2 values"):
+        kernel.solve_trims(z0, one, np.ones(3), 35 * one, P, tol=1e-10)
     with pytest.raises(InputError, match="tol"):
         kernel.solve_trims(z0, one, one, 35 * one, P, tol=float("nan"))
