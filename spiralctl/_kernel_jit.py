@@ -1,4 +1,4 @@
-"""The kernel's compiled code: numba functions of the map search and the law's flights.
+"""The kernel's compiled code: numba functions of the map search, the law's flights, the trims.
 
 :mod:`spiralctl.kernel` is the interface (inputs, threads, the choice of how
 the code is loaded); this module is the code itself, compiled by numba on
@@ -27,7 +27,7 @@ from .kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C
 # sincos call: the right-hand side costs about 40 % less. Fused multiply-adds
 # ("contract", the one fast-math flag: no reassociation, NaN and infinities kept):
 # the map about 2.5 % faster, its classes and steps the same bits, t* and the
-# heights within 1e-11 (docs/kernel.rst).
+# heights within 3.5e-11 (docs/kernel.rst).
 # (numba's cache does not tell these options apart: after changing them,
 # delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
 #: numba's options of every kernel function (and cache=True).

@@ -200,10 +200,11 @@ def loader() -> str:
 
 
 def _run(name, *args):
-    """Run entry `name` of the kernel (``_classify_range``, ``_fly_range``) on
-    `args`, the last a work array of shape WORK. A failure of the machine code
-    (a status word that is not 0: the code raised, which it is written not
-    to) is run again by numba, which raises the error itself."""
+    """Run entry `name` of the kernel (``_classify_range``, ``_fly_range``,
+    ``_trim_range``) on `args`, the last a work array of shape WORK. A
+    failure of the machine code (a status word that is not 0: the code
+    raised, which it is written not to) is run again by numba, which raises
+    the error itself."""
     native = _load()
     if native is not None and native.call(name, *args) == 0:
         return
@@ -388,8 +389,11 @@ def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
 
     The algorithm of :func:`spiralctl.trim.solve_trim` (the same equations,
     step and line search) cell by cell in machine code, on the machine's
-    cores: the same solutions to round-off (tests/test_kernel.py compares
-    them), without holding the interpreter while a map's cells are trimmed.
+    cores, without holding the interpreter while a map's cells are trimmed.
+    The solutions agree with numpy's to round-off wherever the two converge
+    to the same root (tests/test_kernel.py compares them); in a cell where
+    Newton wanders far before it converges, round-off can send them to
+    different roots (see :func:`spiralctl.recovery.trim_cells`).
 
     Parameters
     ----------
@@ -427,8 +431,11 @@ def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
     if any(a.ndim > 1 or a.size not in (1, max(n, 0)) for a in cond):
         raise InputError(f"solve_trims: phi, gamma and V of {n} values each (or one) "
                          f"expected; got {', '.join(str(a.size) for a in cond)}")
-    if not (math.isfinite(tol) and tol > 0):
-        raise InputError(f"tol must be a finite number > 0, got {tol}")
+    if not (isinstance(tol, (int, float, np.integer, np.floating)) and math.isfinite(tol)
+            and tol > 0):
+        raise InputError(f"tol must be a finite number > 0, got {tol!r}")
+    if not (isinstance(max_iter, (int, np.integer)) and 0 <= max_iter <= 10**6):
+        raise InputError(f"max_iter must be an integer in [0, 1e6], got {max_iter!r}")
     Z = np.array(z0.T, float, order="C")
     res = np.empty(n)
     if n:

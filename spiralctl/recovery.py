@@ -537,29 +537,29 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 
 # -- the batch engine ------------------------------------------------------------
 
-def _solve_trims(ac, V, phi, gamma, P):
+def _solve_trims(ac, V, phi, gamma, P, engine):
     """:func:`spiralctl.trim.solve_trim` of n cells (z, residual): by the compiled
-    kernel where it runs (:func:`spiralctl.kernel.solve_trims`, the same method
-    and solutions to round-off, on every core without holding the interpreter),
-    else by numpy."""
+    kernel (:func:`spiralctl.kernel.solve_trims`, the same method, on every core
+    without holding the interpreter) for ``engine="kernel"``, or ``"auto"`` where
+    it runs; else by numpy."""
     from . import kernel
 
-    if kernel.available():
+    if engine == "kernel" or (engine == "auto" and kernel.available()):
         return kernel.solve_trims(initial_guess(ac, V, phi, gamma), phi, gamma, V, P,
                                   tol=TRIM_TOL)
     z, res, _its = solve_trim(ac, V, phi, gamma, P=P)
     return z, res
 
 
-def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
+def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine="auto"):
     """Trim n cells together and classify the ones that cannot be flown.
 
     The trims of the maps (:func:`classify_cells`, and the law's map in
-    :mod:`spiralctl.law`): :func:`spiralctl.trim.solve_trim` for all cells
-    (its method in the compiled kernel where that runs: the same solutions to
-    round-off, :func:`spiralctl.kernel.solve_trims`), a per-cell :func:`spiralctl.trim.trim` (its continuation in bank) where
-    that did not converge, and the checks of the model reference, section Trim (alpha
-    below the stall, controls within their travel, |theta| < 90 deg).
+    :mod:`spiralctl.law`): :func:`spiralctl.trim.solve_trim` for all cells (or
+    its method compiled, :func:`spiralctl.kernel.solve_trims`; see `engine`), a
+    per-cell :func:`spiralctl.trim.trim` (its continuation in bank) where that
+    did not converge, and the checks of the model reference, section Trim
+    (alpha below the stall, controls within their travel, |theta| < 90 deg).
 
     Parameters
     ----------
@@ -572,6 +572,15 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
         is then a ``numerical_fault`` (no continuation fallback).
     P : ndarray, optional
         The parameter vector(s) used (default `params`, else the aircraft's).
+    engine : {"auto", "kernel", "numpy"}
+        Who solves the trims: the compiled kernel (``auto``: where numba is
+        installed) or numpy. Both run the same method; their solutions agree
+        to round-off (within 3e-12 where they converge to the same root), but
+        where Newton wanders far from its starting point before it converges
+        (a cell at the edge of the envelope, banked beyond 80 deg or at a very
+        low speed: 2 of 130,000 cells in a test over the default aircraft's
+        envelope) round-off can send the two to different roots, and the cell's
+        reason for being infeasible may then differ.
 
     Returns
     -------
@@ -592,6 +601,8 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
     """
     from .trim import _trim
 
+    if engine not in ("auto", "kernel", "numpy"):
+        raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
     ac = aircraft
     a_s = ac.alpha_stall
     n = V.size
@@ -604,7 +615,7 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None):
     # ---- trims ----
     z = np.full((7, n), np.nan)
     if n:
-        z, res = _solve_trims(ac, V, phi, gamma, Pfull)
+        z, res = _solve_trims(ac, V, phi, gamma, Pfull, engine)
     else:
         res = np.zeros(0)
     conv = res < TRIM_TOL
@@ -803,7 +814,9 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
         raise InputError(f"params must have shape (P, n) = ({ac.param_vector().size}, {n}), "
                          f"got {Pfull.shape}")
 
-    z, cls, reason = trim_cells(ac, V, phi, gamma, params=params, P=Pfull)
+    # (the numpy engine trims with numpy too: it needs no numba, and it checks the
+    # kernel's trims as well as its search)
+    z, cls, reason = trim_cells(ac, V, phi, gamma, params=params, P=Pfull, engine=engine)
     ok = np.flatnonzero(cls < 0)
 
     # ---- responses ----

@@ -503,19 +503,39 @@ def test_compiled_trims_per_cell_parameters_and_bad_points(ac):
     np.testing.assert_allclose(zb[:, [0, 2]], zk[:, [0, 2]], rtol=0, atol=0)
 
 
-def test_map_trims_with_and_without_the_kernel_give_the_same_cells(ac, monkeypatch):
-    """trim_cells trims in the kernel where it runs, else with numpy: the same
-    classes and reasons cell for cell, the same trims within round-off."""
+@pytest.mark.parametrize("numpy_by", ["engine", "no kernel"])
+def test_map_trims_with_and_without_the_kernel_give_the_same_cells(ac, monkeypatch,
+                                                                   numpy_by):
+    """trim_cells trims in the kernel where it runs, else (or when asked) with
+    numpy: the same classes and reasons cell for cell, the same trims within
+    round-off."""
     from spiralctl.recovery import trim_cells
 
     V, P, G = _trim_grid((30.0, 50.0))
     zk, ck, rk = trim_cells(ac, V, P, G)
-    monkeypatch.setenv("SPIRALCTL_NO_KERNEL", "1")
-    zn, cn, rn = trim_cells(ac, V, P, G)
+    if numpy_by == "engine":
+        zn, cn, rn = trim_cells(ac, V, P, G, engine="numpy")
+    else:
+        monkeypatch.setenv("SPIRALCTL_NO_KERNEL", "1")
+        zn, cn, rn = trim_cells(ac, V, P, G)
     np.testing.assert_array_equal(ck, cn)
     np.testing.assert_array_equal(rk, rn)
     assert len(set(ck)) >= 2
     np.testing.assert_allclose(zk[:, ck < 0], zn[:, cn < 0], rtol=0, atol=1e-12)
+
+
+def test_numpy_engine_trims_with_numpy(ac, monkeypatch):
+    """engine="numpy" needs nothing of the kernel: its trims are numpy's (so it
+    cross-checks them), the kernel's search and trims are not called."""
+    def refuse(*a, **k):
+        raise AssertionError("the kernel was called")
+
+    monkeypatch.setattr(kernel, "solve_trims", refuse)
+    monkeypatch.setattr(kernel, "classify_chunk", refuse)
+    t = classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5), engine="numpy")
+    assert t.classification[0] == CLASSES[0]
+    with pytest.raises(AssertionError, match="kernel was called"):
+        classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5), engine="kernel")
 
 
 def test_solve_trims_checks_its_input(ac):
@@ -528,5 +548,9 @@ def test_solve_trims_checks_its_input(ac):
             kernel.solve_trims(bad[0], one, one, 35 * one, bad[1], tol=1e-10)
     with pytest.raises(InputError, match="phi, gamma and V of 2 values"):
         kernel.solve_trims(z0, one, np.ones(3), 35 * one, P, tol=1e-10)
-    with pytest.raises(InputError, match="tol"):
-        kernel.solve_trims(z0, one, one, 35 * one, P, tol=float("nan"))
+    for tol in (float("nan"), 0.0, np.ones(2), "1e-10"):
+        with pytest.raises(InputError, match="tol"):
+            kernel.solve_trims(z0, one, one, 35 * one, P, tol=tol)
+    for m in (2.9, -1, 2**63, float("nan")):
+        with pytest.raises(InputError, match="max_iter"):
+            kernel.solve_trims(z0, one, one, 35 * one, P, tol=1e-10, max_iter=m)
