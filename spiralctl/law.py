@@ -710,7 +710,7 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
         *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
     n = V.size
     check_condition(V, phi, gamma)
-    z, cls, reason = rec.trim_cells(ac, V, phi, gamma)
+    z, cls, reason = rec.trim_cells(ac, V, phi, gamma, engine=engine)
     ok = np.flatnonzero(cls < 0)
     nan = lambda: np.full(n, np.nan)  # noqa: E731
     t_rec, g_min, h_lost, h_tot, t_lvl, a_max, n_max, v_max = (nan() for _ in range(8))
