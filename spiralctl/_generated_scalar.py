@@ -553,7 +553,7 @@ def ned_q(x, V):
 
 
 def trim_residual(z, phi0, gamma0, V, P):
-    """Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns (7)."""
+    """Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns."""
     alpha = z[0]
     beta = z[1]
     theta = z[2]

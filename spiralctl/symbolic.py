@@ -327,6 +327,17 @@ def _scalar_function(name, args, exprs, doc):
     return "\n".join(lines) + "\n"
 
 
+def _trim_functions(write, M, Vv, Pp) -> list:
+    """The trim residual and its Jacobian as `write` (:func:`_function` or
+    :func:`_scalar_function`) writes them, with a blank line between."""
+    args = [("z", [str(s) for s in M.trim_z]), ("phi0", None), ("gamma0", None), Vv, Pp]
+    return [write("trim_residual", args, list(M.trim_residual),
+                  "Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns."),
+            "\n\n",
+            write("trim_jacobian", args, list(M.trim_residual.jacobian(M.trim_z)),
+                  "Jacobian of trim_residual, row-major, 49 entries.")]
+
+
 def generate_scalar() -> str:
     """Source text of ``spiralctl/_generated_scalar.py`` (deterministic)."""
     M = build_model()
@@ -334,7 +345,6 @@ def generate_scalar() -> str:
     U = ("u", [str(s) for s in M.u])
     Vv = ("V", None)
     Pp = ("P", [str(s) for s in M.P])
-    Z = ("z", [str(s) for s in M.trim_z])
     sgq_dot = (sp.Matrix([M.sin_gamma_q]).jacobian(M.xq) * M.fq)[0]
     parts = [
         f"N_PARAMS = {len(M.P)}\n\n\n",
@@ -353,13 +363,7 @@ def generate_scalar() -> str:
         _scalar_function("ned_q", [XQ, Vv], [M.north_dot_q, M.east_dot_q, M.h_dot_q],
                          "north_dot, east_dot, h_dot (height up)."),
         "\n\n",
-        _scalar_function("trim_residual", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
-                         list(M.trim_residual),
-                         "Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns (7)."),
-        "\n\n",
-        _scalar_function("trim_jacobian", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
-                         list(M.trim_residual.jacobian(M.trim_z)),
-                         "Jacobian of trim_residual, row-major, 49 entries."),
+        *_trim_functions(_scalar_function, M, Vv, Pp),
     ]
     return _SCALAR_HEADER.replace("quaternion model,", "quaternion model and of the trim\n"
                                   "equations,") + "".join(parts)
@@ -378,7 +382,6 @@ def generate() -> str:
     grad_sg = sp.Matrix([M.sin_gamma]).jacobian(M.x)
     sg_dot = (grad_sg * M.f)[0]
     cos_gamma = sp.sqrt(1 - M.sin_gamma**2)
-    Jt = M.trim_residual.jacobian(M.trim_z)
     Z = ("z", [str(s) for s in M.trim_z])
     XQ = ("x", [str(s) for s in M.xq])
     sgq_dot = (sp.Matrix([M.sin_gamma_q]).jacobian(M.xq) * M.fq)[0]
@@ -418,12 +421,7 @@ def generate() -> str:
         _function("ned_q", [XQ, Vv], [M.north_dot_q, M.east_dot_q, M.h_dot_q],
                   "north_dot, east_dot, h_dot (height up) from the quaternion."),
         "\n\n",
-        _function("trim_residual", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
-                  list(M.trim_residual),
-                  "Eqs. (9)-(10) and Eq. (8) = gamma0 in the trim unknowns."),
-        "\n\n",
-        _function("trim_jacobian", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
-                  list(Jt), "Jacobian of trim_residual, row-major, 49 entries."),
+        *_trim_functions(_function, M, Vv, Pp),
         "\n\n",
         _function("trim_dphi", [Z, ("phi0", None), ("gamma0", None), Vv, Pp],
                   list(M.trim_residual.diff(M.trim_args[0])),
