@@ -702,8 +702,7 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
     from .models import get_model
 
     mdl = get_model(model)
-    if engine not in ("auto", "kernel", "numpy"):
-        raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
+    rec._check_engine(engine)
     if not (math.isfinite(T) and T > 0):
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
     V, phi, gamma = (np.array(a, float).ravel() for a in np.broadcast_arrays(

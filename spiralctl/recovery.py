@@ -537,6 +537,12 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 
 # -- the batch engine ------------------------------------------------------------
 
+def _check_engine(engine):
+    """The engine of a batch search or of its trims (see :func:`classify_cells`)."""
+    if engine not in ("auto", "kernel", "numpy"):
+        raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
+
+
 def _solve_trims(ac, V, phi, gamma, P, engine):
     """:func:`spiralctl.trim.solve_trim` of n cells (z, residual): by the compiled
     kernel (:func:`spiralctl.kernel.solve_trims`, the same method, on every core
@@ -601,8 +607,7 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine
     """
     from .trim import _trim
 
-    if engine not in ("auto", "kernel", "numpy"):
-        raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
+    _check_engine(engine)
     ac = aircraft
     a_s = ac.alpha_stall
     n = V.size
@@ -789,8 +794,7 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     """
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
-    if engine not in ("auto", "kernel", "numpy"):
-        raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
+    _check_engine(engine)
     if model not in ("constant-speed", "speed-free"):
         raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
     if model == "speed-free":
