@@ -428,7 +428,7 @@ def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
                          f"parameters (per cell or shared) expected; got {z0.shape} and "
                          f"{P.shape}")
     cond = [np.asarray(a, float) for a in (phi, gamma, V)]
-    if any(a.ndim > 1 or a.size not in (1, max(n, 0)) for a in cond):
+    if any(a.ndim > 1 or a.size not in (1, n) for a in cond):
         raise InputError(f"solve_trims: phi, gamma and V of {n} values each (or one) "
                          f"expected; got {', '.join(str(a.size) for a in cond)}")
     if not (isinstance(tol, (int, float, np.integer, np.floating)) and math.isfinite(tol)
