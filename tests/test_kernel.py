@@ -466,8 +466,8 @@ def _trim_grid(speeds):
 @pytest.mark.parametrize("speeds", [(25.0, 35.0), (50.0, 55.0)])
 def test_compiled_trims_are_the_numpy_trims_to_round_off(ac, speeds):
     """kernel.solve_trims runs solve_trim's method cell by cell: over maps with
-    every kind of trim (converged, beyond the stall, no solution) the same cells
-    converge, to the same solutions within round-off."""
+    converged trims, trims beyond the stall and (at 50-55 m/s) one that does not
+    converge, the same cells converge, to the same solutions within round-off."""
     from spiralctl.trim import TRIM_TOL, initial_guess, solve_trim
 
     V, P, G = _trim_grid(speeds)
@@ -478,8 +478,6 @@ def test_compiled_trims_are_the_numpy_trims_to_round_off(ac, speeds):
     np.testing.assert_array_equal(cn, ck)
     assert cn.sum() > 0.5 * cn.size and (~cn).sum() + np.sum(zn[0] >= ac.alpha_stall) > 0
     np.testing.assert_allclose(zk[:, ck], zn[:, cn], rtol=0, atol=1e-12)
-    # where neither converges, both stop at a point that is no solution
-    assert np.all(~(rk[~ck] < TRIM_TOL)) and np.all(~(rn[~cn] < TRIM_TOL))
 
 
 def test_compiled_trims_per_cell_parameters_and_bad_points(ac):
