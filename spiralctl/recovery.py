@@ -350,6 +350,12 @@ def _check_criterion(criterion):
                          f"got {criterion!r}")
 
 
+def _check_model(model):
+    """The flight model of a search: the names of :mod:`spiralctl.models`, as written."""
+    if model not in ("constant-speed", "speed-free"):
+        raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
+
+
 def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | None = None,
              step_tol: float = STEP_TOL, step_spacing: float = STEP_SPACING,
              rtol: float = _sim.RTOL, atol: float = _sim.ATOL,
@@ -400,8 +406,7 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     """
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
-    if model not in ("constant-speed", "speed-free"):
-        raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
+    _check_model(model)
     free = model == "speed-free"
     ac = _with_stall(turn.aircraft, alpha_stall)
     if ac is not turn.aircraft:
@@ -795,8 +800,7 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
     _check_engine(engine)
-    if model not in ("constant-speed", "speed-free"):
-        raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
+    _check_model(model)
     if model == "speed-free":
         from . import kernel
 
