@@ -431,8 +431,9 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
                 return k
         return None
 
-    def verdict(r, c):
-        if refused(r) is not None:
+    def verdict(r, c, k):
+        """Criterion c's verdict of `r`, whose refusal (:func:`refused`) is `k`."""
+        if k is not None:
             return False
         return r.recovered if c == "eq21" else r.sustained
 
@@ -444,7 +445,7 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
         if k is not None:
             over.add(k)
         for c in best:
-            if verdict(r, c) and (best[c] is None or d < best[c][0]):
+            if verdict(r, c, k) and (best[c] is None or d < best[c][0]):
                 best[c] = (d, r)
 
     faults = []
@@ -510,8 +511,9 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
         for k in range(1, m + 1):
             d = ds + (dT - ds) * k / m
             r = run(d, what_if)
+            k_r = refused(r)
             for c in what:
-                if c not in limit_step and verdict(r, c):
+                if c not in limit_step and verdict(r, c, k_r):
                     limit_step[c] = d
             if r.status == "failed" and r.t_recovery is None:
                 wfault = wfault or f"beyond-stall step {math.degrees(d):.2f} deg: {r.message}"
