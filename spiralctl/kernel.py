@@ -230,6 +230,11 @@ def _run_blocks(name, args, blocks):
             f.result()
 
 
+def _per_cell(P, n):
+    """A parameter vector (shared, shape (P,)) or vectors (P, n) as n rows, one per cell."""
+    return np.broadcast_to(P[:, None] if P.ndim == 1 else P, (P.shape[0], n)).T
+
+
 def _arg(a):
     """`a` as the kernel takes it: float64, C-contiguous, writeable (a copy if not)."""
     return np.require(a, np.float64, ("C", "W"))
@@ -300,7 +305,7 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
     if speed_free:
         X9 = np.concatenate([X9, np.broadcast_to(np.asarray(V, float), (n,))[None]])
     P = np.asarray(P, float)
-    P2 = np.broadcast_to(P[:, None] if P.ndim == 1 else P, (P.shape[0], n)).T
+    P2 = _per_cell(P, n)
     out = np.empty((n, N_OUT))
     if not n:
         return out
@@ -369,7 +374,7 @@ def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
         if P.ndim not in (1, 2) or P.shape[0] != need or (P.ndim == 2 and P.shape[1] != n):
             raise InputError(f"fly_chunk: {need} parameters per cell for this model, got an "
                              f"array of shape {P.shape}")
-    P2 = np.broadcast_to(P[:, None] if P.ndim == 1 else P, (P.shape[0], n)).T
+    P2 = _per_cell(P, n)
     out = np.empty((n, N_RES))
     if not n:
         return out
@@ -439,7 +444,7 @@ def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
     Z = np.array(z0.T, float, order="C")
     res = np.empty(n)
     if n:
-        P2 = np.broadcast_to(P[:, None] if P.ndim == 1 else P, (P.shape[0], n)).T
+        P2 = _per_cell(P, n)
         args = tuple(_arg(np.broadcast_to(a.ravel(), (n,))) for a in cond)
         _run_blocks("_trim_range", (Z,) + args + (_arg(P2), float(tol), int(max_iter), res),
                     [(lo, min(n, lo + TRIM_BLOCK)) for lo in range(0, n, TRIM_BLOCK)])
