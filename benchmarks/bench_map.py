@@ -5,7 +5,8 @@ In one run, on this machine:
 1. the compiled kernel (:mod:`spiralctl.kernel`, numba, every core): the
    first call's compile-or-cache-load time, then the whole map in-process
    (trims included) and through the command line (``spiralctl map``, a fresh
-   process: start-up, trims, kernel, CSV);
+   process: start-up, trims, kernel, CSV); the search with four cells in
+   lockstep (the default) and cell by cell;
 2. the numpy batch engine (``engine="numpy"``) on the same map, and the
    cell-for-cell agreement of the two engines;
 3. the per-case ``solve_ivp`` reference (:func:`spiralctl.recovery.recovery_at`,
@@ -145,7 +146,7 @@ def main():
     x0 = np.stack([al, be, -psid * np.sin(th), psid * np.sin(Pg[ok]) * np.cos(th),
                    psid * np.cos(Pg[ok]) * np.cos(th), Pg[ok], th])
     searches = {}
-    for seeded in (False, True):
+    for seeded, lanes in ((False, True), (True, False), (True, True)):
         t0 = time.perf_counter()
         res = kernel.classify_chunk(
             x0, np.stack([de0, da0, dr0]), Vg[ok], ac.param_vector(), Gg[ok], T=20.0,
@@ -153,12 +154,19 @@ def main():
             step_tol=math.radians(0.05), step_spacing=math.radians(1), rtol=1e-6, atol=1e-8,
             phi_level=criteria.PHI_LEVEL, sustained=False,
             neighbours=_neighbours(Vg[ok], Pg[ok], Gg[ok], ac.param_vector()) if seeded
-            else None)
-        searches[seeded] = (time.perf_counter() - t0, float(res[:, 4].sum()))
-    t_search, calls = searches[True]
-    print(f"rhs calls of the search: {searches[False][1] / 1e6:.2f} M with bisection, "
-          f"{calls / 1e6:.2f} M seeded from the neighbours "
-          f"({100 * (1 - calls / searches[False][1]):.0f} % fewer)")
+            else None, lanes=lanes)
+        searches[seeded, lanes] = (time.perf_counter() - t0, float(res[:, 4].sum()), res)
+    t_search, calls, r_lanes = searches[True, True]
+    t_cells, _, r_cells = searches[True, False]
+    bis = searches[False, True][1]
+    print(f"rhs calls of the search: {bis / 1e6:.2f} M with bisection, "
+          f"{calls / 1e6:.2f} M seeded from the neighbours ({100 * (1 - calls / bis):.0f} % fewer)")
+    same = all(np.array_equal(r_lanes[:, c], r_cells[:, c], equal_nan=True)
+               for c in (0, 1, 2, 3, 4, 5, 13))
+    print(f"the search ({ok.size} trimmed cells): {t_search:.3f} s with four cells in lockstep "
+          f"(the default), {t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
+          f"classes, steps and calls on every cell: {'yes' if same else 'NO'}; other numbers "
+          f"within {np.nanmax(np.abs(r_lanes - r_cells) / np.maximum(np.abs(r_cells), 1)):.1g}")
     fl, tr = flops_per_call()
     peak = machine_peak()
     bound = fl * calls / peak

@@ -15,11 +15,13 @@ import math
 from functools import partial
 
 from numba import njit
+from numba.core import config as _numba_config
 
 from . import _generated_scalar as _gs
 from . import _generated_scalar_free as _gsf
 from .kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C, _REC,
-                     _REC_C, _RUN, _STALL, _STALL_LIM_C, _compile_lock)
+                     _REC_C, _RUN, _STALL, _STALL_LIM_C, _compile_lock, lane_layout,
+                     vector_math)
 
 # numpy's error model: a division by zero gives inf or NaN (which the integrator
 # turns into a numerical fault) instead of raising; without the check behind
@@ -44,6 +46,55 @@ _rhs_f = _jit()(_gsf.rhs_q)
 _outputs_f = _jit()(_gsf.outputs_q)
 _rhs_out = _jit()(_gs.rhs_outputs_q)
 _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
+# Their lane forms (LANES trajectories at once; the lane search below), and the
+# sines and cosines they read: four lanes a call of the C library's vector
+# mathematics where the process has it (kernel.vector_math; numba's target
+# must then be this host, whose registers carry the four), else one by one.
+_rhs_lanes = _jit()(_gs.rhs_lanes)
+_rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
+_VECTOR_TRIG = bool(vector_math()) and _numba_config.CPU_NAME in (None, "host")
+
+
+def _vector_call(name):
+    """A numba intrinsic f(Z, src, dst): Z[dst:dst + 4] = name(Z[src:src + 4]), one
+    call of the AVX2 variant `name` of libmvec (four float64 in a ymm register)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    vty = ir.VectorType(ir.DoubleType(), 4)
+
+    @intrinsic
+    def call(typingctx, arr, src, dst):
+        def codegen(context, builder, signature, args):
+            a, s, d = args
+            data = context.make_array(signature.args[0])(context, builder, a).data
+            x = builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()), align=8)
+            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vty, [vty]),
+                                                name)
+            builder.store(builder.call(fn, [x]),
+                          builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
+            return context.get_dummy_value()
+
+        return types.void(arr, src, dst), codegen
+
+    return call
+
+
+if _VECTOR_TRIG:
+    _vsin4, _vcos4 = _vector_call("_ZGVdN4v_sin"), _vector_call("_ZGVdN4v_cos")
+    _SIN_ROWS, _COS_ROWS = _gs.LANE_SIN, _gs.LANE_COS
+
+    @_jit()
+    def _trig_lanes(Z):
+        """The rows of the sines and cosines of the lane forms, by libmvec."""
+        for k in range(len(_SIN_ROWS)):
+            _vsin4(Z, _SIN_ROWS[k][0] * 4, _SIN_ROWS[k][1] * 4)
+        for k in range(len(_COS_ROWS)):
+            _vcos4(Z, _COS_ROWS[k][0] * 4, _COS_ROWS[k][1] * 4)
+else:
+    _trig_lanes = _jit()(_gs.trig_lanes)
 # The trim equations (both models trim the gliding turn at constant speed).
 _trim_res = _jit()(_gs.trim_residual)
 _trim_jac = _jit()(_gs.trim_jacobian)
@@ -762,6 +813,626 @@ def _trim_range(Z, phi0, gamma0, V, P, tol, max_iter, res, lo, hi, W):
         res[i] = _trim_one(Z[i], phi0[i], gamma0[i], V[i], P[i], tol, max_iter, W)
 
 
+# ---------------------------------------------------------------------------
+# The lane search: classify_one over LANES cells at once, in lockstep.
+#
+# The same search and the same integrator as classify_one and integrate, for
+# the constant-speed model without a law; but LANES runs advance together,
+# step by step, so that their right-hand sides are computed together by
+# the vector units (the lane forms of _generated_scalar, rhs_lanes and
+# rhs_outputs_lanes: the same arithmetic as rhs_q, lane by lane, so the same
+# numbers). Each lane flies its own cell's runs: when a run ends, the lane's
+# search (classify_one written as a state machine, _lane_search) picks its
+# next run, or the lane takes the next cell of its chain, or the next chain.
+# A chain's cells are searched in order by one lane, so that a cell's seed
+# (the limit of the cell before it) is the one classify_one would use.
+
+_LANES = _gs.LANES
+_LX, _LU, _LV, _LP, _LOUT = _gs.LANE_X, _gs.LANE_U, _gs.LANE_V, _gs.LANE_P, _gs.LANE_OUT
+# The lanes' flat array F (kernel.lane_layout): Z (the lane form's rows), then
+# the state at the step's start (9 rows, from _LY), the stages (7 x 9 rows,
+# from _LK), the step (9 rows, from _LH: each lane's repeated for every state,
+# so that the stage sums run over 36 values at fixed offsets, which LLVM
+# vectorises without a run-time check of overlap), the error terms (9 rows,
+# from _LE); per lane, LW[l] (kernel.LANE_WORK, rows of 17): 0-1 the run's
+# scalars, 2-3 the search's, 9-15 as classify_one's work array (res, u,
+# flags, best, classes, safe).
+_LY, _LK, _LH, _LE, _LANE_FLAT = lane_layout()
+_N36 = 9 * _LANES
+_ZX = _LX * _LANES  # (the stage's argument, in Z)
+# the run's scalars: LW[l, 0, .] and LW[l, 1, .]
+(_R_T, _R_H, _R_ST, _R_HGT, _R_HMIN, _R_SMIN, _R_AMAX, _R_NMAX, _R_TREC, _R_SAT, _R_HAT,
+ _R_SAFT, _R_STEPS, _R_IT, _R_S0, _R_SD0, _R_NY) = range(17)
+(_R_NTO, _R_CALLS, _R_TEND, _R_ASTOP, _R_STOP, _R_DECIDE, _R_SG0, _R_ON, _R_CELL,
+ _R_CHAIN_LO, _R_CHAIN_HI) = range(11)
+# the search's: LW[l, 2, .] and LW[l, 3, .]
+(_Q_PC, _Q_JL, _Q_JH, _Q_W, _Q_N, _Q_J, _Q_KK, _Q_M, _Q_DS, _Q_REACH, _Q_FAULT, _Q_CALLS,
+ _Q_OV, _Q_ON, _Q_EARLY, _Q_WFAULT, _Q_GUESS) = range(17)
+_Q_NEED0, _Q_NEED1, _Q_D, _Q_J0, _Q_SG0 = range(5)
+# the search's states (where a run's result goes, or what comes next)
+(_P_START, _P_FULL, _P_SEED0, _P_UP_LOOP, _P_UP, _P_DOWN_LOOP, _P_DOWN, _P_BISECT, _P_BIS,
+ _P_LIMIT, _P_GRID_LOOP, _P_GRID, _P_CLASSES, _P_BEYOND_LOOP, _P_BEYOND, _P_BEYOND_END,
+ _P_EARLY, _P_EARLY_RUN, _P_FINISH) = range(19)
+
+
+@_jit()
+def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, F, LW):
+    """Start lane l's run of cell i at step d (integrate's beginning); False
+    if it ended at once (its summary is then in LW[l, 9])."""
+    L = _LANES
+    R0, R1 = LW[l, 0], LW[l, 1]
+    u = LW[l, 10]
+    u[0] = U0[i, 0] + d
+    u[1], u[2] = U0[i, 1], U0[i, 2]
+    y0 = X9[i]
+    for j in range(3):
+        F[(_LU + j) * L + l] = u[j]
+    for j in range(9):
+        F[_LY + j * L + l] = y0[j]
+    k0 = _rhs(y0, u, V[i], P[i])
+    fin = True
+    for j in range(9):
+        F[_LK + j * L + l] = k0[j]
+        fin = fin and math.isfinite(k0[j])
+    o = _outputs(y0, u, V[i], P[i])
+    s0, sd0, n0 = o[0], o[1], o[2]
+    R1[_R_TEND], R1[_R_ASTOP] = T, alpha_stop
+    R1[_R_STOP] = 1.0 if stop_at_rec else 0.0
+    R1[_R_DECIDE] = 1.0 if decide else 0.0
+    R1[_R_SG0] = sg0
+    R1[_R_CALLS] = 1
+    R1[_R_NTO] = n0
+    R0[_R_NY] = n0
+    R0[_R_T] = 0.0
+    R0[_R_H] = 0.01
+    st = _RUN
+    R0[_R_HGT] = 0.0
+    R0[_R_HMIN] = 0.0
+    R0[_R_SMIN] = s0
+    R0[_R_AMAX] = y0[0]
+    R0[_R_NMAX] = n0
+    R0[_R_TREC] = math.nan
+    R0[_R_SAT] = math.nan
+    R0[_R_HAT] = math.nan
+    R0[_R_SAFT] = math.nan
+    R0[_R_STEPS] = 0
+    R0[_R_IT] = 0
+    R0[_R_S0], R0[_R_SD0] = s0, sd0
+    if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
+        R0[_R_TREC], R0[_R_SAT], R0[_R_HAT], R0[_R_SAFT] = 0.0, s0, 0.0, s0
+        if stop_at_rec:
+            st = _REC
+    if not fin:
+        st = _FAIL
+    R0[_R_ST] = st
+    if st != _RUN:
+        _lane_end(l, i, V, F, LW)
+        return False
+    return True
+
+
+@_jit()
+def _lane_end(l, i, V, F, LW):
+    """The summary of lane l's run into LW[l, 9] (integrate's end)."""
+    L = _LANES
+    R0, R1 = LW[l, 0], LW[l, 1]
+    res = LW[l, 9]
+    st = R0[_R_ST]
+    if st == _RUN:
+        st = _FAIL
+    s_at, h_at = R0[_R_SAT], R0[_R_HAT]
+    if math.isnan(R0[_R_TREC]):
+        s_at = R0[_R_SMIN]
+        h_at = R0[_R_HMIN]
+    e0, e1 = F[_LY + 5 * L + l], F[_LY + 6 * L + l]
+    e2, e3 = F[_LY + 7 * L + l], F[_LY + 8 * L + l]
+    res[0] = st
+    res[1] = R0[_R_T]
+    res[2] = R0[_R_TREC]
+    res[3] = s_at
+    res[4] = h_at
+    res[5] = R0[_R_HMIN]
+    res[6] = R0[_R_AMAX]
+    res[7] = R0[_R_NMAX]
+    res[8] = R0[_R_SAFT]
+    res[9] = R0[_R_S0]
+    res[10] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+    res[11] = R0[_R_STEPS]
+    res[12] = R1[_R_CALLS]
+    res[13] = V[i]
+    res[14] = R1[_R_NTO]
+    res[15] = V[i]
+    res[16] = math.nan
+
+
+@_jit()
+def _lane_step_end(l, V, F, LW, rtol, atol):
+    """The end of lane l's step (integrate's loop after the stages: error
+    norm, step control, events, commit); True if its run ended."""
+    L = _LANES
+    R0, R1 = LW[l, 0], LW[l, 1]
+    hi = F[_LH + l]
+    ssum = 0.0
+    finite = True
+    for j in range(9):  # (the terms (e / sc)^2 computed for every lane: _lanes_errors)
+        ssum += F[_LE + j * L + l]
+        if not math.isfinite(F[_LK + (54 + j) * L + l]):
+            finite = False
+    en = math.sqrt(ssum / 9)
+    finite = finite and math.isfinite(en)
+    ok = finite and en <= 1.0
+    if finite:
+        fac = min(max(0.9 * max(en, 1e-10) ** -0.2, 0.2), 5.0)
+    else:
+        fac = 0.2
+    if not ok:
+        fac = min(fac, 1.0)
+    R0[_R_H] = hi * fac
+    if not ok:
+        if hi * fac < 1e-9:
+            R0[_R_ST] = _FAIL
+            return True
+        return R0[_R_IT] >= 20000
+    # accepted
+    s0, sd0 = R0[_R_S0], R0[_R_SD0]
+    s1 = F[(_LOUT + 9) * L + l]
+    sd1 = F[(_LOUT + 10) * L + l]
+    n1 = F[(_LOUT + 11) * L + l]
+    t = R0[_R_T]
+    hgt = R0[_R_HGT]
+    dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
+    h1 = hgt + dh
+    a0, a1 = F[_LY + l], F[_LX * L + l]
+    f0, f1 = F[_LK + l], F[_LK + 54 * L + l]
+    am = max(a0, a1)
+    sm = min(s0, s1)
+    t_rec = R0[_R_TREC]
+    had = not math.isnan(t_rec)
+    prev = s0
+    frac = math.inf
+    for j in range(3):
+        sf = 0.25 * (j + 1)
+        h00 = 2 * sf**3 - 3 * sf**2 + 1
+        h10 = sf**3 - 2 * sf**2 + sf
+        h01 = -2 * sf**3 + 3 * sf**2
+        h11 = sf**3 - sf**2
+        am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
+        pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
+        sm = min(sm, pt)
+        if not had and math.isinf(frac) and pt > _SIGN_TOL and prev <= _SIGN_TOL:
+            frac = 0.25 * j + 0.25 * ((_SIGN_TOL - prev) / (pt - prev))
+        prev = pt
+    if not had and math.isinf(frac) and s1 > _SIGN_TOL and prev <= _SIGN_TOL:
+        frac = 0.75 + 0.25 * ((_SIGN_TOL - prev) / (s1 - prev))
+    if not had and math.isinf(frac) and s1 > _SIGN_TOL and sd1 > _SIGN_TOL:
+        frac = 1.0
+        if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
+            frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
+    fr = 1.0
+    if had:
+        R0[_R_SAFT] = min(R0[_R_SAFT], sm)
+    elif not math.isinf(frac):
+        fr = min(max(frac, 0.0), 1.0)
+        R0[_R_TREC] = t + fr * hi
+        R0[_R_SAT] = min(R0[_R_SMIN], s0 + fr * (s1 - s0))
+        R0[_R_HAT] = min(R0[_R_HMIN], hgt + fr * dh)
+        R0[_R_SAFT] = s1
+    if not had:
+        n_y = R0[_R_NY]
+        R1[_R_NTO] = max(R1[_R_NTO], n_y + fr * (n1 - n_y))
+    # commit
+    fin = True
+    for j in range(9):
+        F[_LY + j * L + l] = F[(_LX + j) * L + l]
+        F[_LK + j * L + l] = F[_LK + (54 + j) * L + l]
+        fin = fin and math.isfinite(F[(_LX + j) * L + l])
+    t = t + hi
+    R0[_R_T] = t
+    R0[_R_S0], R0[_R_SD0] = s1, sd1
+    R0[_R_NY] = n1
+    R0[_R_HGT] = h1
+    R0[_R_HMIN] = min(R0[_R_HMIN], h1)
+    if not had:
+        R0[_R_SMIN] = min(R0[_R_SMIN], sm)
+    R0[_R_AMAX] = max(R0[_R_AMAX], am)
+    R0[_R_NMAX] = max(R0[_R_NMAX], n1)
+    R0[_R_STEPS] += 1
+    st = _RUN
+    if t >= R1[_R_TEND] * (1 - 1e-12):
+        st = _DONE
+    t_rec = R0[_R_TREC]
+    if R1[_R_STOP] > 0 and not math.isnan(t_rec):
+        st = _REC
+    if R1[_R_DECIDE] > 0 and not math.isnan(t_rec) and R0[_R_SAFT] < R1[_R_SG0]:
+        st = _REC
+    if am >= R1[_R_ASTOP]:
+        st = _STALL
+    if not fin:
+        st = _FAIL
+    R0[_R_ST] = st
+    return st != _RUN or R0[_R_IT] >= 20000
+
+
+@_jit()
+def _lane_probe_end(l, LW):
+    """A stall-limit run of lane l has ended (classify_one's _probe): True if
+    it did not stall (its summary then kept as the latest safe run)."""
+    res, flags, safe = LW[l, 9], LW[l, 11], LW[l, 15]
+    flags[1] += res[12]
+    if res[0] == _FAIL:
+        flags[0] = 1.0
+    if res[0] == _DONE:
+        for j in range(res.shape[0]):
+            safe[j] = res[j]
+        return True
+    return False
+
+
+@_jit()
+def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                 phi_level, want_sus, v_ne, n_lim, out, F, LW):
+    """classify_one for lane l's cell as a state machine: from the state in
+    LW[l, 2, _Q_PC] (the start, or the step whose run has just ended), on to
+    the next run (started: True) or the end of the cell (its row of `out`
+    written: False). The decisions, and the order of the runs, are
+    classify_one's."""
+    Q, Q3 = LW[l, 2], LW[l, 3]
+    i = int(LW[l, 1, _R_CELL])
+    res, flags = LW[l, 9], LW[l, 11]
+    best, cls, limit = LW[l, 12:14], LW[l, 14, :2], LW[l, 14, 2:4]
+    dTi = dT[i]
+    g0 = gamma0[i]
+    stop_t = not want_sus
+    pc = int(Q[_Q_PC])
+    while True:
+        run = False  # a run to start: its step, stall, stop at t*, stop when decided
+        d, a_stop, s_rec, dec, sg0 = 0.0, a_s, False, False, 0.0
+        if pc == _P_START:
+            flags[0], flags[1] = 0.0, 0.0
+            for c in range(2):
+                for j in range(8):
+                    best[c, j] = math.nan
+                cls[c] = -1
+                limit[c] = math.nan
+            Q[_Q_OV], Q[_Q_ON], Q[_Q_EARLY], Q[_Q_FAULT] = 0.0, 0.0, 0.0, 0.0
+            Q[_Q_CALLS], Q[_Q_DS], Q[_Q_REACH] = 0.0, math.nan, 0.0
+            Q3[_Q_SG0] = math.sin(g0 - _SIGN_TOL)
+            if not want_sus:
+                cls[1] = _NOT_C
+            if not dTi < 0:
+                cls[0] = _NOT_C
+                cls[1] = _NOT_C
+                Q[_Q_DS] = 0.0
+                pc = _P_EARLY
+            else:
+                run, d, pc = True, dTi, _P_FULL
+        elif pc == _P_FULL:
+            if _lane_probe_end(l, LW):
+                Q[_Q_DS] = dTi
+                pc = _P_LIMIT
+            else:
+                Q[_Q_REACH] = 1.0
+                N = 1
+                while abs(dTi) / N > step_tol:
+                    N *= 2
+                Q[_Q_N], Q[_Q_JL], Q[_Q_JH] = N, 0, N
+                guess = Q[_Q_GUESS]
+                if guess < 0 and guess > dTi and N > 2:
+                    j0 = min(max(int(round(guess / dTi * N)), 1), N - 1)
+                    Q3[_Q_J0] = j0
+                    run, d, pc = True, dTi * (j0 / N), _P_SEED0
+                else:
+                    pc = _P_BISECT
+        elif pc == _P_SEED0:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL], Q[_Q_W] = Q3[_Q_J0], 1
+                pc = _P_UP_LOOP
+            else:
+                Q[_Q_JH], Q[_Q_W] = Q3[_Q_J0], 1
+                pc = _P_DOWN_LOOP
+        elif pc == _P_UP_LOOP:
+            if Q[_Q_JL] + Q[_Q_W] < Q[_Q_JH]:
+                j = Q[_Q_JL] + Q[_Q_W]
+                Q[_Q_J] = j
+                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_UP
+            else:
+                pc = _P_BISECT
+        elif pc == _P_UP:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
+                pc = _P_UP_LOOP
+            else:
+                Q[_Q_JH] = Q[_Q_J]
+                pc = _P_BISECT
+        elif pc == _P_DOWN_LOOP:
+            if Q[_Q_JH] - Q[_Q_W] > Q[_Q_JL]:
+                j = Q[_Q_JH] - Q[_Q_W]
+                Q[_Q_J] = j
+                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_DOWN
+            else:
+                pc = _P_BISECT
+        elif pc == _P_DOWN:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL] = Q[_Q_J]
+                pc = _P_BISECT
+            else:
+                Q[_Q_JH], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
+                pc = _P_DOWN_LOOP
+        elif pc == _P_BISECT:
+            jl, jh = int(Q[_Q_JL]), int(Q[_Q_JH])
+            if jh - jl > 1:
+                j = (jl + jh) // 2
+                Q[_Q_J] = j
+                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_BIS
+            else:
+                Q[_Q_DS] = dTi * (jl / Q[_Q_N])
+                pc = _P_LIMIT
+        elif pc == _P_BIS:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL] = Q[_Q_J]
+            else:
+                Q[_Q_JH] = Q[_Q_J]
+            pc = _P_BISECT
+        elif pc == _P_LIMIT:
+            Q[_Q_CALLS] += flags[1]
+            Q[_Q_FAULT] = 1.0 if flags[0] > 0 else 0.0
+            ds = Q[_Q_DS]
+            if ds < 0:
+                safe = LW[l, 15]
+                eq, sus, ov, on = _verdicts(safe, g0, phi_level, v_ne, n_lim)
+                Q[_Q_OV], Q[_Q_ON] = 1.0 if ov else 0.0, 1.0 if on else 0.0
+                if eq:
+                    _take(best, 0, ds, safe)
+                if sus:
+                    _take(best, 1, ds, safe)
+                m = _n_between(ds, step_spacing)
+                Q[_Q_M], Q[_Q_KK] = m, m - 1
+                pc = _P_GRID_LOOP
+            else:
+                pc = _P_CLASSES
+        elif pc == _P_GRID_LOOP:
+            kk = Q[_Q_KK]
+            pc = _P_CLASSES
+            if kk >= 1:
+                d = Q[_Q_DS] * kk / Q[_Q_M]
+                need0 = math.isnan(best[0, 0]) or d < best[0, 0]
+                need1 = want_sus and (math.isnan(best[1, 0]) or d < best[1, 0])
+                if need0 or need1:
+                    Q3[_Q_NEED0], Q3[_Q_NEED1], Q3[_Q_D] = need0, need1, d
+                    run, s_rec, dec, sg0, pc = True, stop_t, want_sus, Q3[_Q_SG0], _P_GRID
+        elif pc == _P_GRID:
+            Q[_Q_CALLS] += res[12]
+            eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
+            if ov:
+                Q[_Q_OV] = 1.0
+            if on:
+                Q[_Q_ON] = 1.0
+            if eq and Q3[_Q_NEED0] > 0:
+                _take(best, 0, Q3[_Q_D], res)
+                Q[_Q_EARLY] = 1.0 if res[0] == _REC else 0.0
+            if sus and Q3[_Q_NEED1] > 0:
+                _take(best, 1, Q3[_Q_D], res)
+            if math.isnan(res[2]) and res[0] == _FAIL:
+                Q[_Q_FAULT] = 1.0
+            Q[_Q_KK] -= 1
+            pc = _P_GRID_LOOP
+        elif pc == _P_CLASSES:
+            for c in range(2):
+                if cls[c] >= 0:
+                    continue
+                if not math.isnan(best[c, 0]):
+                    cls[c] = _REC_C
+                elif Q[_Q_OV] > 0:
+                    cls[c] = _OVERSPEED_C
+                elif Q[_Q_ON] > 0:
+                    cls[c] = _OVERSTRESS_C
+                elif Q[_Q_FAULT] > 0:
+                    cls[c] = _FAULT_C
+                elif Q[_Q_REACH] == 0:
+                    cls[c] = _NOT_C
+            if cls[0] < 0 or cls[1] < 0:
+                Q[_Q_M] = _n_between(dTi - Q[_Q_DS], step_spacing)
+                Q[_Q_KK], Q[_Q_WFAULT] = 1, 0.0
+                pc = _P_BEYOND_LOOP
+            else:
+                pc = _P_EARLY
+        elif pc == _P_BEYOND_LOOP:
+            kk = Q[_Q_KK]
+            if kk <= Q[_Q_M]:
+                ds = Q[_Q_DS]
+                d = ds + (dTi - ds) * kk / Q[_Q_M]
+                Q3[_Q_D] = d
+                run, a_stop, s_rec, dec, sg0, pc = (True, a_none, stop_t, want_sus, Q3[_Q_SG0],
+                                                    _P_BEYOND)
+            else:
+                pc = _P_BEYOND_END
+        elif pc == _P_BEYOND:
+            Q[_Q_CALLS] += res[12]
+            eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
+            if ov:
+                Q[_Q_OV] = 1.0
+            if on:
+                Q[_Q_ON] = 1.0
+            if cls[0] < 0 and eq and math.isnan(limit[0]):
+                limit[0] = Q3[_Q_D]
+            if cls[1] < 0 and sus and math.isnan(limit[1]):
+                limit[1] = Q3[_Q_D]
+            if math.isnan(res[2]) and res[0] == _FAIL:
+                Q[_Q_WFAULT] = 1.0
+            if ((cls[0] >= 0 or not math.isnan(limit[0]))
+                    and (cls[1] >= 0 or not math.isnan(limit[1]))):
+                pc = _P_BEYOND_END
+            else:
+                Q[_Q_KK] += 1
+                pc = _P_BEYOND_LOOP
+        elif pc == _P_BEYOND_END:
+            for c in range(2):
+                if cls[c] < 0:
+                    if not math.isnan(limit[c]):
+                        cls[c] = _STALL_LIM_C
+                    elif Q[_Q_WFAULT] > 0:
+                        cls[c] = _FAULT_C
+                    else:
+                        cls[c] = _NOT_C
+            if Q[_Q_WFAULT] > 0:
+                Q[_Q_FAULT] = 1.0
+            pc = _P_EARLY
+        elif pc == _P_EARLY:
+            pc = _P_FINISH
+            if cls[0] == _REC_C and Q[_Q_EARLY] > 0:
+                run, d, pc = True, best[0, 0], _P_EARLY_RUN
+        elif pc == _P_EARLY_RUN:
+            Q[_Q_CALLS] += res[12]
+            best[0, 4] = max(0.0, -res[5])
+            best[0, 5] = res[6]
+            best[0, 6] = res[7]
+            best[0, 7] = res[15]
+            pc = _P_FINISH
+        else:  # _P_FINISH
+            o = out[i]
+            o[0] = cls[0]
+            o[1] = cls[1] if want_sus else -1
+            o[2] = Q[_Q_DS]
+            o[3] = Q[_Q_FAULT]
+            o[4] = Q[_Q_CALLS]
+            for c in range(2):
+                b = 5 + 8 * c
+                for j in range(8):
+                    o[b + j] = best[c, j] if cls[c] == _REC_C else math.nan
+                if cls[c] == _STALL_LIM_C:
+                    o[b] = limit[c]
+            return False
+        if run:
+            Q[_Q_PC] = pc
+            if _lane_start(l, i, d, T, a_stop, s_rec, dec, sg0, X9, U0, V, P, F, LW):
+                return True
+            # (the run ended at once: its summary is in res; on to its state)
+
+
+@_jit()
+def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+               step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW):
+    """Give lane l its next cell (of its chain, else of the next chain) and
+    start its search, until a run is under way (the lane on) or no cell is
+    left (the lane off); returns the next chain to hand out."""
+    L = _LANES
+    R1 = LW[l, 1]
+    while True:
+        i = int(R1[_R_CELL]) + 1
+        if R1[_R_ON] == 0 or i >= R1[_R_CHAIN_HI]:
+            if nxt >= chains.shape[0]:
+                R1[_R_ON] = 0.0
+                return nxt
+            i = int(chains[nxt, 0])
+            R1[_R_CHAIN_LO], R1[_R_CHAIN_HI] = chains[nxt, 0], chains[nxt, 1]
+            nxt += 1
+        R1[_R_CELL] = i
+        R1[_R_ON] = 1.0
+        LW[l, 2, _Q_GUESS] = (out[i - 1, 2] if seed[i] > 0 and i > R1[_R_CHAIN_LO]
+                              else math.nan)
+        F[_LV * L + l] = V[i]
+        for j in range(P.shape[1]):
+            F[(_LP + j) * L + l] = P[i, j]
+        LW[l, 2, _Q_PC] = _P_START
+        if _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+                        step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW):
+            return nxt
+
+
+@_jit(nogil=True)
+def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, F, LW):
+    """The cells of `chains` (rows [lo, hi), each a seeding chain) with
+    _LANES lanes in lockstep (without the GIL, as _classify_range; the same
+    rows of `out` as it gives). ``F``: the lanes' flat array (of the length
+    kernel.lane_layout()[4]),
+    ``LW``: their scalars (LANE_WORK); the thread's own."""
+    L = _LANES
+    for j in range(F.shape[0]):
+        F[j] = 0.0
+    for l in range(L):
+        LW[l, 1, _R_ON] = 0.0
+        LW[l, 1, _R_CELL] = -1.0
+    nxt = 0
+    for l in range(L):
+        nxt = _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+                         step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
+    while True:
+        on = False
+        for l in range(L):
+            if LW[l, 1, _R_ON] > 0:
+                R0 = LW[l, 0]
+                R0[_R_IT] += 1
+                F[_LH + l] = min(min(R0[_R_H], 0.5), T - R0[_R_T])
+                on = True
+            else:
+                F[_LH + l] = 0.0
+        if not on:
+            break
+        for j in range(1, 9):
+            for l in range(L):
+                F[_LH + j * L + l] = F[_LH + l]
+        for stage in range(1, 7):
+            # the stage's argument (the 9 states of every lane in one loop)
+            if stage == 1:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * _A21 * F[_LK + i]
+            elif stage == 2:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A31 * F[_LK + i]
+                                                      + _A32 * F[_LK + _N36 + i])
+            elif stage == 3:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A41 * F[_LK + i]
+                                                      + _A42 * F[_LK + _N36 + i]
+                                                      + _A43 * F[_LK + 2 * _N36 + i])
+            elif stage == 4:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A51 * F[_LK + i]
+                                                      + _A52 * F[_LK + _N36 + i]
+                                                      + _A53 * F[_LK + 2 * _N36 + i]
+                                                      + _A54 * F[_LK + 3 * _N36 + i])
+            elif stage == 5:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A61 * F[_LK + i]
+                                                      + _A62 * F[_LK + _N36 + i]
+                                                      + _A63 * F[_LK + 2 * _N36 + i]
+                                                      + _A64 * F[_LK + 3 * _N36 + i]
+                                                      + _A65 * F[_LK + 4 * _N36 + i])
+            else:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A71 * F[_LK + i]
+                                                      + _A73 * F[_LK + 2 * _N36 + i]
+                                                      + _A74 * F[_LK + 3 * _N36 + i]
+                                                      + _A75 * F[_LK + 4 * _N36 + i]
+                                                      + _A76 * F[_LK + 5 * _N36 + i])
+            _trig_lanes(F)
+            if stage == 6:
+                _rhs_out_lanes(F)
+            else:
+                _rhs_lanes(F)
+            for i in range(_N36):
+                F[_LK + stage * _N36 + i] = F[_LOUT * L + i]
+        for i in range(_N36):  # the terms of the error norm, every lane at once
+            e = F[_LH + i] * (_E1 * F[_LK + i] + _E3 * F[_LK + 2 * _N36 + i]
+                              + _E4 * F[_LK + 3 * _N36 + i] + _E5 * F[_LK + 4 * _N36 + i]
+                              + _E6 * F[_LK + 5 * _N36 + i] + _E7 * F[_LK + 6 * _N36 + i])
+            sc = atol + rtol * max(abs(F[_LY + i]), abs(F[_ZX + i]))
+            F[_LE + i] = (e / sc) ** 2
+        for l in range(L):
+            if LW[l, 1, _R_ON] > 0:
+                LW[l, 1, _R_CALLS] += 6
+                i = int(LW[l, 1, _R_CELL])
+                if _lane_step_end(l, V[i], F, LW, rtol, atol):
+                    _lane_end(l, i, V, F, LW)
+                    if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
+                                        step_tol, step_spacing, phi_level, want_sus, v_ne,
+                                        n_lim, out, F, LW):
+                        nxt = _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s,
+                                         a_none, dT, step_tol, step_spacing, phi_level,
+                                         want_sus, v_ne, n_lim, seed, out, F, LW)
+
+
 #: The one signature of each compiled entry (see :func:`compile_kernel`).
 _A1, _A2 = "float64[::1]", "float64[:, ::1]"
 _INTEGRATE_SIG = (f"void({_A1}, {_A1}, float64, {_A1}, float64, float64, boolean, float64, "
@@ -772,6 +1443,10 @@ CLASSIFY_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, floa
                 f"{_A1}, {_A2}, int64, int64, {_A2})")
 FLY_SIG = (f"void({_A2}, {_A1}, {_A2}, {_A2}, float64, float64, float64, float64, float64, "
            f"float64, {_A2}, int64, int64, {_A2})")
+_A3 = "float64[:, :, ::1]"
+LANES_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64, {_A1}, "
+             f"float64, float64, float64, float64, float64, boolean, float64, float64, "
+             f"{_A1}, {_A2}, {_A2}, {_A1}, {_A3})")
 TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int64, int64, "
             f"{_A2})")
 _COMPILED = [False]
@@ -788,7 +1463,8 @@ def compile_kernel():
         # (numba's cache, its files shared by processes, is what the lock guards)
         with _compile_lock() if _CACHE else contextlib.nullcontext():
             for f, sig in ((integrate, _INTEGRATE_SIG), (_classify_range, CLASSIFY_SIG),
-                           (_fly_range, FLY_SIG), (_trim_range, TRIM_SIG)):
+                           (_fly_range, FLY_SIG), (_trim_range, TRIM_SIG),
+                           (_classify_lanes, LANES_SIG)):
                 if not f.signatures:
                     f.compile(sig)
                 f.disable_compile()

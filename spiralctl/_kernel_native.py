@@ -58,8 +58,8 @@ import numpy as np
 
 _MAGIC = b"SPIRALCTL-KERNEL-2\n"
 #: The entries of the kernel (their names in _kernel_jit).
-_ENTRIES = ("_classify_range", "_fly_range", "_trim_range")
-#: The largest file accepted [bytes] (the kernel's code is about 170 kB).
+_ENTRIES = ("_classify_range", "_classify_lanes", "_fly_range", "_trim_range")
+#: The largest file accepted [bytes] (the kernel's code is about 1 MB).
 _MAX_BYTES = 64 * 2**20
 _CTYPES = {"ptr": ctypes.c_void_p, "i64": ctypes.c_int64, "double": ctypes.c_double,
            "i8": ctypes.c_uint8}
@@ -152,6 +152,9 @@ def _key(ll) -> str:
     for f in (".numba_config.yaml", ".numba_config.yml"):  # numba reads them from here
         with contextlib.suppress(OSError), open(f, "rb") as fh:
             env.append((f, fh.read(65536).decode("utf-8", "replace")))
+    from .kernel import vector_math
+
+    env.append(("vector math", vector_math()))
     h.update(json.dumps([llvmlite.__version__,
                          sys.version, sys.platform, ll.get_host_cpu_name(),
                          ll.get_host_cpu_features().flatten(), env]).encode())
@@ -230,6 +233,9 @@ def _wrapper_only(ir: str, names) -> list:
     NRT_decref (which calls a destructor only for memory numba allocated: the
     kernel's arrays all come from the caller); raises if the kernel's own code
     (or a global's initializer) refers to one, called or not."""
+    from .kernel import vector_math
+
+    vector_math()  # (its symbols global, where the lane search calls it)
     process = ctypes.CDLL(None)
     missing = [n for n in names if not hasattr(process, n)]
     refs = {n: re.compile(r'@"?' + re.escape(n) + r'"?(?![\w.$])') for n in missing}
@@ -364,7 +370,7 @@ def _read(path: str, key: str):
 
 
 #: The argument kinds of the header (see _kind).
-_KINDS = ("a1", "a2", "f8", "b1", "i8")
+_KINDS = ("a1", "a2", "a3", "f8", "b1", "i8")
 
 
 @ctypes.CFUNCTYPE(None)
@@ -408,6 +414,9 @@ def load(*, build_missing: bool = True):
 
 def _link(ll, header, body) -> NativeKernel:
     """Link the verified machine code into this process (llvmlite's MCJIT)."""
+    from .kernel import vector_math
+
+    vector_math()  # (its symbols global, where the lane search calls it)
     process = ctypes.CDLL(None)
     engine = ll.create_mcjit_compiler(ll.parse_assembly(""), _target_machine(ll))
     funcs, kinds = {}, {}

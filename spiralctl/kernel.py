@@ -145,6 +145,63 @@ def _file_lock(fcntl, name):
 #: Shape of a thread's work array (the kernel allocates nothing itself; see
 #: spiralctl._kernel_jit.classify_one for its rows).
 WORK = (16, 17)
+#: Shape of a thread's scalars of the lane search (see
+#: spiralctl._kernel_jit._classify_lanes): per lane, rows of 17.
+LANE_WORK = (4, 16, 17)
+
+
+_VECTOR_MATH = []
+
+
+def vector_math() -> str:
+    """The C library's vector mathematics (glibc's libmvec) where the lane search
+    calls it for its sines and cosines, four lanes a call (loaded into the
+    process, its symbols global, on the first call): its name, or "" where it
+    is not used (not Linux on x86-64, a processor without AVX2 and FMA, no
+    libmvec, or ``SPIRALCTL_NO_LIBMVEC`` set). Its results are within a few
+    units in the last place of the scalar functions'."""
+    if not _VECTOR_MATH:
+        _VECTOR_MATH.append(_find_vector_math())
+    return _VECTOR_MATH[0]
+
+
+def _find_vector_math() -> str:
+    import ctypes
+    import platform
+    import sys
+
+    if (os.environ.get("SPIRALCTL_NO_LIBMVEC", "") or sys.platform != "linux"
+            or platform.machine() != "x86_64"):
+        return ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((ln.split(":", 1)[1].split() for ln in f if ln.startswith("flags")),
+                         [])
+    except OSError:
+        return ""
+    if not {"avx2", "fma"} <= set(flags):
+        return ""
+    try:
+        lib = ctypes.CDLL("libmvec.so.1", mode=ctypes.RTLD_GLOBAL)
+        lib._ZGVdN4v_sin, lib._ZGVdN4v_cos  # noqa: B018 - present, or AttributeError
+    except (OSError, AttributeError):
+        return ""
+    return "libmvec.so.1 (glibc " + (os.confstr("CS_GNU_LIBC_VERSION") or "?") + ")"
+
+
+def lane_layout():
+    """Offsets in the lanes' flat work array (see spiralctl._kernel_jit): the
+    state at the step's start (9 rows), the stages (63), the step (9: each
+    lane's repeated per state), the error terms (9); and its length."""
+    from . import _generated_scalar as gs
+
+    L = gs.LANES
+    if L != LANE_WORK[0]:  # pragma: no cover - a regenerated model of other lanes
+        raise RuntimeError("spiralctl.kernel.LANE_WORK does not match the generated lanes")
+    y = gs.LANE_ROWS * L
+    return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L
+
+
 #: The loaded kernel: [how it was loaded, the native kernel or None, why not native].
 _LOADED = []
 
@@ -253,7 +310,7 @@ def _check_numbers(rtol, **positive):
 
 def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step_tol,
                    step_spacing, rtol, atol, phi_level, sustained=True, speed_free=False,
-                   v_ne=math.inf, n_limit=math.inf, neighbours=None):
+                   v_ne=math.inf, n_limit=math.inf, neighbours=None, lanes=None):
     """Classify trimmed cells with the compiled search (both criteria).
 
     Parameters
@@ -286,6 +343,12 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
         (see ``docs/kernel.rst`` for the cells where it is not). The threads
         share the chunk in blocks that never cut a chain, so the result
         depends on the chains only, not on the number of threads.
+    lanes : bool, optional
+        Search four cells at once, their runs in lockstep, so that the vector
+        units compute their right-hand sides together (the default for the
+        constant-speed model; the speed-free model is searched cell by
+        cell). The same search: the same classes and steps, t* and the heights
+        within round-off (``docs/kernel.rst``).
 
     Returns
     -------
@@ -319,8 +382,47 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
             float(T), float(alpha_stall), float(alpha_none), _arg(dT), float(step_tol),
             float(step_spacing), float(rtol), float(atol), float(phi_level), bool(sustained),
             float(v_ne), float(n_limit), seed, out)
-    _run_blocks("_classify_range", args, _blocks(seed))
+    if lanes is None:
+        lanes = not speed_free
+    if lanes and speed_free:
+        from .errors import InputError
+
+        raise InputError("classify_chunk: the lane search flies the constant-speed model only")
+    if lanes:
+        _run_lanes(args, seed)
+    else:
+        _run_blocks("_classify_range", args, _blocks(seed))
     return out
+
+
+def _run_lanes(args, seed):
+    """The lane search (``_classify_lanes``) over the seeding chains, on the
+    machine's cores: each thread a share of the chains, dealt so that the
+    shares hold about as many cells (neighbouring chains cost about the same)."""
+    _load()
+    n = len(seed)
+    starts = np.flatnonzero(np.asarray(seed) <= 0)
+    if not starts.size or starts[0] != 0:
+        starts = np.concatenate([[0], starts])
+    chains = np.stack([starts, np.append(starts[1:], n)], 1).astype(float)
+    threads = min(_THREADS[0], len(chains))
+    share, cells = [[] for _ in range(threads)], np.zeros(threads)
+    for c, (lo, hi) in enumerate(chains):
+        t = int(np.argmin(cells))
+        share[t].append(c)
+        cells[t] += hi - lo
+    flat, work = lane_layout()[4], LANE_WORK
+
+    def run(t):
+        _run("_classify_lanes", *args, np.ascontiguousarray(chains[share[t]]),
+             np.zeros(flat), np.zeros(work))
+
+    if threads <= 1:
+        run(0)
+        return
+    with ThreadPoolExecutor(threads) as pool:
+        for f in [pool.submit(run, t) for t in range(threads)]:
+            f.result()
 
 
 def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):

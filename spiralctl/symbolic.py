@@ -30,6 +30,7 @@ References
 
 from __future__ import annotations
 
+import re
 import sys
 from functools import lru_cache
 from pathlib import Path
@@ -302,8 +303,16 @@ from math import sin, cos, tan, asin, sqrt
 '''
 
 
-def _scalar_function(name, args, exprs, doc):
-    """Source of one scalar function computing `exprs` with cse; array args indexed."""
+def _scalar_parts(args, exprs):
+    """The pieces of a scalar function of `exprs` with cse: the inputs it reads
+    (name, array, index), the cse lines (name, text) and the returned texts
+    (computed once per model: the lane forms print the same functions again)."""
+    return _scalar_parts_of(tuple((a, tuple(n) if n else None) for a, n in args),
+                            tuple(exprs))
+
+
+@lru_cache(maxsize=16)
+def _scalar_parts_of(args, exprs):
     replacements, reduced = sp.cse(list(exprs), symbols=sp.numbered_symbols("_c"),
                                    optimizations="basic")
     printer = PythonCodePrinter(
@@ -313,18 +322,110 @@ def _scalar_function(name, args, exprs, doc):
         return printer.doprint(e).replace("math.", "")
 
     used = set().union(*(e.free_symbols for e in list(exprs)))
+    loads = [(nm, a, i) for a, names in args for i, nm in enumerate(names or ())
+             if sp.Symbol(nm, real=True) in used or sp.Symbol(nm, positive=True) in used]
+    # (a constant as a float: the tuple is then of one type, indexable)
+    rets = [repr(float(e)) if e.is_number else pr(e) for e in reduced]
+    return loads, [(str(s_), pr(e)) for s_, e in replacements], rets
+
+
+def _scalar_function(name, args, exprs, doc):
+    """Source of one scalar function computing `exprs` with cse; array args indexed."""
+    loads, body, rets = _scalar_parts(args, exprs)
     lines = [f"def {name}({', '.join(a for a, _ in args)}):", f'    """{doc}"""']
-    for a, names in args:
-        for i, nm in enumerate(names or ()):
-            if sp.Symbol(nm, real=True) in used or sp.Symbol(nm, positive=True) in used:
-                lines.append(f"    {nm} = {a}[{i}]")
-    for s_, e in replacements:
-        lines.append(f"    {s_} = {pr(e)}")
-    lines.append("    return (")
-    for e in reduced:  # (a constant as a float: the tuple is then of one type, indexable)
-        lines.append(f"        {float(e)!r}," if e.is_number else f"        {pr(e)},")
-    lines.append("    )")
+    lines += [f"    {nm} = {a}[{i}]" for nm, a, i in loads]
+    lines += [f"    {s_} = {e}" for s_, e in body]
+    lines += ["    return ("] + [f"        {r}," for r in rets] + ["    )"]
     return "\n".join(lines) + "\n"
+
+
+#: Lanes of the lane form (:func:`_lanes_function`): AVX2's four float64.
+LANES = 4
+
+
+def _lanes_layout(M) -> dict:
+    """Rows of the lane form's flat array Z (row r of lane l at Z[r * LANES + l]):
+    the state, the controls, V, the parameters, the sines and cosines, then
+    the outputs (the 9 derivatives and sin(gamma), its rate, the load factor)."""
+    rows, r = {}, 0
+    for nm in [str(s) for s in M.xq] + [str(s) for s in M.u] + ["V"] + [str(s) for s in M.P]:
+        rows[nm] = r
+        r += 1
+    return rows
+
+
+def _lanes_function(name, args, exprs, doc, rows, trig, out_row):
+    """Source of `exprs` over LANES trajectories at once, for a vectorising
+    compiler: the arithmetic of :func:`_scalar_function` (the same cse, the
+    same text, so the same rounding), every input and output a row of the flat
+    array Z. The sines and cosines are read from the rows `trig`
+    ({"sin(alpha)": row, ...}), which the caller fills first (``trig_lanes``,
+    or a vector library: a call to the C library's sine stops a loop from
+    being vectorised)."""
+    loads, body, rets = _scalar_parts(args, exprs)
+    fn = re.compile(r"\b(sin|cos|tan)\((\w+)\)")
+
+    def sub(text):
+        out = fn.sub(lambda m_: "_" + m_.group(1) + "_" + m_.group(2), text)
+        if re.search(r"\b(sin|cos|tan|asin)\(", out):
+            raise ValueError(f"{name}: a function of more than one input in {text}")
+        return out
+
+    at = {nm: f"Z[{rows[nm] * LANES} + l]" for nm in rows}
+    seen = {m_.group(0) for t in [e for _, e in body] + rets for m_ in fn.finditer(t)}
+    lines = [f"def {name}(Z):", f'    """{doc}"""', "    for l in range(LANES):"]
+    lines += [f"        {nm} = {at[nm]}" for nm, _, _ in loads]
+    lines += [f"        _{f_}_{arg} = Z[{trig[f'{f_}({arg})'] * LANES} + l]"
+              for f_, arg in sorted(fn.fullmatch(c).groups() for c in seen)]
+    lines += [f"        {s_} = {sub(e)}" for s_, e in body]
+    lines += [f"        Z[{(out_row + j) * LANES} + l] = {sub(r)}" for j, r in enumerate(rets)]
+    return "\n".join(lines) + "\n"
+
+
+def _lanes_module(M, XQ, U, Vv, Pp, fq, outs) -> str:
+    """The lane forms of rhs_q and rhs_outputs_q, the sines and cosines they
+    read, and the layout of Z."""
+    rows = _lanes_layout(M)
+    n_in = len(rows)
+    args = [XQ, U, ("V", ["V"]), Pp]
+    _, body, rets = _scalar_parts(args, fq + outs)
+    calls = sorted({m_.group(0) for t in [e for _, e in body] + rets
+                    for m_ in re.finditer(r"\b(sin|cos|tan)\((\w+)\)", t)})
+    trig = {c: n_in + k for k, c in enumerate(calls)}
+    out_row = n_in + len(trig)
+    arg_of = {c: re.fullmatch(r"\w+\((\w+)\)", c).group(1) for c in calls}
+    pairs = {f_: tuple((rows[arg_of[c]], trig[c]) for c in calls if c.startswith(f_ + "("))
+             for f_ in ("sin", "cos", "tan")}
+    if pairs["tan"]:  # pragma: no cover - the model has none
+        raise ValueError("the lane form has no tangent")
+    trig_fn = ["def trig_lanes(Z):",
+               '    """The rows of the sines and cosines that the lane forms read (the C '
+               'library\'s)."""',
+               "    for l in range(LANES):"]
+    trig_fn += [f"        Z[{trig[c] * LANES} + l] = {c[:3]}(Z[{rows[arg_of[c]] * LANES} + l])"
+                for c in calls]
+    parts = [
+        "#: The lane form: lanes, and the rows of Z (row r of lane l at Z[r * LANES + l]).\n",
+        f"LANES = {LANES}\n",
+        f"LANE_X, LANE_U, LANE_V, LANE_P = {rows[XQ[1][0]]}, {rows[U[1][0]]}, {rows['V']}, "
+        f"{rows[Pp[1][0]]}\n",
+        f"LANE_OUT = {out_row}\n",
+        f"LANE_ROWS = {out_row + len(fq) + len(outs)}\n",
+        "#: (input row, output row) of each sine and cosine that the lane forms read.\n",
+        f"LANE_SIN = {pairs['sin']!r}\n",
+        f"LANE_COS = {pairs['cos']!r}\n\n\n",
+        "\n".join(trig_fn) + "\n",
+        "\n\n",
+        _lanes_function("rhs_lanes", args, fq,
+                        "rhs_q over the LANES trajectories of Z (the derivatives to rows "
+                        "LANE_OUT...), its sines and cosines filled first.", rows, trig,
+                        out_row),
+        "\n\n",
+        _lanes_function("rhs_outputs_lanes", args, fq + outs,
+                        "rhs_outputs_q over the LANES trajectories of Z (12 rows from "
+                        "LANE_OUT), its sines and cosines filled first.", rows, trig, out_row),
+    ]
+    return "".join(parts)
 
 
 def _trim_functions(write, M, Vv, Pp) -> list:
@@ -364,6 +465,9 @@ def generate_scalar() -> str:
                          "north_dot, east_dot, h_dot (height up)."),
         "\n\n",
         *_trim_functions(_scalar_function, M, Vv, Pp),
+        "\n\n",
+        _lanes_module(M, XQ, U, Vv, Pp, list(M.fq),
+                      [M.sin_gamma_q, sgq_dot, M.load_factor_q]),
     ]
     return _SCALAR_HEADER.replace("quaternion model,", "quaternion model and of the trim\n"
                                   "equations,") + "".join(parts)

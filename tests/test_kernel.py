@@ -552,3 +552,110 @@ def test_solve_trims_checks_its_input(ac):
     for m in (2.9, -1, 2**63, float("nan")):
         with pytest.raises(InputError, match="max_iter"):
             kernel.solve_trims(z0, one, one, 35 * one, P, tol=1e-10, max_iter=m)
+
+
+def _search_inputs(ac):
+    """The kernel's inputs for a map of every class (35 m/s, phi 0:70:5, gamma
+    -25:0:1), as classify_cells makes them, with its seeding chains."""
+    from spiralctl import criteria
+    from spiralctl.recovery import _NO_STALL, _neighbours, _travel_step, trim_cells
+
+    V, P, G = (a.ravel() for a in np.meshgrid([35.0], np.radians(np.arange(0, 71, 5)),
+                                              np.radians(np.arange(-25, 0.1, 1)),
+                                              indexing="ij"))
+    z, cls, _ = trim_cells(ac, V, P, G)
+    ok = np.flatnonzero(cls < 0)
+    al, be, th, psid, de0, da0, dr0 = z[:, ok]
+    x0 = np.stack([al, be, -psid * np.sin(th), psid * np.sin(P[ok]) * np.cos(th),
+                   psid * np.cos(P[ok]) * np.cos(th), P[ok], th])
+    kw = dict(T=20.0, alpha_stall=ac.alpha_stall, alpha_none=_NO_STALL,
+              dT=_travel_step(ac, de0), step_tol=math.radians(0.05),
+              step_spacing=math.radians(1), rtol=1e-6, atol=1e-8,
+              phi_level=criteria.PHI_LEVEL,
+              neighbours=_neighbours(V[ok], P[ok], G[ok], ac.param_vector()))
+    return x0, np.stack([de0, da0, dr0]), V[ok].copy(), G[ok], kw
+
+
+def _same_search(a, b):
+    """Two results of classify_chunk: the same classes, steps, faults and runs
+    (every right-hand-side call), the other numbers to round-off."""
+    for c in (0, 1, 2, 3, 4, 5, 13):  # classes, stall step, fault, calls, steps
+        np.testing.assert_array_equal(a[:, c], b[:, c], err_msg=f"column {c}")
+    np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9, equal_nan=True)
+
+
+@pytest.mark.parametrize("sustained", [False, True])
+def test_lane_search_equals_the_search_cell_by_cell(ac, sustained):
+    """Four cells at once in lockstep (the default) against one at a time: the
+    same search, so the same classes and runs on every cell; here also with
+    per-cell aircraft (their own parameters in each lane), cells that cannot
+    pull (no run at all) and cells whose every run is a numerical fault (V = 0:
+    the run ends at its first call), mixed within the seeding chains."""
+    x0, u0, V, G, kw = _search_inputs(ac)
+    n = V.size
+    P = np.repeat(ac.param_vector()[:, None], n, 1)
+    P[:, 1::3] = ac.with_derivatives(Cnb=0.045).param_vector()[:, None]
+    kw["dT"][5::17] = 0.01  # no pull: the trim elevator at its nose-up limit
+    V[7::23] = 0.0
+    lanes = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, lanes=True, **kw)
+    cells = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, lanes=False, **kw)
+    codes = {CLASSES[int(c)] for c in lanes[:, :2].ravel() if c >= 0}
+    assert {"recovered", "not_recovered", "stall_limited", "numerical_fault"} <= codes
+    _same_search(lanes, cells)
+    kernel.set_threads(1)  # one thread's lanes take every chain
+    try:
+        one = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, **kw)
+    finally:
+        kernel.set_threads(64)
+    np.testing.assert_array_equal(one, lanes)
+
+
+def test_lane_search_with_fewer_cells_than_lanes(ac):
+    """A chunk of one or two cells leaves lanes idle; they change nothing."""
+    x0, u0, V, G, kw = _search_inputs(ac)
+    full = kernel.classify_chunk(x0, u0, V, ac.param_vector(), G, lanes=False, **kw)
+    for sel in ([40], [40, 41], [3, 40, 90]):
+        k = dict(kw, dT=kw["dT"][sel], neighbours=kw["neighbours"][sel])
+        got = kernel.classify_chunk(x0[:, sel], u0[:, sel], V[sel], ac.param_vector(), G[sel],
+                                    **k)
+        ref = kernel.classify_chunk(x0[:, sel], u0[:, sel], V[sel], ac.param_vector(), G[sel],
+                                    lanes=False, **k)
+        _same_search(got, ref)
+        assert got[0, 0] == full[sel[0], 0]
+
+
+def test_lane_search_is_for_the_constant_speed_model(ac):
+    from spiralctl.errors import InputError
+
+    with pytest.raises(InputError, match="constant-speed"):
+        kernel.classify_chunk(np.zeros((7, 1)), np.zeros((3, 1)), np.array([35.0]),
+                              np.zeros(124), np.zeros(1), T=1.0, alpha_stall=0.3,
+                              alpha_none=1.0, dT=np.array([-0.1]), step_tol=1e-3,
+                              step_spacing=0.02, rtol=1e-6, atol=1e-8, phi_level=0.1,
+                              speed_free=True, lanes=True)
+
+
+@_NUMBA_PATH
+def test_the_lanes_sines_and_cosines_are_the_c_librarys_to_a_few_ulp():
+    """The lane search's sines and cosines (glibc's vector functions where the
+    process has them, four lanes a call) against the scalar ones, over the
+    angles of flight and beyond: within 4 units in the last place (glibc's
+    stated bound for its vector functions)."""
+    from spiralctl import _generated_scalar as gs
+
+    kj = _jit()
+    L = gs.LANES
+    rng = np.random.default_rng(3)
+    worst = 0.0
+    Z = np.zeros(gs.LANE_ROWS * L)
+    for _ in range(500):
+        x = np.concatenate([rng.uniform(-1.6, 1.6, 2 * L - 2), rng.uniform(-40, 40, 2)])
+        for k, (src, _) in enumerate(gs.LANE_SIN):
+            Z[src * L:(src + 1) * L] = x[k * L:(k + 1) * L]
+        kj._trig_lanes(Z)
+        for rows, fn in ((gs.LANE_SIN, math.sin), (gs.LANE_COS, math.cos)):
+            for src, dst in rows:
+                for a, got in zip(Z[src * L:(src + 1) * L], Z[dst * L:(dst + 1) * L]):
+                    ref = fn(a)
+                    worst = max(worst, abs(got - ref) / math.ulp(ref))
+    assert worst <= 4.0

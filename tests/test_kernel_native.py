@@ -165,11 +165,14 @@ def test_calls_refuse_arrays_of_another_layout_and_a_wrong_count():
 def test_the_objects_need_only_the_c_library_and_stubbed_wrapper_helpers():
     path, key = _built()
     header, body = kn._read(path, key)
-    assert set(header["entries"]) == {"_classify_range", "_fly_range", "_trim_range"}
+    assert set(header["entries"]) == {"_classify_range", "_classify_lanes", "_fly_range",
+                                      "_trim_range"}
     for name, e in header["entries"].items():
         undefined = set(kn._undefined(body[e["offset"]:e["offset"] + e["size"]]))
         # (the trims need no bank or flight-path angle: no atan2, no asin)
         assert ({"sincos"} if name == "_trim_range" else {"sincos", "atan2", "asin"}) <= undefined
+        if name == "_classify_lanes" and kernel.vector_math():  # (glibc's libmvec)
+            assert {"_ZGVdN4v_sin", "_ZGVdN4v_cos"} <= undefined
         runtime = {s for s in undefined if s.startswith(("NRT_", "numba_"))}
         assert runtime <= set(header["stubs"])
         assert not any(s.startswith("NRT_MemInfo_alloc") for s in undefined)
