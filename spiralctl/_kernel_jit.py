@@ -55,6 +55,34 @@ _rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
 _VECTOR_TRIG = bool(vector_math()) and _numba_config.CPU_NAME in (None, "host")
 
 
+def _vector_pow(name):
+    """A numba intrinsic f(Z, x, y, dst): Z[dst:dst + 4] = Z[x:x + 4] ** Z[y:y + 4],
+    one call of libmvec's AVX2 `name`."""
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    vty = ir.VectorType(ir.DoubleType(), 4)
+
+    @intrinsic
+    def call(typingctx, arr, x, y, dst):
+        def codegen(context, builder, signature, args):
+            a, sx, sy, d = args
+            data = context.make_array(signature.args[0])(context, builder, a).data
+            vx, vy = (builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()),
+                                   align=8) for s in (sx, sy))
+            fn = cgutils.get_or_insert_function(builder.module,
+                                                ir.FunctionType(vty, [vty, vty]), name)
+            builder.store(builder.call(fn, [vx, vy]),
+                          builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
+            return context.get_dummy_value()
+
+        return types.void(arr, x, y, dst), codegen
+
+    return call
+
+
 def _vector_call(name):
     """A numba intrinsic f(Z, src, dst): Z[dst:dst + 4] = name(Z[src:src + 4]), one
     call of the AVX2 variant `name` of libmvec (four float64 in a ymm register)."""
@@ -83,6 +111,8 @@ def _vector_call(name):
 
 
 if _VECTOR_TRIG:
+    # (separate calls of sin and cos: libmvec's sincos, which takes the lanes'
+    # addresses of its results, measured slower than the two)
     _vsin4, _vcos4 = _vector_call("_ZGVdN4v_sin"), _vector_call("_ZGVdN4v_cos")
     _SIN_ROWS, _COS_ROWS = _gs.LANE_SIN, _gs.LANE_COS
 
@@ -93,8 +123,23 @@ if _VECTOR_TRIG:
             _vsin4(Z, _SIN_ROWS[k][0] * 4, _SIN_ROWS[k][1] * 4)
         for k in range(len(_COS_ROWS)):
             _vcos4(Z, _COS_ROWS[k][0] * 4, _COS_ROWS[k][1] * 4)
+
+    _vpow4 = _vector_pow("_ZGVdN4vv_pow")
+
+    @_jit()
+    def _step_factors(F):
+        """max(norm, 1e-10) ** -0.2 of the lanes' error norms, by libmvec."""
+        for l in range(_LANES):
+            F[_LN + 4 + l] = max(F[_LN + l], 1e-10)
+        _vpow4(F, _LN + 4, _LN + 8, _LN + 4)
 else:
     _trig_lanes = _jit()(_gs.trig_lanes)
+
+    @_jit()
+    def _step_factors(F):
+        """max(norm, 1e-10) ** -0.2 of the lanes' error norms."""
+        for l in range(_LANES):
+            F[_LN + 4 + l] = max(F[_LN + l], 1e-10) ** F[_LN + 8 + l]
 # The trim equations (both models trim the gliding turn at constant speed).
 _trim_res = _jit()(_gs.trim_residual)
 _trim_jac = _jit()(_gs.trim_jacobian)
@@ -834,10 +879,11 @@ _LX, _LU, _LV, _LP, _LOUT = _gs.LANE_X, _gs.LANE_U, _gs.LANE_V, _gs.LANE_P, _gs.
 # from _LK), the step (9 rows, from _LH: each lane's repeated for every state,
 # so that the stage sums run over 36 values at fixed offsets, which LLVM
 # vectorises without a run-time check of overlap), the error terms (9 rows,
-# from _LE); per lane, LW[l] (kernel.LANE_WORK, rows of 17): 0-1 the run's
+# from _LE), the error norm, max(norm, 1e-10)^-0.2 and -0.2 (3 rows, from
+# _LN); per lane, LW[l] (kernel.LANE_WORK, rows of 17): 0-1 the run's
 # scalars, 2-3 the search's, 9-15 as classify_one's work array (res, u,
 # flags, best, classes, safe).
-_LY, _LK, _LH, _LE, _LANE_FLAT = lane_layout()
+_LY, _LK, _LH, _LE, _LN, _LANE_FLAT = lane_layout()
 _N36 = 9 * _LANES
 _ZX = _LX * _LANES  # (the stage's argument, in Z)
 # the run's scalars: LW[l, 0, .] and LW[l, 1, .]
@@ -952,17 +998,15 @@ def _lane_step_end(l, V, F, LW, rtol, atol):
     L = _LANES
     R0, R1 = LW[l, 0], LW[l, 1]
     hi = F[_LH + l]
-    ssum = 0.0
     finite = True
-    for j in range(9):  # (the terms (e / sc)^2 computed for every lane: _lanes_errors)
-        ssum += F[_LE + j * L + l]
+    for j in range(9):
         if not math.isfinite(F[_LK + (54 + j) * L + l]):
             finite = False
-    en = math.sqrt(ssum / 9)
+    en = F[_LN + l]  # (the error norm and its power, every lane at once: the driver)
     finite = finite and math.isfinite(en)
     ok = finite and en <= 1.0
     if finite:
-        fac = min(max(0.9 * max(en, 1e-10) ** -0.2, 0.2), 5.0)
+        fac = min(max(0.9 * F[_LN + 4 + l], 0.2), 5.0)
     else:
         fac = 0.2
     if not ok:
@@ -1345,11 +1389,13 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
     """The cells of `chains` (rows [lo, hi), each a seeding chain) with
     _LANES lanes in lockstep (without the GIL, as _classify_range; the same
     rows of `out` as it gives). ``F``: the lanes' flat array (of the length
-    kernel.lane_layout()[4]),
+    kernel.lane_layout()[5]),
     ``LW``: their scalars (LANE_WORK); the thread's own."""
     L = _LANES
     for j in range(F.shape[0]):
         F[j] = 0.0
+    for l in range(L):
+        F[_LN + 8 + l] = -0.2  # (the exponent of the step factor)
     for l in range(L):
         LW[l, 1, _R_ON] = 0.0
         LW[l, 1, _R_CELL] = -1.0
@@ -1419,6 +1465,14 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                               + _E6 * F[_LK + 5 * _N36 + i] + _E7 * F[_LK + 6 * _N36 + i])
             sc = atol + rtol * max(abs(F[_LY + i]), abs(F[_ZX + i]))
             F[_LE + i] = (e / sc) ** 2
+        for l in range(L):  # the error norms (the sum in the order of integrate's)
+            F[_LN + l] = F[_LE + l]
+        for j in range(1, 9):
+            for l in range(L):
+                F[_LN + l] += F[_LE + j * L + l]
+        for l in range(L):
+            F[_LN + l] = math.sqrt(F[_LN + l] / 9)
+        _step_factors(F)
         for l in range(L):
             if LW[l, 1, _R_ON] > 0:
                 LW[l, 1, _R_CALLS] += 6

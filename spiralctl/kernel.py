@@ -192,14 +192,15 @@ def _find_vector_math() -> str:
 def lane_layout():
     """Offsets in the lanes' flat work array (see spiralctl._kernel_jit): the
     state at the step's start (9 rows), the stages (63), the step (9: each
-    lane's repeated per state), the error terms (9); and its length."""
+    lane's repeated per state), the error terms (9), the error norm and its
+    power (3); and its length."""
     from . import _generated_scalar as gs
 
     L = gs.LANES
     if L != LANE_WORK[0]:  # pragma: no cover - a regenerated model of other lanes
         raise RuntimeError("spiralctl.kernel.LANE_WORK does not match the generated lanes")
     y = gs.LANE_ROWS * L
-    return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L
+    return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L, y + 93 * L
 
 
 #: The loaded kernel: [how it was loaded, the native kernel or None, why not native].
@@ -411,7 +412,7 @@ def _run_lanes(args, seed):
         t = int(np.argmin(cells))
         share[t].append(c)
         cells[t] += hi - lo
-    flat, work = lane_layout()[4], LANE_WORK
+    flat, work = lane_layout()[5], LANE_WORK
 
     def run(t):
         _run("_classify_lanes", *args, np.ascontiguousarray(chains[share[t]]),
