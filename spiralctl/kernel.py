@@ -20,7 +20,10 @@ module is its interface: inputs, threads, loading):
   what-if), both criteria at once;
 
 so that one call classifies a chunk of cells, the cells spread over the
-machine's cores (threads that run the compiled code without the GIL). Both
+machine's cores (threads that run the compiled code without the GIL), four
+cells at once on each core for the constant-speed model (the lane search:
+their responses in lockstep, their right-hand sides computed together by
+the vector units; ``docs/kernel.rst``). Both
 engines are kept and tested to give the same classes cell for cell
 (``tests/test_kernel.py``); the kernel is the default where numba imports,
 the numpy engine the fallback and the cross-check.
