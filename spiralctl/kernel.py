@@ -28,7 +28,7 @@ engines are kept and tested to give the same classes cell for cell
 (``tests/test_kernel.py``); the kernel is the default where numba imports,
 the numpy engine the fallback and the cross-check.
 
-Compilation happens on the first call on a machine (about 20 s) and is
+Compilation happens on the first call on a machine (about 40 s) and is
 cached on disk by numba next to this module (or in ``NUMBA_CACHE_DIR``); the
 machine code of the kernel's entries is also kept in one verified file
 that later processes load without importing numba
@@ -189,7 +189,7 @@ def _find_vector_math() -> str:
         lib._ZGVdN4v_sin, lib._ZGVdN4v_cos  # noqa: B018 - present, or AttributeError
     except (OSError, AttributeError):
         return ""
-    return "libmvec.so.1 (glibc " + (os.confstr("CS_GNU_LIBC_VERSION") or "?") + ")"
+    return "libmvec.so.1 (" + (os.confstr("CS_GNU_LIBC_VERSION") or "glibc") + ")"
 
 
 def lane_layout():
