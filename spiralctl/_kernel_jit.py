@@ -230,6 +230,38 @@ def _law_rates(k, s, z, nq, C):
         k[s, nq + 4] = 1.0
 
 @_jit()
+def _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had):
+    """The events of one accepted step from its ends (alpha a, its rate f;
+    sin(gamma) s, its rate sd; the step hi): the largest alpha and the
+    smallest sin(gamma) over the step, the ends and the interior points of
+    their cubic Hermite interpolants (at 1/4, 1/2, 3/4 of the step), and,
+    while t* is not met (not `had`), the fraction of the step at which
+    Eq. (21) is met (inf: not in this step)."""
+    am = max(a0, a1)
+    sm = min(s0, s1)
+    prev = s0
+    frac = math.inf
+    for j in range(3):
+        sf = 0.25 * (j + 1)
+        h00 = 2 * sf**3 - 3 * sf**2 + 1
+        h10 = sf**3 - 2 * sf**2 + sf
+        h01 = -2 * sf**3 + 3 * sf**2
+        h11 = sf**3 - sf**2
+        am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
+        pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
+        sm = min(sm, pt)
+        if not had and math.isinf(frac) and pt > _SIGN_TOL and prev <= _SIGN_TOL:
+            frac = 0.25 * j + 0.25 * ((_SIGN_TOL - prev) / (pt - prev))
+        prev = pt
+    if not had and math.isinf(frac) and s1 > _SIGN_TOL and prev <= _SIGN_TOL:
+        frac = 0.75 + 0.25 * ((_SIGN_TOL - prev) / (s1 - prev))
+    if not had and math.isinf(frac) and s1 > _SIGN_TOL and sd1 > _SIGN_TOL:
+        frac = 1.0
+        if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
+            frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
+    return am, sm, frac
+
+@_jit()
 def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
               max_steps, res, decide, sg0, C, phi_level, W):
     """One response; the summary into `res` (as BatchResult, one row).
@@ -391,30 +423,8 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
         h1 = hgt + dh
         a0, a1 = y[0], acc[0]
         f0, f1 = k[0, 0], k[6, 0]
-        am = max(a0, a1)
-        sm = min(s0, s1)
         had = not math.isnan(t_rec)
-        # interior points of the cubic Hermite interpolants (s = 1/4, 1/2, 3/4)
-        prev = s0
-        frac = math.inf
-        for j in range(3):
-            sf = 0.25 * (j + 1)
-            h00 = 2 * sf**3 - 3 * sf**2 + 1
-            h10 = sf**3 - 2 * sf**2 + sf
-            h01 = -2 * sf**3 + 3 * sf**2
-            h11 = sf**3 - sf**2
-            am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
-            pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
-            sm = min(sm, pt)
-            if not had and math.isinf(frac) and pt > _SIGN_TOL and prev <= _SIGN_TOL:
-                frac = 0.25 * j + 0.25 * ((_SIGN_TOL - prev) / (pt - prev))
-            prev = pt
-        if not had and math.isinf(frac) and s1 > _SIGN_TOL and prev <= _SIGN_TOL:
-            frac = 0.75 + 0.25 * ((_SIGN_TOL - prev) / (s1 - prev))
-        if not had and math.isinf(frac) and s1 > _SIGN_TOL and sd1 > _SIGN_TOL:
-            frac = 1.0
-            if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
-                frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
+        am, sm, frac = _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had)
         fr = 1.0  # the part of the step up to t* (all of it while t* is not met)
         if had:
             s_after = min(s_after, sm)
@@ -1028,30 +1038,9 @@ def _lane_step_end(l, V, F, LW, rtol, atol):
     h1 = hgt + dh
     a0, a1 = F[_LY + l], F[_LX * L + l]
     f0, f1 = F[_LK + l], F[_LK + 54 * L + l]
-    am = max(a0, a1)
-    sm = min(s0, s1)
     t_rec = R0[_R_TREC]
     had = not math.isnan(t_rec)
-    prev = s0
-    frac = math.inf
-    for j in range(3):
-        sf = 0.25 * (j + 1)
-        h00 = 2 * sf**3 - 3 * sf**2 + 1
-        h10 = sf**3 - 2 * sf**2 + sf
-        h01 = -2 * sf**3 + 3 * sf**2
-        h11 = sf**3 - sf**2
-        am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
-        pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
-        sm = min(sm, pt)
-        if not had and math.isinf(frac) and pt > _SIGN_TOL and prev <= _SIGN_TOL:
-            frac = 0.25 * j + 0.25 * ((_SIGN_TOL - prev) / (pt - prev))
-        prev = pt
-    if not had and math.isinf(frac) and s1 > _SIGN_TOL and prev <= _SIGN_TOL:
-        frac = 0.75 + 0.25 * ((_SIGN_TOL - prev) / (s1 - prev))
-    if not had and math.isinf(frac) and s1 > _SIGN_TOL and sd1 > _SIGN_TOL:
-        frac = 1.0
-        if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
-            frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
+    am, sm, frac = _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had)
     fr = 1.0
     if had:
         R0[_R_SAFT] = min(R0[_R_SAFT], sm)
