@@ -1453,12 +1453,12 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                               + _E4 * F[_LK + 3 * _N36 + i] + _E5 * F[_LK + 4 * _N36 + i]
                               + _E6 * F[_LK + 5 * _N36 + i] + _E7 * F[_LK + 6 * _N36 + i])
             sc = atol + rtol * max(abs(F[_LY + i]), abs(F[_ZX + i]))
-            F[_LE + i] = (e / sc) ** 2
-        for l in range(L):  # the error norms (the sum in the order of integrate's)
-            F[_LN + l] = F[_LE + l]
-        for j in range(1, 9):
+            F[_LE + i] = e / sc
+        for l in range(L):  # the error norms (the sum as integrate's: in its order,
+            F[_LN + l] = 0.0  # each square fused with its addition)
+        for j in range(9):
             for l in range(L):
-                F[_LN + l] += F[_LE + j * L + l]
+                F[_LN + l] += F[_LE + j * L + l] ** 2
         for l in range(L):
             F[_LN + l] = math.sqrt(F[_LN + l] / 9)
         _step_factors(F)

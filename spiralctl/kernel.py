@@ -372,6 +372,21 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
     if speed_free:
         X9 = np.concatenate([X9, np.broadcast_to(np.asarray(V, float), (n,))[None]])
     P = np.asarray(P, float)
+    from . import _generated_scalar, _generated_scalar_free
+    from .errors import InputError
+
+    need = (_generated_scalar_free if speed_free else _generated_scalar).N_PARAMS
+    if P.ndim not in (1, 2) or P.shape[0] != need or (P.ndim == 2 and P.shape[1] != n):
+        raise InputError(f"classify_chunk: {need} parameters per cell for this model, got an "
+                         f"array of shape {P.shape}")
+    dT = np.broadcast_to(np.asarray(dT, float), (n,))
+    if not np.all(np.isfinite(dT)):
+        raise InputError("classify_chunk: the travel steps dT must be finite numbers")
+    if n and np.max(np.abs(dT)) / step_tol > 2.0**40:
+        # (the stall-limit search's grid dT j / N, N a power of two: its indices
+        # are kept as float64 by the lane search, exact to 2^53)
+        raise InputError(f"classify_chunk: step_tol {step_tol:g} is too fine for travel steps "
+                         f"of {np.max(np.abs(dT)):g} rad (at most 2^40 grid steps)")
     P2 = _per_cell(P, n)
     out = np.empty((n, N_OUT))
     if not n:

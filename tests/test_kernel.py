@@ -88,6 +88,28 @@ def test_a_division_by_zero_is_a_numerical_fault(ac):
     assert res[0] != kernel._FAIL and res[11] > 0
 
 
+@pytest.mark.parametrize("lanes", [False, True])
+def test_search_inputs_that_would_hang_or_overrun_are_refused(ac, lanes):
+    """A stall-limit grid finer than 2^40 steps (the lane search keeps its
+    indices as float64: past 2^53 its bisection would repeat one step forever),
+    a travel step that is not finite (-inf: the grid would never be fine
+    enough) and a parameter vector of the wrong length (the lanes copy every
+    value given into their rows): one-line errors, at once."""
+    from spiralctl.errors import InputError
+
+    base = dict(T=20.0, alpha_stall=0.3, alpha_none=1.0, dT=np.array([-0.4]), step_tol=1e-3,
+                step_spacing=0.02, rtol=1e-6, atol=1e-8, phi_level=0.1, lanes=lanes)
+    args = (np.zeros((7, 1)), np.zeros((3, 1)), np.array([35.0]))
+    for change, match in (({"step_tol": 1e-17}, "too fine"), ({"dT": np.array([-np.inf])},
+                                                               "finite"),
+                          ({"dT": np.array([np.nan])}, "finite")):
+        with pytest.raises(InputError, match=match):
+            kernel.classify_chunk(*args, ac.param_vector(), np.zeros(1), **dict(base, **change))
+    for P in (np.zeros(300), np.zeros(117), np.zeros((118, 2))):
+        with pytest.raises(InputError, match="118 parameters"):
+            kernel.classify_chunk(*args, P, np.zeros(1), **base)
+
+
 def test_tolerances_are_checked(ac):
     """atol = 0 would make the error scale of a zero state 0/0 (a silent fault
     under numpy's error model): refused, as a negative rtol, on both entries."""
