@@ -545,6 +545,12 @@ def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
     u[0] = de0 + d
     integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
               nolaw, -1.0, W)
+    return _probe_end(res, flags, safe)
+
+@_jit()
+def _probe_end(res, flags, safe):
+    """The end of a stall-limit run (summary `res`): its calls and a fault
+    into `flags`; True if it did not stall, its summary then kept in `safe`."""
     flags[1] += res[12]
     if res[0] == _FAIL:
         flags[0] = 1.0
@@ -1090,15 +1096,7 @@ def _lane_step_end(l, V, F, LW, rtol, atol):
 def _lane_probe_end(l, LW):
     """A stall-limit run of lane l has ended (classify_one's _probe): True if
     it did not stall (its summary then kept as the latest safe run)."""
-    res, flags, safe = LW[l, 9], LW[l, 11], LW[l, 15]
-    flags[1] += res[12]
-    if res[0] == _FAIL:
-        flags[0] = 1.0
-    if res[0] == _DONE:
-        for j in range(res.shape[0]):
-            safe[j] = res[j]
-        return True
-    return False
+    return _probe_end(LW[l, 9], LW[l, 11], LW[l, 15])
 
 
 @_jit()
