@@ -1100,6 +1100,20 @@ def _lane_probe_end(l, LW):
 
 
 @_jit()
+def _lane_judged(Q, res, g0, phi_level, v_ne, n_lim):
+    """A run of the admissible grid or beyond the stall has ended (summary
+    `res`): its calls counted and the limits it exceeded noted in the
+    search's scalars Q; returns its verdicts (Eq. 21, sustained)."""
+    Q[_Q_CALLS] += res[12]
+    eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
+    if ov:
+        Q[_Q_OV] = 1.0
+    if on:
+        Q[_Q_ON] = 1.0
+    return eq, sus
+
+
+@_jit()
 def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
                  phi_level, want_sus, v_ne, n_lim, out, F, LW):
     """classify_one for lane l's cell as a state machine: from the state in
@@ -1232,12 +1246,7 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                     Q3[_Q_NEED0], Q3[_Q_NEED1], Q3[_Q_D] = need0, need1, d
                     run, s_rec, dec, sg0, pc = True, stop_t, want_sus, Q3[_Q_SG0], _P_GRID
         elif pc == _P_GRID:
-            Q[_Q_CALLS] += res[12]
-            eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
-            if ov:
-                Q[_Q_OV] = 1.0
-            if on:
-                Q[_Q_ON] = 1.0
+            eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
             if eq and Q3[_Q_NEED0] > 0:
                 _take(best, 0, Q3[_Q_D], res)
                 Q[_Q_EARLY] = 1.0 if res[0] == _REC else 0.0
@@ -1278,12 +1287,7 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             else:
                 pc = _P_BEYOND_END
         elif pc == _P_BEYOND:
-            Q[_Q_CALLS] += res[12]
-            eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
-            if ov:
-                Q[_Q_OV] = 1.0
-            if on:
-                Q[_Q_ON] = 1.0
+            eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
             if cls[0] < 0 and eq and math.isnan(limit[0]):
                 limit[0] = Q3[_Q_D]
             if cls[1] < 0 and sus and math.isnan(limit[1]):
