@@ -55,9 +55,10 @@ _rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
 _VECTOR_TRIG = bool(vector_math()) and _numba_config.CPU_NAME in (None, "host")
 
 
-def _vector_pow(name):
-    """A numba intrinsic f(Z, x, y, dst): Z[dst:dst + 4] = Z[x:x + 4] ** Z[y:y + 4],
-    one call of libmvec's AVX2 `name`."""
+def _vector_call(name, n_in=1):
+    """A numba intrinsic f(Z, src, dst) (n_in 1) or f(Z, x, y, dst) (n_in 2):
+    Z[dst:dst + 4] = name(Z[src:src + 4], ...), one call of libmvec's AVX2
+    variant `name` (four float64 in a ymm register for each argument)."""
     from llvmlite import ir
     from numba import types
     from numba.core import cgutils
@@ -65,48 +66,25 @@ def _vector_pow(name):
 
     vty = ir.VectorType(ir.DoubleType(), 4)
 
-    @intrinsic
-    def call(typingctx, arr, x, y, dst):
-        def codegen(context, builder, signature, args):
-            a, sx, sy, d = args
-            data = context.make_array(signature.args[0])(context, builder, a).data
-            vx, vy = (builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()),
-                                   align=8) for s in (sx, sy))
-            fn = cgutils.get_or_insert_function(builder.module,
-                                                ir.FunctionType(vty, [vty, vty]), name)
-            builder.store(builder.call(fn, [vx, vy]),
-                          builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
-            return context.get_dummy_value()
+    def codegen(context, builder, signature, args):
+        a, *srcs, d = args
+        data = context.make_array(signature.args[0])(context, builder, a).data
+        xs = [builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()), align=8)
+              for s in srcs]
+        fn = cgutils.get_or_insert_function(builder.module,
+                                            ir.FunctionType(vty, [vty] * n_in), name)
+        builder.store(builder.call(fn, xs),
+                      builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
+        return context.get_dummy_value()
 
-        return types.void(arr, x, y, dst), codegen
-
-    return call
-
-
-def _vector_call(name):
-    """A numba intrinsic f(Z, src, dst): Z[dst:dst + 4] = name(Z[src:src + 4]), one
-    call of the AVX2 variant `name` of libmvec (four float64 in a ymm register)."""
-    from llvmlite import ir
-    from numba import types
-    from numba.core import cgutils
-    from numba.extending import intrinsic
-
-    vty = ir.VectorType(ir.DoubleType(), 4)
-
-    @intrinsic
-    def call(typingctx, arr, src, dst):
-        def codegen(context, builder, signature, args):
-            a, s, d = args
-            data = context.make_array(signature.args[0])(context, builder, a).data
-            x = builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()), align=8)
-            fn = cgutils.get_or_insert_function(builder.module, ir.FunctionType(vty, [vty]),
-                                                name)
-            builder.store(builder.call(fn, [x]),
-                          builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
-            return context.get_dummy_value()
-
-        return types.void(arr, src, dst), codegen
-
+    if n_in == 1:
+        @intrinsic
+        def call(typingctx, arr, src, dst):
+            return types.void(arr, src, dst), codegen
+    else:
+        @intrinsic
+        def call(typingctx, arr, x, y, dst):
+            return types.void(arr, x, y, dst), codegen
     return call
 
 
@@ -124,7 +102,7 @@ if _VECTOR_TRIG:
         for k in range(len(_COS_ROWS)):
             _vcos4(Z, _COS_ROWS[k][0] * 4, _COS_ROWS[k][1] * 4)
 
-    _vpow4 = _vector_pow("_ZGVdN4vv_pow")
+    _vpow4 = _vector_call("_ZGVdN4vv_pow", 2)
 
     @_jit()
     def _step_factors(F):
@@ -1008,7 +986,7 @@ def _lane_end(l, i, V, F, LW):
 
 
 @_jit()
-def _lane_step_end(l, V, F, LW, rtol, atol):
+def _lane_step_end(l, V, F, LW):
     """The end of lane l's step (integrate's loop after the stages: error
     norm, step control, events, commit); True if its run ended."""
     L = _LANES
@@ -1468,7 +1446,7 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             if LW[l, 1, _R_ON] > 0:
                 LW[l, 1, _R_CALLS] += 6
                 i = int(LW[l, 1, _R_CELL])
-                if _lane_step_end(l, V[i], F, LW, rtol, atol):
+                if _lane_step_end(l, V[i], F, LW):
                     _lane_end(l, i, V, F, LW)
                     if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
                                         step_tol, step_spacing, phi_level, want_sus, v_ne,

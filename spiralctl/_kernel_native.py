@@ -233,10 +233,7 @@ def _wrapper_only(ir: str, names) -> list:
     NRT_decref (which calls a destructor only for memory numba allocated: the
     kernel's arrays all come from the caller); raises if the kernel's own code
     (or a global's initializer) refers to one, called or not."""
-    from .kernel import vector_math
-
-    vector_math()  # (its symbols global, where the lane search calls it)
-    process = ctypes.CDLL(None)
+    process = _process()
     missing = [n for n in names if not hasattr(process, n)]
     refs = {n: re.compile(r'@"?' + re.escape(n) + r'"?(?![\w.$])') for n in missing}
     fn = None
@@ -412,12 +409,18 @@ def load(*, build_missing: bool = True):
     return _link(ll, *got)
 
 
-def _link(ll, header, body) -> NativeKernel:
-    """Link the verified machine code into this process (llvmlite's MCJIT)."""
+def _process():
+    """This process's symbols, as the kernel's code needs them: glibc's libmvec
+    among them where the lane search calls it (see kernel.vector_math)."""
     from .kernel import vector_math
 
-    vector_math()  # (its symbols global, where the lane search calls it)
-    process = ctypes.CDLL(None)
+    vector_math()  # (loads it, its symbols global)
+    return ctypes.CDLL(None)
+
+
+def _link(ll, header, body) -> NativeKernel:
+    """Link the verified machine code into this process (llvmlite's MCJIT)."""
+    process = _process()
     engine = ll.create_mcjit_compiler(ll.parse_assembly(""), _target_machine(ll))
     funcs, kinds = {}, {}
     for name, e in header["entries"].items():

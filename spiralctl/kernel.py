@@ -375,6 +375,10 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
     from . import _generated_scalar, _generated_scalar_free
     from .errors import InputError
 
+    if lanes is None:
+        lanes = not speed_free
+    if lanes and speed_free:
+        raise InputError("classify_chunk: the lane search flies the constant-speed model only")
     need = (_generated_scalar_free if speed_free else _generated_scalar).N_PARAMS
     if P.ndim not in (1, 2) or P.shape[0] != need or (P.ndim == 2 and P.shape[1] != n):
         raise InputError(f"classify_chunk: {need} parameters per cell for this model, got an "
@@ -401,12 +405,6 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
             float(T), float(alpha_stall), float(alpha_none), _arg(dT), float(step_tol),
             float(step_spacing), float(rtol), float(atol), float(phi_level), bool(sustained),
             float(v_ne), float(n_limit), seed, out)
-    if lanes is None:
-        lanes = not speed_free
-    if lanes and speed_free:
-        from .errors import InputError
-
-        raise InputError("classify_chunk: the lane search flies the constant-speed model only")
     if lanes:
         _run_lanes(args, seed)
     else:
@@ -419,11 +417,8 @@ def _run_lanes(args, seed):
     machine's cores: each thread a share of the chains, dealt so that the
     shares hold about as many cells (neighbouring chains cost about the same)."""
     _load()
-    n = len(seed)
-    starts = np.flatnonzero(np.asarray(seed) <= 0)
-    if not starts.size or starts[0] != 0:
-        starts = np.concatenate([[0], starts])
-    chains = np.stack([starts, np.append(starts[1:], n)], 1).astype(float)
+    starts = _chain_starts(seed)
+    chains = np.stack([starts, np.append(starts[1:], len(seed))], 1).astype(float)
     threads = min(_THREADS[0], len(chains))
     share, cells = [[] for _ in range(threads)], np.zeros(threads)
     for c, (lo, hi) in enumerate(chains):
@@ -572,13 +567,19 @@ def solve_trims(z0, phi, gamma, V, P, *, tol, max_iter=40):
     return Z.T.copy(), res
 
 
+def _chain_starts(seed):
+    """The first cell of each seeding chain: 0 and every cell without `seed`."""
+    starts = np.flatnonzero(np.asarray(seed) <= 0)
+    if not starts.size or starts[0] != 0:
+        starts = np.concatenate([[0], starts])
+    return starts
+
+
 def _blocks(seed) -> list:
     """(lo, hi) ranges of about BLOCK cells that begin where a seeding chain
     begins (a cell without `seed`), so that no chain is cut."""
     n = len(seed)
-    starts = np.flatnonzero(np.asarray(seed) <= 0)
-    if not starts.size or starts[0] != 0:
-        starts = np.concatenate([[0], starts])
+    starts = _chain_starts(seed)
     out, lo = [], 0
     for s in starts[1:]:
         if s - lo >= BLOCK:

@@ -341,6 +341,8 @@ def _scalar_function(name, args, exprs, doc):
 
 #: Lanes of the lane form (:func:`_lanes_function`): AVX2's four float64.
 LANES = 4
+#: A sine, cosine or tangent of one input in the printed scalar code.
+_TRIG_CALL = re.compile(r"\b(sin|cos|tan)\((\w+)\)")
 
 
 def _lanes_layout(M) -> dict:
@@ -363,7 +365,7 @@ def _lanes_function(name, args, exprs, doc, rows, trig, out_row):
     or a vector library: a call to the C library's sine stops a loop from
     being vectorised)."""
     loads, body, rets = _scalar_parts(args, exprs)
-    fn = re.compile(r"\b(sin|cos|tan)\((\w+)\)")
+    fn = _TRIG_CALL
 
     def sub(text):
         out = fn.sub(lambda m_: "_" + m_.group(1) + "_" + m_.group(2), text)
@@ -382,7 +384,7 @@ def _lanes_function(name, args, exprs, doc, rows, trig, out_row):
     return "\n".join(lines) + "\n"
 
 
-def _lanes_module(M, XQ, U, Vv, Pp, fq, outs) -> str:
+def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
     """The lane forms of rhs_q and rhs_outputs_q, the sines and cosines they
     read, and the layout of Z."""
     rows = _lanes_layout(M)
@@ -390,10 +392,10 @@ def _lanes_module(M, XQ, U, Vv, Pp, fq, outs) -> str:
     args = [XQ, U, ("V", ["V"]), Pp]
     _, body, rets = _scalar_parts(args, fq + outs)
     calls = sorted({m_.group(0) for t in [e for _, e in body] + rets
-                    for m_ in re.finditer(r"\b(sin|cos|tan)\((\w+)\)", t)})
+                    for m_ in _TRIG_CALL.finditer(t)})
     trig = {c: n_in + k for k, c in enumerate(calls)}
     out_row = n_in + len(trig)
-    arg_of = {c: re.fullmatch(r"\w+\((\w+)\)", c).group(1) for c in calls}
+    arg_of = {c: _TRIG_CALL.fullmatch(c).group(2) for c in calls}
     pairs = {f_: tuple((rows[arg_of[c]], trig[c]) for c in calls if c.startswith(f_ + "("))
              for f_ in ("sin", "cos", "tan")}
     if pairs["tan"]:  # pragma: no cover - the model has none
@@ -466,7 +468,7 @@ def generate_scalar() -> str:
         "\n\n",
         *_trim_functions(_scalar_function, M, Vv, Pp),
         "\n\n",
-        _lanes_module(M, XQ, U, Vv, Pp, list(M.fq),
+        _lanes_module(M, XQ, U, Pp, list(M.fq),
                       [M.sin_gamma_q, sgq_dot, M.load_factor_q]),
     ]
     return _SCALAR_HEADER.replace("quaternion model,", "quaternion model and of the trim\n"
