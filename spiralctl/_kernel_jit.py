@@ -207,7 +207,7 @@ def _law_rates(k, s, z, nq, C):
                 k[s, nq + i] = 0.0
         k[s, nq + 4] = 1.0
 
-@_jit()
+@_jit(inline="always")
 def _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had):
     """The events of one accepted step from its ends (alpha a, its rate f;
     sin(gamma) s, its rate sd; the step hi): the largest alpha and the
@@ -985,12 +985,11 @@ def _lane_end(l, i, V, F, LW):
     res[16] = math.nan
 
 
-@_jit()
+@_jit(inline="always")
 def _lane_step_end(l, V, F, LW):
     """The end of lane l's step (integrate's loop after the stages: error
     norm, step control, events, commit); True if its run ended."""
     L = _LANES
-    R0, R1 = LW[l, 0], LW[l, 1]
     hi = F[_LH + l]
     finite = True
     for j in range(9):
@@ -1005,38 +1004,38 @@ def _lane_step_end(l, V, F, LW):
         fac = 0.2
     if not ok:
         fac = min(fac, 1.0)
-    R0[_R_H] = hi * fac
+    LW[l, 0, _R_H] = hi * fac
     if not ok:
         if hi * fac < 1e-9:
-            R0[_R_ST] = _FAIL
+            LW[l, 0, _R_ST] = _FAIL
             return True
-        return R0[_R_IT] >= 20000
+        return LW[l, 0, _R_IT] >= 20000
     # accepted
-    s0, sd0 = R0[_R_S0], R0[_R_SD0]
+    s0, sd0 = LW[l, 0, _R_S0], LW[l, 0, _R_SD0]
     s1 = F[(_LOUT + 9) * L + l]
     sd1 = F[(_LOUT + 10) * L + l]
     n1 = F[(_LOUT + 11) * L + l]
-    t = R0[_R_T]
-    hgt = R0[_R_HGT]
+    t = LW[l, 0, _R_T]
+    hgt = LW[l, 0, _R_HGT]
     dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
     h1 = hgt + dh
     a0, a1 = F[_LY + l], F[_LX * L + l]
     f0, f1 = F[_LK + l], F[_LK + 54 * L + l]
-    t_rec = R0[_R_TREC]
+    t_rec = LW[l, 0, _R_TREC]
     had = not math.isnan(t_rec)
     am, sm, frac = _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had)
     fr = 1.0
     if had:
-        R0[_R_SAFT] = min(R0[_R_SAFT], sm)
+        LW[l, 0, _R_SAFT] = min(LW[l, 0, _R_SAFT], sm)
     elif not math.isinf(frac):
         fr = min(max(frac, 0.0), 1.0)
-        R0[_R_TREC] = t + fr * hi
-        R0[_R_SAT] = min(R0[_R_SMIN], s0 + fr * (s1 - s0))
-        R0[_R_HAT] = min(R0[_R_HMIN], hgt + fr * dh)
-        R0[_R_SAFT] = s1
+        LW[l, 0, _R_TREC] = t + fr * hi
+        LW[l, 0, _R_SAT] = min(LW[l, 0, _R_SMIN], s0 + fr * (s1 - s0))
+        LW[l, 0, _R_HAT] = min(LW[l, 0, _R_HMIN], hgt + fr * dh)
+        LW[l, 0, _R_SAFT] = s1
     if not had:
-        n_y = R0[_R_NY]
-        R1[_R_NTO] = max(R1[_R_NTO], n_y + fr * (n1 - n_y))
+        n_y = LW[l, 0, _R_NY]
+        LW[l, 1, _R_NTO] = max(LW[l, 1, _R_NTO], n_y + fr * (n1 - n_y))
     # commit
     fin = True
     for j in range(9):
@@ -1044,30 +1043,30 @@ def _lane_step_end(l, V, F, LW):
         F[_LK + j * L + l] = F[_LK + (54 + j) * L + l]
         fin = fin and math.isfinite(F[(_LX + j) * L + l])
     t = t + hi
-    R0[_R_T] = t
-    R0[_R_S0], R0[_R_SD0] = s1, sd1
-    R0[_R_NY] = n1
-    R0[_R_HGT] = h1
-    R0[_R_HMIN] = min(R0[_R_HMIN], h1)
+    LW[l, 0, _R_T] = t
+    LW[l, 0, _R_S0], LW[l, 0, _R_SD0] = s1, sd1
+    LW[l, 0, _R_NY] = n1
+    LW[l, 0, _R_HGT] = h1
+    LW[l, 0, _R_HMIN] = min(LW[l, 0, _R_HMIN], h1)
     if not had:
-        R0[_R_SMIN] = min(R0[_R_SMIN], sm)
-    R0[_R_AMAX] = max(R0[_R_AMAX], am)
-    R0[_R_NMAX] = max(R0[_R_NMAX], n1)
-    R0[_R_STEPS] += 1
+        LW[l, 0, _R_SMIN] = min(LW[l, 0, _R_SMIN], sm)
+    LW[l, 0, _R_AMAX] = max(LW[l, 0, _R_AMAX], am)
+    LW[l, 0, _R_NMAX] = max(LW[l, 0, _R_NMAX], n1)
+    LW[l, 0, _R_STEPS] += 1
     st = _RUN
-    if t >= R1[_R_TEND] * (1 - 1e-12):
+    if t >= LW[l, 1, _R_TEND] * (1 - 1e-12):
         st = _DONE
-    t_rec = R0[_R_TREC]
-    if R1[_R_STOP] > 0 and not math.isnan(t_rec):
+    t_rec = LW[l, 0, _R_TREC]
+    if LW[l, 1, _R_STOP] > 0 and not math.isnan(t_rec):
         st = _REC
-    if R1[_R_DECIDE] > 0 and not math.isnan(t_rec) and R0[_R_SAFT] < R1[_R_SG0]:
+    if LW[l, 1, _R_DECIDE] > 0 and not math.isnan(t_rec) and LW[l, 0, _R_SAFT] < LW[l, 1, _R_SG0]:
         st = _REC
-    if am >= R1[_R_ASTOP]:
+    if am >= LW[l, 1, _R_ASTOP]:
         st = _STALL
     if not fin:
         st = _FAIL
-    R0[_R_ST] = st
-    return st != _RUN or R0[_R_IT] >= 20000
+    LW[l, 0, _R_ST] = st
+    return st != _RUN or LW[l, 0, _R_IT] >= 20000
 
 
 @_jit()
@@ -1376,9 +1375,8 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         on = False
         for l in range(L):
             if LW[l, 1, _R_ON] > 0:
-                R0 = LW[l, 0]
-                R0[_R_IT] += 1
-                F[_LH + l] = min(min(R0[_R_H], 0.5), T - R0[_R_T])
+                LW[l, 0, _R_IT] += 1
+                F[_LH + l] = min(min(LW[l, 0, _R_H], 0.5), T - LW[l, 0, _R_T])
                 on = True
             else:
                 F[_LH + l] = 0.0
