@@ -6,7 +6,7 @@ In one run, on this machine:
    first call's compile-or-cache-load time, then the whole map in-process
    (trims included) and through the command line (``spiralctl map``, a fresh
    process: start-up, trims, kernel, CSV); the search with four cells in
-   lockstep (the default) and cell by cell;
+   lockstep (the default; the median of a few runs) and cell by cell;
 2. the numpy batch engine (``engine="numpy"``) on the same map, and the
    cell-for-cell agreement of the two engines;
 3. the per-case ``solve_ivp`` reference (:func:`spiralctl.recovery.recovery_at`,
@@ -24,7 +24,8 @@ Targets (2-core machine): CLI map <= 1.0 s wall (the median of a few runs); >= 1
 than the per-case reference; within 4x of the arithmetic bound; >= 99.5 %
 agreement with the rtol 1e-10 reference.
 
-Run: ``python benchmarks/bench_map.py [--sample 40] [--tight 30] [--seed 0]``
+Run: ``python benchmarks/bench_map.py [--sample 40] [--tight 30] [--seed 0]
+[--cli-runs 7] [--search-runs 7]``
 """
 
 import argparse
@@ -60,6 +61,29 @@ def flops_per_call():
     return int(ops), int(funcs)
 
 
+def map_search(ac, Vg, Pg, Gg, *, seeded=True, lanes=None):
+    """The kernel's search of the map's trimmable cells, as classify_cells
+    runs it (kernel.classify_chunk, Eq. 21): its rows, the cells', and its
+    time [s] (the search's only: the trims are not timed)."""
+    from spiralctl import criteria, kernel
+    from spiralctl.recovery import _NO_STALL, _neighbours, _travel_step
+
+    z, cls, _r = trim_cells(ac, Vg, Pg, Gg)
+    ok = np.flatnonzero(cls < 0)
+    al, be, th, psid, de0, da0, dr0 = z[:, ok]
+    x0 = np.stack([al, be, -psid * np.sin(th), psid * np.sin(Pg[ok]) * np.cos(th),
+                   psid * np.cos(Pg[ok]) * np.cos(th), Pg[ok], th])
+    t0 = time.perf_counter()
+    res = kernel.classify_chunk(
+        x0, np.stack([de0, da0, dr0]), Vg[ok], ac.param_vector(), Gg[ok], T=20.0,
+        alpha_stall=ac.alpha_stall, alpha_none=_NO_STALL, dT=_travel_step(ac, de0),
+        step_tol=math.radians(0.05), step_spacing=math.radians(1), rtol=1e-6, atol=1e-8,
+        phi_level=criteria.PHI_LEVEL, sustained=False,
+        neighbours=_neighbours(Vg[ok], Pg[ok], Gg[ok], ac.param_vector()) if seeded
+        else None, lanes=lanes)
+    return res, ok, time.perf_counter() - t0
+
+
 def machine_peak():
     """Measured float64 peak of this machine [flop/s]: a large matrix product."""
     n = 2000
@@ -79,6 +103,7 @@ def main():
     ap.add_argument("--tight", type=int, default=30, help="rtol 1e-10 reference cells")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cli-runs", type=int, default=7, help="timed runs of the CLI")
+    ap.add_argument("--search-runs", type=int, default=7, help="timed runs of the search")
     a = ap.parse_args()
     from spiralctl import kernel
 
@@ -138,33 +163,23 @@ def main():
           f"{np.nanmax(np.abs(tnp.t_recovery - tab.t_recovery)):.2g} s")
 
     # right-hand-side calls of the kernel's search
-    from spiralctl import criteria
-    from spiralctl.recovery import _NO_STALL, _neighbours, _travel_step
-    z, cls, _r = trim_cells(ac, Vg, Pg, Gg)
-    ok = np.flatnonzero(cls < 0)
-    al, be, th, psid, de0, da0, dr0 = z[:, ok]
-    x0 = np.stack([al, be, -psid * np.sin(th), psid * np.sin(Pg[ok]) * np.cos(th),
-                   psid * np.cos(Pg[ok]) * np.cos(th), Pg[ok], th])
+    # (the default search, seeded in four lanes, timed over a few runs: its median)
     searches = {}
-    for seeded, lanes in ((False, True), (True, False), (True, True)):
-        t0 = time.perf_counter()
-        res = kernel.classify_chunk(
-            x0, np.stack([de0, da0, dr0]), Vg[ok], ac.param_vector(), Gg[ok], T=20.0,
-            alpha_stall=ac.alpha_stall, alpha_none=_NO_STALL, dT=_travel_step(ac, de0),
-            step_tol=math.radians(0.05), step_spacing=math.radians(1), rtol=1e-6, atol=1e-8,
-            phi_level=criteria.PHI_LEVEL, sustained=False,
-            neighbours=_neighbours(Vg[ok], Pg[ok], Gg[ok], ac.param_vector()) if seeded
-            else None, lanes=lanes)
-        searches[seeded, lanes] = (time.perf_counter() - t0, float(res[:, 4].sum()), res)
-    t_search, calls, r_lanes = searches[True, True]
-    t_cells, _, r_cells = searches[True, False]
-    bis = searches[False, True][1]
+    for seeded, lanes in ((False, True), (True, False)) + ((True, True),) * a.search_runs:
+        res, ok, t = map_search(ac, Vg, Pg, Gg, seeded=seeded, lanes=lanes)
+        searches.setdefault((seeded, lanes), []).append((t, float(res[:, 4].sum()), res))
+    runs = [t for t, _, _ in searches[True, True]]
+    t_search = float(np.median(runs))
+    _, calls, r_lanes = searches[True, True][0]
+    t_cells, _, r_cells = searches[True, False][0]
+    bis = searches[False, True][0][1]
     print(f"rhs calls of the search: {bis / 1e6:.2f} M with bisection, "
           f"{calls / 1e6:.2f} M seeded from the neighbours ({100 * (1 - calls / bis):.0f} % fewer)")
     same = all(np.array_equal(r_lanes[:, c], r_cells[:, c], equal_nan=True)
                for c in (0, 1, 2, 3, 4, 5, 13))
     print(f"the search ({ok.size} trimmed cells): {t_search:.3f} s with four cells in lockstep "
-          f"(the default), {t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
+          f"(the default; median of {len(runs)} runs, {min(runs):.3f}-{max(runs):.3f} s), "
+          f"{t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
           f"classes, steps and calls on every cell: {'yes' if same else 'NO'}; other numbers "
           f"within {np.nanmax(np.abs(r_lanes - r_cells) / np.maximum(np.abs(r_cells), 1)):.1g}")
     fl, tr = flops_per_call()

@@ -118,6 +118,45 @@ else:
         """max(norm, 1e-10) ** -0.2 of the lanes' error norms."""
         for l in range(_LANES):
             F[_LN + 4 + l] = max(F[_LN + l], 1e-10) ** F[_LN + 8 + l]
+
+# A profile build (benchmarks/bench_parts.py runs this module anew with
+# _PROFILE_PARTS set): the lane search adds the processor's cycle counts of
+# its parts to F[_LANE_FLAT + k] (an F longer by _N_PARTS); off (every other
+# use), its branches are constant and compiled away.
+_PARTS = globals().get("_PROFILE_PARTS", False)
+#: The parts, in the order of F[_LANE_FLAT + k].
+PARTS = ("step sizes", "stage arguments", "sines and cosines", "right-hand side",
+         "stage copies", "error norms and step factors", "step ends", "run ends and search")
+_N_PARTS = len(PARTS)
+
+
+def _cycle_counter():
+    """A numba intrinsic: the processor's cycle counter (llvm.readcyclecounter)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def cycles(typingctx):
+        def codegen(context, builder, signature, args):
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter")
+            return builder.call(fn, [])
+        return types.int64(), codegen
+    return cycles
+
+
+_cycles = _cycle_counter()
+
+
+@_jit(inline="always")
+def _part(F, k, c0):
+    """(A profile build) the cycles since the count c0 added to part k; the count now."""
+    c = _cycles()
+    F[_LANE_FLAT + k] += c - c0
+    return c
+
 # The trim equations (both models trim the gliding turn at constant speed).
 _trim_res = _jit()(_gs.trim_residual)
 _trim_jac = _jit()(_gs.trim_jacobian)
@@ -1371,6 +1410,7 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
     for l in range(L):
         nxt = _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
                          step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
+    c = _cycles() if _PARTS else 0
     while True:
         on = False
         for l in range(L):
@@ -1385,6 +1425,8 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         for j in range(1, 9):
             for l in range(L):
                 F[_LH + j * L + l] = F[_LH + l]
+        if _PARTS:
+            c = _part(F, 0, c)
         for stage in range(1, 7):
             # the stage's argument (the 9 states of every lane in one loop)
             if stage == 1:
@@ -1419,13 +1461,21 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                                                       + _A74 * F[_LK + 3 * _N36 + i]
                                                       + _A75 * F[_LK + 4 * _N36 + i]
                                                       + _A76 * F[_LK + 5 * _N36 + i])
+            if _PARTS:
+                c = _part(F, 1, c)
             _trig_lanes(F)
+            if _PARTS:
+                c = _part(F, 2, c)
             if stage == 6:
                 _rhs_out_lanes(F)
             else:
                 _rhs_lanes(F)
+            if _PARTS:
+                c = _part(F, 3, c)
             for i in range(_N36):
                 F[_LK + stage * _N36 + i] = F[_LOUT * L + i]
+            if _PARTS:
+                c = _part(F, 4, c)
         for i in range(_N36):  # the terms of the error norm, every lane at once
             e = F[_LH + i] * (_E1 * F[_LK + i] + _E3 * F[_LK + 2 * _N36 + i]
                               + _E4 * F[_LK + 3 * _N36 + i] + _E5 * F[_LK + 4 * _N36 + i]
@@ -1440,11 +1490,16 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         for l in range(L):
             F[_LN + l] = math.sqrt(F[_LN + l] / 9)
         _step_factors(F)
+        if _PARTS:
+            c = _part(F, 5, c)
         for l in range(L):
             if LW[l, 1, _R_ON] > 0:
                 LW[l, 1, _R_CALLS] += 6
                 i = int(LW[l, 1, _R_CELL])
-                if _lane_step_end(l, V[i], F, LW):
+                ended = _lane_step_end(l, V[i], F, LW)
+                if _PARTS:
+                    c = _part(F, 6, c)
+                if ended:
                     _lane_end(l, i, V, F, LW)
                     if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
                                         step_tol, step_spacing, phi_level, want_sus, v_ne,
@@ -1452,6 +1507,8 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                         nxt = _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s,
                                          a_none, dT, step_tol, step_spacing, phi_level,
                                          want_sus, v_ne, n_lim, seed, out, F, LW)
+                    if _PARTS:
+                        c = _part(F, 7, c)
 
 
 #: The one signature of each compiled entry (see :func:`compile_kernel`).

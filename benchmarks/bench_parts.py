@@ -1,0 +1,117 @@
+"""Benchmark: where the lane search's time goes, part by part, against the arithmetic bound.
+
+The search of the 3621-cell map (paper Fig. 6 at V = 35 m/s, Eq. 21, as
+``bench_map.py`` runs it) on one thread, twice:
+
+1. the kernel as installed: its time per right-hand-side call, and the
+   ratio to the arithmetic bound of one core (the operations of one call,
+   counted on the generated expressions, at the machine's measured peak
+   divided by its cores); and its time on every core, for the threads' cost;
+2. a profile build of the same code (``spiralctl._kernel_jit`` compiled
+   anew with the processor's cycle counter read at the end of each part of
+   the lane search, ``PARTS``): each part's share, and its time per call
+   (the shares of the profile build's time; reading the counter costs a
+   few per cent, so the parts add up to a little more than 1).
+
+Run: ``python benchmarks/bench_parts.py`` (the profile build compiles for
+about a minute).
+"""
+
+import importlib.util
+import math
+import os
+import sys
+import time
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_map import flops_per_call, machine_peak, map_search  # noqa: E402
+
+from spiralctl import kernel  # noqa: E402
+from spiralctl.aircraft import default_aircraft  # noqa: E402
+from spiralctl.recovery import grid  # noqa: E402
+
+
+def profile_build():
+    """spiralctl._kernel_jit run anew with its cycle counts on (and numba's cache off)."""
+    import spiralctl
+
+    path = os.path.join(os.path.dirname(spiralctl.__file__), "_kernel_jit.py")
+    spec = importlib.util.spec_from_file_location("spiralctl._kernel_jit_parts", path)
+    mod = importlib.util.module_from_spec(spec)
+    mod._NUMBA_CACHE = False
+    mod._PROFILE_PARTS = True
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def main():
+    ac = default_aircraft()
+    V = 35.0
+    phi, gam = np.radians(grid(0, 70, 1)), np.radians(grid(-25, 0, 0.5))
+    Vg, Pg, Gg = (x.ravel() for x in np.meshgrid([V], phi, gam, indexing="ij"))
+    map_search(ac, Vg[:8], Pg[:8], Gg[:8])  # (compile, or load the kernel)
+    times, every = [], []
+    for _ in range(5):  # one thread and every core, alternately
+        kernel.set_threads(1)
+        res, ok, t = map_search(ac, Vg, Pg, Gg)
+        times.append(t)
+        kernel.set_threads(kernel.cores())
+        every.append(map_search(ac, Vg, Pg, Gg)[2])
+    kernel.set_threads(1)
+    calls = float(res[:, 4].sum())
+    t_call = min(times) / calls
+    fl, _tr = flops_per_call()
+    peak = machine_peak() / kernel.cores()
+    bound = fl / peak
+    print(f"lane search of the {Vg.size}-cell map ({ok.size} trimmable cells), one thread, "
+          f"kernel loaded {kernel.loader().split(':')[0]}: {calls / 1e6:.2f} M right-hand-side "
+          f"calls; fastest of {len(times)} runs {min(times):.3f} s = {t_call * 1e9:.1f} ns per "
+          f"call")
+    print(f"arithmetic bound of one core: {fl} operations per call at {peak / 1e9:.1f} GFlop/s "
+          f"(the measured peak over {kernel.cores()} cores) = {bound * 1e9:.1f} ns per call; "
+          f"the search {t_call / bound:.1f}x the bound")
+    print(f"on {kernel.cores()} threads: fastest {min(every):.3f} s, {min(times) / min(every):.2f}x "
+          f"faster than one")
+
+    t0 = time.perf_counter()
+    kj = profile_build()
+    kj.compile_kernel()
+    print(f"profile build compiled in {time.perf_counter() - t0:.0f} s")
+    counts = np.zeros(kj._N_PARTS)
+
+    def run(name, *args):  # kernel._run, the lane search's by the profile build
+        if name != "_classify_lanes":
+            return plain(name, *args)
+        *rest, F, LW = args  # (its F longer by the counts)
+        F2 = np.zeros(F.size + kj._N_PARTS)
+        getattr(kj, name)(*rest, F2, LW)
+        counts[:] += F2[F.size:]
+
+    plain = kernel._run
+    kernel._run = run
+    try:
+        best = math.inf
+        for _ in range(3):
+            counts[:] = 0.0
+            res2, _ok, t = map_search(ac, Vg, Pg, Gg)
+            if t < best:
+                best, shares = t, counts / counts.sum()
+    finally:
+        kernel._run = plain
+    same = all(np.array_equal(res2[:, c], res[:, c], equal_nan=True) for c in (0, 1, 2, 4, 5))
+    diff = np.nanmax(np.abs(res2 - res) / np.maximum(np.abs(res), 1))
+    print(f"profile build: fastest of 3 runs {best:.3f} s = {best / calls * 1e9:.1f} ns per call "
+          f"({best / min(times):.2f}x the kernel's: the counter's cost); the same classes, "
+          f"steps and calls as the kernel's on every cell: {'yes' if same else 'NO'}, other "
+          f"numbers within {diff:.1g}")
+    print(f"  {'part':32s} {'share':>7s} {'ns per call':>12s} {'x the bound':>12s}")
+    for name, f in zip(kj.PARTS, shares):
+        tp = f * best / calls
+        print(f"  {name:32s} {100 * f:6.1f} % {tp * 1e9:12.1f} {tp / bound:12.2f}")
+    print(f"within 4x of the bound: {4 * bound * 1e9:.1f} ns per call")
+
+
+if __name__ == "__main__":
+    main()
