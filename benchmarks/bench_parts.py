@@ -17,7 +17,6 @@ Run: ``python benchmarks/bench_parts.py`` (the profile build compiles for
 about a minute).
 """
 
-import importlib.util
 import math
 import os
 import sys
@@ -29,21 +28,9 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_map import flops_per_call, machine_peak, map_search  # noqa: E402
 
 from spiralctl import kernel  # noqa: E402
+from spiralctl._kernel_native import _fresh_kernel  # noqa: E402
 from spiralctl.aircraft import default_aircraft  # noqa: E402
 from spiralctl.recovery import grid  # noqa: E402
-
-
-def profile_build():
-    """spiralctl._kernel_jit run anew with its cycle counts on (and numba's cache off)."""
-    import spiralctl
-
-    path = os.path.join(os.path.dirname(spiralctl.__file__), "_kernel_jit.py")
-    spec = importlib.util.spec_from_file_location("spiralctl._kernel_jit_parts", path)
-    mod = importlib.util.module_from_spec(spec)
-    mod._NUMBA_CACHE = False
-    mod._PROFILE_PARTS = True
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def main():
@@ -76,8 +63,7 @@ def main():
           f"faster than one")
 
     t0 = time.perf_counter()
-    kj = profile_build()
-    kj.compile_kernel()
+    kj = _fresh_kernel(_PROFILE_PARTS=True)  # (numba's cache off)
     print(f"profile build compiled in {time.perf_counter() - t0:.0f} s")
     counts = np.zeros(kj._N_PARTS)
 

@@ -254,15 +254,18 @@ def _wrapper_only(ir: str, names) -> list:
     return missing
 
 
-def _fresh_kernel():
+def _fresh_kernel(**flags):
     """The kernel's code compiled anew, outside numba's cache: its module run
-    once more under another name, with caching off."""
+    once more under another name, with caching off (and `flags`, globals the
+    module reads as it is run, such as the profile build's _PROFILE_PARTS)."""
     import importlib.util
 
     spec = importlib.util.spec_from_file_location(
         "spiralctl._kernel_jit_build", os.path.join(os.path.dirname(__file__), "_kernel_jit.py"))
     mod = importlib.util.module_from_spec(spec)
     mod._NUMBA_CACHE = False  # read by the module as it is run
+    for k, v in flags.items():
+        setattr(mod, k, v)
     spec.loader.exec_module(mod)
     mod.compile_kernel()
     return mod
