@@ -84,6 +84,14 @@ def map_search(ac, Vg, Pg, Gg, *, seeded=True, lanes=None):
     return res, ok, time.perf_counter() - t0
 
 
+def same_search(a, b):
+    """Two searches' rows (map_search) compared: the same classes, stall-limit
+    steps, faults, calls and reported steps on every cell; the largest
+    difference of the other numbers (relative, absolute below 1)."""
+    same = all(np.array_equal(a[:, c], b[:, c], equal_nan=True) for c in (0, 1, 2, 3, 4, 5, 13))
+    return same, float(np.nanmax(np.abs(a - b) / np.maximum(np.abs(b), 1)))
+
+
 def machine_peak():
     """Measured float64 peak of this machine [flop/s]: a large matrix product."""
     n = 2000
@@ -173,15 +181,14 @@ def main():
     _, calls, r_lanes = searches[True, True][0]
     t_cells, _, r_cells = searches[True, False][0]
     bis = searches[False, True][0][1]
-    print(f"rhs calls of the search: {bis / 1e6:.2f} M with bisection, "
-          f"{calls / 1e6:.2f} M seeded from the neighbours ({100 * (1 - calls / bis):.0f} % fewer)")
-    same = all(np.array_equal(r_lanes[:, c], r_cells[:, c], equal_nan=True)
-               for c in (0, 1, 2, 3, 4, 5, 13))
+    print(f"rhs calls of the search: {bis / 1e6:.2f} M with bisection, {calls / 1e6:.2f} M "
+          f"seeded from the neighbours ({100 * (1 - calls / bis):.0f} % fewer)")
+    same, diff = same_search(r_lanes, r_cells)
     print(f"the search ({ok.size} trimmed cells): {t_search:.3f} s with four cells in lockstep "
           f"(the default; median of {len(runs)} runs, {min(runs):.3f}-{max(runs):.3f} s), "
           f"{t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
           f"classes, steps and calls on every cell: {'yes' if same else 'NO'}; other numbers "
-          f"within {np.nanmax(np.abs(r_lanes - r_cells) / np.maximum(np.abs(r_cells), 1)):.1g}")
+          f"within {diff:.1g}")
     fl, tr = flops_per_call()
     peak = machine_peak()
     bound = fl * calls / peak

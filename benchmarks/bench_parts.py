@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_map import flops_per_call, machine_peak, map_search  # noqa: E402
+from bench_map import flops_per_call, machine_peak, map_search, same_search  # noqa: E402
 
 from spiralctl import kernel  # noqa: E402
 from spiralctl._kernel_native import _fresh_kernel  # noqa: E402
@@ -59,8 +59,8 @@ def main():
     print(f"arithmetic bound of one core: {fl} operations per call at {peak / 1e9:.1f} GFlop/s "
           f"(the measured peak over {kernel.cores()} cores) = {bound * 1e9:.1f} ns per call; "
           f"the search {t_call / bound:.1f}x the bound")
-    print(f"on {kernel.cores()} threads: fastest {min(every):.3f} s, {min(times) / min(every):.2f}x "
-          f"faster than one")
+    print(f"on {kernel.cores()} threads: fastest {min(every):.3f} s, "
+          f"{min(times) / min(every):.2f}x faster than one")
 
     t0 = time.perf_counter()
     kj = _fresh_kernel(_PROFILE_PARTS=True)  # (numba's cache off)
@@ -86,8 +86,7 @@ def main():
                 best, shares = t, counts / counts.sum()
     finally:
         kernel._run = plain
-    same = all(np.array_equal(res2[:, c], res[:, c], equal_nan=True) for c in (0, 1, 2, 4, 5))
-    diff = np.nanmax(np.abs(res2 - res) / np.maximum(np.abs(res), 1))
+    same, diff = same_search(res2, res)
     print(f"profile build: fastest of 3 runs {best:.3f} s = {best / calls * 1e9:.1f} ns per call "
           f"({best / min(times):.2f}x the kernel's: the counter's cost); the same classes, "
           f"steps and calls as the kernel's on every cell: {'yes' if same else 'NO'}, other "

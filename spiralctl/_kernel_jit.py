@@ -1028,6 +1028,8 @@ def _lane_end(l, i, V, F, LW):
 def _lane_step_end(l, V, F, LW):
     """The end of lane l's step (integrate's loop after the stages: error
     norm, step control, events, commit); True if its run ended."""
+    # (LW indexed in full, not through views such as LW[l, 0]: numba counts
+    # the references of a view, atomically, on every step)
     L = _LANES
     hi = F[_LH + l]
     finite = True

@@ -47,6 +47,7 @@ import os
 import tempfile
 import threading
 from concurrent.futures import ThreadPoolExecutor
+from functools import partial
 
 import numpy as np
 
@@ -275,20 +276,25 @@ def _run(name, *args):
     getattr(_kernel_jit, name)(*args)
 
 
+def _on_threads(jobs):
+    """Run the callables `jobs` on up to the threads in use (set_threads), handed
+    out in turn; in this thread if one is used."""
+    threads = min(_THREADS[0], len(jobs))
+    if threads <= 1:
+        for job in jobs:
+            job()
+        return
+    with ThreadPoolExecutor(threads) as pool:
+        for f in [pool.submit(job) for job in jobs]:
+            f.result()
+
+
 def _run_blocks(name, args, blocks):
     """Entry `name` over the (lo, hi) blocks, on the machine's cores."""
     _load()
-    threads = min(_THREADS[0], len(blocks))
-    if threads <= 1:
-        for lo, hi in blocks:
-            _run(name, *args, lo, hi, np.empty(WORK))
-        return
     # Blocks handed out in turn: the cost of a cell varies tenfold (a stall-limit
     # search against an early t*), so the cores stay busy.
-    with ThreadPoolExecutor(threads) as pool:
-        for f in [pool.submit(_run, name, *args, lo, hi, np.empty(WORK))
-                  for lo, hi in blocks]:
-            f.result()
+    _on_threads([partial(_run, name, *args, lo, hi, np.empty(WORK)) for lo, hi in blocks])
 
 
 def _per_cell(P, n):
@@ -425,18 +431,9 @@ def _run_lanes(args, seed):
         t = int(np.argmin(cells))
         share[t].append(c)
         cells[t] += hi - lo
-    flat, work = lane_layout()[5], LANE_WORK
-
-    def run(t):
-        _run("_classify_lanes", *args, np.ascontiguousarray(chains[share[t]]),
-             np.zeros(flat), np.zeros(work))
-
-    if threads <= 1:
-        run(0)
-        return
-    with ThreadPoolExecutor(threads) as pool:
-        for f in [pool.submit(run, t) for t in range(threads)]:
-            f.result()
+    flat = lane_layout()[5]
+    _on_threads([partial(_run, "_classify_lanes", *args, np.ascontiguousarray(chains[s]),
+                         np.zeros(flat), np.zeros(LANE_WORK)) for s in share])
 
 
 def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):

@@ -345,6 +345,12 @@ LANES = 4
 _TRIG_CALL = re.compile(r"\b(sin|cos|tan)\((\w+)\)")
 
 
+def _trig_calls(body, rets) -> set:
+    """The sine, cosine and tangent calls ("sin(alpha)", ...) in the printed
+    cse lines `body` and returned texts `rets` of :func:`_scalar_parts`."""
+    return {m_.group(0) for t in [e for _, e in body] + rets for m_ in _TRIG_CALL.finditer(t)}
+
+
 def _lanes_layout(M) -> dict:
     """Rows of the lane form's flat array Z (row r of lane l at Z[r * LANES + l]):
     the state, the controls, V, the parameters, the sines and cosines, then
@@ -374,7 +380,7 @@ def _lanes_function(name, args, exprs, doc, rows, trig, out_row):
         return out
 
     at = {nm: f"Z[{rows[nm] * LANES} + l]" for nm in rows}
-    seen = {m_.group(0) for t in [e for _, e in body] + rets for m_ in fn.finditer(t)}
+    seen = _trig_calls(body, rets)
     lines = [f"def {name}(Z):", f'    """{doc}"""', "    for l in range(LANES):"]
     lines += [f"        {nm} = {at[nm]}" for nm, _, _ in loads]
     lines += [f"        _{f_}_{arg} = Z[{trig[f'{f_}({arg})'] * LANES} + l]"
@@ -391,8 +397,7 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
     n_in = len(rows)
     args = [XQ, U, ("V", ["V"]), Pp]
     _, body, rets = _scalar_parts(args, fq + outs)
-    calls = sorted({m_.group(0) for t in [e for _, e in body] + rets
-                    for m_ in _TRIG_CALL.finditer(t)})
+    calls = sorted(_trig_calls(body, rets))
     trig = {c: n_in + k for k, c in enumerate(calls)}
     out_row = n_in + len(trig)
     arg_of = {c: _TRIG_CALL.fullmatch(c).group(2) for c in calls}
