@@ -136,6 +136,19 @@ def _free_port():
     return port
 
 
+def _wait_listening(port, proc):
+    """Until a process started to listen on `port` (a Dask scheduler) accepts
+    connections: a client started earlier is refused, which is another test."""
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < DEADLINE and proc.poll() is None:
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=1).close()
+            return
+        except OSError:
+            time.sleep(0.05)
+    raise AssertionError(f"nothing listens on port {port} after {DEADLINE} s")
+
+
 def test_scheduler_that_refuses_fails_at_once_not_after_the_timeout(capsys):
     """A port nobody listens on (or a host name that does not resolve) is refused
     before Dask's client would retry it for the whole --scheduler-timeout."""
@@ -165,6 +178,7 @@ def test_dask_scheduler_dying_mid_run_is_one_line(tmp_path):
                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     out = tmp_path / "s"
     try:
+        _wait_listening(port, sch)
         sw = subprocess.Popen(py + ["spiralctl", "sweep", "--scheduler", addr,
                                     "--scheduler-timeout", "30", "--out", str(out),
                                     "--no-progress", "--phi", "0:60:5", "--gamma", "-20:0:5",
