@@ -44,6 +44,12 @@ __all__ = [
 
 RTOL = 1e-8
 ATOL = 1e-10
+#: The integrator's largest step [s]. Unbounded, DOP853's steps on a held
+#: turn (a response that barely moves) grew to seconds, and its interpolant
+#: between them put excursions of 1e-8 to 1e-6 into sin(gamma): a level 45
+#: deg turn held by no pull read as recovered at t* = 9.4 s (V = 35 m/s, the
+#: paper's aircraft). Within 0.5 s steps sin(gamma) stays at round-off (1e-13).
+H_MAX = 0.5
 #: Meaning of each ``Response.status``.
 STATUS = {
     "completed": "integrated to the horizon",
@@ -194,7 +200,8 @@ def _gamma_and_rate(sg, sg_dot):
 def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
              dt: float = 0.02, rtol: float = RTOL, atol: float = ATOL,
              control: Callable | None = None, method: str = "DOP853",
-             controller=None, model=None, thrust: str | None = None) -> Response:
+             controller=None, model=None, thrust: str | None = None,
+             max_step: float = H_MAX) -> Response:
     """Response of the nonlinear model to an elevator step from a gliding turn.
 
     Parameters
@@ -222,6 +229,9 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         then be 0. Its states are returned as ``Response.xc``.
     method : str
         :func:`scipy.integrate.solve_ivp` method.
+    max_step : float
+        The integrator's largest step [s] (:data:`H_MAX`, as the batch
+        engine's and the compiled kernel's).
     model : str or FlightModel, optional
         ``"constant-speed"`` (default, Eqs. 1-8 of [1]_) or ``"speed-free"``
         (:mod:`spiralctl.models`: V a state). With speed free `turn` may be a
@@ -263,6 +273,9 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     # T finite and > 0, 0 < dt <= T, horizon and samples within the limits, before
     # any allocation
     check_horizon(T, dt)
+    if not (isinstance(max_step, (int, float)) and 0 < max_step < math.inf):
+        raise InputError(f"max_step must be a positive finite number of seconds, got "
+                         f"{max_step!r}")
     if T / dt + 1 > MAX_SAMPLES:
         raise InputError(f"T / dt = {T / dt:.3g} output samples; at most {MAX_SAMPLES} "
                          "(raise dt or shorten T)")
@@ -331,7 +344,7 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     t_eval = np.arange(0.0, T + 0.5 * dt, dt)
     t_eval = t_eval[t_eval <= T]
     sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
-                    events=[stall, climb, pull_up, spent])
+                    max_step=max_step, events=[stall, climb, pull_up, spent])
     if sol.status == -1:
         status, msg = "failed", f"integrator failed: {sol.message}"
     elif sol.status == 1 and sol.t_events[3].size:

@@ -128,17 +128,22 @@ def test_a_level_trim_held_by_no_pull_does_not_recover(ac):
     """A level trim (gamma0 = 0) is solved to a residual of 1e-10, which leaves
     sin(gamma) and its rate of order 1e-11: with no pull the response stays there,
     and neither engine may read Eq. (21) into that round-off (a level turn held
-    reported RECOVERED at t* = 0 and 'then dives to -0.0 deg'). A pull of a
-    hundredth of a degree still recovers, at the same t* in both engines."""
-    turns = [trim(ac, 35.0, ph * DEG, 0.0) for ph in (0.0, 30.0, 45.0)]
+    reported RECOVERED at t* = 0 and 'then dives to -0.0 deg'), nor into an
+    integrator's noise (simulate's unbounded steps put 1e-8 to 1e-6 into
+    sin(gamma) at 44-50 deg of bank on one machine, and read recoveries there;
+    the batch engine is held to the banks up to 45 deg: at its rtol of 1e-6 its
+    error per step is above SIGN_TOL, and at 50 deg it reads one too). A pull
+    of a hundredth of a degree still recovers, at the same t* in both
+    engines."""
+    turns = [trim(ac, 35.0, ph * DEG, 0.0) for ph in (0.0, 30.0, 45.0, 44.0, 50.0)]
     # the round-off this is about is there (and below the tolerance)
     sg = [abs(model.outputs_q(model.quaternion_state(t.x), t.u, 35.0, ac.param_vector())[0])
           for t in turns]
     assert max(sg) < criteria.SIGN_TOL
-    x0 = np.stack([t.x for t in turns], axis=1)
-    u = np.stack([t.u for t in turns], axis=1)
+    x0 = np.stack([t.x for t in turns[:3]], axis=1)
+    u = np.stack([t.u for t in turns[:3]], axis=1)
     b = integrate_batch(x0, u, 35.0, ac.param_vector(), 20.0, alpha_stop=ac.alpha_stall,
-                        gamma0=np.zeros(len(turns)))
+                        gamma0=np.zeros(3))
     assert not b.eq21().any() and np.all(np.isnan(b.t_recovery))
     for t in turns:
         r = simulate(t, 0.0, 20.0)
