@@ -150,6 +150,27 @@ def _cycle_counter():
 _cycles = _cycle_counter()
 
 
+def _atomic_take():
+    """A numba intrinsic take(A): A[0] += 1 atomically, returning the value
+    before (llvm atomicrmw fadd, sequentially consistent): the threads of a
+    lane search take their chains from one list through one counter."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def take(typingctx, arr):
+        def codegen(context, builder, signature, args):
+            data = context.make_array(signature.args[0])(context, builder, args[0]).data
+            return builder.atomic_rmw("fadd", data, ir.Constant(ir.DoubleType(), 1.0),
+                                      "seq_cst")
+        return types.float64(arr), codegen
+    return take
+
+
+_take_chain = _atomic_take()
+
+
 @_jit(inline="always")
 def _part(F, k, c0):
     """(A profile build) the cycles since the count c0 added to part k; the count now."""
@@ -1365,20 +1386,21 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
 @_jit()
 def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
                step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW):
-    """Give lane l its next cell (of its chain, else of the next chain) and
-    start its search, until a run is under way (the lane on) or no cell is
-    left (the lane off); returns the next chain to hand out."""
+    """Give lane l its next cell (of its chain, else of the next chain to be
+    handed out: nxt[0], which the lanes of every thread take from) and start
+    its search, until a run is under way (the lane on) or no cell is left
+    (the lane off)."""
     L = _LANES
     R1 = LW[l, 1]
     while True:
         i = int(R1[_R_CELL]) + 1
         if R1[_R_ON] == 0 or i >= R1[_R_CHAIN_HI]:
-            if nxt >= chains.shape[0]:
+            c = int(_take_chain(nxt))
+            if c >= chains.shape[0]:
                 R1[_R_ON] = 0.0
-                return nxt
-            i = int(chains[nxt, 0])
-            R1[_R_CHAIN_LO], R1[_R_CHAIN_HI] = chains[nxt, 0], chains[nxt, 1]
-            nxt += 1
+                return
+            i = int(chains[c, 0])
+            R1[_R_CHAIN_LO], R1[_R_CHAIN_HI] = chains[c, 0], chains[c, 1]
         R1[_R_CELL] = i
         R1[_R_ON] = 1.0
         LW[l, 2, _Q_GUESS] = (out[i - 1, 2] if seed[i] > 0 and i > R1[_R_CHAIN_LO]
@@ -1389,17 +1411,20 @@ def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_to
         LW[l, 2, _Q_PC] = _P_START
         if _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
                         step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW):
-            return nxt
+            return
 
 
 @_jit(nogil=True)
 def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
-                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, F, LW):
+                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F,
+                    LW):
     """The cells of `chains` (rows [lo, hi), each a seeding chain) with
     _LANES lanes in lockstep (without the GIL, as _classify_range; the same
-    rows of `out` as it gives). ``F``: the lanes' flat array (of the length
-    kernel.lane_layout()[5]),
-    ``LW``: their scalars (LANE_WORK); the thread's own."""
+    rows of `out` as it gives). ``nxt``: the next chain to hand out (one
+    value, 0 at the start, taken atomically: the threads that search the
+    same chains share it). ``F``: the lanes' flat array (of the length
+    kernel.lane_layout()[5]), ``LW``: their scalars (LANE_WORK); the
+    thread's own."""
     L = _LANES
     for j in range(F.shape[0]):
         F[j] = 0.0
@@ -1408,10 +1433,9 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
     for l in range(L):
         LW[l, 1, _R_ON] = 0.0
         LW[l, 1, _R_CELL] = -1.0
-    nxt = 0
     for l in range(L):
-        nxt = _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                         step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
+        _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+                   step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
     c = _cycles() if _PARTS else 0
     while True:
         on = False
@@ -1506,9 +1530,9 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                     if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
                                         step_tol, step_spacing, phi_level, want_sus, v_ne,
                                         n_lim, out, F, LW):
-                        nxt = _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s,
-                                         a_none, dT, step_tol, step_spacing, phi_level,
-                                         want_sus, v_ne, n_lim, seed, out, F, LW)
+                        _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none,
+                                   dT, step_tol, step_spacing, phi_level, want_sus, v_ne,
+                                   n_lim, seed, out, F, LW)
                     if _PARTS:
                         c = _part(F, 7, c)
 
@@ -1526,7 +1550,7 @@ FLY_SIG = (f"void({_A2}, {_A1}, {_A2}, {_A2}, float64, float64, float64, float64
 _A3 = "float64[:, :, ::1]"
 LANES_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64, {_A1}, "
              f"float64, float64, float64, float64, float64, boolean, float64, float64, "
-             f"{_A1}, {_A2}, {_A2}, {_A1}, {_A3})")
+             f"{_A1}, {_A2}, {_A2}, {_A1}, {_A1}, {_A3})")
 TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int64, int64, "
             f"{_A2})")
 _COMPILED = [False]

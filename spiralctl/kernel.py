@@ -412,28 +412,34 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
             float(step_spacing), float(rtol), float(atol), float(phi_level), bool(sustained),
             float(v_ne), float(n_limit), seed, out)
     if lanes:
-        _run_lanes(args, seed)
+        out[:, 0] = np.nan
+        _run_lanes(args, seed, np.abs(x0[5]))
+        if np.isnan(out[:, 0]).any():  # (a run of the machine code that failed, run again
+            # by numba, finds the chains taken: its cells would be left unsearched)
+            raise RuntimeError("the kernel's lane search left cells unsearched")
     else:
         _run_blocks("_classify_range", args, _blocks(seed))
     return out
 
 
-def _run_lanes(args, seed):
+def _run_lanes(args, seed, bank):
     """The lane search (``_classify_lanes``) over the seeding chains, on the
-    machine's cores: each thread a share of the chains, dealt so that the
-    shares hold about as many cells (neighbouring chains cost about the same)."""
+    machine's cores: every thread's lanes take the next chain from one list
+    as each lane finishes its chain, the costliest first by an estimate (its
+    cells times 0.1 + its bank angle [rad]: at steep banks the cells do not
+    recover, and proving it flies every step), so that the lanes' last
+    chains are short and the lanes and threads finish together. The order
+    changes no result: a chain is searched by one lane, in its order."""
     _load()
     starts = _chain_starts(seed)
     chains = np.stack([starts, np.append(starts[1:], len(seed))], 1).astype(float)
+    cost = (chains[:, 1] - chains[:, 0]) * (0.1 + bank[starts])
+    chains = np.ascontiguousarray(chains[np.argsort(-cost, kind="stable")])
     threads = min(_THREADS[0], len(chains))
-    share, cells = [[] for _ in range(threads)], np.zeros(threads)
-    for c, (lo, hi) in enumerate(chains):
-        t = int(np.argmin(cells))
-        share[t].append(c)
-        cells[t] += hi - lo
+    nxt = np.zeros(1)
     flat = lane_layout()[5]
-    _on_threads([partial(_run, "_classify_lanes", *args, np.ascontiguousarray(chains[s]),
-                         np.zeros(flat), np.zeros(LANE_WORK)) for s in share])
+    _on_threads([partial(_run, "_classify_lanes", *args, chains, nxt, np.zeros(flat),
+                         np.zeros(LANE_WORK)) for _ in range(threads)])
 
 
 def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
