@@ -15,10 +15,13 @@ In one run, on this machine:
    search at rtol 1e-10) on a sample that includes a cell on each side of
    every kind of class boundary of the map (each ordered pair of neighbouring
    classes);
-5. the right-hand-side calls per cell, the flops of one call (counted on the
-   generated expressions), and the ratio of the measured time to the
-   arithmetic bound (flops x calls / the machine's measured peak: a float64
-   matrix product on every core).
+5. the right-hand-side calls per cell, the flops of one call (its arithmetic
+   counted on the generated expressions; each of its sines and cosines as
+   the flops the kernel's vector sine and cosine do per lane, counted in
+   their machine code: a sine is not one operation), and the ratio of the
+   measured time to the arithmetic bound (flops x calls / the machine's
+   measured peak: a float64 matrix product on every core); and the same
+   ratio with a sine or cosine counted as one operation.
 
 Targets (2-core machine): CLI map <= 1.0 s wall (the median of a few runs); >= 1000x faster per cell
 than the per-case reference; within 4x of the arithmetic bound; >= 99.5 %
@@ -59,6 +62,70 @@ def flops_per_call():
     funcs = sum(sum(isinstance(a, (sp.sin, sp.cos, sp.tan)) for a in sp.preorder_traversal(e))
                 for e in exprs)
     return int(ops), int(funcs)
+
+
+#: Floating-point arithmetic of packed double instructions, in flops per lane.
+_FLOPS = {"vfmadd": 2, "vfmsub": 2, "vfnmadd": 2, "vfnmsub": 2, "vmulpd": 1, "vaddpd": 1,
+          "vsubpd": 1, "vdivpd": 1, "vsqrtpd": 1}
+
+
+def vector_trig_flops():
+    """Flops per lane of the sine and the cosine that the lane search calls
+    (libmvec's four-lane AVX2 ``_ZGVdN4v_sin`` and ``_ZGVdN4v_cos``, as this
+    process resolves them), counted in their machine code from the entry to
+    the first return (the path of every argument below the functions' large
+    range: a fused multiply-add 2 flops, another arithmetic instruction 1);
+    {} where the kernel does not call them here or objdump is missing."""
+    import ctypes
+    import re
+    import shutil
+
+    from spiralctl import _kernel_jit, kernel
+
+    lib = kernel.vector_math().split(" ")[0]
+    if not (lib and _kernel_jit._VECTOR_TRIG and shutil.which("objdump")):
+        return {}
+    dll = ctypes.CDLL(lib)
+    maps = [ln.split() for ln in open("/proc/self/maps") if ln.rstrip().endswith(lib)]
+    base = min(int(m[0].split("-")[0], 16) for m in maps if int(m[2], 16) == 0)
+    path = maps[0][5]
+    out = {}
+    for name, sym in (("sin", "_ZGVdN4v_sin"), ("cos", "_ZGVdN4v_cos")):
+        at = ctypes.cast(getattr(dll, sym), ctypes.c_void_p).value - base
+        asm = subprocess.run(["objdump", "-d", "--no-show-raw-insn", f"--start-address={at}",
+                              f"--stop-address={at + 1024}", path], capture_output=True,
+                             text=True, check=True).stdout
+        fl = 0
+        for ln in asm.splitlines():
+            m = re.match(r"\s*[0-9a-f]+:\s+(\S+)", ln)
+            if not m:
+                continue
+            ins = m.group(1)
+            if ins.startswith("ret"):
+                break
+            fl += next((v for k, v in _FLOPS.items() if ins.startswith(k) and
+                        ins.endswith("pd")), 0)
+        out[name] = fl
+    return out
+
+
+def bound_flops():
+    """(flop-equivalents of one right-hand-side call, operations counting a
+    sine or cosine as one, the description): the right-hand side's arithmetic
+    (flops_per_call) with each sine and cosine it reads counted as the flops
+    that the kernel's vector sine and cosine do per lane (vector_trig_flops),
+    as one operation where they cannot be counted."""
+    from spiralctl import _generated_scalar as gs
+
+    ops, funcs = flops_per_call()
+    tf = vector_trig_flops()
+    n_sin, n_cos = len(gs.LANE_SIN), len(gs.LANE_COS)
+    if not tf or funcs != n_sin + n_cos:
+        return ops, ops, f"{ops} operations (each of its {funcs} sines and cosines as one)"
+    fe = ops - funcs + n_sin * tf["sin"] + n_cos * tf["cos"]
+    return fe, ops, (f"{fe} flops: {ops - funcs} of its arithmetic, {n_sin} sines at "
+                     f"{tf['sin']} and {n_cos} cosines at {tf['cos']} flops (libmvec's, counted "
+                     f"in its machine code)")
 
 
 def map_search(ac, Vg, Pg, Gg, *, seeded=True, lanes=None):
@@ -189,15 +256,17 @@ def main():
           f"{t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
           f"classes, steps and calls on every cell: {'yes' if same else 'NO'}; other numbers "
           f"within {diff:.1g}")
-    fl, tr = flops_per_call()
+    fl, ops, what = bound_flops()
     peak = machine_peak()
     bound = fl * calls / peak
     print(f"rhs calls: {calls / 1e6:.2f} M in all, {calls / n:.0f} per cell "
-          f"({calls / ok.size:.0f} per trimmable cell); {fl} operations per call "
-          f"({tr} of them sin/cos/tan)")
+          f"({calls / ok.size:.0f} per trimmable cell); one call {what}")
     print(f"measured peak (float64 matmul, all cores): {peak / 1e9:.1f} GFlop/s; arithmetic "
           f"bound {bound:.3f} s; the search took {t_search:.3f} s = {t_search / bound:.1f}x "
           f"the bound")
+    if ops != fl:
+        print(f"  (a sine or cosine counted as one operation, {ops} per call: bound "
+              f"{ops * calls / peak:.3f} s, the search {t_search * peak / (ops * calls):.1f}x)")
 
     cls2d = tab.classification.reshape(phi.size, gam.size)
     nb = near_boundary(cls2d).ravel() & (tab.classification != "trim_infeasible")

@@ -4,9 +4,9 @@ The search of the 3621-cell map (paper Fig. 6 at V = 35 m/s, Eq. 21, as
 ``bench_map.py`` runs it) on one thread, twice:
 
 1. the kernel as installed: its time per right-hand-side call, and the
-   ratio to the arithmetic bound of one core (the operations of one call,
-   counted on the generated expressions, at the machine's measured peak
-   divided by its cores); and its time on every core, for the threads' cost;
+   ratio to the arithmetic bound of one core (the flops of one call, as
+   ``bench_map.py`` counts them, at the machine's measured peak divided by
+   its cores); and its time on every core, for the threads' cost;
 2. a profile build of the same code (``spiralctl._kernel_jit`` compiled
    anew with the processor's cycle counter read at the end of each part of
    the lane search, ``PARTS``): each part's share, and its time per call
@@ -25,7 +25,7 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_map import flops_per_call, machine_peak, map_search, same_search  # noqa: E402
+from bench_map import bound_flops, machine_peak, map_search, same_search  # noqa: E402
 
 from spiralctl import kernel  # noqa: E402
 from spiralctl._kernel_native import _fresh_kernel  # noqa: E402
@@ -49,16 +49,18 @@ def main():
     kernel.set_threads(1)
     calls = float(res[:, 4].sum())
     t_call = min(times) / calls
-    fl, _tr = flops_per_call()
+    fl, ops, what = bound_flops()
     peak = machine_peak() / kernel.cores()
     bound = fl / peak
     print(f"lane search of the {Vg.size}-cell map ({ok.size} trimmable cells), one thread, "
           f"kernel loaded {kernel.loader().split(':')[0]}: {calls / 1e6:.2f} M right-hand-side "
           f"calls; fastest of {len(times)} runs {min(times):.3f} s = {t_call * 1e9:.1f} ns per "
           f"call")
-    print(f"arithmetic bound of one core: {fl} operations per call at {peak / 1e9:.1f} GFlop/s "
+    print(f"arithmetic bound of one core: one call {what}, at {peak / 1e9:.1f} GFlop/s "
           f"(the measured peak over {kernel.cores()} cores) = {bound * 1e9:.1f} ns per call; "
-          f"the search {t_call / bound:.1f}x the bound")
+          f"the search {t_call / bound:.1f}x the bound" + (
+              f" ({t_call * peak / ops:.1f}x counting a sine or cosine as one operation)"
+              if ops != fl else ""))
     print(f"on {kernel.cores()} threads: fastest {min(every):.3f} s, "
           f"{min(times) / min(every):.2f}x faster than one")
 
