@@ -351,8 +351,9 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
         that cell's limit, a few runs instead of a bisection's ten. The limit
         found is the bisection's wherever the stall is monotone in the pull
         (see ``docs/kernel.rst`` for the cells where it is not). The threads
-        share the chunk in blocks that never cut a chain, so the result
-        depends on the chains only, not on the number of threads.
+        share the chunk's chains (the cell-by-cell search, in blocks that
+        never cut a chain), so the result depends on the chains only, not on
+        the number of threads.
     lanes : bool, optional
         Search four cells at once, their runs in lockstep, so that the vector
         units compute their right-hand sides together (the default for the

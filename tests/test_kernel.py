@@ -209,6 +209,24 @@ def test_engine_is_checked(ac):
         classify_cells(ac, 35.0, 0.5, -0.2, engine="gpu")
 
 
+def test_a_lane_search_that_leaves_cells_unsearched_is_an_error(ac, monkeypatch):
+    """The lanes of every thread take their chains from one counter: a failed
+    native run that numba runs again finds the chains taken, and would leave
+    their cells unsearched (their rows never written). That is an error, not
+    a map of whatever the memory held."""
+    plain = kernel._run
+
+    def taken(name, *args):
+        if name == "_classify_lanes":
+            args[20][0] = 1e9  # (the counter: every chain already handed out)
+        return plain(name, *args)
+
+    monkeypatch.setattr(kernel, "_run", taken)
+    V, P, G = _grid()
+    with pytest.raises(RuntimeError, match="left cells unsearched"):
+        classify_cells(ac, V, P, G)
+
+
 def test_fallback_without_the_kernel(ac, monkeypatch):
     monkeypatch.setenv("SPIRALCTL_NO_KERNEL", "1")
     assert not kernel.available()
