@@ -159,6 +159,26 @@ def same_search(a, b):
     return same, float(np.nanmax(np.abs(a - b) / np.maximum(np.abs(b), 1)))
 
 
+def steal_seconds():
+    """CPU time the hypervisor has taken from this machine's cores so far [s]
+    (the steal column of /proc/stat), or None where it is not reported."""
+    try:
+        with open("/proc/stat") as f:
+            return int(f.readline().split()[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return None
+
+
+def stolen(s0, t0):
+    """', the hypervisor took N % of the cores' time': the steal since the
+    reading s0 of steal_seconds(), at time.perf_counter() t0 ('' unknown)."""
+    s1 = steal_seconds()
+    if s0 is None or s1 is None:
+        return ""
+    share = (s1 - s0) / ((time.perf_counter() - t0) * os.cpu_count())
+    return f"; the hypervisor took {100 * share:.0f} % of the cores' time meanwhile"
+
+
 def machine_peak():
     """Measured float64 peak of this machine [flop/s]: a large matrix product."""
     n = 2000
@@ -220,6 +240,7 @@ def main():
         env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
         subprocess.run(cmd, capture_output=True, check=True, env=env)
         runs = []
+        s0, w0 = steal_seconds(), time.perf_counter()
         for _ in range(a.cli_runs):
             t0 = time.perf_counter()
             subprocess.run(cmd, capture_output=True, check=True, env=env)
@@ -227,7 +248,7 @@ def main():
         t_cli = float(np.median(runs))
     print(f"CLI 'spiralctl map ... --out m.csv' (a fresh process each, kernel loaded "
           f"{kernel.loader().split(':')[0]}): median {t_cli:.2f} s wall of {a.cli_runs} runs "
-          f"(fastest {min(runs):.2f} s, slowest {max(runs):.2f} s)")
+          f"(fastest {min(runs):.2f} s, slowest {max(runs):.2f} s){stolen(s0, w0)}")
 
     t0 = time.perf_counter()
     tnp = classify_cells(ac, Vg, Pg, Gg, engine="numpy")
@@ -240,9 +261,11 @@ def main():
     # right-hand-side calls of the kernel's search
     # (the default search, seeded in four lanes, timed over a few runs: its median)
     searches = {}
+    s0, w0 = steal_seconds(), time.perf_counter()
     for seeded, lanes in ((False, True), (True, False)) + ((True, True),) * a.search_runs:
         res, ok, t = map_search(ac, Vg, Pg, Gg, seeded=seeded, lanes=lanes)
         searches.setdefault((seeded, lanes), []).append((t, float(res[:, 4].sum()), res))
+    steal = stolen(s0, w0)
     runs = [t for t, _, _ in searches[True, True]]
     t_search = float(np.median(runs))
     _, calls, r_lanes = searches[True, True][0]
@@ -255,7 +278,7 @@ def main():
           f"(the default; median of {len(runs)} runs, {min(runs):.3f}-{max(runs):.3f} s), "
           f"{t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
           f"classes, steps and calls on every cell: {'yes' if same else 'NO'}; other numbers "
-          f"within {diff:.1g}")
+          f"within {diff:.1g}{steal}")
     fl, ops, what = bound_flops()
     peak = machine_peak()
     bound = fl * calls / peak
