@@ -50,8 +50,13 @@ _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
 # sines and cosines they read: four lanes a call of the C library's vector
 # mathematics where the process has it (kernel.vector_math; numba's target
 # must then be this host, whose registers carry the four), else one by one.
-_rhs_lanes = _jit()(_gs.rhs_lanes)
+_rhs_lanes = _jit()(_gs.rhs_lanes)  # (benchmarks/bench_lanes.py's)
 _rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
+# (rhs_lanes, its derivatives to the rows of the integrator's stages 1-5: the
+# lane search's, which copies none)
+_rhs_k1, _rhs_k2, _rhs_k3, _rhs_k4, _rhs_k5 = (
+    _jit()(f) for f in (_gs.rhs_lanes_k1, _gs.rhs_lanes_k2, _gs.rhs_lanes_k3,
+                        _gs.rhs_lanes_k4, _gs.rhs_lanes_k5))
 _VECTOR_TRIG = bool(vector_math()) and _numba_config.CPU_NAME in (None, "host")
 
 
@@ -918,7 +923,7 @@ def _trim_range(Z, phi0, gamma0, V, P, tol, max_iter, res, lo, hi, W):
 # The same search and the same integrator as classify_one and integrate, for
 # the constant-speed model without a law; but LANES runs advance together,
 # step by step, so that their right-hand sides are computed together by
-# the vector units (the lane forms of _generated_scalar, rhs_lanes and
+# the vector units (the lane forms of _generated_scalar, rhs_lanes_k<s> and
 # rhs_outputs_lanes: the same arithmetic as rhs_q, lane by lane, so the same
 # numbers). Each lane flies its own cell's runs: when a run ends, the lane's
 # search (classify_one written as a state machine, _lane_search) picks its
@@ -1492,14 +1497,25 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             _trig_lanes(F)
             if _PARTS:
                 c = _part(F, 2, c)
-            if stage == 6:
-                _rhs_out_lanes(F)
+            # the right-hand side, its derivatives to the stage's rows (the last
+            # stage's, with the outputs, copied there)
+            if stage == 1:
+                _rhs_k1(F)
+            elif stage == 2:
+                _rhs_k2(F)
+            elif stage == 3:
+                _rhs_k3(F)
+            elif stage == 4:
+                _rhs_k4(F)
+            elif stage == 5:
+                _rhs_k5(F)
             else:
-                _rhs_lanes(F)
+                _rhs_out_lanes(F)
             if _PARTS:
                 c = _part(F, 3, c)
-            for i in range(_N36):
-                F[_LK + stage * _N36 + i] = F[_LOUT * L + i]
+            if stage == 6:
+                for i in range(_N36):
+                    F[_LK + 6 * _N36 + i] = F[_LOUT * L + i]
             if _PARTS:
                 c = _part(F, 4, c)
         for i in range(_N36):  # the terms of the error norm, every lane at once
