@@ -268,14 +268,13 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         turn = getattr(turn, "turn", turn)  # a SpeedFreeTurn's states and controls
     ac = turn.aircraft
     check_elevator_step(turn, d_delta_e)
-    from .validate import check_horizon, limit
+    from .validate import check_finite, check_horizon, limit
 
     # T finite and > 0, 0 < dt <= T, horizon and samples within the limits, before
     # any allocation
     check_horizon(T, dt)
-    if not (isinstance(max_step, (int, float)) and 0 < max_step < math.inf):
-        raise InputError(f"max_step must be a positive finite number of seconds, got "
-                         f"{max_step!r}")
+    if not check_finite(max_step, "max_step") > 0:
+        raise InputError(f"max_step must be a positive number of seconds, got {max_step!r}")
     if T / dt + 1 > MAX_SAMPLES:
         raise InputError(f"T / dt = {T / dt:.3g} output samples; at most {MAX_SAMPLES} "
                          "(raise dt or shorten T)")
@@ -504,7 +503,7 @@ class BatchResult:
 
 def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
                     stop_at_recovery=False, rtol: float = 1e-6, atol: float = 1e-8,
-                    h0: float = 0.01, h_max: float = 0.5, max_steps: int = 20000,
+                    h0: float = 0.01, h_max: float = H_MAX, max_steps: int = 20000,
                     controller=None, phi_level: float | None = None,
                     stop_when_decided=False, gamma0=None, model=None) -> BatchResult:
     """Integrate n responses of the model at once, controls fixed, with early exit.

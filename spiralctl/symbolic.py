@@ -400,7 +400,8 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
     calls = sorted(_trig_calls(body, rets))
     trig = {c: n_in + k for k, c in enumerate(calls)}
     out_row = n_in + len(trig)
-    lane_k = out_row + len(fq) + len(outs) + len(fq)  # (LANE_ROWS, then the step's start)
+    lane_rows = out_row + len(fq) + len(outs)
+    lane_k = lane_rows + len(fq)  # (after the lane rows, the state at the step's start)
     arg_of = {c: _TRIG_CALL.fullmatch(c).group(2) for c in calls}
     pairs = {f_: tuple((rows[arg_of[c]], trig[c]) for c in calls if c.startswith(f_ + "("))
              for f_ in ("sin", "cos", "tan")}
@@ -418,7 +419,7 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
         f"LANE_X, LANE_U, LANE_V, LANE_P = {rows[XQ[1][0]]}, {rows[U[1][0]]}, {rows['V']}, "
         f"{rows[Pp[1][0]]}\n",
         f"LANE_OUT = {out_row}\n",
-        f"LANE_ROWS = {out_row + len(fq) + len(outs)}\n",
+        f"LANE_ROWS = {lane_rows}\n",
         "#: The first row of the integrator's stage derivatives, after the lane form's\n"
         "#: rows and the state at the step's start (spiralctl.kernel.lane_layout):\n"
         "#: rhs_lanes_k<s> writes stage s's derivatives to rows LANE_K + 9 s...\n",

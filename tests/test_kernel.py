@@ -709,8 +709,7 @@ def test_the_stage_forms_write_rhs_lanes_derivatives_to_their_stage_rows():
     from spiralctl import _generated_scalar as gs
 
     L = gs.LANES
-    _ly, lk, *_ = kernel.lane_layout()
-    n = kernel.lane_layout()[5]
+    _ly, lk, *_, n = kernel.lane_layout()
     rng = np.random.default_rng(5)
     Z0 = rng.uniform(0.5, 1.5, n)  # (every row positive: the divisions are defined)
     Z0[:9 * L] = rng.uniform(-0.3, 0.3, 9 * L)  # the states
