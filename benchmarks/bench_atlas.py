@@ -46,7 +46,7 @@ def main():
     n = Vg.size
     cores = kernel.set_threads(kernel.cores())
     print(f"machine: {os.cpu_count()} cores, kernel on {cores} threads "
-          f"(loaded {kernel.loader().split(':')[0]}); atlas "
+          f"(numba's cache: {kernel.cache_folder()}); atlas "
           f"{V.size} x {phi.size} x {gam.size} = {total} cells; classifying {n}")
     classify_cells(ac, 35.0, np.radians(40.0), np.radians(-11.5))  # compile or load the cache
     counts = dict.fromkeys(CLASSES, 0)

@@ -215,7 +215,7 @@ def main():
     t0 = time.perf_counter()
     classify_cells(ac, Vg[:4], Pg[:4], Gg[:4], engine="kernel")
     print(f"kernel first call (compile, or load its cache): "
-          f"{time.perf_counter() - t0:.2f} s; loaded {kernel.loader()}")
+          f"{time.perf_counter() - t0:.2f} s; numba's cache {kernel.cache_folder()}")
     t0 = time.perf_counter()
     tab = classify_cells(ac, Vg, Pg, Gg, engine="kernel")
     t_k = time.perf_counter() - t0
@@ -246,8 +246,8 @@ def main():
             subprocess.run(cmd, capture_output=True, check=True, env=env)
             runs.append(time.perf_counter() - t0)
         t_cli = float(np.median(runs))
-    print(f"CLI 'spiralctl map ... --out m.csv' (a fresh process each, kernel loaded "
-          f"{kernel.loader().split(':')[0]}): median {t_cli:.2f} s wall of {a.cli_runs} runs "
+    print(f"CLI 'spiralctl map ... --out m.csv' (a fresh process each, the kernel "
+          f"from numba's cache): median {t_cli:.2f} s wall of {a.cli_runs} runs "
           f"(fastest {min(runs):.2f} s, slowest {max(runs):.2f} s){stolen(s0, w0)}")
 
     t0 = time.perf_counter()

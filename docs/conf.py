@@ -59,7 +59,7 @@ API_MODULES = [
     "spiralctl.recovery",
     "spiralctl.kernel",
     "spiralctl._kernel_jit",
-    "spiralctl._kernel_native",
+    "spiralctl.cache_dir",
     "spiralctl.study",
     "spiralctl.sweep",
     "spiralctl.law",

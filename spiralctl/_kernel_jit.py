@@ -1,27 +1,40 @@
 """The kernel's compiled code: numba functions of the map search, the law's flights, the trims.
 
-:mod:`spiralctl.kernel` is the interface (inputs, threads, the choice of how
-the code is loaded); this module is the code itself, compiled by numba on
-first use and cached on disk (see ``docs/kernel.rst``). It allocates no
-memory: every work array comes from the caller, so that its machine code
-needs nothing of numba's run time and can be loaded without numba
-(:mod:`spiralctl._kernel_native`).
+:mod:`spiralctl.kernel` is the interface (inputs, threads); this module is
+the code itself, compiled by numba on first use (each entry with its one
+signature, :func:`entry`) and kept in numba's own cache (``cache=True``) in
+a private folder of the user's (:func:`spiralctl.cache_dir.numba_cache`,
+chosen before numba is imported). See ``docs/kernel.rst``. It allocates no
+memory: every work array comes from the caller.
 """
 
 from __future__ import annotations
 
-import contextlib
 import math
+import os
+import threading
 from functools import partial
 
-from numba import njit
-from numba.core import config as _numba_config
+from . import cache_dir as _cache_dir
+from .kernel import (SOURCES, _DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C,
+                     _REC, _REC_C, _RUN, _STALL, _STALL_LIM_C, compile_lock, lane_layout,
+                     sources_digest, vector_math)
 
-from . import _generated_scalar as _gs
-from . import _generated_scalar_free as _gsf
-from .kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C, _REC,
-                     _REC_C, _RUN, _STALL, _STALL_LIM_C, _compile_lock, lane_layout,
-                     vector_math)
+# A profile build (benchmarks/bench_parts.py sets SPIRALCTL_KERNEL_PROFILE=1 in
+# a process of its own): the lane search adds the processor's cycle counts of
+# its parts to F[_LANE_FLAT + k] (an F longer by _N_PARTS); off (every other
+# use), its branches are constant and compiled away. It is never cached.
+_PARTS = os.environ.get("SPIRALCTL_KERNEL_PROFILE", "") == "1"
+# numba's cache folder is chosen before numba is imported (it reads it once).
+_CACHE = not _PARTS and _cache_dir.numba_cache(sources_digest())
+#: The folder of numba's cache of the kernel, or None (compiled in each process).
+CACHE_FOLDER = os.environ.get("NUMBA_CACHE_DIR") if _CACHE else None
+
+import numba  # noqa: E402 - after the cache folder is chosen
+from numba import njit  # noqa: E402
+
+from . import _generated_scalar as _gs  # noqa: E402
+from . import _generated_scalar_free as _gsf  # noqa: E402
 
 # numpy's error model: a division by zero gives inf or NaN (which the integrator
 # turns into a numerical fault) instead of raising; without the check behind
@@ -30,13 +43,10 @@ from .kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C
 # ("contract", the one fast-math flag: no reassociation, NaN and infinities kept):
 # the map about 2.5 % faster, its classes and steps the same bits, t* and the
 # heights within 3.5e-11 (docs/kernel.rst).
-# (numba's cache does not tell these options apart: after changing them,
-# delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
+# (numba's cache does not tell these options apart: the cache folder's name is
+# a digest of this file, so a change of them compiles afresh.)
 #: numba's options of every kernel function (and cache=True).
 JIT_OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}}
-# (numba's cache off when spiralctl._kernel_native runs this module anew to build
-# the kernel's file: see there)
-_CACHE = globals().get("_NUMBA_CACHE", True)
 _jit = partial(njit, cache=_CACHE, **JIT_OPTIONS)
 
 _rhs = _jit()(_gs.rhs_q)
@@ -57,40 +67,60 @@ _rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
 _rhs_k1, _rhs_k2, _rhs_k3, _rhs_k4, _rhs_k5 = (
     _jit()(f) for f in (_gs.rhs_lanes_k1, _gs.rhs_lanes_k2, _gs.rhs_lanes_k3,
                         _gs.rhs_lanes_k4, _gs.rhs_lanes_k5))
-_VECTOR_TRIG = bool(vector_math()) and _numba_config.CPU_NAME in (None, "host")
+_VECTOR_TRIG = bool(vector_math()) and numba.config.CPU_NAME in (None, "host")
+
+
+def _declare(module, fnty, name):
+    """The function `name` of LLVM module `module`, declared if it is not yet."""
+    from llvmlite import ir
+
+    return module.globals.get(name) or ir.Function(module, fnty, name)
+
+
+def _address_intrinsic(n_ptr, n_vec, ret, body):
+    """A numba intrinsic f(addr, i_1, ..., i_n): `addr` the address of a float64
+    array's data (``a.ctypes.data``), the i's element offsets in it; `body`
+    (builder, [pointer to element i_k]) emits the code and returns a value of
+    numba type `ret`. Only numba's public extension API and llvmlite's IR."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    ptr = ir.VectorType(ir.DoubleType(), n_vec).as_pointer() if n_vec else \
+        ir.DoubleType().as_pointer()
+
+    def codegen(context, builder, signature, args):
+        base = builder.inttoptr(args[0], ir.DoubleType().as_pointer())
+        ptrs = [builder.bitcast(builder.gep(base, [i]), ptr) for i in args[1:]]
+        return body(builder, ptrs)
+
+    def typer(typingctx, addr, *offsets):
+        return ret(addr, *offsets), codegen
+
+    if n_ptr == 1:
+        return intrinsic(lambda typingctx, addr, i: typer(typingctx, addr, i))
+    if n_ptr == 2:
+        return intrinsic(lambda typingctx, addr, i, j: typer(typingctx, addr, i, j))
+    return intrinsic(lambda typingctx, addr, i, j, k: typer(typingctx, addr, i, j, k))
 
 
 def _vector_call(name, n_in=1):
-    """A numba intrinsic f(Z, src, dst) (n_in 1) or f(Z, x, y, dst) (n_in 2):
-    Z[dst:dst + 4] = name(Z[src:src + 4], ...), one call of libmvec's AVX2
-    variant `name` (four float64 in a ymm register for each argument)."""
+    """A numba intrinsic f(addr, src, dst) (n_in 1) or f(addr, x, y, dst) (n_in 2)
+    on the float64 array Z at addr (Z.ctypes.data): Z[dst:dst + 4] =
+    name(Z[src:src + 4], ...), one call of libmvec's AVX2 variant `name`
+    (four float64 in a ymm register for each argument); returns 0."""
     from llvmlite import ir
     from numba import types
-    from numba.core import cgutils
-    from numba.extending import intrinsic
 
     vty = ir.VectorType(ir.DoubleType(), 4)
 
-    def codegen(context, builder, signature, args):
-        a, *srcs, d = args
-        data = context.make_array(signature.args[0])(context, builder, a).data
-        xs = [builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()), align=8)
-              for s in srcs]
-        fn = cgutils.get_or_insert_function(builder.module,
-                                            ir.FunctionType(vty, [vty] * n_in), name)
-        builder.store(builder.call(fn, xs),
-                      builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
-        return context.get_dummy_value()
+    def body(builder, ptrs):
+        *srcs, d = ptrs
+        fn = _declare(builder.module, ir.FunctionType(vty, [vty] * n_in), name)
+        builder.store(builder.call(fn, [builder.load(p, align=8) for p in srcs]), d, align=8)
+        return ir.Constant(ir.IntType(64), 0)
 
-    if n_in == 1:
-        @intrinsic
-        def call(typingctx, arr, src, dst):
-            return types.void(arr, src, dst), codegen
-    else:
-        @intrinsic
-        def call(typingctx, arr, x, y, dst):
-            return types.void(arr, x, y, dst), codegen
-    return call
+    return _address_intrinsic(n_in + 1, 4, types.int64, body)
 
 
 if _VECTOR_TRIG:
@@ -103,9 +133,9 @@ if _VECTOR_TRIG:
     def _trig_lanes(Z):
         """The rows of the sines and cosines of the lane forms, by libmvec."""
         for k in range(len(_SIN_ROWS)):
-            _vsin4(Z, _SIN_ROWS[k][0] * 4, _SIN_ROWS[k][1] * 4)
+            _vsin4(Z.ctypes.data, _SIN_ROWS[k][0] * 4, _SIN_ROWS[k][1] * 4)
         for k in range(len(_COS_ROWS)):
-            _vcos4(Z, _COS_ROWS[k][0] * 4, _COS_ROWS[k][1] * 4)
+            _vcos4(Z.ctypes.data, _COS_ROWS[k][0] * 4, _COS_ROWS[k][1] * 4)
 
     _vpow4 = _vector_call("_ZGVdN4vv_pow", 2)
 
@@ -114,7 +144,7 @@ if _VECTOR_TRIG:
         """max(norm, 1e-10) ** -0.2 of the lanes' error norms, by libmvec."""
         for l in range(_LANES):
             F[_LN + 4 + l] = max(F[_LN + l], 1e-10)
-        _vpow4(F, _LN + 4, _LN + 8, _LN + 4)
+        _vpow4(F.ctypes.data, _LN + 4, _LN + 8, _LN + 4)
 else:
     _trig_lanes = _jit()(_gs.trig_lanes)
 
@@ -139,14 +169,13 @@ def _cycle_counter():
     """A numba intrinsic: the processor's cycle counter (llvm.readcyclecounter)."""
     from llvmlite import ir
     from numba import types
-    from numba.core import cgutils
     from numba.extending import intrinsic
 
     @intrinsic
     def cycles(typingctx):
         def codegen(context, builder, signature, args):
-            fn = cgutils.get_or_insert_function(
-                builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter")
+            fn = _declare(builder.module, ir.FunctionType(ir.IntType(64), []),
+                          "llvm.readcyclecounter")
             return builder.call(fn, [])
         return types.int64(), codegen
     return cycles
@@ -156,21 +185,17 @@ _cycles = _cycle_counter()
 
 
 def _atomic_take():
-    """A numba intrinsic take(A): A[0] += 1 atomically, returning the value
-    before (llvm atomicrmw fadd, sequentially consistent): the threads of a
-    lane search take their chains from one list through one counter."""
+    """A numba intrinsic take(addr, 0): A[0] += 1 atomically for the float64
+    array A at addr (A.ctypes.data), returning the value before (llvm
+    atomicrmw fadd, sequentially consistent): the threads of a lane search
+    take their chains from one list through one counter."""
     from llvmlite import ir
     from numba import types
-    from numba.extending import intrinsic
 
-    @intrinsic
-    def take(typingctx, arr):
-        def codegen(context, builder, signature, args):
-            data = context.make_array(signature.args[0])(context, builder, args[0]).data
-            return builder.atomic_rmw("fadd", data, ir.Constant(ir.DoubleType(), 1.0),
-                                      "seq_cst")
-        return types.float64(arr), codegen
-    return take
+    def body(builder, ptrs):
+        return builder.atomic_rmw("fadd", ptrs[0], ir.Constant(ir.DoubleType(), 1.0), "seq_cst")
+
+    return _address_intrinsic(1, 0, types.float64, body)
 
 
 _take_chain = _atomic_take()
@@ -272,7 +297,10 @@ def _law_rates(k, s, z, nq, C):
                 k[s, nq + i] = 0.0
         k[s, nq + 4] = 1.0
 
-@_jit(inline="always")
+
+# (a call, not inlined by numba: inlined at each of its two call sites, it was typed
+# twice, 8 s more of the first compilation, for no measurable speed)
+@_jit()
 def _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had):
     """The events of one accepted step from its ends (alpha a, its rate f;
     sin(gamma) s, its rate sd; the step hi): the largest alpha and the
@@ -1400,7 +1428,7 @@ def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_to
     while True:
         i = int(R1[_R_CELL]) + 1
         if R1[_R_ON] == 0 or i >= R1[_R_CHAIN_HI]:
-            c = int(_take_chain(nxt))
+            c = int(_take_chain(nxt.ctypes.data, 0))
             if c >= chains.shape[0]:
                 R1[_R_ON] = 0.0
                 return
@@ -1569,24 +1597,74 @@ LANES_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64
              f"{_A1}, {_A2}, {_A2}, {_A1}, {_A1}, {_A3})")
 TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int64, int64, "
             f"{_A2})")
-_COMPILED = [False]
+#: The entries, their one signature, the entries they call that must be
+#: compiled first (with their own one signature), and about how long the
+#: first compilation takes on two idle cores [s].
+_ENTRIES = {
+    "integrate": (integrate, _INTEGRATE_SIG, (), 15),
+    "_classify_range": (_classify_range, CLASSIFY_SIG, ("integrate",), 25),
+    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 2),
+    "_trim_range": (_trim_range, TRIM_SIG, (), 5),
+    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 35),
+}
+_ENTRY_LOCK = threading.RLock()
+#: Seconds a load from numba's cache may take before the compilation is announced.
+NOTICE_AFTER = 2.0
 
 
-def compile_kernel():
-    """Compile (or load from numba's cache) the kernel, once per process.
+def entry(name):
+    """Kernel entry `name`, compiled (or loaded from numba's cache) on its
+    first use in the process (:func:`compile_entries`)."""
+    f = _ENTRIES[name][0]
+    if not f.signatures:
+        compile_entries([name])
+    return f
+
+
+def compile_entries(names):
+    """Compile (or load from numba's cache) the entries `names` and those
+    they call, under the kernel's compile lock.
 
     Each entry gets its one signature, and no other: the literal constants
     of the integrator's call sites (``False``, ``20000``) would otherwise each
-    compile a variant. The whole is done under the kernel's compile lock.
-    Returns the two entries, :func:`_classify_range` and :func:`_fly_range`."""
-    if not _COMPILED[0]:
-        # (numba's cache, its files shared by processes, is what the lock guards)
-        with _compile_lock() if _CACHE else contextlib.nullcontext():
-            for f, sig in ((integrate, _INTEGRATE_SIG), (_classify_range, CLASSIFY_SIG),
-                           (_fly_range, FLY_SIG), (_trim_range, TRIM_SIG),
-                           (_classify_lanes, LANES_SIG)):
-                if not f.signatures:
+    compile a variant. A compilation that outlasts a load from the cache
+    (NOTICE_AFTER) is announced by one line on standard error."""
+    with _ENTRY_LOCK:
+        todo = []
+        for n in names:
+            todo += [d for d in (*_ENTRIES[n][2], n) if d not in todo]
+        todo = [n for n in todo if not _ENTRIES[n][0].signatures]
+        if not todo:
+            return
+        secs = sum(_ENTRIES[n][3] for n in todo)
+        where = (f"kept in {CACHE_FOLDER}" if CACHE_FOLDER
+                 else "not cached: compiled again in each process")
+        said = []
+
+        def say(text):
+            if not said:
+                said.append(text)
+                _cache_dir.note(text)
+
+        for n in todo:
+            f, sig = _ENTRIES[n][:2]
+            with compile_lock(CACHE_FOLDER, n, on_wait=partial(
+                    say, "waiting for another process that compiles the map kernel")):
+                if f.signatures:
+                    continue
+                timer = threading.Timer(NOTICE_AFTER, say, (
+                    f"compiling the map kernel once, about {secs} s ({where})",))
+                timer.daemon = True
+                timer.start()
+                try:
                     f.compile(sig)
+                finally:
+                    timer.cancel()
                 f.disable_compile()
-        _COMPILED[0] = True
-    return _classify_range, _fly_range
+            secs -= _ENTRIES[n][3]
+
+
+def compile_kernel():
+    """Compile (or load from numba's cache) every entry of the kernel."""
+    for name in _ENTRIES:
+        entry(name)

@@ -9,9 +9,14 @@ a stale entry. Every entry carries the SHA-256 of its payload and is
 checked on reading: a damaged, foreign or truncated entry is ignored (and
 the file parsed again), never trusted. JSON is only ever read as data.
 
-The folder is ``$SPIRALCTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spiralctl``,
-else ``~/.cache/spiralctl``; ``SPIRALCTL_CACHE_DIR=off`` disables the cache.
-Writing is best effort: a read-only home only costs the speed.
+The folder is the user's private cache folder (:mod:`spiralctl.cache_dir`:
+``$SPIRALCTL_CACHE_DIR``, else ``$XDG_CACHE_HOME/spiralctl``, else
+``~/.cache/spiralctl``, used only if no one else can write it;
+``SPIRALCTL_CACHE_DIR=off`` disables the cache), and an entry is read only
+if it is a regular file of the user's that no one else can write: the
+digest inside an entry tells damage apart, not an edit by someone who can
+write the folder. Writing is best effort: a read-only home only costs the
+speed.
 """
 
 from __future__ import annotations
@@ -30,14 +35,10 @@ _SCHEMA = 1
 
 
 def cache_dir() -> Path | None:
-    """The cache folder, or None when disabled."""
-    d = os.environ.get("SPIRALCTL_CACHE_DIR")
-    if d == "off":
-        return None
-    if d:
-        return Path(d)
-    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-    return Path(base) / "spiralctl"
+    """The private cache folder, or None when disabled."""
+    from .cache_dir import cache_root
+
+    return cache_root()
 
 
 def _parser_digest() -> str:
@@ -97,8 +98,10 @@ def get(text: str) -> dict | None:
         return None
     key = _key(text)
     p = d / f"aircraft-{key}.json"
+    from .cache_dir import private_file
+
     try:
-        if not p.is_file() or p.stat().st_size > _MAX_BYTES:
+        if not private_file(p) or p.stat().st_size > _MAX_BYTES:
             return None
         doc = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, ValueError, UnicodeDecodeError):
@@ -127,7 +130,6 @@ def put(text: str, fields: dict) -> None:
     key = _key(text)
     doc = {"key": key, "aircraft": payload, "sha256": _digest(payload)}
     try:
-        d.mkdir(parents=True, exist_ok=True)
         tmp = d / f".aircraft-{key}.{os.getpid()}.tmp"
         tmp.write_text(json.dumps(doc), encoding="utf-8")
         os.replace(tmp, d / f"aircraft-{key}.json")

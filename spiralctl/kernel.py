@@ -28,11 +28,10 @@ engines are kept and tested to give the same classes cell for cell
 (``tests/test_kernel.py``); the kernel is the default where numba imports,
 the numpy engine the fallback and the cross-check.
 
-Compilation happens on the first call on a machine (about 40 s) and is
-cached on disk by numba next to this module (or in ``NUMBA_CACHE_DIR``); the
-machine code of the kernel's entries is also kept in one verified file
-that later processes load without importing numba
-(:mod:`spiralctl._kernel_native`), in about 50 ms instead of about a second.
+Each entry is compiled on its first use on a machine and kept in numba's
+own cache (``cache=True``), in a folder of the user's that no one else can
+write (:func:`spiralctl.cache_dir.numba_cache`); later processes load it
+from there.
 
 References
 ----------
@@ -44,15 +43,14 @@ from __future__ import annotations
 import contextlib
 import math
 import os
-import tempfile
 import threading
 from concurrent.futures import ThreadPoolExecutor
 from functools import partial
 
 import numpy as np
 
-__all__ = ["available", "classify_chunk", "fly_chunk", "loader", "set_threads", "solve_trims",
-           "N_OUT"]
+__all__ = ["available", "cache_folder", "classify_chunk", "fly_chunk", "set_threads",
+           "solve_trims", "N_OUT"]
 
 
 #: Codes of the integration status (as :data:`spiralctl.simulate.BATCH_STATUS`).
@@ -95,55 +93,66 @@ def set_threads(n: int) -> int:
     return _THREADS[0]
 
 
+#: The files whose code the kernel compiles (the key of its cache folder).
+SOURCES = ("kernel.py", "_kernel_jit.py", "_generated_scalar.py", "_generated_scalar_free.py")
+
+
+def sources_digest() -> str:
+    """A digest of the kernel's sources: its numba cache folder's name
+    (numba checks only the file of each function it loads, not the
+    generated model the integrator inlines)."""
+    import hashlib
+
+    h = hashlib.sha256()
+    here = os.path.dirname(os.path.abspath(__file__))
+    for name in SOURCES:
+        with open(os.path.join(here, name), "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()[:16]
+
+
 @contextlib.contextmanager
-def _compile_lock(name: str = "numba"):
-    """Hold a lock file while numba compiles or loads its cache (`name`
-    ``numba``), or while the kernel's machine-code file is built (``native``).
+def compile_lock(cache, name="kernel", on_wait=None):
+    """Hold the lock file of entry `name` in the private cache folder `cache`
+    (None: no lock) while numba compiles or loads that entry.
 
     Two processes that compile the same function at once race on numba's
-    cache files, and one of them can load a half-written entry and crash
-    (numba issues 4807 and 10128): the pool workers of a sweep on a fresh
-    install, or the workers of a parallel test run. The first process
-    compiles; the others wait, then load the cache. Within a process the lock
-    is re-entrant. The two locks are apart: the native build compiles without
-    numba's cache, so it may run while another process fills that cache."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not on POSIX: no lock
-        yield
-        return
-    with _LOCK_HELD[name]:
-        if _HELD[name]:  # this process holds the file lock already
+    cache files (numba issues 4807 and 10128: numba writes an entry's index
+    before its data), as the pool workers of a sweep on a fresh install or
+    the workers of a parallel test run would: the first process compiles the
+    entry; the others wait, then load it from the cache. One lock per entry,
+    so that a process that needs the map's entries does not wait for another
+    that compiles the law's. The lock lives in the cache folder, which is
+    private (:mod:`spiralctl.cache_dir`), so no other user can hold it.
+    Within a process the lock is re-entrant. `on_wait` is called if another
+    process holds the lock, before waiting for it."""
+    with _LOCK_HELD:
+        if name in _HELD or cache is None:
             yield
             return
-        _HELD[name] = True
+        _HELD.add(name)
         try:
-            with _file_lock(fcntl, name):
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX: no lock
+            fcntl = None
+        try:
+            with open(os.path.join(cache, f"spiralctl-compile-{name}.lock"), "a") as f:
+                if fcntl is not None:
+                    try:
+                        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        if on_wait is not None:
+                            on_wait()
+                        fcntl.flock(f, fcntl.LOCK_EX)
                 yield
         finally:
-            _HELD[name] = False
+            _HELD.discard(name)
 
 
-#: Per lock: a lock of this process's threads, and whether the file lock is held.
-_LOCK_HELD = {"numba": threading.RLock(), "native": threading.RLock()}
-_HELD = {"numba": False, "native": False}
+#: A lock of this process's threads, and the entries whose file lock this process holds.
+_LOCK_HELD = threading.RLock()
+_HELD = set()
 _LOAD_LOCK = threading.Lock()
-
-
-@contextlib.contextmanager
-def _file_lock(fcntl, name):
-    path = os.path.join(tempfile.gettempdir(), f"spiralctl-{name}-{os.getuid()}.lock")
-    try:
-        f = open(path, "a")
-    except OSError:  # pragma: no cover - an unwritable temporary directory
-        yield
-        return
-    with f:
-        fcntl.flock(f, fcntl.LOCK_EX)
-        try:
-            yield
-        finally:
-            fcntl.flock(f, fcntl.LOCK_UN)
 
 
 #: Shape of a thread's work array (the kernel allocates nothing itself; see
@@ -209,73 +218,58 @@ def lane_layout():
     return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L, y + 93 * L
 
 
-#: The loaded kernel: [how it was loaded, the native kernel or None, why not native].
+#: The kernel's compiled module, once imported (numba is imported with it).
 _LOADED = []
 
 
 def _load():
-    """Load the kernel once per process: its machine code without numba
-    (:mod:`spiralctl._kernel_native`, built on the first call on a machine),
-    or through numba's dispatcher where that cannot be used (another platform)
-    or ``SPIRALCTL_KERNEL_LOADER=numba`` asks for it. Both run the same code."""
+    """Import the kernel's code once per process (numba's cache folder is
+    chosen first, :func:`spiralctl.cache_dir.numba_cache`)."""
     with _LOAD_LOCK:
         if not _LOADED:
-            _load_now()
-    return _LOADED[1]
+            from . import _kernel_jit
+
+            _LOADED.append(_kernel_jit)
+    return _LOADED[0]
 
 
-def _load_now():
-    native, why = None, "SPIRALCTL_KERNEL_LOADER=numba"
-    if os.environ.get("SPIRALCTL_KERNEL_LOADER", "") != "numba":
-        from . import _kernel_native
-
-        try:
-            native = _kernel_native.load()
-            why = "not supported here" if native is None else ""
-        except Exception as e:  # noqa: BLE001 - any failure of the fast path: numba's
-            why = f"{type(e).__name__}: {e}"
-    if native is None:
-        from . import _kernel_jit
-
-        _kernel_jit.compile_kernel()
-    _LOADED[:] = ["native" if native else "numba", native, why]
+#: The entries a map of the constant-speed model runs (the trims, the lane search).
+MAP_ENTRIES = ("_trim_range", "_classify_lanes")
+#: Every entry: the map search cell by cell (the speed-free model) and the law's flights too.
+ALL_ENTRIES = MAP_ENTRIES + ("_classify_range", "_fly_range")
 
 
-def prefetch() -> None:
-    """Start loading the kernel in a background thread, so that it loads while
-    the caller trims its cells (llvmlite's library is a large file to map);
-    the first call then finds it loaded, or waits for it. A failure here is
-    left for that call to meet (and report, or fall back)."""
-    if _LOADED or not available():
+def prepare(entries=MAP_ENTRIES) -> None:
+    """Compile (or load from numba's cache) the kernel's `entries` now, with one
+    line on standard error if that takes long (a first compilation)."""
+    _load().compile_entries(entries)
+
+
+def prefetch(entries=MAP_ENTRIES) -> None:
+    """Start importing the kernel (numba, llvmlite) and loading its `entries`
+    from numba's cache in a background thread, so that it loads while the
+    caller trims its cells; the first call then finds it loaded, or waits
+    for it. A failure here is left for that call to meet (and report)."""
+    if not available():
         return
 
     def run():
         with contextlib.suppress(Exception):
-            _load()
+            prepare(entries)
 
     threading.Thread(target=run, name="spiralctl-kernel-load", daemon=True).start()
 
 
-def loader() -> str:
-    """How this process runs the kernel: ``native`` (machine code loaded
-    without numba) or ``numba: <why>``."""
-    _load()
-    return _LOADED[0] if _LOADED[1] else f"numba: {_LOADED[2]}"
+def cache_folder():
+    """The folder numba caches the kernel in, or None (compiled in each process)."""
+    return _load().CACHE_FOLDER
 
 
 def _run(name, *args):
-    """Run entry `name` of the kernel (``_classify_range``, ``_fly_range``,
-    ``_trim_range``) on `args`, the last a work array of shape WORK. A
-    failure of the machine code (a status word that is not 0: the code
-    raised, which it is written not to) is run again by numba, which raises
-    the error itself."""
-    native = _load()
-    if native is not None and native.call(name, *args) == 0:
-        return
-    from . import _kernel_jit
-
-    _kernel_jit.compile_kernel()
-    getattr(_kernel_jit, name)(*args)
+    """Run entry `name` of the kernel (``_classify_range``, ``_classify_lanes``,
+    ``_fly_range``, ``_trim_range``) on `args`, compiled (or loaded from
+    numba's cache) on its first use in the process (:func:`prepare`)."""
+    _load().entry(name)(*args)
 
 
 def _on_threads(jobs):
@@ -293,7 +287,7 @@ def _on_threads(jobs):
 
 def _run_blocks(name, args, blocks):
     """Entry `name` over the (lo, hi) blocks, on the machine's cores."""
-    _load()
+    _load().entry(name)
     # Blocks handed out in turn: the cost of a cell varies tenfold (a stall-limit
     # search against an early t*), so the cores stay busy.
     _on_threads([partial(_run, name, *args, lo, hi, np.empty(WORK)) for lo, hi in blocks])
@@ -433,7 +427,7 @@ def _run_lanes(args, seed, bank):
     recover, and proving it flies every step), so that the lanes' last
     chains are short and the lanes and threads finish together. The order
     changes no result: a chain is searched by one lane, in its order."""
-    _load()
+    _load().entry("_classify_lanes")
     starts = _chain_starts(seed)
     chains = np.stack([starts, np.append(starts[1:], len(seed))], 1).astype(float)
     cost = (chains[:, 1] - chains[:, 0]) * (0.1 + bank[starts])

@@ -41,12 +41,12 @@ settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 #: The test files whose tests run the map kernel (measured: those that load it).
 #: They run after the others, and a parallel run of the whole suite starts the
 #: kernel's loading in a process of its own as it begins: on a fresh
-#: installation that is the kernel's first build (20-35 s on 2 cores), which then
+#: installation that is the kernel's first compilation, which then
 #: overlaps with the tests that do not need it instead of holding the workers
 #: up. Only the order of the tests changes, not what they test.
 KERNEL_FILES = {
     "test_catalogue.py", "test_cli_json.py", "test_delay.py", "test_figures.py",
-    "test_hardening.py", "test_kernel.py", "test_kernel_native.py", "test_law.py",
+    "test_hardening.py", "test_kernel.py", "test_kernel_cache.py", "test_law.py",
     "test_law_speed_free.py", "test_recovery.py", "test_speed_free.py", "test_store.py",
     "test_study.py", "test_sweep.py", "test_trim.py", "test_verdicts.py",
 }
@@ -64,7 +64,8 @@ def pytest_configure(config):
 
     if kernel.available():
         config._kernel_loader = subprocess.Popen(
-            [sys.executable, "-c", "from spiralctl import kernel; kernel._load()"],
+            [sys.executable, "-c", "from spiralctl import kernel; kernel.prepare(); "
+             "kernel.prepare(kernel.ALL_ENTRIES)"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 

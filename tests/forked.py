@@ -25,7 +25,7 @@ def limit_memory():
     resource.setrlimit(resource.RLIMIT_AS, (ROW_MEMORY, ROW_MEMORY))
 
 
-#: Commands that run the map kernel (its machine code loaded before the fork).
+#: Commands that run the map kernel (loaded before the fork).
 KERNEL_COMMANDS = {"map", "sweep", "reproduce"}
 
 
@@ -44,11 +44,11 @@ def _preimport(kernel_too=False):
     aircraft._ureg()
     aircraft.default_aircraft()
     if kernel_too:
-        # The map kernel loaded (built, on a fresh install: 20-35 s) before the
+        # The map kernel loaded (compiled, on a fresh install) before the
         # child is forked, not by the child against its deadline.
         from spiralctl import kernel
 
-        kernel._load()
+        kernel.prepare(kernel.ALL_ENTRIES)
 
 
 def run_forked(argv):

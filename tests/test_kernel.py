@@ -13,9 +13,8 @@ from boundaries import covering_cells
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba not installed")
 
 
-#: Tests of the kernel's inner functions through numba's dispatcher: they compile
-#: the kernel once more in numba's cache (the quick suite runs the kernel as its
-#: machine code, spiralctl._kernel_native), so they run with the slow tests.
+#: Tests of the kernel's inner functions (every entry compiled, or loaded from
+#: numba's cache): they run with the slow tests.
 _NUMBA_PATH = pytest.mark.slow
 
 
@@ -210,10 +209,10 @@ def test_engine_is_checked(ac):
 
 
 def test_a_lane_search_that_leaves_cells_unsearched_is_an_error(ac, monkeypatch):
-    """The lanes of every thread take their chains from one counter: a failed
-    native run that numba runs again finds the chains taken, and would leave
-    their cells unsearched (their rows never written). That is an error, not
-    a map of whatever the memory held."""
+    """The lanes of every thread take their chains from one counter: a search
+    that finds the chains taken (a run started twice on one counter) would
+    leave their cells unsearched (their rows never written). That is an error,
+    not a map of whatever the memory held."""
     plain = kernel._run
 
     def taken(name, *args):
@@ -725,3 +724,19 @@ def test_the_stage_forms_write_rhs_lanes_derivatives_to_their_stage_rows():
         rest = np.ones(n, bool)
         rest[rows] = False
         np.testing.assert_array_equal(Z[rest], Z0[rest])
+
+
+def test_threads_share_a_chunk(ac):
+    """Two threads (numba's code releases the GIL) give one thread's table."""
+    V, P, G = np.meshgrid([35.0], np.radians([20.0, 45.0, 60.0]),
+                          np.radians(np.arange(-20, 1, 1.0)), indexing="ij")
+    cols = []
+    for n in (1, 2):
+        kernel.set_threads(n)
+        try:
+            t = classify_cells(ac, V.ravel(), P.ravel(), G.ravel(), engine="kernel")
+        finally:
+            kernel.set_threads(kernel.cores())
+        cols.append(np.stack([t.t_recovery, t.step]))
+    np.testing.assert_array_equal(cols[0], cols[1])
+    assert not math.isnan(np.nanmax(cols[0][0]))
