@@ -10,6 +10,7 @@ memory: every work array comes from the caller.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import threading
@@ -47,7 +48,14 @@ from . import _generated_scalar_free as _gsf  # noqa: E402
 # a digest of this file, so a change of them compiles afresh.)
 #: numba's options of every kernel function (and cache=True).
 JIT_OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}}
-_jit = partial(njit, cache=_CACHE, **JIT_OPTIONS)
+# Only the entries are cached (_entry_jit). A function numba loads from its cache
+# is machine code: another function compiled later that calls it links to it
+# and cannot inline it, so its code (and its last bits: the fused multiply-adds
+# LLVM forms across the call) would depend on which entries the cache held
+# when it was compiled. Uncached, every callee is compiled from its IR within
+# the entry that calls it, the same code whatever the cache holds.
+_jit = partial(njit, cache=False, **JIT_OPTIONS)
+_entry_jit = partial(njit, cache=_CACHE, **JIT_OPTIONS)
 
 _rhs = _jit()(_gs.rhs_q)
 _outputs = _jit()(_gs.outputs_q)
@@ -815,7 +823,7 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
         if cls[c] == _STALL_LIM_C:
             out[o] = limit[c]
 
-@_jit(nogil=True)
+@_entry_jit(nogil=True)
 def _classify_range(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
                     rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, lo, hi, W):
     """Cells lo..hi-1 (without the GIL: the threads of classify_chunk run it).
@@ -832,7 +840,7 @@ def _classify_range(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                      want_sus, v_ne, n_lim, guess, out[i], W)
 
 
-@_jit(nogil=True)
+@_entry_jit(nogil=True)
 def _fly_range(X, V, P, C, T, a_s, rtol, atol, h_max, phi_level, out, lo, hi, W):
     """Responses lo..hi-1 of fly_chunk (without the GIL, as _classify_range;
     ``W``: a work array of shape WORK)."""
@@ -936,7 +944,7 @@ def _trim_one(z, phi0, gamma0, V, P, tol, max_iter, W):
             break
     return res
 
-@_jit(nogil=True)
+@_entry_jit(nogil=True)
 def _trim_range(Z, phi0, gamma0, V, P, tol, max_iter, res, lo, hi, W):
     """Trims lo..hi-1 of kernel.solve_trims (without the GIL): row Z[i], the
     cell's 7 unknowns, from its starting point to its solution; res[i] its
@@ -1447,7 +1455,7 @@ def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_to
             return
 
 
-@_jit(nogil=True)
+@_entry_jit(nogil=True)
 def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
                     rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F,
                     LW):
@@ -1597,13 +1605,14 @@ LANES_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64
              f"{_A1}, {_A2}, {_A2}, {_A1}, {_A1}, {_A3})")
 TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int64, int64, "
             f"{_A2})")
-#: The entries, their one signature, the entries they call that must be
-#: compiled first (with their own one signature), and about how long the
-#: first compilation takes on two idle cores [s].
+#: The entries, their one signature, the uncached functions they call that must
+#: be compiled first with their own one signature, and about how long the first
+#: compilation takes on two idle cores [s]. (integrate: not an entry of its own,
+#: but the kernel's tests call it directly.)
 _ENTRIES = {
     "integrate": (integrate, _INTEGRATE_SIG, (), 15),
-    "_classify_range": (_classify_range, CLASSIFY_SIG, ("integrate",), 25),
-    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 2),
+    "_classify_range": (_classify_range, CLASSIFY_SIG, ("integrate",), 40),
+    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 15),
     "_trim_range": (_trim_range, TRIM_SIG, (), 5),
     "_classify_lanes": (_classify_lanes, LANES_SIG, (), 35),
 }
@@ -1621,19 +1630,41 @@ def entry(name):
     return f
 
 
+def _marker(name):
+    """The file that says entry `name` is in numba's cache (None: no cache)."""
+    return os.path.join(CACHE_FOLDER, f"spiralctl-cached-{name}") if CACHE_FOLDER else None
+
+
+def _compile(name):
+    """Compile (or load from numba's cache) entry `name` with its one
+    signature. Its uncached callees, which the entry loaded from the cache
+    does not need, are compiled first with theirs, unless the entry's marker
+    says it is in the cache; the marker is written once it is."""
+    f, sig, deps = _ENTRIES[name][:3]
+    marker = _marker(name)
+    if marker is None or not os.path.exists(marker):
+        for d in deps:
+            g, dsig = _ENTRIES[d][:2]
+            if not g.signatures:
+                g.compile(dsig)
+                g.disable_compile()
+    f.compile(sig)
+    f.disable_compile()
+    if marker is not None:
+        with contextlib.suppress(OSError):
+            open(marker, "a").close()
+
+
 def compile_entries(names):
-    """Compile (or load from numba's cache) the entries `names` and those
-    they call, under the kernel's compile lock.
+    """Compile (or load from numba's cache) the entries `names`, each under
+    its compile lock.
 
     Each entry gets its one signature, and no other: the literal constants
     of the integrator's call sites (``False``, ``20000``) would otherwise each
     compile a variant. A compilation that outlasts a load from the cache
     (NOTICE_AFTER) is announced by one line on standard error."""
     with _ENTRY_LOCK:
-        todo = []
-        for n in names:
-            todo += [d for d in (*_ENTRIES[n][2], n) if d not in todo]
-        todo = [n for n in todo if not _ENTRIES[n][0].signatures]
+        todo = [n for n in dict.fromkeys(names) if not _ENTRIES[n][0].signatures]
         if not todo:
             return
         secs = sum(_ENTRIES[n][3] for n in todo)
@@ -1657,10 +1688,9 @@ def compile_entries(names):
                 timer.daemon = True
                 timer.start()
                 try:
-                    f.compile(sig)
+                    _compile(n)
                 finally:
                     timer.cancel()
-                f.disable_compile()
             secs -= _ENTRIES[n][3]
 
 

@@ -103,7 +103,11 @@ def sources_digest() -> str:
     generated model the integrator inlines)."""
     import hashlib
 
+    from importlib.metadata import version
+
     h = hashlib.sha256()
+    # (numba and llvmlite make the code: another version, another folder)
+    h.update(f"{version('numba')} {version('llvmlite')}\0".encode())
     here = os.path.dirname(os.path.abspath(__file__))
     for name in SOURCES:
         with open(os.path.join(here, name), "rb") as f:
