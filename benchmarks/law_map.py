@@ -24,6 +24,7 @@ import time
 
 import numpy as np
 
+from spiralctl import codes
 from spiralctl import simulate as sim
 from spiralctl.aircraft import default_aircraft
 from spiralctl.law import WINGS_LEVEL, design, fly, law_map
@@ -70,7 +71,7 @@ def main():
     t0 = time.perf_counter()
     e = elevator_only(ac, c.V[ok], c.phi[ok], c.gamma[ok], z)
     t_elev = time.perf_counter() - t0
-    elev_rec = (e.status == sim._DONE) & ~np.isnan(e.t_recovery)
+    elev_rec = (e.status == codes.COMPLETED) & ~np.isnan(e.t_recovery)
     alpha0 = z[0]
     print(f"  elevator-only -5 deg step on the {ok.size} trimmable cells (batch): "
           f"{t_elev:.1f} s wall")

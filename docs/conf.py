@@ -60,6 +60,7 @@ API_MODULES = [
     "spiralctl.kernel",
     "spiralctl._kernel_jit",
     "spiralctl.cache_dir",
+    "spiralctl.codes",
     "spiralctl.study",
     "spiralctl.sweep",
     "spiralctl.law",

@@ -17,9 +17,16 @@ import threading
 from functools import partial
 
 from . import cache_dir as _cache_dir
-from .kernel import (SOURCES, _DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C,
-                     _REC, _REC_C, _RUN, _STALL, _STALL_LIM_C, compile_lock, lane_layout,
-                     sources_digest, vector_math)
+from .codes import (COMPLETED, DECIDED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT, OUT_CALLS,
+                    OUT_CLASS_EQ21, OUT_CLASS_SUSTAINED, OUT_FAULT, OUT_STALL_STEP, OUT_VERDICT,
+                    OVERSPEED, OVERSTRESS, RECOVERED, RES_ALPHA_MAX, RES_CALLS,
+                    RES_HEIGHT_AT_T_STAR, RES_HEIGHT_MIN, RES_N_MAX, RES_N_MAX_TO_T_STAR,
+                    RES_PHI_END, RES_SIN_GAMMA_AFTER, RES_SIN_GAMMA_END, RES_SIN_GAMMA_MIN,
+                    RES_STATUS, RES_STEPS, RES_T_END, RES_T_LEVEL, RES_T_STAR, RES_V_MAX,
+                    RES_V_MAX_TO_T_STAR, RUNNING, STALL_LIMITED, STALLED, V_ALPHA_MAX,
+                    V_GAMMA_MIN, V_HEIGHT, V_HEIGHT_TOTAL, V_N_MAX, V_STEP, V_T_STAR, V_V_MAX,
+                    VERDICT_WIDTH)
+from .kernel import compile_lock, lane_layout, sources_digest, vector_math
 
 # A profile build (benchmarks/bench_parts.py sets SPIRALCTL_KERNEL_PROFILE=1 in
 # a process of its own): the lane search adds the processor's cycle counts of
@@ -389,7 +396,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     n_y = n0  # the load factor at y (the outputs are computed at each new state)
     t = 0.0
     h = h0
-    status = _RUN
+    status = RUNNING
     hgt = 0.0
     hmin = 0.0
     smin = s0
@@ -408,13 +415,13 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
         t_rec, s_at, h_at, s_after = 0.0, s0, 0.0, s0
         if stop_at_rec:
-            status = _REC
+            status = DECIDED
     for i in range(ns):
         if not math.isfinite(k[0, i]):
-            status = _FAIL
+            status = FAILED
     it = 0
     s1, sd1, n1 = s0, sd0, n0  # the outputs at the new state (of the last stage)
-    while status == _RUN and it < max_steps:
+    while status == RUNNING and it < max_steps:
         it += 1
         hi = min(min(h, h_max), T - t)
         for stage in range(1, 7):
@@ -490,7 +497,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
         h = hi * fac
         if not ok:
             if hi * fac < 1e-9:
-                status = _FAIL
+                status = FAILED
             continue
         # accepted
         if free:  # h' = V sin(gamma) with V varying: Hermite on V s and (V s)'
@@ -539,42 +546,42 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
         amax = max(amax, am)
         nmax = max(nmax, n1)
         steps += 1
-        st = _RUN
+        st = RUNNING
         if t >= T * (1 - 1e-12):
-            st = _DONE
+            st = COMPLETED
         if stop_at_rec and not math.isnan(t_rec):
-            st = _REC
+            st = DECIDED
         if decide and not math.isnan(t_rec) and s_after < sg0:
-            st = _REC
+            st = DECIDED
         if am >= alpha_stop:
-            st = _STALL
+            st = STALLED
         for i in range(ns):
             if not math.isfinite(acc[i]):
-                st = _FAIL
+                st = FAILED
         status = st
-    if status == _RUN:
-        status = _FAIL
+    if status == RUNNING:
+        status = FAILED
     if math.isnan(t_rec):
         s_at = smin
         h_at = hmin
     e0, e1, e2, e3 = y[5], y[6], y[7], y[8]
-    res[0] = status
-    res[1] = t
-    res[2] = t_rec
-    res[3] = s_at
-    res[4] = h_at
-    res[5] = hmin
-    res[6] = amax
-    res[7] = nmax
-    res[8] = s_after
-    res[9] = s0
-    res[10] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
-    res[11] = steps
-    res[12] = calls
-    res[13] = vmax
-    res[14] = n_to
-    res[15] = vmax_all
-    res[16] = t_lvl
+    res[RES_STATUS] = status
+    res[RES_T_END] = t
+    res[RES_T_STAR] = t_rec
+    res[RES_SIN_GAMMA_MIN] = s_at
+    res[RES_HEIGHT_AT_T_STAR] = h_at
+    res[RES_HEIGHT_MIN] = hmin
+    res[RES_ALPHA_MAX] = amax
+    res[RES_N_MAX] = nmax
+    res[RES_SIN_GAMMA_AFTER] = s_after
+    res[RES_SIN_GAMMA_END] = s0
+    res[RES_PHI_END] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+    res[RES_STEPS] = steps
+    res[RES_CALLS] = calls
+    res[RES_V_MAX_TO_T_STAR] = vmax
+    res[RES_N_MAX_TO_T_STAR] = n_to
+    res[RES_V_MAX] = vmax_all
+    res[RES_T_LEVEL] = t_lvl
 
 @_jit()
 def _asin(v):
@@ -585,14 +592,14 @@ def _verdicts(res, gamma0, phi_level, v_ne, n_lim):
     """(Eq. 21, sustained, over V_NE, over the load limit) of one run summary
     (spiralctl.criteria): a run that meets Eq. (21) only by exceeding V_NE or
     the limit load factor before t* recovers by neither criterion."""
-    eq = (not math.isnan(res[2])) and res[0] != _STALL
-    over_v = eq and res[13] > v_ne
-    over_n = eq and not over_v and res[14] > n_lim
+    eq = (not math.isnan(res[RES_T_STAR])) and res[RES_STATUS] != STALLED
+    over_v = eq and res[RES_V_MAX_TO_T_STAR] > v_ne
+    over_n = eq and not over_v and res[RES_N_MAX_TO_T_STAR] > n_lim
     eq = eq and not (over_v or over_n)
-    if not (eq and res[0] == _DONE):
+    if not (eq and res[RES_STATUS] == COMPLETED):
         return eq, False, over_v, over_n
-    ph = (res[10] + math.pi) % (2 * math.pi) - math.pi
-    sus = _asin(res[8]) >= gamma0 - _SIGN_TOL and (_asin(res[9]) >= -_SIGN_TOL
+    ph = (res[RES_PHI_END] + math.pi) % (2 * math.pi) - math.pi
+    sus = _asin(res[RES_SIN_GAMMA_AFTER]) >= gamma0 - _SIGN_TOL and (_asin(res[RES_SIN_GAMMA_END]) >= -_SIGN_TOL
                                                   or abs(ph) <= phi_level)
     return eq, sus, over_v, over_n
 
@@ -603,15 +610,15 @@ def _n_between(span, spacing):
 @_jit()
 def _take(best, c, d, res):
     """Keep for criterion c the larger pull (more negative d) and its numbers."""
-    if math.isnan(best[c, 0]) or d < best[c, 0]:
-        best[c, 0] = d
-        best[c, 1] = res[2]
-        best[c, 2] = _asin(res[3])
-        best[c, 3] = max(0.0, -res[4])
-        best[c, 4] = max(0.0, -res[5])
-        best[c, 5] = res[6]
-        best[c, 6] = res[7]
-        best[c, 7] = res[15]
+    if math.isnan(best[c, V_STEP]) or d < best[c, V_STEP]:
+        best[c, V_STEP] = d
+        best[c, V_T_STAR] = res[RES_T_STAR]
+        best[c, V_GAMMA_MIN] = _asin(res[RES_SIN_GAMMA_MIN])
+        best[c, V_HEIGHT] = max(0.0, -res[RES_HEIGHT_AT_T_STAR])
+        best[c, V_HEIGHT_TOTAL] = max(0.0, -res[RES_HEIGHT_MIN])
+        best[c, V_ALPHA_MAX] = res[RES_ALPHA_MAX]
+        best[c, V_N_MAX] = res[RES_N_MAX]
+        best[c, V_V_MAX] = res[RES_V_MAX]
 
 @_jit()
 def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
@@ -630,10 +637,10 @@ def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
 def _probe_end(res, flags, safe):
     """The end of a stall-limit run (summary `res`): its calls and a fault
     into `flags`; True if it did not stall, its summary then kept in `safe`."""
-    flags[1] += res[12]
-    if res[0] == _FAIL:
+    flags[1] += res[RES_CALLS]
+    if res[RES_STATUS] == FAILED:
         flags[0] = 1.0
-    if res[0] == _DONE:
+    if res[RES_STATUS] == COMPLETED:
         for i in range(res.shape[0]):
             safe[i] = res[i]
         return True
@@ -660,22 +667,22 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
     u[1], u[2] = da0, dr0
     over_v, over_n = False, False
     for c in range(2):
-        for j in range(8):
+        for j in range(VERDICT_WIDTH):
             best[c, j] = math.nan
         cls[c] = -1
         limit[c] = math.nan
     early = False  # the best run of Eq. (21) stopped early (numbers over [0, t_end])
     sg0 = math.sin(gamma0 - _SIGN_TOL)  # (a run below it has failed the sustained bound)
     if not want_sus:
-        cls[1] = _NOT_C  # not asked: runs may stop at t*
+        cls[1] = NOT_RECOVERED  # not asked: runs may stop at t*
     stop_t = not want_sus
     fault = False
     calls = 0.0
     ds = math.nan
     stall_reachable = False
     if not dT < 0:
-        cls[0] = _NOT_C
-        cls[1] = _NOT_C
+        cls[0] = NOT_RECOVERED
+        cls[1] = NOT_RECOVERED
         ds = 0.0
     else:
         # the full travel, then the stall-limit search: runs to T or the stall
@@ -738,36 +745,36 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
             m = _n_between(ds, step_spacing)
             for kk in range(m - 1, 0, -1):
                 d = ds * kk / m
-                need0 = math.isnan(best[0, 0]) or d < best[0, 0]
-                need1 = want_sus and (math.isnan(best[1, 0]) or d < best[1, 0])
+                need0 = math.isnan(best[0, V_STEP]) or d < best[0, V_STEP]
+                need1 = want_sus and (math.isnan(best[1, V_STEP]) or d < best[1, V_STEP])
                 if not (need0 or need1):
                     break
                 u[0] = de0 + d
                 integrate(x9, u, V, P, T, a_s, stop_t, rtol, atol, 0.01, 0.5, 20000, res,
                           want_sus, sg0, nolaw, -1.0, W)
-                calls += res[12]
+                calls += res[RES_CALLS]
                 eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
                 over_v, over_n = over_v or ov, over_n or on
                 if eq and need0:
                     _take(best, 0, d, res)
-                    early = res[0] == _REC
+                    early = res[RES_STATUS] == DECIDED
                 if sus and need1:
                     _take(best, 1, d, res)
-                if math.isnan(res[2]) and res[0] == _FAIL:
+                if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
                     fault = True
         for c in range(2):
             if cls[c] >= 0:
                 continue
-            if not math.isnan(best[c, 0]):
-                cls[c] = _REC_C
+            if not math.isnan(best[c, V_STEP]):
+                cls[c] = RECOVERED
             elif over_v:
-                cls[c] = _OVERSPEED_C
+                cls[c] = OVERSPEED
             elif over_n:
-                cls[c] = _OVERSTRESS_C
+                cls[c] = OVERSTRESS
             elif fault:
-                cls[c] = _FAULT_C
+                cls[c] = NUMERICAL_FAULT
             elif not stall_reachable:
-                cls[c] = _NOT_C
+                cls[c] = NOT_RECOVERED
         if cls[0] < 0 or cls[1] < 0:
             m = _n_between(dT - ds, step_spacing)
             wfault = False
@@ -776,14 +783,14 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
                 u[0] = de0 + d
                 integrate(x9, u, V, P, T, a_none, stop_t, rtol, atol, 0.01, 0.5, 20000,
                           res, want_sus, sg0, nolaw, -1.0, W)
-                calls += res[12]
+                calls += res[RES_CALLS]
                 eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
                 over_v, over_n = over_v or ov, over_n or on
                 if cls[0] < 0 and eq and math.isnan(limit[0]):
                     limit[0] = d
                 if cls[1] < 0 and sus and math.isnan(limit[1]):
                     limit[1] = d
-                if math.isnan(res[2]) and res[0] == _FAIL:
+                if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
                     wfault = True
                 if ((cls[0] >= 0 or not math.isnan(limit[0]))
                         and (cls[1] >= 0 or not math.isnan(limit[1]))):
@@ -791,36 +798,36 @@ def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
             for c in range(2):
                 if cls[c] < 0:
                     if not math.isnan(limit[c]):
-                        cls[c] = _STALL_LIM_C
+                        cls[c] = STALL_LIMITED
                     elif wfault:
-                        cls[c] = _FAULT_C
+                        cls[c] = NUMERICAL_FAULT
                     else:
-                        cls[c] = _NOT_C
+                        cls[c] = NOT_RECOVERED
             if wfault:
                 fault = True
-    if cls[0] == _REC_C and early:
+    if cls[0] == RECOVERED and early:
         # the whole run of the reported step: its height lost and peaks over [0, T]
-        u[0] = de0 + best[0, 0]
+        u[0] = de0 + best[0, V_STEP]
         integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
                   nolaw, -1.0, W)
-        calls += res[12]
-        best[0, 4] = max(0.0, -res[5])
-        best[0, 5] = res[6]
-        best[0, 6] = res[7]
-        best[0, 7] = res[15]
+        calls += res[RES_CALLS]
+        best[0, V_HEIGHT_TOTAL] = max(0.0, -res[RES_HEIGHT_MIN])
+        best[0, V_ALPHA_MAX] = res[RES_ALPHA_MAX]
+        best[0, V_N_MAX] = res[RES_N_MAX]
+        best[0, V_V_MAX] = res[RES_V_MAX]
     # 0-1 classes, 2 ds, 3 fault, 4 calls, then per criterion (5.., 13..):
     # d (or the stall-limit step), t*, gamma min, height lost, height lost total,
     # alpha max, load factor max, speed max
-    out[0] = cls[0]
-    out[1] = cls[1] if want_sus else -1
-    out[2] = ds
-    out[3] = 1.0 if fault else 0.0
-    out[4] = calls
+    out[OUT_CLASS_EQ21] = cls[0]
+    out[OUT_CLASS_SUSTAINED] = cls[1] if want_sus else -1
+    out[OUT_STALL_STEP] = ds
+    out[OUT_FAULT] = 1.0 if fault else 0.0
+    out[OUT_CALLS] = calls
     for c in range(2):
-        o = 5 + 8 * c
-        for j in range(8):
-            out[o + j] = best[c, j] if cls[c] == _REC_C else math.nan
-        if cls[c] == _STALL_LIM_C:
+        o = OUT_VERDICT + VERDICT_WIDTH * c
+        for j in range(VERDICT_WIDTH):
+            out[o + j] = best[c, j] if cls[c] == RECOVERED else math.nan
+        if cls[c] == STALL_LIMITED:
             out[o] = limit[c]
 
 @_entry_jit(nogil=True)
@@ -1026,7 +1033,7 @@ def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, 
     R0[_R_NY] = n0
     R0[_R_T] = 0.0
     R0[_R_H] = 0.01
-    st = _RUN
+    st = RUNNING
     R0[_R_HGT] = 0.0
     R0[_R_HMIN] = 0.0
     R0[_R_SMIN] = s0
@@ -1042,11 +1049,11 @@ def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, 
     if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
         R0[_R_TREC], R0[_R_SAT], R0[_R_HAT], R0[_R_SAFT] = 0.0, s0, 0.0, s0
         if stop_at_rec:
-            st = _REC
+            st = DECIDED
     if not fin:
-        st = _FAIL
+        st = FAILED
     R0[_R_ST] = st
-    if st != _RUN:
+    if st != RUNNING:
         _lane_end(l, i, V, F, LW)
         return False
     return True
@@ -1059,31 +1066,31 @@ def _lane_end(l, i, V, F, LW):
     R0, R1 = LW[l, 0], LW[l, 1]
     res = LW[l, 9]
     st = R0[_R_ST]
-    if st == _RUN:
-        st = _FAIL
+    if st == RUNNING:
+        st = FAILED
     s_at, h_at = R0[_R_SAT], R0[_R_HAT]
     if math.isnan(R0[_R_TREC]):
         s_at = R0[_R_SMIN]
         h_at = R0[_R_HMIN]
     e0, e1 = F[_LY + 5 * L + l], F[_LY + 6 * L + l]
     e2, e3 = F[_LY + 7 * L + l], F[_LY + 8 * L + l]
-    res[0] = st
-    res[1] = R0[_R_T]
-    res[2] = R0[_R_TREC]
-    res[3] = s_at
-    res[4] = h_at
-    res[5] = R0[_R_HMIN]
-    res[6] = R0[_R_AMAX]
-    res[7] = R0[_R_NMAX]
-    res[8] = R0[_R_SAFT]
-    res[9] = R0[_R_S0]
-    res[10] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
-    res[11] = R0[_R_STEPS]
-    res[12] = R1[_R_CALLS]
-    res[13] = V[i]
-    res[14] = R1[_R_NTO]
-    res[15] = V[i]
-    res[16] = math.nan
+    res[RES_STATUS] = st
+    res[RES_T_END] = R0[_R_T]
+    res[RES_T_STAR] = R0[_R_TREC]
+    res[RES_SIN_GAMMA_MIN] = s_at
+    res[RES_HEIGHT_AT_T_STAR] = h_at
+    res[RES_HEIGHT_MIN] = R0[_R_HMIN]
+    res[RES_ALPHA_MAX] = R0[_R_AMAX]
+    res[RES_N_MAX] = R0[_R_NMAX]
+    res[RES_SIN_GAMMA_AFTER] = R0[_R_SAFT]
+    res[RES_SIN_GAMMA_END] = R0[_R_S0]
+    res[RES_PHI_END] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+    res[RES_STEPS] = R0[_R_STEPS]
+    res[RES_CALLS] = R1[_R_CALLS]
+    res[RES_V_MAX_TO_T_STAR] = V[i]
+    res[RES_N_MAX_TO_T_STAR] = R1[_R_NTO]
+    res[RES_V_MAX] = V[i]
+    res[RES_T_LEVEL] = math.nan
 
 
 @_jit(inline="always")
@@ -1110,7 +1117,7 @@ def _lane_step_end(l, V, F, LW):
     LW[l, 0, _R_H] = hi * fac
     if not ok:
         if hi * fac < 1e-9:
-            LW[l, 0, _R_ST] = _FAIL
+            LW[l, 0, _R_ST] = FAILED
             return True
         return LW[l, 0, _R_IT] >= 20000
     # accepted
@@ -1156,20 +1163,20 @@ def _lane_step_end(l, V, F, LW):
     LW[l, 0, _R_AMAX] = max(LW[l, 0, _R_AMAX], am)
     LW[l, 0, _R_NMAX] = max(LW[l, 0, _R_NMAX], n1)
     LW[l, 0, _R_STEPS] += 1
-    st = _RUN
+    st = RUNNING
     if t >= LW[l, 1, _R_TEND] * (1 - 1e-12):
-        st = _DONE
+        st = COMPLETED
     t_rec = LW[l, 0, _R_TREC]
     if LW[l, 1, _R_STOP] > 0 and not math.isnan(t_rec):
-        st = _REC
+        st = DECIDED
     if LW[l, 1, _R_DECIDE] > 0 and not math.isnan(t_rec) and LW[l, 0, _R_SAFT] < LW[l, 1, _R_SG0]:
-        st = _REC
+        st = DECIDED
     if am >= LW[l, 1, _R_ASTOP]:
-        st = _STALL
+        st = STALLED
     if not fin:
-        st = _FAIL
+        st = FAILED
     LW[l, 0, _R_ST] = st
-    return st != _RUN or LW[l, 0, _R_IT] >= 20000
+    return st != RUNNING or LW[l, 0, _R_IT] >= 20000
 
 
 @_jit()
@@ -1184,7 +1191,7 @@ def _lane_judged(Q, res, g0, phi_level, v_ne, n_lim):
     """A run of the admissible grid or beyond the stall has ended (summary
     `res`): its calls counted and the limits it exceeded noted in the
     search's scalars Q; returns its verdicts (Eq. 21, sustained)."""
-    Q[_Q_CALLS] += res[12]
+    Q[_Q_CALLS] += res[RES_CALLS]
     eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
     if ov:
         Q[_Q_OV] = 1.0
@@ -1215,7 +1222,7 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         if pc == _P_START:
             flags[0], flags[1] = 0.0, 0.0
             for c in range(2):
-                for j in range(8):
+                for j in range(VERDICT_WIDTH):
                     best[c, j] = math.nan
                 cls[c] = -1
                 limit[c] = math.nan
@@ -1223,10 +1230,10 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             Q[_Q_CALLS], Q[_Q_DS], Q[_Q_REACH] = 0.0, math.nan, 0.0
             Q3[_Q_SG0] = math.sin(g0 - _SIGN_TOL)
             if not want_sus:
-                cls[1] = _NOT_C
+                cls[1] = NOT_RECOVERED
             if not dTi < 0:
-                cls[0] = _NOT_C
-                cls[1] = _NOT_C
+                cls[0] = NOT_RECOVERED
+                cls[1] = NOT_RECOVERED
                 Q[_Q_DS] = 0.0
                 pc = _P_EARLY
             else:
@@ -1320,8 +1327,8 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             pc = _P_CLASSES
             if kk >= 1:
                 d = Q[_Q_DS] * kk / Q[_Q_M]
-                need0 = math.isnan(best[0, 0]) or d < best[0, 0]
-                need1 = want_sus and (math.isnan(best[1, 0]) or d < best[1, 0])
+                need0 = math.isnan(best[0, V_STEP]) or d < best[0, V_STEP]
+                need1 = want_sus and (math.isnan(best[1, V_STEP]) or d < best[1, V_STEP])
                 if need0 or need1:
                     Q3[_Q_NEED0], Q3[_Q_NEED1], Q3[_Q_D] = need0, need1, d
                     run, s_rec, dec, sg0, pc = True, stop_t, want_sus, Q3[_Q_SG0], _P_GRID
@@ -1329,10 +1336,10 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
             if eq and Q3[_Q_NEED0] > 0:
                 _take(best, 0, Q3[_Q_D], res)
-                Q[_Q_EARLY] = 1.0 if res[0] == _REC else 0.0
+                Q[_Q_EARLY] = 1.0 if res[RES_STATUS] == DECIDED else 0.0
             if sus and Q3[_Q_NEED1] > 0:
                 _take(best, 1, Q3[_Q_D], res)
-            if math.isnan(res[2]) and res[0] == _FAIL:
+            if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
                 Q[_Q_FAULT] = 1.0
             Q[_Q_KK] -= 1
             pc = _P_GRID_LOOP
@@ -1340,16 +1347,16 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             for c in range(2):
                 if cls[c] >= 0:
                     continue
-                if not math.isnan(best[c, 0]):
-                    cls[c] = _REC_C
+                if not math.isnan(best[c, V_STEP]):
+                    cls[c] = RECOVERED
                 elif Q[_Q_OV] > 0:
-                    cls[c] = _OVERSPEED_C
+                    cls[c] = OVERSPEED
                 elif Q[_Q_ON] > 0:
-                    cls[c] = _OVERSTRESS_C
+                    cls[c] = OVERSTRESS
                 elif Q[_Q_FAULT] > 0:
-                    cls[c] = _FAULT_C
+                    cls[c] = NUMERICAL_FAULT
                 elif Q[_Q_REACH] == 0:
-                    cls[c] = _NOT_C
+                    cls[c] = NOT_RECOVERED
             if cls[0] < 0 or cls[1] < 0:
                 Q[_Q_M] = _n_between(dTi - Q[_Q_DS], step_spacing)
                 Q[_Q_KK], Q[_Q_WFAULT] = 1, 0.0
@@ -1372,7 +1379,7 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                 limit[0] = Q3[_Q_D]
             if cls[1] < 0 and sus and math.isnan(limit[1]):
                 limit[1] = Q3[_Q_D]
-            if math.isnan(res[2]) and res[0] == _FAIL:
+            if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
                 Q[_Q_WFAULT] = 1.0
             if ((cls[0] >= 0 or not math.isnan(limit[0]))
                     and (cls[1] >= 0 or not math.isnan(limit[1]))):
@@ -1384,37 +1391,37 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             for c in range(2):
                 if cls[c] < 0:
                     if not math.isnan(limit[c]):
-                        cls[c] = _STALL_LIM_C
+                        cls[c] = STALL_LIMITED
                     elif Q[_Q_WFAULT] > 0:
-                        cls[c] = _FAULT_C
+                        cls[c] = NUMERICAL_FAULT
                     else:
-                        cls[c] = _NOT_C
+                        cls[c] = NOT_RECOVERED
             if Q[_Q_WFAULT] > 0:
                 Q[_Q_FAULT] = 1.0
             pc = _P_EARLY
         elif pc == _P_EARLY:
             pc = _P_FINISH
-            if cls[0] == _REC_C and Q[_Q_EARLY] > 0:
-                run, d, pc = True, best[0, 0], _P_EARLY_RUN
+            if cls[0] == RECOVERED and Q[_Q_EARLY] > 0:
+                run, d, pc = True, best[0, V_STEP], _P_EARLY_RUN
         elif pc == _P_EARLY_RUN:
-            Q[_Q_CALLS] += res[12]
-            best[0, 4] = max(0.0, -res[5])
-            best[0, 5] = res[6]
-            best[0, 6] = res[7]
-            best[0, 7] = res[15]
+            Q[_Q_CALLS] += res[RES_CALLS]
+            best[0, V_HEIGHT_TOTAL] = max(0.0, -res[RES_HEIGHT_MIN])
+            best[0, V_ALPHA_MAX] = res[RES_ALPHA_MAX]
+            best[0, V_N_MAX] = res[RES_N_MAX]
+            best[0, V_V_MAX] = res[RES_V_MAX]
             pc = _P_FINISH
         else:  # _P_FINISH
             o = out[i]
-            o[0] = cls[0]
-            o[1] = cls[1] if want_sus else -1
-            o[2] = Q[_Q_DS]
-            o[3] = Q[_Q_FAULT]
-            o[4] = Q[_Q_CALLS]
+            o[OUT_CLASS_EQ21] = cls[0]
+            o[OUT_CLASS_SUSTAINED] = cls[1] if want_sus else -1
+            o[OUT_STALL_STEP] = Q[_Q_DS]
+            o[OUT_FAULT] = Q[_Q_FAULT]
+            o[OUT_CALLS] = Q[_Q_CALLS]
             for c in range(2):
-                b = 5 + 8 * c
-                for j in range(8):
-                    o[b + j] = best[c, j] if cls[c] == _REC_C else math.nan
-                if cls[c] == _STALL_LIM_C:
+                b = OUT_VERDICT + VERDICT_WIDTH * c
+                for j in range(VERDICT_WIDTH):
+                    o[b + j] = best[c, j] if cls[c] == RECOVERED else math.nan
+                if cls[c] == STALL_LIMITED:
                     o[b] = limit[c]
             return False
         if run:

@@ -53,14 +53,8 @@ __all__ = ["available", "cache_folder", "classify_chunk", "fly_chunk", "set_thre
            "solve_trims", "N_OUT"]
 
 
-#: Codes of the integration status (as :data:`spiralctl.simulate.BATCH_STATUS`).
-_RUN, _DONE, _STALL, _FAIL, _REC = range(5)
-#: Class codes (as :data:`spiralctl.recovery.CLASSES`).
-_REC_C, _NOT_C, _STALL_LIM_C, _INFEAS_C, _FAULT_C, _OVERSPEED_C, _OVERSTRESS_C = range(7)
-#: Columns of the per-cell result row (see :func:`classify_chunk`).
-N_OUT = 21
-#: Length of the summary of one response (see ``integrate``).
-N_RES = 17
+from .codes import N_OUT, N_RES  # noqa: E402 - (the columns of the rows returned)
+
 #: Numbers of the recovery law per cell (see :func:`fly_chunk`).
 N_LAW = 33
 #: Cells of one block, a thread's unit of work, and the longest chain of the
@@ -94,7 +88,8 @@ def set_threads(n: int) -> int:
 
 
 #: The files whose code the kernel compiles (the key of its cache folder).
-SOURCES = ("kernel.py", "_kernel_jit.py", "_generated_scalar.py", "_generated_scalar_free.py")
+SOURCES = ("kernel.py", "_kernel_jit.py", "codes.py", "_generated_scalar.py",
+           "_generated_scalar_free.py")
 
 
 def sources_digest() -> str:

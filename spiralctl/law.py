@@ -52,6 +52,8 @@ import control
 import numpy as np
 
 from . import linear, model
+from .codes import (COMPLETED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT, RECOVERED,
+                    STALLED)
 from .aircraft import Aircraft
 from .errors import InputError
 from .trim import GlidingTurn, check_condition, trim
@@ -681,13 +683,20 @@ def _fly_kernel(ctl, mdl, xs, V, P, *, T, alpha_stop, rtol, atol, h_max):
     res = kernel.fly_chunk(y0, V, P, ctl.kernel_constants(), T=T, alpha_stop=alpha_stop,
                            rtol=rtol, atol=atol, h_max=h_max, phi_level=WINGS_LEVEL)
     asin = lambda v: np.arcsin(np.clip(v, -1.0, 1.0))  # noqa: E731
-    return sim.BatchResult(status=res[:, 0].astype(int), t_end=res[:, 1],
-                           t_recovery=res[:, 2], gamma_min=asin(res[:, 3]),
-                           height_lost=np.maximum(0.0, -res[:, 4]), alpha_max=res[:, 6],
-                           steps=res[:, 11].astype(int), load_factor_max=res[:, 7],
-                           t_level=res[:, 16], gamma_min_after=asin(res[:, 8]),
-                           gamma_end=asin(res[:, 9]), phi_end=res[:, 10],
-                           height_lost_total=np.maximum(0.0, -res[:, 5]), V_max=res[:, 15])
+    from . import codes as k
+
+    return sim.BatchResult(status=res[:, k.RES_STATUS].astype(int), t_end=res[:, k.RES_T_END],
+                           t_recovery=res[:, k.RES_T_STAR],
+                           gamma_min=asin(res[:, k.RES_SIN_GAMMA_MIN]),
+                           height_lost=np.maximum(0.0, -res[:, k.RES_HEIGHT_AT_T_STAR]),
+                           alpha_max=res[:, k.RES_ALPHA_MAX],
+                           steps=res[:, k.RES_STEPS].astype(int),
+                           load_factor_max=res[:, k.RES_N_MAX], t_level=res[:, k.RES_T_LEVEL],
+                           gamma_min_after=asin(res[:, k.RES_SIN_GAMMA_AFTER]),
+                           gamma_end=asin(res[:, k.RES_SIN_GAMMA_END]),
+                           phi_end=res[:, k.RES_PHI_END],
+                           height_lost_total=np.maximum(0.0, -res[:, k.RES_HEIGHT_MIN]),
+                           V_max=res[:, k.RES_V_MAX])
 
 
 def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_max,
@@ -741,14 +750,14 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
         st = r.status
         verdict = {"eq21": r.eq21(), "sustained": r.sustained(gamma[ok])}
         lr = np.full(ok.size, "", dtype=object)
-        s = st == sim._STALL
+        s = st == STALLED
         tau_ok = np.broadcast_to(np.asarray(tau, float), (n,))[ok]
         lr[s] = [f"alpha reached alpha_stall at t = {t:.2f} s"
                  + (f", before the recovery engaged at {tc:g} s" if t < tc else "")
                  for t, tc in zip(r.t_end[s], tau_ok[s])]
-        f = (st == sim._FAIL) & ~verdict["eq21"]
+        f = (st == FAILED) & ~verdict["eq21"]
         lr[f] = [f"{nm} at t = {t:.2f} s" for nm, t in zip(r.status_names()[f], r.t_end[f])]
-        lr[(st == sim._DONE) & ~verdict[criterion]] = (
+        lr[(st == COMPLETED) & ~verdict[criterion]] = (
             "no t* with gamma > 0 and rising within T" if criterion == "eq21"
             else "Eq. (21) not met, or the dive resumed after t*")
         over_v = over_n = np.zeros(ok.size, bool)
@@ -756,8 +765,8 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
             over_v = r.V_max > ac.V_NE
             over_n = r.load_factor_max > ac.n_limit
         for c, got in verdict.items():
-            lc = np.where(got, rec.REC, rec.NOT)
-            lc[f & ~got] = rec.FAULT
+            lc = np.where(got, RECOVERED, NOT_RECOVERED)
+            lc[f & ~got] = NUMERICAL_FAULT
             lc[got & over_n] = rec.OVERSTRESS
             lc[got & over_v] = rec.OVERSPEED
             by[c][ok] = lc

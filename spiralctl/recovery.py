@@ -80,6 +80,10 @@ import numpy as np
 
 from . import criteria
 from . import simulate as _sim
+from .codes import (CLASSES, COMPLETED, DECIDED, FAILED, NON_RECOVERY, NOT_RECOVERED,
+                    NUMERICAL_FAULT, OUT_CLASS_EQ21, OUT_STALL_STEP, OVERSPEED, OVERSTRESS,
+                    RECOVERED, STALL_LIMITED, STALLED, TRIM_INFEASIBLE, VERDICT_FIELDS,
+                    verdict_column)
 from .aircraft import Aircraft
 from .errors import InputError, StallError, TrimError
 from .trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim, stall_bank,
@@ -103,12 +107,8 @@ __all__ = [
 ]
 
 #: The cell classes, in the order used for codes and plots.
-CLASSES = ("recovered", "not_recovered", "stall_limited", "trim_infeasible", "numerical_fault",
-           "overspeed", "overstress")
-REC, NOT, STALL_LIM, INFEAS, FAULT, OVERSPEED, OVERSTRESS = range(7)
-#: The classes of the non-recovery domain (the boundary of Figs. 6-7 is its edge):
-#: a verdict that no admissible step recovers.
-NON_RECOVERY = ("not_recovered", "stall_limited", "overspeed", "overstress")
+# (CLASSES, and NON_RECOVERY, the classes of the non-recovery domain whose edge is
+# the boundary of Figs. 6-7: defined in spiralctl.codes)
 
 #: Bisection tolerance on the stall-limit step [rad] (0.05 deg).
 STEP_TOL = math.radians(0.05)
@@ -330,7 +330,7 @@ def recovery_at(aircraft: Aircraft, V: float, phi: float, gamma: float, **kw) ->
     try:
         turn = trim(ac, V, phi, gamma)
     except TrimError as e:
-        cls = INFEAS if _trim_infeasible(e) else FAULT
+        cls = TRIM_INFEASIBLE if _trim_infeasible(e) else NUMERICAL_FAULT
         return Recovery(V=float(V), phi=float(phi), gamma=float(gamma),
                         classification=CLASSES[cls], reason=str(e))
     return recovery(turn, **kw)
@@ -413,8 +413,8 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
         turn = dataclasses.replace(turn, aircraft=ac)
     base = dict(V=turn.V, phi=turn.phi, gamma=turn.gamma, criterion=criterion)
     if turn.alpha >= ac.alpha_stall:
-        return Recovery(**base, classification=CLASSES[INFEAS], class_eq21=CLASSES[INFEAS],
-                        class_sustained=CLASSES[INFEAS],
+        return Recovery(**base, classification=CLASSES[TRIM_INFEASIBLE], class_eq21=CLASSES[TRIM_INFEASIBLE],
+                        class_sustained=CLASSES[TRIM_INFEASIBLE],
                         reason="trim angle of attack at or above alpha_stall")
 
     def run(d, tr=turn):
@@ -451,8 +451,8 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     faults = []
     dT = _travel_step(ac, turn.delta_e)
     if not dT < 0:
-        return Recovery(**base, classification=CLASSES[NOT], class_eq21=CLASSES[NOT],
-                        class_sustained=CLASSES[NOT], stall_step=0.0,
+        return Recovery(**base, classification=CLASSES[NOT_RECOVERED], class_eq21=CLASSES[NOT_RECOVERED],
+                        class_sustained=CLASSES[NOT_RECOVERED], stall_step=0.0,
                         reason="trim elevator at its nose-up travel limit")
     r = run(dT)
     if r.status == "failed":
@@ -493,13 +493,13 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     cls = {}
     for c in best:
         if best[c] is not None:
-            cls[c] = REC
+            cls[c] = RECOVERED
         elif over:
             cls[c] = min(over)  # overspeed before overstress
         elif faults:
-            cls[c] = FAULT
+            cls[c] = NUMERICAL_FAULT
         elif not stall_reachable:
-            cls[c] = NOT
+            cls[c] = NOT_RECOVERED
     what = [c for c in best if c not in cls]
     limit_step = {}
     if what:
@@ -520,15 +520,15 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
             if all(c in limit_step for c in what):
                 break
         for c in what:
-            cls[c] = STALL_LIM if c in limit_step else (FAULT if wfault else NOT)
+            cls[c] = STALL_LIMITED if c in limit_step else (NUMERICAL_FAULT if wfault else NOT_RECOVERED)
         if wfault:
             faults.append(wfault)
     c = criterion
     out = dict(base, classification=CLASSES[cls[c]], class_eq21=CLASSES[cls["eq21"]],
                class_sustained=CLASSES[cls["sustained"]])
-    if cls[c] in (FAULT,):
+    if cls[c] in (NUMERICAL_FAULT,):
         out["reason"] = faults[0]
-    if cls[c] == REC:
+    if cls[c] == RECOVERED:
         d, r = best[c]
         tr = r.t_recovery
         out.update(step=d, t_recovery=tr, height_lost=r.height_lost,
@@ -537,7 +537,7 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
                    height_lost_total=r.height_lost_total, alpha_max=float(r.alpha.max()),
                    load_factor_max=float(r.load_factor.max()),
                    V_max=float(np.max(r.V)) if free else float(turn.V))
-    elif cls[c] == STALL_LIM:
+    elif cls[c] == STALL_LIMITED:
         out["step"] = limit_step[c]
     return Recovery(**out)
 
@@ -647,9 +647,9 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine
                 conv & ~bad_trim & ~(np.abs(z[j]) < hi)
             reason[b] = f"trim {nm} beyond its travel" if j != 2 else "pitch beyond +-90 deg"
             bad_trim |= b
-    cls[bad_trim] = INFEAS
+    cls[bad_trim] = TRIM_INFEASIBLE
     if params is not None:
-        cls[~conv] = FAULT
+        cls[~conv] = NUMERICAL_FAULT
         reason[~conv] = "trim did not converge (per-cell params: no continuation fallback)"
     else:
         # As trim(), for the cells not converged and the spurious roots (not the
@@ -662,12 +662,12 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine
                 phis[key] = stall_bank(ac, V[i], gamma[i])
             ps = phis[key]
             if ps is not None and abs(phi[i]) >= ps:
-                cls[i], reason[i] = INFEAS, "no gliding turn below the stall"
+                cls[i], reason[i] = TRIM_INFEASIBLE, "no gliding turn below the stall"
                 continue
             try:
                 t_i = _trim(ac, V[i], phi[i], gamma[i])  # (counted below, not warned each)
             except TrimError as e:
-                cls[i] = INFEAS if _trim_infeasible(e) else FAULT
+                cls[i] = TRIM_INFEASIBLE if _trim_infeasible(e) else NUMERICAL_FAULT
                 reason[i] = str(e)
                 continue
             cls[i], reason[i] = -1, ""  # (a spurious root that the continuation replaced)
@@ -711,7 +711,7 @@ class _Best:
             c = cell[i]
             if not (self.d[c] <= d[i]):  # NaN: nothing yet
                 self.d[c] = d[i]
-                self.partial[c] = r.status[i] == _sim._REC
+                self.partial[c] = r.status[i] == DECIDED
                 for k, arr in zip(self.KEYS, (r.t_recovery, r.gamma_min, r.height_lost,
                                               r.height_lost_total, r.alpha_max,
                                               r.load_factor_max)):
@@ -869,11 +869,11 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
 
     lc = {c: np.full(m_ok, -1) for c in criteria.CRITERIA}  # local classes
     if not want_sus:
-        lc["sustained"][:] = NOT  # not asked (reported as "")
+        lc["sustained"][:] = NOT_RECOVERED  # not asked (reported as "")
     fault = np.full(m_ok, "", dtype=object)  # why a run failed (never decides alone)
     no_pull = ~(dT < 0)
     for c in lc:
-        lc[c][no_pull] = NOT
+        lc[c][no_pull] = NOT_RECOVERED
     note = np.full(m_ok, "", dtype=object)
     note[no_pull] = "trim elevator at its nose-up travel limit"
     ds = np.where(no_pull, 0.0, np.nan)
@@ -881,9 +881,9 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     stall_reachable = np.zeros(m_ok, bool)
     if sel.size:
         r = run(sel, dT[sel])
-        f = r.status == _sim._FAIL
+        f = r.status == FAILED
         fault[sel[f]] = "travel step: integrator failed"
-        done = r.status == _sim._DONE
+        done = r.status == COMPLETED
         consider(sel, dT[sel], r, mask=done)  # the travel step is the stall-limit step
         stall_reachable[sel[~done]] = True
         ds[sel[done]] = dT[sel[done]]
@@ -900,13 +900,13 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
                 break
             mid = 0.5 * (lo[act] + hi[act])
             r = run(act, mid)
-            c = r.status == _sim._DONE
+            c = r.status == COMPLETED
             lo[act[c]] = mid[c]
             hi[act[~c]] = mid[~c]  # stalled, or failed: taken as inadmissible
             for cr, b in at_ds.items():
                 b.forget(act[c])
                 b.take(act, mid, r, c & (r.eq21() if cr == "eq21" else r.sustained(g0[act])))
-            f = r.status == _sim._FAIL
+            f = r.status == FAILED
             for i in act[f]:
                 fault[i] = fault[i] or "stall search: integrator failed"
         ds[stall_reachable] = lo[stall_reachable]
@@ -925,15 +925,15 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
             # steps below the stall limit: stop once both verdicts are known
             r = run(cell, d, decide=True)
             consider(cell, d, r)
-            f = np.isnan(r.t_recovery) & (r.status == _sim._FAIL)
+            f = np.isnan(r.t_recovery) & (r.status == FAILED)
             for i in cell[f]:
                 fault[i] = fault[i] or "a tested step: integrator failed"
     for c in lc:
         und = lc[c] < 0
-        lc[c][und & ~np.isnan(best[c].d)] = REC
+        lc[c][und & ~np.isnan(best[c].d)] = RECOVERED
         und = lc[c] < 0
-        lc[c][und & (fault != "")] = FAULT
-        lc[c][(lc[c] < 0) & ~stall_reachable] = NOT
+        lc[c][und & (fault != "")] = NUMERICAL_FAULT
+        lc[c][(lc[c] < 0) & ~stall_reachable] = NOT_RECOVERED
     # ---- would a pull beyond the stall recover? ----
     what = np.flatnonzero((lc["eq21"] < 0) | (lc["sustained"] < 0))
     limit = {c: np.full(m_ok, np.nan) for c in lc}
@@ -947,23 +947,23 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
         got = {"eq21": r.eq21(),
                "sustained": r.sustained(g0[cell]) if want_sus else np.zeros(cell.size, bool)}
         wfault = np.zeros(m_ok, bool)
-        wfault[cell[np.isnan(r.t_recovery) & (r.status == _sim._FAIL)]] = True
+        wfault[cell[np.isnan(r.t_recovery) & (r.status == FAILED)]] = True
         for c in lc:
             # smallest pull (largest d) that would recover, per cell
             for c_, d_ in zip(cell[got[c]], d[got[c]]):
                 if not (limit[c][c_] >= d_):
                     limit[c][c_] = d_
             und = lc[c] < 0
-            lc[c][und & ~np.isnan(limit[c])] = STALL_LIM
+            lc[c][und & ~np.isnan(limit[c])] = STALL_LIMITED
             und = lc[c] < 0
-            lc[c][und & wfault] = FAULT
-            lc[c][lc[c] < 0] = NOT
+            lc[c][und & wfault] = NUMERICAL_FAULT
+            lc[c][lc[c] < 0] = NOT_RECOVERED
         for i in np.flatnonzero(wfault):
             fault[i] = fault[i] or "a beyond-stall step: integrator failed"
     # the whole run of each reported Eq. (21) step that stopped early: its height
     # lost and peaks over [0, T]
     b = best["eq21"]
-    redo = np.flatnonzero((lc["eq21"] == REC) & b.partial)
+    redo = np.flatnonzero((lc["eq21"] == RECOVERED) & b.partial)
     if redo.size:
         r = run(redo, b.d[redo])
         b.v["ht"][redo] = np.maximum(0.0, r.height_lost_total)
@@ -971,21 +971,21 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     main = lc[criterion]
     cls_main = cls.copy()
     cls_main[ok] = main
-    lreason = np.where(main == FAULT, fault, note)
+    lreason = np.where(main == NUMERICAL_FAULT, fault, note)
     reason[ok] = lreason
     out = {k: np.full(n, np.nan) for k in ("step", "stall_step", "t_recovery", "gamma_min",
                                            "height_lost", "height_lost_total", "alpha_max",
                                            "load_factor_max")}
     out["stall_step"][ok] = ds
     b = best[criterion]
-    out["step"][ok] = np.where(main == REC, b.d, np.where(main == STALL_LIM, limit[criterion],
+    out["step"][ok] = np.where(main == RECOVERED, b.d, np.where(main == STALL_LIMITED, limit[criterion],
                                                           np.nan))
     for key, k in (("t_recovery", "t"), ("gamma_min", "g"), ("height_lost", "h"),
                    ("height_lost_total", "ht"), ("alpha_max", "a"),
                    ("load_factor_max", "n")):
-        out[key][ok] = np.where(main == REC, b.v[k], np.nan)
+        out[key][ok] = np.where(main == RECOVERED, b.v[k], np.nan)
     out["V_max"] = np.full(n, np.nan)
-    out["V_max"][ok] = np.where(main == REC, Vok, np.nan)  # constant speed
+    out["V_max"][ok] = np.where(main == RECOVERED, Vok, np.nan)  # constant speed
     names = np.asarray(CLASSES, dtype=object)
     by = {}
     for c in lc:
@@ -1057,24 +1057,24 @@ def _classify_kernel(V, phi, gamma, cls, reason, ok, x0, u0, Vok, Pok, g0, dT, *
     by = {}
     for j, c in enumerate(criteria.CRITERIA):
         cc = cls.copy()
-        cc[ok] = res[:, j].astype(int)
+        cc[ok] = res[:, OUT_CLASS_EQ21 + j].astype(int)
         by["class_" + c] = names[cc]
     if not want_sus:
         by["class_sustained"] = np.full(n, "", dtype=object)
     j = criteria.CRITERIA.index(criterion)
     main = cls.copy()
-    main[ok] = res[:, j].astype(int)
+    main[ok] = res[:, OUT_CLASS_EQ21 + j].astype(int)
     out = {k: np.full(n, np.nan) for k in ("step", "stall_step", "t_recovery", "gamma_min",
                                            "height_lost", "height_lost_total", "alpha_max",
                                            "load_factor_max", "V_max")}
-    out["stall_step"][ok] = res[:, 2]
-    o = 5 + 8 * j
-    for i, key in enumerate(("step", "t_recovery", "gamma_min", "height_lost",
-                             "height_lost_total", "alpha_max", "load_factor_max", "V_max")):
-        out[key][ok] = res[:, o + i]
+    out["stall_step"][ok] = res[:, OUT_STALL_STEP]
+    for i, key in enumerate(VERDICT_FIELDS):
+        out[key][ok] = res[:, verdict_column(j, i)]
     lreason = np.full(ok.size, "", dtype=object)
-    lreason[(res[:, j] == FAULT)] = "a tested step: integrator failed"
-    lreason[(res[:, 2] == 0.0) & (res[:, j] == NOT)] = "trim elevator at its nose-up travel limit"
+    cls_j = res[:, OUT_CLASS_EQ21 + j]
+    lreason[cls_j == NUMERICAL_FAULT] = "a tested step: integrator failed"
+    lreason[(res[:, OUT_STALL_STEP] == 0.0) & (cls_j == NOT_RECOVERED)] = (
+        "trim elevator at its nose-up travel limit")
     reason = reason.copy()
     reason[ok] = lreason
     return CellTable(V=V, phi=phi, gamma=gamma, classification=names[main], reason=reason,

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from spiralctl import kernel
+from spiralctl import codes, kernel
 from spiralctl.recovery import CLASSES, classify_cells
 
 from boundaries import covering_cells
@@ -80,11 +80,11 @@ def test_a_division_by_zero_is_a_numerical_fault(ac):
     W = np.empty(kernel.WORK)
     kj.integrate(y0, u, 35.0, P, 20.0, 0.3, False, 1e-6, 1e-8, 0.01, 0.5, 20000, res,
                  False, 0.0, np.empty(0), -1.0, W)
-    assert res[0] == kernel._FAIL and res[11] == 0
+    assert res[0] == codes.FAILED and res[11] == 0
     y0[5] = 1.0  # a unit quaternion: the same call runs
     kj.integrate(y0, u, 35.0, P, 1.0, 0.3, False, 1e-6, 1e-8, 0.01, 0.5, 20000, res,
                  False, 0.0, np.empty(0), -1.0, W)
-    assert res[0] != kernel._FAIL and res[11] > 0
+    assert res[0] != codes.FAILED and res[11] > 0
 
 
 @pytest.mark.parametrize("lanes", [False, True])

@@ -193,7 +193,8 @@ def test_a_root_beyond_90_deg_of_alpha_is_spurious_and_beyond_the_stall_is_a_sta
     which was reported as a turn that 'needs alpha = 209.56 deg': a spurious root,
     now refused as such, and the error is the stall's, with its bank. The batch
     trims of a map give the same verdict and reason."""
-    from spiralctl.recovery import INFEAS, trim_cells
+    from spiralctl.codes import TRIM_INFEASIBLE as INFEAS
+    from spiralctl.recovery import trim_cells
     from spiralctl.trim import unphysical
 
     V, g = 55.0, math.radians(-25.0)
