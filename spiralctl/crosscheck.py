@@ -443,7 +443,7 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
                       + w * g("accelerations/wdot-ft_sec2")) / Vt
                 F = F - m_slug * Vd + m_slug * (V0 - Vt) / HOLD_TAU
             f.set(model.force_prop, F)
-            if not f.fdm.run():
+            if not f.run():
                 status = "failed"
                 break
             if abs(g("attitude/theta-rad")) > math.radians(85):

@@ -25,7 +25,8 @@ How the FDM is probed (:class:`FDM`)
   status on (the FCS passes commands through at once) and derivatives are
   taken against the positions read back (``fcs/*-pos-rad``), never against
   the commands: the FCS rewrites the positions every frame.
-* Alpha ascends (stall hysteresis) from -2 deg up to 20 deg; the probe
+* Alpha ascends (stall hysteresis) from -2 deg up to 20 deg (from -12 deg
+  when the lift of 1 g at the probe speed lies below -2 deg: gliders); the probe
   altitude must be above 1.1 spans (no ground effect); the engine is off
   (no prop-wash), one file per flap setting. A lift still rising at 20 deg
   warns: alpha_stall is then the probe's edge, not the stall.
@@ -36,7 +37,10 @@ Conventions: body axes, forces and moments about the centre of gravity;
 CL is the lift, perpendicular to the velocity in the plane of symmetry
 (-Z of the stability axes), Cy the body side force; delta_a is the
 differential aileron (left - right)/2 with JSBSim's sign, so that the
-fitted Clda carries the sign of the data. The product of inertia is
+fitted Clda carries the sign of the data; an FCS that gives both ailerons
+the sign of the command (each position the differential deflection) has
+delta_a = (left + right)/2, read from the ailerons' response to the
+command (:meth:`FDM._aileron_convention`, named in the file's notes). The product of inertia is
 minus JSBSim's ``inertia/ixz-slugs_ft2``: JSBSim's accelerations obey
 L = Ixx p' - Ixy q' + ixz r' and N = Izz r' + ixz p' - Iyz q', so the usual
 Ixz = integral of x z dm (L = Ix p' - Ixz r') is -ixz (checked by a test).
@@ -86,6 +90,9 @@ RESIDUAL_WARN = 0.05
 RESIDUAL_GOOD = 0.005
 #: Derivatives smaller than this (absolute) count as zero in the residual.
 SCALE_FLOOR = 1e-4
+#: Largest polynomial coefficient written: a tenth of what the loader accepts
+#: (:data:`spiralctl.aircraft.AERO_MAX`), so that a fit in alpha stays well-conditioned.
+COEFF_MAX = 100.0
 #: One-sided control slopes differing by more than this share warn (surface nonlinearity).
 NONLINEAR_WARN = 0.1
 #: Ixz / Ixx above this warns (the model drops Ixz before it has it).
@@ -102,6 +109,9 @@ H_RATE = 0.01
 H_CMD = 0.1
 #: Probe grid of alpha [deg] (ascending) and its step.
 ALPHA_PROBE = (-2.0, 20.0)
+#: Lowest alpha the probe reaches [deg]: when the 1-g lift lies below ALPHA_PROBE (a
+#: glider, a fast probe), the probe starts here.
+ALPHA_PROBE_MIN = -12.0
 ALPHA_STEP = 0.5
 
 
@@ -184,6 +194,12 @@ def _quiet_jsbsim(jsbsim):
         pass
 
 
+#: JSBSim's message for a property read that no part of the model defines.
+_MISSING_RE = re.compile(r"[Tt]he property (\S+) does not exist")
+#: Most such properties created at 0 before the model counts as not JSBSim's.
+_MAX_MISSING = 40
+
+
 class FDM:
     """One loaded JSBSim model, evaluated state by state through ``run_ic()``.
 
@@ -235,6 +251,8 @@ class FDM:
         if not ok:
             raise JSBSimError(f"JSBSim cannot load {aircraft!r}")
         self.fdm = fdm
+        #: Properties the model reads that nothing defines, created at 0 (see :meth:`run_ic`).
+        self.missing_inputs = []
         self.set = fdm.set_property_value
         self.get = fdm.get_property_value
         cat = set(p.split(" ")[0] for p in fdm.query_property_catalog("").split("\n"))
@@ -261,7 +279,9 @@ class FDM:
         else:
             self.da_props = (self._first("fcs/aileron-pos-rad"),)
         self.cmd = {"de": 0.0, "da": 0.0, "dr": 0.0}
+        self.da_sign = -1.0  # delta_a = (left + da_sign * right) / 2
         self._set_flaps(self.flaps_deg)
+        self.aileron_convention = self._aileron_convention()
         self.state(0.0, 0.0, hold=True, V=35.0)
         self.S = self.get("metrics/Sw-sqft") * FT**2
         self.b = self.get("metrics/bw-ft") * FT
@@ -359,16 +379,85 @@ class FDM:
         s("ic/r-rad_sec", r)
         s("forces/hold-down", 1 if hold else 0)
         for _ in range(1 if hold else iterations):
-            self.fdm.run_ic()
+            self.run_ic()
+
+    def run_ic(self):
+        """``run_ic()``; an input no part of the model defines is created at 0 (and listed).
+
+        Aircraft written for FlightGear read properties FlightGear provides
+        (``/sim/model/pushback/...``, ``/controls/engines/...``) or that a
+        file names with a typo; JSBSim alone raises on the first read of
+        each. Each is created once at 0 (in the air, levers at rest) and
+        recorded in :attr:`missing_inputs`; any other JSBSim error is a
+        :class:`JSBSimError`.
+        """
+        self._guarded(self.fdm.run_ic)
+
+    def run(self):
+        """One time step (``run()``), missing inputs handled as by :meth:`run_ic`."""
+        return self._guarded(self.fdm.run)
+
+    def _guarded(self, call):
+        for _ in range(_MAX_MISSING):
+            try:
+                return call()
+            except Exception as e:  # JSBSim raises its own BaseError subclasses
+                m = _MISSING_RE.search(str(e))
+                if m is None or m.group(1) in self.missing_inputs:
+                    raise JSBSimError(f"{self.name}: JSBSim fails: "
+                                      f"{' '.join(str(e).split())[:200]}") from None
+                node = self.fdm.get_property_manager().get_node(m.group(1), True)
+                if node is None:
+                    raise JSBSimError(f"{self.name}: the model reads {m.group(1)}, which "
+                                      "does not exist and cannot be created") from None
+                node.set_double_value(0.0)
+                self.missing_inputs.append(m.group(1))
+        raise JSBSimError(f"{self.name}: the model reads more than {_MAX_MISSING} properties "
+                          "that nothing defines (a FlightGear aircraft, not a JSBSim one): "
+                          + ", ".join(self.missing_inputs[:5]) + ", ...")
 
     def positions(self):
         """Surface positions read back [rad]: delta_e, delta_a (differential), delta_r."""
         g = self.get
         if len(self.da_props) == 2:
-            da = 0.5 * (g(self.da_props[0]) - g(self.da_props[1]))
+            da = 0.5 * (g(self.da_props[0]) + self.da_sign * g(self.da_props[1]))
         else:
             da = g(self.da_props[0])
         return g(self.de_prop), da, g(self.dr_prop)
+
+    def _aileron_convention(self):
+        """How the FCS signs the two ailerons, read from their response to the command.
+
+        Most FCS give the right aileron the opposite sign of the left one
+        (each position its own trailing-edge deflection): delta_a is then
+        (left - right)/2. Some drive both with the sign of the command (each
+        position the differential deflection): delta_a is their mean. One
+        that stays put leaves the other. Returns a sentence for the notes.
+        """
+        if len(self.da_props) == 1:
+            return f"{self.da_props[0]}"
+        moves = []
+        for c in (H_CMD, -H_CMD):
+            self.command(da=c)
+            self.state(0.0, 0.0, hold=True, V=35.0)
+            moves.append([self.get(p) for p in self.da_props])
+        self.command(da=0.0)
+        self.state(0.0, 0.0, hold=True, V=35.0)
+        dl, dr = (moves[0][i] - moves[1][i] for i in (0, 1))
+        left, right = self.da_props
+        if abs(dl) < 1e-9 and abs(dr) < 1e-9:
+            return f"(left - right)/2 of {left}, {right}"  # refused by the probe: does not move
+        if abs(dr) < 1e-9:
+            self.da_props = (left,)
+            return f"{left} (the right aileron does not follow the command)"
+        if abs(dl) < 1e-9:
+            self.da_props = (right,)
+            return f"{right} (the left aileron does not follow the command)"
+        if dl * dr > 0:
+            self.da_sign = 1.0
+            return (f"(left + right)/2 of {left}, {right}: this FCS gives both ailerons the "
+                    "sign of the command")
+        return f"(left - right)/2 of {left}, {right}"
 
     def coefficients(self):
         """CL, CD, Cy, Cl, Cm, Cn at the current state (body axes, about the CG)."""
@@ -465,6 +554,10 @@ class Probe:
     seconds: float = 0.0
     #: Control derivative -> (N, 2) slopes for a positive and a negative deflection.
     one_sided: dict = field(default_factory=dict, repr=False)
+    #: Properties the model reads that nothing defines, created at 0 (:meth:`FDM.run_ic`).
+    missing_inputs: tuple = ()
+    #: How delta_a is formed from JSBSim's aileron positions (:meth:`FDM._aileron_convention`).
+    aileron: str = "(left - right)/2 of fcs/left-aileron-pos-rad, fcs/right-aileron-pos-rad"
 
 
 def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = ALPHA_STEP) -> Probe:
@@ -550,7 +643,8 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     return Probe(aircraft=fdm.name, V=V, altitude=fdm.altitude, alpha=grid, static=arr(static),
                  derivs=arr(derivs), unmodelled=arr(unmod), one_sided=arr(sides), mass=mp, geometry=geo, limits=lim,
                  rho=rho, g=g, flaps_deg=getattr(fdm, "flap_pos_deg", 0.0), evaluations=n_eval,
-                 seconds=time.perf_counter() - t0)
+                 seconds=time.perf_counter() - t0, missing_inputs=tuple(fdm.missing_inputs),
+                 aileron=fdm.aileron_convention)
 
 
 # -- fitting -------------------------------------------------------------------
@@ -577,18 +671,26 @@ class Fit:
     note: str = ""
 
 
-def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD):
-    """Lowest-degree least-squares polynomial (<= max_deg) meeting `good`, or max_deg."""
+def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None):
+    """Lowest-degree least-squares polynomial (<= max_deg) meeting `good`, or max_deg.
+
+    Only candidates a data file can hold are taken: every coefficient at most
+    :data:`COEFF_MAX` in magnitude, and ``ok(coeffs)`` true when given; of
+    those the lowest degree meeting `good`, else the highest. A degree-0 fit
+    (the mean) is always admissible.
+    """
     scale = max(float(np.max(np.abs(y))), SCALE_FLOOR)
     best = None
     for deg in range(0, min(max_deg, a.size - 1) + 1):
         c = np.polynomial.polynomial.polyfit(a, y, deg)
+        c = np.where(np.abs(c) < 1e-12, 0.0, c)
         res = float(np.max(np.abs(np.polynomial.polynomial.polyval(a, c) - y))) / scale
+        if deg and (np.any(np.abs(c) > COEFF_MAX) or (ok is not None and not ok(c))):
+            continue
         best = (c, res)
         if res <= good:
             break
     c, res = best
-    c = np.where(np.abs(c) < 1e-12, 0.0, c)
     return tuple(float(v) for v in c), res
 
 
@@ -622,13 +724,18 @@ def _kinks(a, y, lo, hi):
     return tuple(out)
 
 
-def fit_probe(pr: Probe, alpha_range=None) -> tuple[dict, tuple]:
+def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tuple]:
     """Fit every derivative of the model over `alpha_range` [rad].
 
     CL0 + CLa(alpha) alpha and Cm0 + Cma(alpha) alpha together fit the
     static lift and pitching moment (CL0, Cm0 constants, CLa, Cma at most
     cubic); Cy0, Cl0, Cn0 are the side force and moments at zero sideslip,
     rates and surfaces; the others are the central differences.
+
+    `static_deg` caps the degrees of the static CL and Cm polynomials.
+    Every coefficient is at most :data:`COEFF_MAX`, and CLa(alpha) stays
+    positive from alpha = 0 (or the range's low end, if lower) to its high
+    end, as the loader requires.
 
     Returns
     -------
@@ -642,12 +749,19 @@ def fit_probe(pr: Probe, alpha_range=None) -> tuple[dict, tuple]:
     if sel.sum() < 4:
         raise InputError(f"alpha range {math.degrees(lo):g}..{math.degrees(hi):g} deg holds "
                          f"{int(sel.sum())} probe points; need at least 4 (probe step "
-                         f"{ALPHA_STEP:g} deg over {ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg)")
+                         f"{ALPHA_STEP:g} deg over {math.degrees(a[0]):g}..{math.degrees(a[-1]):g} "
+                         "deg)")
     x = a[sel]
     fits = {}
-    for tot, c0, ca in (("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")):
+    a_chk = np.linspace(min(0.0, lo), hi, 33)
+
+    def lift_rises(c):  # CLa(alpha) > 0: CL = c0 + (c1 + c2 a + ...) a
+        return bool(np.all(np.polynomial.polynomial.polyval(a_chk, c[1:]) > 0)) if c.size > 1 \
+            else False
+
+    for (tot, c0, ca), mdeg in zip((("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")), static_deg):
         y = pr.static[tot][sel]
-        coeffs, res = _polyfit(x, y, 4)
+        coeffs, res = _polyfit(x, y, mdeg, ok=lift_rises if tot == "CL" else None)
         coeffs = coeffs + (0.0,) * (2 - len(coeffs)) if len(coeffs) < 2 else coeffs
         kinks = _kinks(a, pr.static[tot], lo, hi)
         fits[c0] = Fit(c0, (coeffs[0],), res, kinks)
@@ -692,8 +806,22 @@ def one_g_alpha(pr: Probe) -> float:
     need = pr.mass["m"] * pr.g / (0.5 * pr.rho * pr.V**2 * pr.geometry["S"])
     i = np.flatnonzero((CLt[:-1] - need) * (CLt[1:] - need) <= 0)
     if not i.size:
-        raise InputError(f"{pr.aircraft}: no alpha in the probe gives the lift of 1 g at "
-                         f"V = {pr.V:g} m/s (below the stall speed, or too fast)")
+        top = float(np.max(CLt))
+        if need > top:
+            vs = pr.V * math.sqrt(need / top) if top > 0 else math.inf
+            raise InputError(f"{pr.aircraft}: V = {pr.V:g} m/s is below the stall speed: the "
+                             f"lift of 1 g needs CL = {need:.3g}, the probe's largest "
+                             f"(pitch-trimmed) is {top:.3g} (1-g stall speed about {vs:.0f} "
+                             f"m/s at {pr.altitude:g} m; import at a higher --V)")
+        low = float(np.min(CLt))
+        flat = np.flatnonzero(np.abs(CLt - CLt[0]) > 1e-3 * max(abs(CLt[0]), 1e-3))
+        held = (f"; JSBSim's lift is held at CL = {CLt[0]:.3g} below alpha = "
+                f"{math.degrees(pr.alpha[flat[0] - 1]):g} deg" if flat.size and flat[0] > 2
+                else "")
+        raise InputError(f"{pr.aircraft}: V = {pr.V:g} m/s is too fast for the probe: the lift "
+                         f"of 1 g needs CL = {need:.3g}, below the lowest (pitch-trimmed) the "
+                         f"probe finds from alpha = {math.degrees(pr.alpha[0]):g} deg, "
+                         f"{low:.3g}{held} (import at a lower --V)")
     j = int(i[0])
     t = (need - CLt[j]) / (CLt[j + 1] - CLt[j])
     return float(pr.alpha[j] + t * (pr.alpha[j + 1] - pr.alpha[j]))
@@ -765,21 +893,45 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
             raise InputError(f"{name} must be a finite number, got {v}")
     if not 0.0 <= altitude <= 15000.0:
         raise InputError(f"altitude must be in [0, 15000] m, got {altitude:g}")
+    if alpha_range_deg is not None:
+        lo, hi = alpha_range_deg
+        if not (ALPHA_PROBE_MIN <= lo < hi <= ALPHA_PROBE[1]):
+            raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE_MIN:g} <= low < high "
+                             f"<= {ALPHA_PROBE[1]:g} deg (the range the probe can cover)")
     fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
-    pr = probe(fdm, V)
+    low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
+    pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
+    if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
+        # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
+        pr = probe(fdm, V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
     a_stall = alpha_stall(pr)
+    a1g = None
     if alpha_range_deg is None:
-        lo = math.floor(math.degrees(one_g_alpha(pr)) / ALPHA_STEP) * ALPHA_STEP
+        a1g = one_g_alpha(pr)
+        lo = math.floor(math.degrees(a1g) / ALPHA_STEP) * ALPHA_STEP
         rng = (math.radians(lo), a_stall)
     else:
-        lo, hi = alpha_range_deg
-        if not (ALPHA_PROBE[0] <= lo < hi <= ALPHA_PROBE[1]):
-            raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE[0]:g} <= low < high <= "
-                             f"{ALPHA_PROBE[1]:g} deg (the probed range)")
-        rng = (math.radians(lo), math.radians(hi))
-    fits, rng = fit_probe(pr, rng)
-    warns = _checks(pr, fits, rng, new_terms)
-    text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns)
+        rng = tuple(math.radians(x) for x in alpha_range_deg)
+        try:
+            a1g = one_g_alpha(pr)
+        except InputError:
+            a1g = None
+        if a1g is not None and not rng[0] <= a1g <= rng[1]:
+            a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
+    text = fits = warns = None
+    why = []
+    for caps in _STATIC_DEGREES:
+        fits, rng = fit_probe(pr, rng, caps)
+        warns = _checks(pr, fits, rng, new_terms)
+        text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns)
+        bad = _usable(text, pr, rng, a1g)
+        if bad is None:
+            break
+        why.append(bad)
+    else:
+        raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "
+                          f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
+                          f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
     if out is not None:
         try:
             Path(out).write_text(text)
@@ -792,16 +944,73 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
                         seconds=time.perf_counter() - t0)
 
 
+#: Degree caps (CL, Cm) of the static fits, tried in turn until the file loads and trims.
+_STATIC_DEGREES = ((4, 4), (3, 4), (4, 3), (3, 3), (2, 4), (2, 3), (4, 2), (3, 2), (2, 2),
+                   (1, 4), (1, 3), (1, 2), (4, 1), (3, 1), (2, 1), (1, 1))
+
+
+def _below_probe(pr):
+    """Is the lift of 1 g (pitch-trimmed) below the lift at the probe's lowest alpha?"""
+    CLt = pr.static["CL"] - pr.derivs["CLde"] * pr.static["Cm"] / pr.derivs["Cmde"]
+    need = pr.mass["m"] * pr.g / (0.5 * pr.rho * pr.V**2 * pr.geometry["S"])
+    return bool(need < CLt[0])
+
+
+def glide_angle(pr: Probe, alpha: float) -> float:
+    """Flight-path angle [rad] of the engine-off glide at `alpha` [rad]: -atan(CD/CL)."""
+    CL = float(np.interp(alpha, pr.alpha, pr.static["CL"]))
+    CD = float(np.interp(alpha, pr.alpha, pr.static["CD"]))
+    return -math.atan2(CD, CL)
+
+
+def _usable(text, pr, rng, a1g):
+    """None if `text` loads and trims where it says it flies; else why not (one line).
+
+    The loader must accept it, and when the 1-g flight at the probe speed lies
+    in the fitted range, spiralctl must trim it there (wings level, at the
+    glide angle of JSBSim's lift and drag) with the trim alpha in the range.
+    """
+    from .aircraft import parse_aircraft
+    from .errors import AircraftFileError, TrimError
+    from .trim import trim
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            ac = parse_aircraft(text, f"<{pr.aircraft} imported>")
+        except (AircraftFileError, InputError) as e:
+            return f"the loader refuses it ({e})"
+        if a1g is None:
+            return None
+        gamma = glide_angle(pr, a1g)
+        try:
+            t = trim(ac, pr.V, 0.0, gamma)
+        except (TrimError, InputError) as e:
+            return (f"it does not trim wings level at V = {pr.V:g} m/s, gamma = "
+                    f"{math.degrees(gamma):.2f} deg ({e})")
+    tol = math.radians(0.5)
+    if not rng[0] - tol <= t.alpha <= rng[1] + tol:
+        return (f"its wings-level trim at V = {pr.V:g} m/s lies at alpha = "
+                f"{math.degrees(t.alpha):.2f} deg, outside the fitted range (JSBSim's 1-g "
+                f"alpha {math.degrees(a1g):.2f} deg)")
+    return None
+
+
 def _checks(pr, fits, rng, new_terms):
     """The warnings of an import, each naming its key."""
     out = []
     deg = math.degrees
     rtxt = f"{deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
+    if pr.missing_inputs:
+        out.append(f"aircraft.source: the JSBSim model reads {len(pr.missing_inputs)} "
+                   f"propert{'y' if len(pr.missing_inputs) == 1 else 'ies'} that nothing in it "
+                   f"defines (inputs of a simulator around JSBSim, or a misspelt name), probed "
+                   f"at 0: {', '.join(pr.missing_inputs)}")
     if stall_beyond_probe(pr):
         out.append(f"limits.alpha_stall: the static CL still rises at the top of the probe "
                    f"(CL = {pr.static['CL'][-1]:.4g} at alpha = {deg(pr.alpha[-1]):g} deg): the "
                    f"stall lies beyond the probe and alpha_stall is only the probe's edge; the "
-                   f"probe range ({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg) cannot be raised "
+                   f"probe range ({deg(pr.alpha[0]):g}..{deg(pr.alpha[-1]):g} deg) cannot be raised "
                    f"from the command line (--alpha chooses the fit range within it)")
     for name, f in fits.items():
         if name in ("CL0", "Cm0"):
@@ -855,7 +1064,9 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     n_pts = int(np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)))
     src = (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
            f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
-           f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}")
+           f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
+           + (f"; properties nothing in the model defines probed at 0: "
+              f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
     k = SLUG * FT**2
     L = []
     w = L.append
@@ -929,20 +1140,20 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w(f'rho = "atmosphere/rho-slugs_ft3 at the probe altitude {pr.altitude:g} m."')
     w('g = "accelerations/gravity-ft_sec2 at the probe point."')
     if stall_beyond_probe(pr):
-        w(f'alpha_stall = "The top of the ascending probe ({ALPHA_PROBE[0]:g}..'
-          f'{ALPHA_PROBE[1]:g} deg): the static CL still rises there, so the stall lies beyond '
+        w(f'alpha_stall = "The top of the ascending probe ({deg(pr.alpha[0]):g}..'
+          f'{deg(pr.alpha[-1]):g} deg): the static CL still rises there, so the stall lies beyond '
           f'the probe and this is only the probe\'s edge."')
     else:
         w(f'alpha_stall = "alpha of the largest static CL on the ascending probe '
-          f'({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg, parabola-refined)."')
+          f'({deg(pr.alpha[0]):g}..{deg(pr.alpha[-1]):g} deg, parabola-refined)."')
     if new_terms:
         for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high")):
             w(f'{n} = "The {end} end of the alpha range the derivatives were fitted over '
               f'({rtxt}); outside it they are extrapolated."')
     for n, what in (("delta_e_min", "elevator at command -1 / +1"),
                     ("delta_e_max", "elevator at command -1 / +1"),
-                    ("delta_a_max", "differential aileron (left - right)/2, the smaller of "
-                                    "commands -1 and +1"),
+                    ("delta_a_max", f"differential aileron, {pr.aileron}; the "
+                                    "smaller of commands -1 and +1"),
                     ("delta_r_max", "rudder, the smaller of commands -1 and +1")):
         w(f'{n} = "Position read back: {what}."')
     w('surface_rate_max = "Not in the JSBSim FCS (no rate limit); 60 deg/s assumed."')
