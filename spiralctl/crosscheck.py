@@ -188,6 +188,7 @@ class _Model:
         self.fdm = FDM(aircraft, altitude=altitude, loading=loading, flaps_deg=flaps_deg,
                        aircraft_path=folder / aircraft)
         f = self.fdm
+        f.check_open_loop()  # an FCS in the loop: the model cannot fly its manoeuvre
         self.mass = f.get("inertia/mass-slugs")  # slug
         self.force_prop = f"external_reactions/{HOLD_FORCE}/magnitude"
         if self.force_prop not in f.catalog:
@@ -421,6 +422,8 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
     f.command(de=model.cmd_for(0, tr.delta_e + d_delta_e))
     F = tr.hold_force / 4.4482216152605
     dt = f.fdm.get_delta_t()
+    if not dt > 0:
+        raise JSBSimError(f"{f.name}: JSBSim's time step is {dt:g} s: the model cannot be flown")
     n = int(round(T / dt))
     names = ("aero/alpha-rad", "aero/beta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec",
              "velocities/r-rad_sec", "attitude/phi-rad", "attitude/theta-rad",
@@ -576,6 +579,11 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     # The step JSBSim flew: the elevator position read back, after the servo's first 0.1 s.
     late = held.t >= min(0.1, held.t[-1])
     actual = float(np.median(held.delta_e[late]) - jt.delta_e)
+    if abs(actual - d_delta_e) > max(0.02 * abs(d_delta_e), math.radians(0.01)):
+        raise JSBSimError(f"{jsbsim_aircraft}: JSBSim flew an elevator step of "
+                          f"{math.degrees(actual):+.3f} deg where {math.degrees(d_delta_e):+g} "
+                          "deg was asked: its flight control system does not hold the surface "
+                          "at the command, so the two runs would not be the same manoeuvre")
     resp = simulate(turn, d_delta_e, T)
     sp = _history_of(resp, "spiralctl (constant speed)")
     a_s = aircraft.alpha_stall

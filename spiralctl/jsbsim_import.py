@@ -402,6 +402,8 @@ class FDM:
             try:
                 return call()
             except Exception as e:  # JSBSim raises its own BaseError subclasses
+                if self.fdm.get_delta_t() == 0.0:  # run_ic() stopped between its suspend
+                    self.fdm.resume_integration()  # and resume of the integration
                 m = _MISSING_RE.search(str(e))
                 if m is None or m.group(1) in self.missing_inputs:
                     raise JSBSimError(f"{self.name}: JSBSim fails: "
@@ -424,6 +426,47 @@ class FDM:
         else:
             da = g(self.da_props[0])
         return g(self.de_prop), da, g(self.dr_prop)
+
+    def check_open_loop(self, V: float = 35.0):
+        """Refuse an FCS that moves the surfaces with the state (a flight control system in the loop).
+
+        The model flies surface positions; an FCS that feeds back alpha, the
+        rates or the accelerations (the f16's fly-by-wire) moves them while
+        the commands stay put, so neither its derivatives nor a step of its
+        command mean what they mean in the model. The positions at the
+        present commands are read at states that differ in alpha, sideslip,
+        each rate, and with the accelerations on; any change beyond 1e-6 rad
+        is a :class:`JSBSimError` naming the surface and the state.
+        """
+        deg = math.degrees
+        k = 2 * V / max(self.b, 1e-3)
+        states = (("alpha 0 deg", dict(alpha=0.0, beta=0.0)),
+                  ("alpha 10 deg", dict(alpha=math.radians(10), beta=0.0)),
+                  ("sideslip 5 deg", dict(alpha=0.05, beta=math.radians(5))),
+                  ("a roll rate", dict(alpha=0.05, beta=0.0, p=0.05 * k)),
+                  ("a pitch rate", dict(alpha=0.05, beta=0.0, q=0.05 * k)),
+                  ("a yaw rate", dict(alpha=0.05, beta=0.0, r=0.05 * k)),
+                  ("the accelerations on (hold-down off)", dict(alpha=0.05, beta=0.0,
+                                                                q=0.02 * k, hold=False)))
+        ref = None
+        for what, kw in states:
+            kw.setdefault("hold", True)
+            a, b = kw.pop("alpha"), kw.pop("beta")
+            self.state(a, b, V=V, **kw)
+            pos = np.array(self.positions())
+            if ref is None:
+                ref = pos
+                continue
+            moved = np.abs(pos - ref) > 1e-6
+            if moved.any():
+                j = int(np.argmax(moved))
+                name = ("elevator", "aileron", "rudder")[j]
+                raise JSBSimError(f"{self.name}: the flight control system moves the {name} "
+                                  f"with the state ({deg(ref[j]):+.3f} deg at alpha 0 deg, "
+                                  f"{deg(pos[j]):+.3f} deg at {what}, the commands unchanged): "
+                                  f"an FCS in the loop, which the model (surface positions "
+                                  f"flown directly) cannot represent")
+        self.state(0.0, 0.0, V=V, hold=True)
 
     def _aileron_convention(self):
         """How the FCS signs the two ailerons, read from their response to the command.
@@ -590,6 +633,7 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     unmod = {k: [] for k in _UNMODELLED}
     sides = {k: [] for k, (_c, v) in _DERIVS.items() if v in ("de", "da", "dr")}
     fdm.command(0.0, 0.0, 0.0)
+    fdm.check_open_loop(V)
     for a in grid:
         def ev(beta=0.0, p=0.0, q=0.0, r=0.0, hold=True):
             nonlocal n_eval
@@ -910,6 +954,12 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         a1g = one_g_alpha(pr)
         lo = math.floor(math.degrees(a1g) / ALPHA_STEP) * ALPHA_STEP
         rng = (math.radians(lo), a_stall)
+        if np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)) < 4:
+            raise InputError(f"{aircraft}: at V = {V:g} m/s the 1-g alpha "
+                             f"({math.degrees(a1g):.2f} deg) is within "
+                             f"{math.degrees(a_stall - a1g):.2f} deg of the stall "
+                             f"({math.degrees(a_stall):.2f} deg): too narrow a range to fit "
+                             "(import at a higher --V)")
     else:
         rng = tuple(math.radians(x) for x in alpha_range_deg)
         try:
@@ -927,6 +977,8 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         bad = _usable(text, pr, rng, a1g)
         if bad is None:
             break
+        if "aero." not in bad and "trim" not in bad:  # not the fit's doing
+            raise JSBSimError(f"{aircraft}: the JSBSim data make a file that {bad}")
         why.append(bad)
     else:
         raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "

@@ -280,16 +280,6 @@ def test_file_carries_the_fitted_alpha_range_and_trims_outside_warn(c172p, tmp_p
         trim(ac, 35.0, math.radians(30), math.radians(-8))
 
 
-def test_f16_lift_rising_at_the_probe_top_warns_alpha_stall():
-    r, warns = _import("f16", V=120.0, altitude=3000.0)
-    assert r.alpha_stall == pytest.approx(math.radians(20.0), abs=1e-12)
-    (w,) = [x for x in warns if x.startswith("limits.alpha_stall:")]
-    assert "only the probe's edge" in w
-    assert "only the probe's edge" in parse_aircraft(r.text, "f16.toml").notes["alpha_stall"]
-    _r, warns = _import("c172p")  # its lift peaks at 16 deg, inside the probe
-    assert not any(x.startswith("limits.alpha_stall") for x in warns)
-
-
 def test_no_new_terms_leaves_out_every_newer_key():
     """A file for a loader that does not know the newer keys has none of them
     (Ixz, Cy0, Cl0, Cn0 and the data's alpha range) and still loads here."""
