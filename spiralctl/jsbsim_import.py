@@ -90,9 +90,11 @@ RESIDUAL_WARN = 0.05
 RESIDUAL_GOOD = 0.005
 #: Derivatives smaller than this (absolute) count as zero in the residual.
 SCALE_FLOOR = 1e-4
-#: Largest polynomial coefficient written: a tenth of what the loader accepts
-#: (:data:`spiralctl.aircraft.AERO_MAX`), so that a fit in alpha stays well-conditioned.
-COEFF_MAX = 100.0
+#: Largest polynomial coefficient written: what the loader accepts
+#: (:data:`spiralctl.aircraft.AERO_MAX`).
+COEFF_MAX = 1000.0
+#: Weight (against 1 inside the range) of the data between alpha = 0 and a range above it.
+ANCHOR_WEIGHT = 0.05
 #: One-sided control slopes differing by more than this share warn (surface nonlinearity).
 NONLINEAR_WARN = 0.1
 #: Ixz / Ixx above this warns (the model drops Ixz before it has it).
@@ -296,6 +298,30 @@ class FDM:
             raise JSBSimError(f"{self.name}: no property {prop} (not a conventional "
                               "fixed-wing FCS)")
         return prop
+
+    def axis_functions(self):
+        """Names of the functions of JSBSim's ROLL and YAW axes: {"ROLL": [...], "YAW": [...]}.
+
+        Read from the aircraft file's ``<aerodynamics>`` (or the file it
+        names); only the names are taken, the values are JSBSim's.
+        """
+        out = {"ROLL": [], "YAW": []}
+        try:
+            aero = ET.parse(self.xml).getroot().find("aerodynamics")
+            if aero is not None and aero.get("file"):
+                sub = self.xml.parent / (aero.get("file") + ("" if aero.get("file").endswith(
+                    ".xml") else ".xml"))
+                aero = ET.parse(sub).getroot()
+        except (ET.ParseError, OSError):
+            return out
+        if aero is None:
+            return out
+        for ax in aero.findall("axis"):
+            name = (ax.get("name") or "").upper()
+            if name in out:
+                out[name] += [f.get("name") for f in ax.findall("function")
+                              if f.get("name") in self.catalog]
+        return out
 
     def _pointmass_names(self):
         try:
@@ -601,6 +627,9 @@ class Probe:
     missing_inputs: tuple = ()
     #: How delta_a is formed from JSBSim's aileron positions (:meth:`FDM._aileron_convention`).
     aileron: str = "(left - right)/2 of fcs/left-aileron-pos-rad, fcs/right-aileron-pos-rad"
+    #: "Cl", "Cn" -> {JSBSim function of the ROLL / YAW axis: its coefficient on the grid}
+    #: at zero sideslip, rates and surfaces (the terms behind Cl0, Cn0).
+    terms: dict = field(default_factory=dict, repr=False)
 
 
 def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = ALPHA_STEP) -> Probe:
@@ -634,6 +663,8 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     sides = {k: [] for k, (_c, v) in _DERIVS.items() if v in ("de", "da", "dr")}
     fdm.command(0.0, 0.0, 0.0)
     fdm.check_open_loop(V)
+    axis_fns = fdm.axis_functions()
+    terms = {"Cl": {n: [] for n in axis_fns["ROLL"]}, "Cn": {n: [] for n in axis_fns["YAW"]}}
     for a in grid:
         def ev(beta=0.0, p=0.0, q=0.0, r=0.0, hold=True):
             nonlocal n_eval
@@ -642,6 +673,10 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
             return fdm.coefficients()
 
         C0 = ev()
+        qSb = fdm.get("aero/qbar-psf") * fdm.get("metrics/Sw-sqft") * fdm.get("metrics/bw-ft")
+        for coef in terms.values():
+            for n, vals in coef.items():
+                vals.append(fdm.get(n) / qSb if qSb else 0.0)
         p0 = fdm.positions()
         for k, i in _COEF.items():
             static[k].append(C0[i])
@@ -688,7 +723,8 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
                  derivs=arr(derivs), unmodelled=arr(unmod), one_sided=arr(sides), mass=mp, geometry=geo, limits=lim,
                  rho=rho, g=g, flaps_deg=getattr(fdm, "flap_pos_deg", 0.0), evaluations=n_eval,
                  seconds=time.perf_counter() - t0, missing_inputs=tuple(fdm.missing_inputs),
-                 aileron=fdm.aileron_convention)
+                 aileron=fdm.aileron_convention,
+                 terms={c: {n: np.array(v) for n, v in d.items()} for c, d in terms.items()})
 
 
 # -- fitting -------------------------------------------------------------------
@@ -715,18 +751,26 @@ class Fit:
     note: str = ""
 
 
-def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None):
+def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None, anchor=None):
     """Lowest-degree least-squares polynomial (<= max_deg) meeting `good`, or max_deg.
 
     Only candidates a data file can hold are taken: every coefficient at most
     :data:`COEFF_MAX` in magnitude, and ``ok(coeffs)`` true when given; of
     those the lowest degree meeting `good`, else the highest. A degree-0 fit
-    (the mean) is always admissible.
+    (the mean) is always admissible. `anchor` (alpha, y) are data outside
+    the range, fitted with the weight :data:`ANCHOR_WEIGHT` so that the
+    polynomial does not swing where it is extrapolated; the residual is
+    over `a` only.
     """
     scale = max(float(np.max(np.abs(y))), SCALE_FLOOR)
     best = None
+    if anchor is not None and anchor[0].size:  # data outside the range, weighted down
+        aa, yy = np.r_[anchor[0], a], np.r_[anchor[1], y]
+        ww = np.r_[np.full(anchor[0].size, ANCHOR_WEIGHT), np.ones(a.size)]
+    else:
+        aa, yy, ww = a, y, None
     for deg in range(0, min(max_deg, a.size - 1) + 1):
-        c = np.polynomial.polynomial.polyfit(a, y, deg)
+        c = np.polynomial.polynomial.polyfit(aa, yy, deg, w=ww)
         c = np.where(np.abs(c) < 1e-12, 0.0, c)
         res = float(np.max(np.abs(np.polynomial.polynomial.polyval(a, c) - y))) / scale
         if deg and (np.any(np.abs(c) > COEFF_MAX) or (ok is not None and not ok(c))):
@@ -805,7 +849,9 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tup
 
     for (tot, c0, ca), mdeg in zip((("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")), static_deg):
         y = pr.static[tot][sel]
-        coeffs, res = _polyfit(x, y, mdeg, ok=lift_rises if tot == "CL" else None)
+        low = (a >= min(0.0, lo) - 1e-9) & (a < lo - 1e-9)
+        coeffs, res = _polyfit(x, y, mdeg, ok=lift_rises if tot == "CL" else None,
+                               anchor=(a[low], pr.static[tot][low]))
         coeffs = coeffs + (0.0,) * (2 - len(coeffs)) if len(coeffs) < 2 else coeffs
         kinks = _kinks(a, pr.static[tot], lo, hi)
         fits[c0] = Fit(c0, (coeffs[0],), res, kinks)
@@ -1098,15 +1144,41 @@ def _checks(pr, fits, rng, new_terms):
     pv = lambda n: np.polynomial.polynomial.polyval(a_ref, fits[n].coeffs)  # noqa: E731
     da_eq = np.degrees(-pv("Cl0") / pv("Clda"))
     dr_eq = np.degrees(-pv("Cn0") / pv("Cndr"))
-    if np.max(np.abs(da_eq)) > ASYM_WARN_DEG or np.max(np.abs(dr_eq)) > ASYM_WARN_DEG:
-        cg = mp["cg_in"]
-        out.append(f"aero.Cl0, aero.Cn0: the aircraft is asymmetric (CG {cg[1]:+.2f} in off the "
-                   f"centre line): Cl0 = {pv('Cl0')[1]:+.5f} at alpha = {deg(a_ref[1]):.1f} deg, "
-                   f"equivalent to {da_eq[0]:+.2f} / {da_eq[1]:+.2f} / {da_eq[2]:+.2f} deg of "
-                   f"aileron and {dr_eq[1]:+.2f} deg of rudder at alpha = "
-                   f"{deg(a_ref[0]):.1f} / {deg(a_ref[1]):.1f} / {deg(a_ref[2]):.1f} deg"
+    big_a, big_r = np.max(np.abs(da_eq)) > ASYM_WARN_DEG, np.max(np.abs(dr_eq)) > ASYM_WARN_DEG
+    if big_a or big_r:
+        keys = ", ".join(k for k, big in (("aero.Cl0", big_a), ("aero.Cn0", big_r)) if big)
+        causes = []
+        for coef, big in (("Cl0", big_a), ("Cn0", big_r)):
+            if big:
+                causes.append(f"{coef} = {pv(coef)[1]:+.5f} at alpha = {deg(a_ref[1]):.1f} deg: "
+                              + _asym_cause(pr, coef, a_ref[1], pv(coef)[1]))
+        out.append(f"{keys}: the aircraft is asymmetric ({'; '.join(causes)}), equivalent to "
+                   f"{da_eq[0]:+.2f} / {da_eq[1]:+.2f} / {da_eq[2]:+.2f} deg of aileron and "
+                   f"{dr_eq[1]:+.2f} deg of rudder at alpha = {deg(a_ref[0]):.1f} / "
+                   f"{deg(a_ref[1]):.1f} / {deg(a_ref[2]):.1f} deg"
                    + ("" if new_terms else "; Cy0, Cl0, Cn0 omitted from the file"))
     return out
+
+
+def _asym_cause(pr, coef, alpha, total):
+    """What makes `coef` (Cl0 or Cn0) nonzero at `alpha`: JSBSim's terms and the CG offset."""
+    parts = []
+    data = float(np.interp(alpha, pr.alpha, pr.static[coef[:2]]))
+    rest = data
+    for name, vals in pr.terms.get(coef[:2], {}).items():
+        v = float(np.interp(alpha, pr.alpha, vals))
+        if abs(v) > 0.1 * abs(total) and abs(v) > 1e-6:
+            parts.append(f"JSBSim's {name} {v:+.5f}")
+            rest -= v
+    y = pr.mass["cg_in"][1]
+    if abs(y) > 0.005:
+        parts.append(f"the CG {y:+.2f} in off the centre line"
+                     + (f" ({rest:+.5f})" if parts else ""))
+    elif not parts:
+        parts.append("the CG on the centre line, no single JSBSim term")
+    if abs(data - total) > 0.1 * abs(total):
+        parts.append(f"JSBSim's data {data:+.5f} there, the fit {total:+.5f}")
+    return ", ".join(parts)
 
 
 def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):

@@ -271,9 +271,9 @@ def test_file_carries_the_fitted_alpha_range_and_trims_outside_warn(c172p, tmp_p
     assert ac.alpha_data_min == pytest.approx(lo, abs=math.radians(5e-5))  # 4 decimals in deg
     assert ac.alpha_data_max == pytest.approx(hi, abs=math.radians(5e-5))
     assert ac.alpha_data_max == ac.alpha_stall
-    # 55 m/s trims near 2.7 deg, below the data; 35 m/s inside
+    # 55 m/s trims near 1 deg (JSBSim: 0.75), below the data; 35 m/s inside
     with pytest.warns(AircraftWarning, match=re.escape(f"{f}: the gliding turn at V = 55 m/s")
-                      + r".* trims at alpha = 2\.\d\d deg, outside .*extrapolated"):
+                      + r".* trims at alpha = [0-4]\.\d\d deg, outside .*extrapolated"):
         trim(ac, 55.0, math.radians(30), math.radians(-8))
     with warnings.catch_warnings():
         warnings.simplefilter("error")
