@@ -1877,9 +1877,23 @@ def _run_crosscheck(args):
                                                   for lab in labels))
     print(f"  {'sustained':<18}" + "".join(
         f"{'yes' if cc.summaries[lab]['sustained'] else 'no':>28}" for lab in labels))
-    print("  RMS gap to spiralctl [deg, deg/s]: " + "; ".join(
-        f"{lab}: " + ", ".join(f"{n} {d(v):.3g}" for n, v in r.items())
-        for lab, r in cc.rms.items()))
+    for name, key in (("run ends [s]", "t_end"), ("alpha_stall at [s]", "t_alpha_stall"),
+                      ("bank > 90 deg at", "t_bank_beyond_90")):
+        print(f"  {name:<18}" + "".join(
+            f"{'-' if cc.summaries[lab][key] is None else format(cc.summaries[lab][key], '.2f'):>28}"
+            for lab in labels))
+    for lab in labels:
+        sm = cc.summaries[lab]
+        if sm["ended_early"] or sm["t_alpha_stall"] is not None or sm["t_bank_beyond_90"]:
+            print(f"  {lab}: {sm['end']}")
+    if any(sm["ended_early"] for sm in cc.summaries.values()):
+        print("  (each column's numbers cover its own run: the runs end at different times)")
+    for lab, r in cc.rms.items():
+        w = cc.rms_window[lab]
+        span = (f"over the overlap 0..{w:.2f} s only" if w < args.T - 1e-6
+                else f"over 0..{w:g} s")
+        print(f"  RMS gap of {lab} to spiralctl {span} [deg, deg/s]: "
+              + ", ".join(f"{n} {d(v):.3g}" for n, v in r.items()))
     if args.plot:
         print(f"wrote {args.plot}")
     return 0

@@ -477,12 +477,49 @@ def _history_of(resp, label) -> History:
                    t_recovery=resp.t_recovery)
 
 
+#: Why a run ended, by status.
+END_REASON = {"completed": "ran to the horizon", "stalled": "stalled (alpha reached alpha_stall)",
+              "failed": "the integration failed",
+              "euler_singularity": "pitch attitude beyond 85 deg (Euler angles singular)"}
+
+
+def _first(t, mask):
+    i = np.flatnonzero(mask)
+    return float(t[i[0]]) if i.size else None
+
+
+def run_events(h: History, alpha_stall: float, T: float) -> dict:
+    """Where a run leaves the model's domain: its end, the first stall alpha, the first bank past 90 deg.
+
+    Returns t_end [s], status, ended_early (before `T`), t_alpha_stall and
+    t_bank_beyond_90 [s] (None if never), and a sentence ``end`` saying
+    where and why.
+    """
+    t_end = float(h.t[-1])
+    t_st = _first(h.t, h.alpha >= alpha_stall)
+    t_90 = _first(h.t, np.abs(h.phi) >= math.pi / 2)
+    early = t_end < T - 1e-6
+    why = END_REASON.get(h.status, h.status)
+    text = f"ends at {t_end:.2f} s: {why}" if early else f"runs the {T:g} s"
+    extra = []
+    if t_st is not None and h.status != "stalled":
+        extra.append(f"alpha passes alpha_stall = {math.degrees(alpha_stall):.2f} deg at "
+                     f"{t_st:.2f} s")
+    if t_90 is not None:
+        extra.append(f"departs: bank beyond 90 deg at {t_90:.2f} s (largest "
+                     f"{math.degrees(np.max(np.abs(h.phi))):.0f} deg)")
+    if extra:
+        text += "; " + "; ".join(extra)
+    return {"t_end": t_end, "status": h.status, "ended_early": early, "t_alpha_stall": t_st,
+            "t_bank_beyond_90": t_90, "end": text}
+
+
 def summary(h: History, alpha_stall: float, phi0: float, T: float | None = None) -> dict:
-    """The compared numbers of one history (degrees)."""
+    """The compared numbers of one history (degrees), with where and why it ended."""
     rec, sus, t_star, lost = verdict(h, alpha_stall, T)
     s = 1.0 if phi0 >= 0 else -1.0
     d = math.degrees
-    return {"status": h.status, "t_end": float(h.t[-1]),
+    return {**run_events(h, alpha_stall, float(h.t[-1]) if T is None else T),
             "gamma_min_deg": d(h.gamma.min()), "gamma_max_deg": d(h.gamma.max()),
             "bank_max_deg": d(s * h.phi.max() if s > 0 else h.phi.min()),
             "bank_final_deg": d(h.phi[-1]), "alpha_max_deg": d(h.alpha.max()),
@@ -515,6 +552,9 @@ class CrossCheck:
     d_delta_e: float
     actual_step: float
     A_jsbsim: np.ndarray = field(repr=False)
+    #: label -> end of the common time [s] of the RMS gap (the shorter of the two runs).
+    rms_window: dict = field(default_factory=dict)
+    T: float = 20.0
 
     def as_dict(self) -> dict:
         def modes(ms):
@@ -528,7 +568,11 @@ class CrossCheck:
                 "d_delta_e_deg": d(self.d_delta_e), "jsbsim_actual_step_deg": d(self.actual_step),
                 "summaries": self.summaries,
                 "rms_vs_spiralctl_deg": {k: {n: d(v) for n, v in r.items()}
-                                         for k, r in self.rms.items()}}
+                                         for k, r in self.rms.items()},
+                "rms_window_s": {k: [0.0, w] for k, w in self.rms_window.items()},
+                "rms_over_overlap_only": {k: w < self.T - 1e-6
+                                          for k, w in self.rms_window.items()},
+                "T": self.T}
 
 
 def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: float | None,
@@ -591,10 +635,16 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     # spiralctl's own verdicts (event-located t*), not a resampled one.
     summaries[sp.label].update(recovered=bool(resp.recovered), sustained=bool(resp.sustained),
                                t_recovery=resp.t_recovery, height_lost_m=resp.height_lost)
+    if resp.status != "completed" and getattr(resp, "message", ""):
+        summaries[sp.label]["end"] = (f"ends at {sp.t[-1]:.2f} s: {resp.message}"
+                                      + summaries[sp.label]["end"].partition(";")[1]
+                                      + summaries[sp.label]["end"].partition(";")[2])
     rms = {held.label: rms_gap(sp, held), free.label: rms_gap(sp, free)}
+    window = {h.label: float(min(sp.t[-1], h.t[-1])) for h in (held, free)}
     return CrossCheck(jsbsim_trim=jt, turn=turn, modes_jsbsim=mj, modes_spiralctl=ms, held=held,
                       free=free, spiralctl=sp, summaries=summaries, rms=rms,
-                      d_delta_e=d_delta_e, actual_step=actual, A_jsbsim=A)
+                      d_delta_e=d_delta_e, actual_step=actual, A_jsbsim=A, rms_window=window,
+                      T=T)
 
 
 def match_modes(a, b):
