@@ -76,6 +76,8 @@ __all__ = [
     "rms_gap",
     "FLEET",
     "fleet",
+    "windmill_force",
+    "windmill_glide",
 ]
 
 HOLD_FORCE = "spiralctl_speed_hold"
@@ -374,6 +376,8 @@ class History:
     status: str = "completed"
     turn: object = field(default=None, repr=False)
     t_recovery: float | None = None
+    #: JSBSim: the force along the velocity applied over each step [N] (None elsewhere).
+    hold_force: np.ndarray | None = field(default=None, repr=False)
 
 
 def verdict(h: History, alpha_stall: float, T: float | None = None):
@@ -428,7 +432,7 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
     names = ("aero/alpha-rad", "aero/beta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec",
              "velocities/r-rad_sec", "attitude/phi-rad", "attitude/theta-rad",
              "flight-path/gamma-rad", "velocities/vt-fps", "position/h-sl-meters",
-             f.de_prop)
+             f.de_prop, model.force_prop)
     rec = np.empty((n + 1, len(names) + 1))
     status = "completed"
     k = 0
@@ -462,11 +466,44 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
     t = rec[:, 0] - rec[0, 0]
     h = History(label=label, t=t, alpha=rec[:, 1], beta=rec[:, 2], p=rec[:, 3], q=rec[:, 4],
                 r=rec[:, 5], phi=rec[:, 6], theta=rec[:, 7], gamma=rec[:, 8],
-                V=rec[:, 9] * FT, height=rec[:, 10], delta_e=rec[:, 11], status=status, turn=tr)
+                V=rec[:, 9] * FT, height=rec[:, 10], delta_e=rec[:, 11], status=status, turn=tr,
+                hold_force=rec[:, 12] * 4.4482216152605)
     from . import criteria
 
     sg = np.sin(h.gamma)
     return dataclasses.replace(h, t_recovery=criteria.eq21_time(h.t, sg, np.gradient(sg, h.t)))
+
+
+def windmill_force(model: _Model, tr: JSBSimTrim, T: float = 6.0) -> float:
+    """The engine-off propulsive force along the velocity [N] once the propeller has had time to windmill.
+
+    JSBSim's trim (``run_ic()``) starts the engine-off propeller at rest.
+    From the trim `tr`, JSBSim is flown `T` s with its speed held
+    (:func:`fly_jsbsim`, no step) and its propulsive force
+    (``forces/fb[xz]-prop-lbs``) read at the end, along the velocity
+    (positive forward; a windmilling propeller's drag is negative). JSBSim's
+    piston engines with the engine stopped hold the propeller still: 0.
+    """
+    h = fly_jsbsim(model, tr, 0.0, T, hold_speed=True, label="windmilling")
+    if h.status != "completed":
+        raise JSBSimError(f"{model.fdm.name}: the flight to measure the engine-off propeller "
+                          f"ended early ({h.status})")
+    g = model.fdm.get
+    a = g("aero/alpha-rad")
+    X, Z = g("forces/fbx-prop-lbs"), g("forces/fbz-prop-lbs")
+    return float((X * math.cos(a) + Z * math.sin(a)) * 4.4482216152605)
+
+
+def windmill_glide(model: _Model, tr: JSBSimTrim, T: float = 6.0) -> float:
+    """JSBSim's free glide angle [rad] at tr.V and tr.phi with the engine-off propeller's force.
+
+    The free glide of :func:`jsbsim_trim` (propeller at rest) corrected by
+    the force of :func:`windmill_force`: sin(gamma) = sin(gamma_0) + F / (m g).
+    """
+    F = windmill_force(model, tr, T)
+    m = model.mass * 14.593902937206364
+    g = model.fdm.get("accelerations/gravity-ft_sec2") * FT
+    return math.asin(math.sin(tr.gamma) + F / (m * g))
 
 
 def _history_of(resp, label) -> History:

@@ -599,7 +599,9 @@ class Probe:
     alpha : ndarray, shape (N,)
         Angle of attack [rad], ascending.
     static : dict of str to ndarray
-        CL, CD, Cy, Cl, Cm, Cn at zero sideslip, rates and surfaces.
+        CL, CD, Cy, Cl, Cm, Cn at zero sideslip, rates and surfaces; CD_trim
+        the drag with the elevator where it trims Cm = 0 (NaN where that is
+        beyond its travel).
     derivs : dict of str to ndarray
         Each model derivative (per rad, or per non-dimensional rate).
     unmodelled : dict of str to ndarray
@@ -661,6 +663,7 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     derivs = {k: [] for k in _DERIVS}
     unmod = {k: [] for k in _UNMODELLED}
     sides = {k: [] for k, (_c, v) in _DERIVS.items() if v in ("de", "da", "dr")}
+    cd_trim = []
     fdm.command(0.0, 0.0, 0.0)
     fdm.check_open_loop(V)
     axis_fns = fdm.axis_functions()
@@ -699,6 +702,14 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
                 d[sname + "-"] = (C0 - Cm_) / (p0[j] - pm)
             else:
                 d[sname + "+"] = d[sname + "-"] = d[sname]
+            if sname == "de":  # the drag with the elevator where it trims Cm = 0
+                cmd = -C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
+                if abs(cmd) <= 1.0:
+                    fdm.command(de=cmd)
+                    cd_trim.append(ev()[1])
+                    fdm.command(de=0.0)
+                else:
+                    cd_trim.append(math.nan)
         # alpha-dot: hold-down off against on at one state with a pitch rate.
         qa = 0.5 * k_lon * 0.02
         on = ev(q=qa)
@@ -719,6 +730,7 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     g = fdm.get("accelerations/gravity-ft_sec2") * FT
     lim = fdm.surface_limits()
     arr = lambda dd: {k: np.array(v) for k, v in dd.items()}  # noqa: E731
+    static["CD_trim"] = cd_trim
     return Probe(aircraft=fdm.name, V=V, altitude=fdm.altitude, alpha=grid, static=arr(static),
                  derivs=arr(derivs), unmodelled=arr(unmod), one_sided=arr(sides), mass=mp, geometry=geo, limits=lim,
                  rho=rho, g=g, flaps_deg=getattr(fdm, "flap_pos_deg", 0.0), evaluations=n_eval,
@@ -856,6 +868,16 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tup
         kinks = _kinks(a, pr.static[tot], lo, hi)
         fits[c0] = Fit(c0, (coeffs[0],), res, kinks)
         fits[ca] = Fit(ca, tuple(coeffs[1:]), res, kinks)
+    if "CD_trim" in pr.static:
+        cd = pr.static["CD_trim"]
+        ok_pts = sel & np.isfinite(cd)
+        low = (a >= min(0.0, lo) - 1e-9) & (a < lo - 1e-9) & np.isfinite(cd)
+        if ok_pts.sum() >= 4:
+            coeffs, res = _polyfit(a[ok_pts], cd[ok_pts], 3, anchor=(a[low], cd[low]),
+                                   ok=lambda c: bool(np.all(
+                                       np.polynomial.polynomial.polyval(a_chk, c) > 0)))
+            fits["CD"] = Fit("CD", coeffs, res, _kinks(a[np.isfinite(cd)],
+                                                       cd[np.isfinite(cd)], lo, hi))
     for tot, name in (("Cy", "Cy0"), ("Cl", "Cl0"), ("Cn", "Cn0")):
         coeffs, res = _polyfit(x, pr.static[tot][sel], 3)
         fits[name] = Fit(name, coeffs, res, _kinks(a, pr.static[tot], lo, hi))
@@ -1014,12 +1036,16 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
             a1g = None
         if a1g is not None and not rng[0] <= a1g <= rng[1]:
             a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
+    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
     text = fits = warns = None
     why = []
     for caps in _STATIC_DEGREES:
         fits, rng = fit_probe(pr, rng, caps)
         warns = _checks(pr, fits, rng, new_terms)
-        text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns)
+        if new_terms and idle is None:
+            warns.append("propulsion.idle_thrust: not measured (JSBSim does not trim a wings-"
+                         f"level free glide at V = {V:g} m/s): the speed-free model takes 0 N")
+        text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle)
         bad = _usable(text, pr, rng, a1g)
         if bad is None:
             break
@@ -1040,6 +1066,32 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
     return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,
                         warnings=tuple(warns), path=None if out is None else str(out),
                         seconds=time.perf_counter() - t0)
+
+
+def _idle_thrust(aircraft, V, altitude, loading, flaps_deg):
+    """(N, note) of the engine-off propulsive force at V, or None if JSBSim cannot glide there.
+
+    JSBSim is trimmed in its wings-level free glide at V and flown 6 s with
+    the speed held (:func:`spiralctl.crosscheck.windmill_force`), so that a
+    propeller could windmill; the force along the velocity is read then.
+    """
+    from . import crosscheck as cc
+    from .errors import TrimError
+
+    try:
+        model = cc._Model(aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+        tr = cc.jsbsim_trim(model, V, 0.0, None)
+        F = cc.windmill_force(model, tr)
+    except (TrimError, JSBSimError):
+        return None
+    F = 0.0 if abs(F) < 1e-6 else F
+    note = (f"Engine off, as probed: JSBSim's propulsive force along the velocity "
+            f"(forces/fb[xz]-prop-lbs) after 6 s of its wings-level free glide at V = {V:g} "
+            f"m/s with the speed held, {F:.4g} N"
+            + (" (JSBSim's stopped engine holds the propeller still: no windmilling drag)"
+               if F == 0.0 else "; held constant at other speeds")
+            + ". Speed-free model only (--thrust idle, --power-off).")
+    return F, note
 
 
 #: Degree caps (CL, Cm) of the static fits, tried in turn until the file loads and trims.
@@ -1181,7 +1233,7 @@ def _asym_cause(pr, coef, alpha, total):
     return ", ".join(parts)
 
 
-def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
+def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
     deg = math.degrees
     mp, geo = pr.mass, pr.geometry
     rtxt = f"alpha {deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
@@ -1246,6 +1298,14 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
             continue
         f = fits[n]
         w(f"{n} = {_poly_text(f.coeffs)}  # fit residual {100 * f.residual:.2f} %")
+    drag = new_terms and "CD" in fits
+    if drag:
+        f = fits["CD"]
+        w(f"CD = {_poly_text(f.coeffs)}  # fit residual {100 * f.residual:.2f} %")
+    if drag and idle is not None:
+        w("")
+        w("[propulsion]")
+        w(f'idle_thrust = "{idle[0]:.6g} N"')
     w("")
     w("[notes]")
     w('m = "inertia/mass-slugs of the loaded model (empty weight, point masses, fuel)."')
@@ -1315,6 +1375,18 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
                 if f.kinks else "")
         w(f'{n} = "{methods[n]}; fitted over {rtxt}, degree {len(f.coeffs) - 1}, fit residual '
           f'{100 * f.residual:.2f} % (max error / max value){kink}."')
+    if drag:
+        f = fits["CD"]
+        kink = (f"; table kink at alpha = {', '.join(f'{deg(x):.1f}' for x in f.kinks)} deg"
+                if f.kinks else "")
+        w(f'CD = "Drag of the speed-free model: the aerodynamic force along the velocity, '
+          f'-X_stab/(qbar S) from forces/fb[xz]-aero-lbs, with the elevator at the position that '
+          f'trims Cm = 0 at each alpha (a pitch-trimmed polar: the trim elevator\'s drag is in '
+          f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
+          f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
+          f'/ max value){kink}."')
+    if drag and idle is not None:
+        w(f'idle_thrust = "{idle[1]}"')
     return "\n".join(L) + "\n"
 
 
