@@ -1735,6 +1735,14 @@ def _add_import_jsbsim(sub):
     p.add_argument("--alpha", type=_alpha_range_arg, default=None, metavar="LOW:HIGH",
                    help="alpha range of the fit [deg] (default: from the 1-g alpha at V to "
                         "the stall)")
+    m = p.add_mutually_exclusive_group()
+    m.add_argument("--match-bank", type=finite_float, default=None, metavar="DEG",
+                   help="fit through JSBSim's values and alpha-slopes at its free gliding turn "
+                        "at --V and this bank (its trim alpha, sideslip, rates and surfaces): "
+                        "the model's modes there are JSBSim's")
+    m.add_argument("--match-alpha", type=finite_float, default=None, metavar="DEG",
+                   help="fit through JSBSim's values and alpha-slopes at this alpha (surfaces "
+                        "neutral)")
     _jsbsim_common(p)
     p.add_argument("--no-new-terms", action="store_true",
                    help="leave out Ixz, Cy0, Cl0, Cn0 (for a spiralctl that does not know them)")
@@ -1752,13 +1760,17 @@ def _run_import_jsbsim(args):
     _check_writable(args.out, "--out")
     r = import_jsbsim(args.aircraft, args.out, V=args.V, altitude=args.altitude,
                       flaps_deg=args.flaps, alpha_range_deg=args.alpha, loading=_loading(args),
-                      new_terms=not args.no_new_terms)
+                      new_terms=not args.no_new_terms, match_alpha_deg=args.match_alpha,
+                      match_turn=None if args.match_bank is None
+                      else (math.radians(args.match_bank), None))
     lo, hi = (math.degrees(a) for a in r.alpha_range)
     if args.json:
         print_json("import-jsbsim", {
             "aircraft": args.aircraft, "evaluations": r.probe.evaluations,
             "seconds": r.seconds, "alpha_range_deg": [lo, hi],
             "alpha_stall_deg": math.degrees(r.alpha_stall),
+            "match_alpha_deg": None if r.probe.match_alpha is None
+            else math.degrees(r.probe.match_alpha),
             "warnings": [str(w) for w in r.warnings]}, {"out": args.out})
         return 0
     print(f"JSBSim {args.aircraft}: {r.probe.evaluations} evaluations in {r.seconds:.2f} s; "
@@ -1784,7 +1796,8 @@ def _add_crosscheck(sub):
     p.add_argument("--jsbsim", metavar="AIRCRAFT", required=True, help="JSBSim aircraft name")
     p.add_argument("--aircraft", metavar="FILE", default=None,
                    help="spiralctl aircraft file (default: imported from --jsbsim now, at --V "
-                        "and --altitude)")
+                        "and --altitude, its fits through JSBSim's values and alpha-slopes at "
+                        "the turn compared)")
     p.add_argument("--V", type=positive_float, default=DEFAULT_V, metavar="M_S",
                    help=f"speed [m/s] (default {DEFAULT_V:g})")
     p.add_argument("--phi", type=finite_float, default=DEFAULT_PHI_DEG, metavar="DEG",
@@ -1818,7 +1831,9 @@ def _run_crosscheck(args):
             warnings.simplefilter("ignore")
             r = import_jsbsim(args.jsbsim, None, V=args.V, altitude=args.altitude,
                               flaps_deg=args.flaps, loading=_loading(args),
-                              new_terms=loader_knows_new_terms())
+                              new_terms=loader_knows_new_terms(),
+                              match_turn=(math.radians(args.phi), None if args.gamma is None
+                                          else math.radians(args.gamma)))
             ac = parse_aircraft(r.text, f"<{args.jsbsim} imported>")
     cc = crosscheck(ac, args.jsbsim, args.V, math.radians(args.phi),
                     None if args.gamma is None else math.radians(args.gamma),

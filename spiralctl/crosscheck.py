@@ -475,7 +475,7 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
 
 
 def windmill_force(model: _Model, tr: JSBSimTrim, T: float = 6.0) -> float:
-    """The engine-off propulsive force along the velocity [N] once the propeller has had time to windmill.
+    """The engine-off propulsive force along the velocity [N], the propeller free to windmill.
 
     JSBSim's trim (``run_ic()``) starts the engine-off propeller at rest.
     From the trim `tr`, JSBSim is flown `T` s with its speed held
@@ -526,7 +526,7 @@ def _first(t, mask):
 
 
 def run_events(h: History, alpha_stall: float, T: float) -> dict:
-    """Where a run leaves the model's domain: its end, the first stall alpha, the first bank past 90 deg.
+    """Where a run leaves the model's domain: its end, first stall alpha, first bank past 90 deg.
 
     Returns t_end [s], status, ended_early (before `T`), t_alpha_stall and
     t_bank_beyond_90 [s] (None if never), and a sentence ``end`` saying

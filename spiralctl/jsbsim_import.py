@@ -48,6 +48,7 @@ Ixz = integral of x z dm (L = Ix p' - Ixz r') is -ixz (checked by a test).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import time
@@ -105,6 +106,14 @@ ASYM_WARN_DEG = 0.5
 KINK_SIZE = 0.1
 #: ... and no other break of a fifth of its size lies within this many degrees [deg].
 KINK_ISOLATION = 3.0
+#: The fit's slope departing from JSBSim's local (secant) slope by this share warns.
+SLOPE_WARN = 0.02
+#: Half-width of the local probe at --match-alpha [rad] (within one table segment).
+H_LOCAL = math.radians(0.05)
+#: Latitude of every probed and flown state [deg]: near the pole, where the Earth's
+#: rotation adds no centrifugal term to JSBSim's gravity (at the equator it takes 0.3 %
+#: off it, which the model's flat, non-rotating Earth does not have).
+LATITUDE_DEG = 89.0
 #: Central-difference steps.
 H_BETA = math.radians(1.0)
 H_RATE = 0.01
@@ -394,6 +403,7 @@ class FDM:
         """
         s = self.set
         s("ic/h-sl-ft", (self.altitude if h is None else h) / FT)
+        s("ic/lat-geod-deg", LATITUDE_DEG)
         s("ic/vt-fps", V / FT)
         s("ic/alpha-rad", alpha)
         s("ic/beta-rad", beta)
@@ -454,7 +464,7 @@ class FDM:
         return g(self.de_prop), da, g(self.dr_prop)
 
     def check_open_loop(self, V: float = 35.0):
-        """Refuse an FCS that moves the surfaces with the state (a flight control system in the loop).
+        """Refuse an FCS that moves the surfaces with the state (an FCS in the loop).
 
         The model flies surface positions; an FCS that feeds back alpha, the
         rates or the accelerations (the f16's fly-by-wire) moves them while
@@ -587,7 +597,10 @@ _DERIVS = {
 }
 #: Terms JSBSim may have that the model has no place for (measured, reported).
 _UNMODELLED = {"Cyda": ("Cy", "da"), "Clde": ("Cl", "de"), "Cnde": ("Cn", "de"),
-               "Cmda": ("Cm", "da"), "Cmdr": ("Cm", "dr")}
+               "Cmda": ("Cm", "da"), "Cmdr": ("Cm", "dr"), "CLb": ("CL", "beta"),
+               "Cmb": ("Cm", "beta")}
+#: An unmodelled derivative at a matched turn larger than this (absolute, per rad) warns.
+UNMODELLED_WARN = 0.01
 
 
 @dataclass(frozen=True)
@@ -629,12 +642,18 @@ class Probe:
     missing_inputs: tuple = ()
     #: How delta_a is formed from JSBSim's aileron positions (:meth:`FDM._aileron_convention`).
     aileron: str = "(left - right)/2 of fcs/left-aileron-pos-rad, fcs/right-aileron-pos-rad"
+    #: alpha [rad] the fits were matched at (import_jsbsim's match), and whether at a turn.
+    match_alpha: float | None = None
+    match_turn: bool = False
+    #: Sideslip [rad] and non-dimensional rates p b/2V, q cbar/2V, r b/2V the probe was taken at.
+    state_nd: tuple = (0.0, 0.0, 0.0, 0.0)
     #: "Cl", "Cn" -> {JSBSim function of the ROLL / YAW axis: its coefficient on the grid}
     #: at zero sideslip, rates and surfaces (the terms behind Cl0, Cn0).
     terms: dict = field(default_factory=dict, repr=False)
 
 
-def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = ALPHA_STEP) -> Probe:
+def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = ALPHA_STEP,
+          alphas=None, commands=(0.0, 0.0, 0.0), state=(0.0, 0.0, 0.0, 0.0)) -> Probe:
     """Measure the static coefficients and every derivative over an alpha grid.
 
     Parameters
@@ -646,6 +665,15 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
         Grid [deg], probed ascending (stall hysteresis).
     step_deg : float
         Grid step [deg].
+    alphas : array of float, optional
+        The grid itself [rad, ascending], instead of `alpha_deg`, `step_deg`.
+    commands : (float, float, float)
+        Elevator, aileron, rudder commands the probe is taken at (the
+        surface derivatives are central differences about them); the
+        positions there are in ``static["de"]``, ``["da"]``, ``["dr"]``.
+    state : (float, float, float, float)
+        Sideslip [rad] and body rates p, q, r [rad/s] the probe is taken at
+        (the derivatives are central differences about them).
 
     Returns
     -------
@@ -655,7 +683,8 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     if not (math.isfinite(V) and 5.0 <= V <= 150.0):
         raise InputError(f"probe speed V must be in [5, 150] m/s, got {V:g}")
     lo, hi = alpha_deg
-    grid = np.radians(np.arange(lo, hi + 1e-9, step_deg))
+    grid = (np.radians(np.arange(lo, hi + 1e-9, step_deg)) if alphas is None
+            else np.asarray(alphas, float))
     n_eval = 0
     b, c = fdm.b, fdm.cbar
     k_lat, k_lon = 2 * V / b, 2 * V / c  # non-dimensional rate -> rad/s
@@ -664,14 +693,17 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     unmod = {k: [] for k in _UNMODELLED}
     sides = {k: [] for k, (_c, v) in _DERIVS.items() if v in ("de", "da", "dr")}
     cd_trim = []
-    fdm.command(0.0, 0.0, 0.0)
+    pos0 = []
+    base = dict(zip(("de", "da", "dr"), (float(c) for c in commands)))
+    fdm.command(**base)
     fdm.check_open_loop(V)
     axis_fns = fdm.axis_functions()
     terms = {"Cl": {n: [] for n in axis_fns["ROLL"]}, "Cn": {n: [] for n in axis_fns["YAW"]}}
     for a in grid:
         def ev(beta=0.0, p=0.0, q=0.0, r=0.0, hold=True):
             nonlocal n_eval
-            fdm.state(a, beta, V=V, p=p, q=q, r=r, hold=hold)
+            fdm.state(a, state[0] + beta, V=V, p=state[1] + p, q=state[2] + q,
+                      r=state[3] + r, hold=hold)
             n_eval += 1 if hold else 4
             return fdm.coefficients()
 
@@ -681,6 +713,7 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
             for n, vals in coef.items():
                 vals.append(fdm.get(n) / qSb if qSb else 0.0)
         p0 = fdm.positions()
+        pos0.append(p0)
         for k, i in _COEF.items():
             static[k].append(C0[i])
         d = {}
@@ -689,11 +722,11 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
         d["q"] = (ev(q=H_RATE * k_lon) - ev(q=-H_RATE * k_lon)) / (2 * H_RATE)
         d["r"] = (ev(r=H_RATE * k_lat) - ev(r=-H_RATE * k_lat)) / (2 * H_RATE)
         for j, (sname, kw) in enumerate((("de", "de"), ("da", "da"), ("dr", "dr"))):
-            fdm.command(**{kw: H_CMD})
+            fdm.command(**{kw: base[kw] + H_CMD})
             Cp, pp = ev(), fdm.positions()[j]
-            fdm.command(**{kw: -H_CMD})
+            fdm.command(**{kw: base[kw] - H_CMD})
             Cm_, pm = ev(), fdm.positions()[j]
-            fdm.command(**{kw: 0.0})
+            fdm.command(**{kw: base[kw]})
             if abs(pp - pm) < 1e-9:
                 raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command")
             d[sname] = (Cp - Cm_) / (pp - pm)
@@ -703,11 +736,11 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
             else:
                 d[sname + "+"] = d[sname + "-"] = d[sname]
             if sname == "de":  # the drag with the elevator where it trims Cm = 0
-                cmd = -C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
+                cmd = base["de"] - C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
                 if abs(cmd) <= 1.0:
                     fdm.command(de=cmd)
                     cd_trim.append(ev()[1])
-                    fdm.command(de=0.0)
+                    fdm.command(de=base["de"])
                 else:
                     cd_trim.append(math.nan)
         # alpha-dot: hold-down off against on at one state with a pitch rate.
@@ -731,11 +764,15 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     lim = fdm.surface_limits()
     arr = lambda dd: {k: np.array(v) for k, v in dd.items()}  # noqa: E731
     static["CD_trim"] = cd_trim
+    for j, k in enumerate(("de", "da", "dr")):
+        static[k] = [p[j] for p in pos0]
+    fdm.command(0.0, 0.0, 0.0)
     return Probe(aircraft=fdm.name, V=V, altitude=fdm.altitude, alpha=grid, static=arr(static),
                  derivs=arr(derivs), unmodelled=arr(unmod), one_sided=arr(sides), mass=mp, geometry=geo, limits=lim,
                  rho=rho, g=g, flaps_deg=getattr(fdm, "flap_pos_deg", 0.0), evaluations=n_eval,
                  seconds=time.perf_counter() - t0, missing_inputs=tuple(fdm.missing_inputs),
                  aileron=fdm.aileron_convention,
+                 state_nd=(state[0], state[1] / k_lat, state[2] / k_lon, state[3] / k_lat),
                  terms={c: {n: np.array(v) for n, v in d.items()} for c, d in terms.items()})
 
 
@@ -763,7 +800,7 @@ class Fit:
     note: str = ""
 
 
-def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None, anchor=None):
+def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None, anchor=None, match=None):
     """Lowest-degree least-squares polynomial (<= max_deg) meeting `good`, or max_deg.
 
     Only candidates a data file can hold are taken: every coefficient at most
@@ -772,26 +809,67 @@ def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None, anchor=None):
     (the mean) is always admissible. `anchor` (alpha, y) are data outside
     the range, fitted with the weight :data:`ANCHOR_WEIGHT` so that the
     polynomial does not swing where it is extrapolated; the residual is
-    over `a` only.
+    over `a` only. `match` (alpha0, value, slope or None) makes the
+    polynomial pass exactly through the value (and slope) at alpha0.
     """
+    P = np.polynomial.polynomial
     scale = max(float(np.max(np.abs(y))), SCALE_FLOOR)
     best = None
     if anchor is not None and anchor[0].size:  # data outside the range, weighted down
         aa, yy = np.r_[anchor[0], a], np.r_[anchor[1], y]
         ww = np.r_[np.full(anchor[0].size, ANCHOR_WEIGHT), np.ones(a.size)]
     else:
-        aa, yy, ww = a, y, None
-    for deg in range(0, min(max_deg, a.size - 1) + 1):
-        c = np.polynomial.polynomial.polyfit(aa, yy, deg, w=ww)
+        aa, yy, ww = a, y, np.ones(a.size)
+    n_con = 0 if match is None else (1 if match[2] is None else 2)
+    for deg in range(max(0, n_con - 1), min(max_deg, a.size - 1) + 1):
+        if match is None:
+            c = P.polyfit(aa, yy, deg, w=ww)
+        else:  # least squares with equality constraints (KKT system)
+            k = np.arange(deg + 1)
+            Vm = aa[:, None] ** k * ww[:, None]
+            A = [match[0] ** k]
+            b = [match[1]]
+            if match[2] is not None:
+                A.append(np.r_[0.0, k[1:] * match[0] ** (k[1:] - 1)])
+                b.append(match[2])
+            A = np.array(A)
+            M = np.block([[2 * Vm.T @ Vm, A.T], [A, np.zeros((len(b), len(b)))]])
+            rhs = np.r_[2 * Vm.T @ (yy * ww), b]
+            c = np.linalg.lstsq(M, rhs, rcond=None)[0][:deg + 1]
         c = np.where(np.abs(c) < 1e-12, 0.0, c)
-        res = float(np.max(np.abs(np.polynomial.polynomial.polyval(a, c) - y))) / scale
+        res = float(np.max(np.abs(P.polyval(a, c) - y))) / scale
         if deg and (np.any(np.abs(c) > COEFF_MAX) or (ok is not None and not ok(c))):
             continue
         best = (c, res)
         if res <= good:
             break
+    if best is None:  # (only with a slope to match: the straight line through it)
+        c = np.array([match[1] - match[2] * match[0], match[2]])
+        best = (c, float(np.max(np.abs(P.polyval(a, c) - y))) / scale)
     c, res = best
     return tuple(float(v) for v in c), res
+
+
+def slope_error(a, y, coeffs, lo, hi):
+    """Largest gap between a fit's slope and JSBSim's local slopes over [lo, hi].
+
+    JSBSim's local slope is the secant between neighbouring probe points
+    (a table's segment slope); the fit's is its derivative at the midpoint.
+    Returns (gap relative to the largest local slope, alpha of the worst
+    midpoint [rad], the fit's slope, JSBSim's) there.
+    """
+    P = np.polynomial.polynomial
+    sel = (a >= lo - 1e-9) & (a <= hi + 1e-9)
+    x, v = a[sel], y[sel]
+    if x.size < 2:
+        return 0.0, lo, 0.0, 0.0
+    mid = 0.5 * (x[1:] + x[:-1])
+    sec = np.diff(v) / np.diff(x)
+    fit = P.polyval(mid, P.polyder(np.asarray(coeffs, float))) if len(coeffs) > 1 else \
+        np.zeros(mid.size)
+    gap = np.abs(fit - sec) / max(float(np.max(np.abs(sec))), SCALE_FLOOR)
+    i = int(np.argmax(gap))
+    return float(gap[i]), float(mid[i]), float(fit[i]), float(sec[i])
 
 
 def _kinks(a, y, lo, hi):
@@ -824,7 +902,7 @@ def _kinks(a, y, lo, hi):
     return tuple(out)
 
 
-def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tuple]:
+def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4), local=None) -> tuple[dict, tuple]:
     """Fit every derivative of the model over `alpha_range` [rad].
 
     CL0 + CLa(alpha) alpha and Cm0 + Cma(alpha) alpha together fit the
@@ -833,6 +911,9 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tup
     rates and surfaces; the others are the central differences.
 
     `static_deg` caps the degrees of the static CL and Cm polynomials.
+    `local`, a :class:`Probe` of three alphas a0 - h, a0, a0 + h, makes
+    every fit pass through JSBSim's value and local slope in alpha (the
+    secant over +-h) at a0, so that the linearisation at a0 is JSBSim's.
     Every coefficient is at most :data:`COEFF_MAX`, and CLa(alpha) stays
     positive from alpha = 0 (or the range's low end, if lower) to its high
     end, as the loader requires.
@@ -855,6 +936,27 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tup
     fits = {}
     a_chk = np.linspace(min(0.0, lo), hi, 33)
 
+    adj = {}
+    if local is not None:  # the local probe's statics less the model's surface terms
+        ls, ld = local.static, local.derivs
+        de, da, dr = (np.asarray(ls[k]) for k in ("de", "da", "dr"))
+        be, ph, qh, rh = local.state_nd
+        adj = {"CL": ls["CL"] - ld["CLde"] * de - ld["CLq"] * qh,
+               "Cm": ls["Cm"] - ld["Cmde"] * de - ld["Cmq"] * qh,
+               "Cy": ls["Cy"] - ld["Cydr"] * dr - ld["Cyb"] * be - ld["Cyp"] * ph
+               - ld["Cyr"] * rh,
+               "Cl": ls["Cl"] - ld["Clda"] * da - ld["Cldr"] * dr - ld["Clb"] * be
+               - ld["Clp"] * ph - ld["Clr"] * rh,
+               "Cn": ls["Cn"] - ld["Cnda"] * da - ld["Cndr"] * dr - ld["Cnb"] * be
+               - ld["Cnp"] * ph - ld["Cnr"] * rh, "CD": ls["CD"]}
+
+    def at(series, slope=False):  # the match of one series at a0, or None
+        if local is None:
+            return None
+        v = np.asarray(series)
+        s = (v[2] - v[0]) / (local.alpha[2] - local.alpha[0]) if slope else None
+        return (float(local.alpha[1]), float(v[1]), s)
+
     def lift_rises(c):  # CLa(alpha) > 0: CL = c0 + (c1 + c2 a + ...) a
         return bool(np.all(np.polynomial.polynomial.polyval(a_chk, c[1:]) > 0)) if c.size > 1 \
             else False
@@ -863,7 +965,8 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tup
         y = pr.static[tot][sel]
         low = (a >= min(0.0, lo) - 1e-9) & (a < lo - 1e-9)
         coeffs, res = _polyfit(x, y, mdeg, ok=lift_rises if tot == "CL" else None,
-                               anchor=(a[low], pr.static[tot][low]))
+                               anchor=(a[low], pr.static[tot][low]),
+                               match=at(adj[tot], True) if local else None)
         coeffs = coeffs + (0.0,) * (2 - len(coeffs)) if len(coeffs) < 2 else coeffs
         kinks = _kinks(a, pr.static[tot], lo, hi)
         fits[c0] = Fit(c0, (coeffs[0],), res, kinks)
@@ -873,16 +976,20 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4)) -> tuple[dict, tup
         ok_pts = sel & np.isfinite(cd)
         low = (a >= min(0.0, lo) - 1e-9) & (a < lo - 1e-9) & np.isfinite(cd)
         if ok_pts.sum() >= 4:
+            m_cd = at(adj["CD"], True) if local else None
             coeffs, res = _polyfit(a[ok_pts], cd[ok_pts], 3, anchor=(a[low], cd[low]),
                                    ok=lambda c: bool(np.all(
-                                       np.polynomial.polynomial.polyval(a_chk, c) > 0)))
+                                       np.polynomial.polynomial.polyval(a_chk, c) > 0)),
+                                   match=m_cd if m_cd and np.isfinite(m_cd[1]) else None)
             fits["CD"] = Fit("CD", coeffs, res, _kinks(a[np.isfinite(cd)],
                                                        cd[np.isfinite(cd)], lo, hi))
     for tot, name in (("Cy", "Cy0"), ("Cl", "Cl0"), ("Cn", "Cn0")):
-        coeffs, res = _polyfit(x, pr.static[tot][sel], 3)
+        coeffs, res = _polyfit(x, pr.static[tot][sel], 3,
+                               match=at(adj[tot], True) if local else None)
         fits[name] = Fit(name, coeffs, res, _kinks(a, pr.static[tot], lo, hi))
     for name in _DERIVS:
-        coeffs, res = _polyfit(x, pr.derivs[name][sel], 3)
+        coeffs, res = _polyfit(x, pr.derivs[name][sel], 3,
+                               match=at(local.derivs[name], True) if local else None)
         fits[name] = Fit(name, coeffs, res, _kinks(a, pr.derivs[name], lo, hi))
     return fits, (lo, hi)
 
@@ -968,7 +1075,8 @@ def _poly_text(c):
 
 def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float = 1000.0,
                   flaps_deg: float = 0.0, alpha_range_deg=None, loading: dict | None = None,
-                  new_terms: bool = True, root=None) -> ImportResult:
+                  new_terms: bool = True, root=None, match_alpha_deg=None,
+                  match_turn=None) -> ImportResult:
     """Probe a JSBSim aircraft and write a spiralctl aircraft file.
 
     Parameters
@@ -991,8 +1099,21 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         Point-mass name or index -> weight [kg].
     new_terms : bool
         Write Ixz, Cy0, Cl0, Cn0 (the model terms for asymmetric aircraft
-        and products of inertia). False leaves them out, for a spiralctl
-        whose loader does not know them.
+        and products of inertia), the drag and the engine-off thrust. False
+        leaves them out, for a spiralctl whose loader does not know them.
+    match_alpha_deg : float, optional
+        An alpha [deg] in the fitted range where every fit passes through
+        JSBSim's value, and the static lift and pitching moment through
+        its local slope too (JSBSim's tables are piecewise linear: a
+        polynomial over the range misses their local slopes, and with them
+        the modes, e.g. by 19 % in the c172p's lift slope). Typically the
+        trim alpha of the turn to be studied.
+    match_turn : (float, float or None), optional
+        Bank and flight-path angle [rad] (None: the free glide) of a turn
+        at V: JSBSim is trimmed there (:func:`spiralctl.crosscheck.jsbsim_trim`)
+        and the fits match JSBSim at its trim alpha with its trim surfaces
+        (the surface terms of the model taken off), so that the model's
+        linearisation at that turn is JSBSim's. Overrides `match_alpha_deg`.
 
     Returns
     -------
@@ -1011,6 +1132,28 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
             raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE_MIN:g} <= low < high "
                              f"<= {ALPHA_PROBE[1]:g} deg (the range the probe can cover)")
     fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+    local = None
+    if match_turn is not None:
+        from . import crosscheck as cc
+        from .errors import TrimError
+
+        phi_m, gamma_m = match_turn
+        try:
+            jt = cc.jsbsim_trim(cc._Model(aircraft, altitude, loading=loading,
+                                          flaps_deg=flaps_deg), V, phi_m, gamma_m)
+        except TrimError as e:
+            raise JSBSimError(f"{aircraft}: cannot match the fits at the turn: {e}") from None
+        match_alpha_deg = math.degrees(jt.alpha)
+        local = probe(fdm, V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
+                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
+    elif match_alpha_deg is not None:
+        if not (math.isfinite(match_alpha_deg)
+                and ALPHA_PROBE_MIN <= match_alpha_deg <= ALPHA_PROBE[1]):
+            raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
+                             f" deg, got {match_alpha_deg:g}")
+        a0 = math.radians(match_alpha_deg)
+        # (probed first, ascending from below the stall: the stall hysteresis is not set)
+        local = probe(fdm, V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
     low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
     pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
     if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
@@ -1039,9 +1182,22 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
     idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
     text = fits = warns = None
     why = []
+    if local is not None:
+        pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
+                                 match_turn=match_turn is not None)
+    if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
+        raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
+                         f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
     for caps in _STATIC_DEGREES:
-        fits, rng = fit_probe(pr, rng, caps)
-        warns = _checks(pr, fits, rng, new_terms)
+        fits, rng = fit_probe(pr, rng, caps, local)
+        warns = _checks(pr, fits, rng, new_terms, None if local is None else local.alpha[1])
+        if local is not None:
+            for n, v in local.unmodelled.items():
+                if abs(v[1]) > UNMODELLED_WARN:
+                    warns.append(f"aero: JSBSim has {n} = {v[1]:+.4g} /rad at the matched "
+                                 f"alpha {math.degrees(local.alpha[1]):.2f} deg (sideslip "
+                                 f"{math.degrees(local.state_nd[0]):+.2f} deg), a term the model "
+                                 "does not have: its modes there can differ from JSBSim's")
         if new_terms and idle is None:
             warns.append("propulsion.idle_thrust: not measured (JSBSim does not trim a wings-"
                          f"level free glide at V = {V:g} m/s): the speed-free model takes 0 N")
@@ -1146,11 +1302,23 @@ def _usable(text, pr, rng, a1g):
     return None
 
 
-def _checks(pr, fits, rng, new_terms):
+def _checks(pr, fits, rng, new_terms, a0=None):
     """The warnings of an import, each naming its key."""
     out = []
     deg = math.degrees
     rtxt = f"{deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
+    for tot, c0, ca in (("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")):
+        gap, at, fit_s, jsb_s = slope_error(pr.alpha, pr.static[tot],
+                                            fits[c0].coeffs + fits[ca].coeffs, *rng)
+        if gap > SLOPE_WARN:
+            out.append(f"aero.{ca}: the fit's slope d{tot}/dalpha departs from JSBSim's local "
+                       f"slope by up to {100 * gap:.0f} % over alpha {rtxt} (at alpha = "
+                       f"{deg(at):.2f} deg: {fit_s:.3f} against {jsb_s:.3f} /rad; JSBSim's table "
+                       "is piecewise linear)"
+                       + (f"; it is JSBSim's at alpha = {deg(a0):.2f} deg, where the fits "
+                          "are matched"
+                          if a0 is not None else "; --match-alpha DEG makes it JSBSim's at "
+                          "the alpha of the turn to be studied, --alpha narrows the range"))
     if pr.missing_inputs:
         out.append(f"aircraft.source: the JSBSim model reads {len(pr.missing_inputs)} "
                    f"propert{'y' if len(pr.missing_inputs) == 1 else 'ies'} that nothing in it "
@@ -1160,7 +1328,8 @@ def _checks(pr, fits, rng, new_terms):
         out.append(f"limits.alpha_stall: the static CL still rises at the top of the probe "
                    f"(CL = {pr.static['CL'][-1]:.4g} at alpha = {deg(pr.alpha[-1]):g} deg): the "
                    f"stall lies beyond the probe and alpha_stall is only the probe's edge; the "
-                   f"probe range ({deg(pr.alpha[0]):g}..{deg(pr.alpha[-1]):g} deg) cannot be raised "
+                   f"probe range ({deg(pr.alpha[0]):g}..{deg(pr.alpha[-1]):g} deg) cannot be "
+                   f"raised "
                    f"from the command line (--alpha chooses the fit range within it)")
     for name, f in fits.items():
         if name in ("CL0", "Cm0"):
@@ -1241,6 +1410,10 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
     src = (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
            f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
            f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
+           + (f"; every fit through JSBSim's value and alpha-slope at alpha = "
+              f"{deg(pr.match_alpha):.3f} deg" + (" (at the matched turn's sideslip, rates and "
+              "surfaces, the model's terms for them taken off)" if pr.match_turn else "")
+              if pr.match_alpha is not None else "")
            + (f"; properties nothing in the model defines probed at 0: "
               f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
     k = SLUG * FT**2

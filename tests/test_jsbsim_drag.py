@@ -1,4 +1,4 @@
-"""Drag and thrust from JSBSim: the imported file flies the speed-free model, gliding as JSBSim does.
+"""Drag and thrust from JSBSim: the imported file flies the speed-free model, gliding as JSBSim.
 
 The drag polar is probed in alpha with the elevator at trim (so the trim
 elevator's drag is in it); the engine-off propulsive force is measured in
