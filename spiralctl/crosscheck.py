@@ -655,6 +655,11 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     A = jsbsim_linearize(model, jt)
     mj = modes(A)
     ms = mode_table(turn).modes
+    lo_e, hi_e = float(np.min(model.pos[0])), float(np.max(model.pos[0]))
+    if not lo_e <= jt.delta_e + d_delta_e <= hi_e:
+        raise InputError(f"elevator step {math.degrees(d_delta_e):g} deg puts JSBSim's elevator at "
+                         f"{math.degrees(jt.delta_e + d_delta_e):.1f} deg, beyond its travel "
+                         f"[{math.degrees(lo_e):.1f}, {math.degrees(hi_e):.1f}] deg")
     held = fly_jsbsim(model, jt, d_delta_e, T, hold_speed=True, label="JSBSim, speed held")
     free = fly_jsbsim(model, jt, d_delta_e, T, hold_speed=False, label="JSBSim, speed free")
     # The step JSBSim flew: the elevator position read back, after the servo's first 0.1 s.

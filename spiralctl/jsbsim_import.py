@@ -1132,33 +1132,20 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
             raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE_MIN:g} <= low < high "
                              f"<= {ALPHA_PROBE[1]:g} deg (the range the probe can cover)")
     fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
-    local = None
-    if match_turn is not None:
-        from . import crosscheck as cc
-        from .errors import TrimError
+    if match_alpha_deg is not None and not (math.isfinite(match_alpha_deg)
+                                            and ALPHA_PROBE_MIN <= match_alpha_deg
+                                            <= ALPHA_PROBE[1]):
+        raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
+                         f" deg, got {match_alpha_deg:g}")
 
-        phi_m, gamma_m = match_turn
-        try:
-            jt = cc.jsbsim_trim(cc._Model(aircraft, altitude, loading=loading,
-                                          flaps_deg=flaps_deg), V, phi_m, gamma_m)
-        except TrimError as e:
-            raise JSBSimError(f"{aircraft}: cannot match the fits at the turn: {e}") from None
-        match_alpha_deg = math.degrees(jt.alpha)
-        local = probe(fdm, V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
-                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
-    elif match_alpha_deg is not None:
-        if not (math.isfinite(match_alpha_deg)
-                and ALPHA_PROBE_MIN <= match_alpha_deg <= ALPHA_PROBE[1]):
-            raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
-                             f" deg, got {match_alpha_deg:g}")
-        a0 = math.radians(match_alpha_deg)
-        # (probed first, ascending from below the stall: the stall hysteresis is not set)
-        local = probe(fdm, V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
+    def fresh():  # a newly loaded model: no stall hysteresis left from an earlier probe
+        return FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+
     low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
     pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
     if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
         # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
-        pr = probe(fdm, V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
+        pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
     a_stall = alpha_stall(pr)
     a1g = None
     if alpha_range_deg is None:
@@ -1182,6 +1169,14 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
     idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
     text = fits = warns = None
     why = []
+    local = None
+    if match_turn is not None:
+        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
+        local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
+                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
+    elif match_alpha_deg is not None:
+        a0 = math.radians(match_alpha_deg)
+        local = probe(fresh(), V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
     if local is not None:
         pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
                                  match_turn=match_turn is not None)
@@ -1222,6 +1217,34 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
     return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,
                         warnings=tuple(warns), path=None if out is None else str(out),
                         seconds=time.perf_counter() - t0)
+
+
+def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg):
+    """JSBSim's trim (:func:`spiralctl.crosscheck.jsbsim_trim`) of the turn (phi, gamma) at pr.V.
+
+    The first guess is the probe's: the alpha of the turn's load factor on
+    the pitch-trimmed lift, its elevator; a failure is a :class:`JSBSimError`.
+    """
+    from . import crosscheck as cc
+    from .errors import TrimError
+
+    phi, gamma = turn
+    V = pr.V
+    g0 = math.radians(-8) if gamma is None else gamma
+    n = math.cos(g0) / math.cos(phi)
+    CLt = pr.static["CL"] - pr.derivs["CLde"] * pr.static["Cm"] / pr.derivs["Cmde"]
+    need = n * pr.mass["m"] * pr.g / (0.5 * pr.rho * V**2 * pr.geometry["S"])
+    top = int(np.argmax(CLt))
+    alpha = float(np.interp(need, CLt[:top + 1], pr.alpha[:top + 1]))
+    de = float(np.interp(alpha, pr.alpha, -pr.static["Cm"] / pr.derivs["Cmde"]))
+    guess = {"alpha": alpha, "beta": 0.0, "theta": g0 + alpha * math.cos(phi),
+             "psi_dot": pr.g * math.tan(phi) * math.cos(g0) / V, "delta_e": de,
+             "delta_a": 0.0, "delta_r": 0.0}
+    try:
+        model = cc._Model(pr.aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+        return cc.jsbsim_trim(model, V, phi, gamma, guess)
+    except TrimError as e:
+        raise JSBSimError(f"{pr.aircraft}: cannot match the fits at the turn: {e}") from None
 
 
 def _idle_thrust(aircraft, V, altitude, loading, flaps_deg):
