@@ -728,7 +728,13 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
             Cm_, pm = ev(), fdm.positions()[j]
             fdm.command(**{kw: base[kw]})
             if abs(pp - pm) < 1e-9:
-                raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command")
+                what = {"de": ("elevator", fdm.de_prop), "da": ("aileron", " and ".join(
+                    fdm.da_props)), "dr": ("rudder", fdm.dr_prop)}[sname]
+                raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command: "
+                                  f"the {what[0]} position ({what[1]}) stays put when "
+                                  f"fcs/{what[0]}-cmd-norm moves (this FCS drives the "
+                                  "aerodynamics through other properties, or has no such "
+                                  "surface)")
             d[sname] = (Cp - Cm_) / (pp - pm)
             if abs(pp - p0[j]) > 1e-9 and abs(p0[j] - pm) > 1e-9:
                 d[sname + "+"] = (Cp - C0) / (pp - p0[j])

@@ -90,3 +90,26 @@ def test_matched_turn_modes_within_2_percent(V, phi):
     # the trims agree too: alpha and elevator to 0.01 deg
     assert math.degrees(abs(check.turn.alpha - check.jsbsim_trim.alpha)) < 0.01
     assert math.degrees(abs(check.turn.delta_e - check.jsbsim_trim.delta_e)) < 0.01
+
+
+def test_cli_match_options(tmp_path):
+    import json
+    import subprocess
+    import sys
+
+    out = tmp_path / "c.toml"
+
+    def run(*args):
+        return subprocess.run([sys.executable, "-m", "spiralctl", "import-jsbsim", "c172p",
+                               "--out", str(out), *args], capture_output=True, text=True,
+                              timeout=120)
+
+    p = run("--match-bank", "40", "--json")
+    assert p.returncode == 0, p.stderr
+    assert json.loads(p.stdout)["match_alpha_deg"] == pytest.approx(9.06, abs=0.05)
+    p = run("--match-alpha", "30")
+    assert p.returncode == 2
+    assert p.stderr.strip().splitlines()[-1] == ("spiralctl: error: --match-alpha must be "
+                                                  "within -12..20 deg, got 30")
+    p = run("--match-alpha", "2")  # below the fitted range 5.5..16 deg
+    assert p.returncode == 2 and "lies outside the fitted range 5.5..16.0 deg" in p.stderr
