@@ -76,6 +76,8 @@ __all__ = [
     "rms_gap",
     "FLEET",
     "fleet",
+    "windmill_force",
+    "windmill_glide",
 ]
 
 HOLD_FORCE = "spiralctl_speed_hold"
@@ -188,6 +190,7 @@ class _Model:
         self.fdm = FDM(aircraft, altitude=altitude, loading=loading, flaps_deg=flaps_deg,
                        aircraft_path=folder / aircraft)
         f = self.fdm
+        f.check_open_loop()  # an FCS in the loop: the model cannot fly its manoeuvre
         self.mass = f.get("inertia/mass-slugs")  # slug
         self.force_prop = f"external_reactions/{HOLD_FORCE}/magnitude"
         if self.force_prop not in f.catalog:
@@ -373,6 +376,8 @@ class History:
     status: str = "completed"
     turn: object = field(default=None, repr=False)
     t_recovery: float | None = None
+    #: JSBSim: the force along the velocity applied over each step [N] (None elsewhere).
+    hold_force: np.ndarray | None = field(default=None, repr=False)
 
 
 def verdict(h: History, alpha_stall: float, T: float | None = None):
@@ -421,11 +426,13 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
     f.command(de=model.cmd_for(0, tr.delta_e + d_delta_e))
     F = tr.hold_force / 4.4482216152605
     dt = f.fdm.get_delta_t()
+    if not dt > 0:
+        raise JSBSimError(f"{f.name}: JSBSim's time step is {dt:g} s: the model cannot be flown")
     n = int(round(T / dt))
     names = ("aero/alpha-rad", "aero/beta-rad", "velocities/p-rad_sec", "velocities/q-rad_sec",
              "velocities/r-rad_sec", "attitude/phi-rad", "attitude/theta-rad",
              "flight-path/gamma-rad", "velocities/vt-fps", "position/h-sl-meters",
-             f.de_prop)
+             f.de_prop, model.force_prop)
     rec = np.empty((n + 1, len(names) + 1))
     status = "completed"
     k = 0
@@ -443,7 +450,7 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
                       + w * g("accelerations/wdot-ft_sec2")) / Vt
                 F = F - m_slug * Vd + m_slug * (V0 - Vt) / HOLD_TAU
             f.set(model.force_prop, F)
-            if not f.fdm.run():
+            if not f.run():
                 status = "failed"
                 break
             if abs(g("attitude/theta-rad")) > math.radians(85):
@@ -459,11 +466,44 @@ def fly_jsbsim(model: _Model, tr: JSBSimTrim, d_delta_e: float, T: float, *, hol
     t = rec[:, 0] - rec[0, 0]
     h = History(label=label, t=t, alpha=rec[:, 1], beta=rec[:, 2], p=rec[:, 3], q=rec[:, 4],
                 r=rec[:, 5], phi=rec[:, 6], theta=rec[:, 7], gamma=rec[:, 8],
-                V=rec[:, 9] * FT, height=rec[:, 10], delta_e=rec[:, 11], status=status, turn=tr)
+                V=rec[:, 9] * FT, height=rec[:, 10], delta_e=rec[:, 11], status=status, turn=tr,
+                hold_force=rec[:, 12] * 4.4482216152605)
     from . import criteria
 
     sg = np.sin(h.gamma)
     return dataclasses.replace(h, t_recovery=criteria.eq21_time(h.t, sg, np.gradient(sg, h.t)))
+
+
+def windmill_force(model: _Model, tr: JSBSimTrim, T: float = 6.0) -> float:
+    """The engine-off propulsive force along the velocity [N], the propeller free to windmill.
+
+    JSBSim's trim (``run_ic()``) starts the engine-off propeller at rest.
+    From the trim `tr`, JSBSim is flown `T` s with its speed held
+    (:func:`fly_jsbsim`, no step) and its propulsive force
+    (``forces/fb[xz]-prop-lbs``) read at the end, along the velocity
+    (positive forward; a windmilling propeller's drag is negative). JSBSim's
+    piston engines with the engine stopped hold the propeller still: 0.
+    """
+    h = fly_jsbsim(model, tr, 0.0, T, hold_speed=True, label="windmilling")
+    if h.status != "completed":
+        raise JSBSimError(f"{model.fdm.name}: the flight to measure the engine-off propeller "
+                          f"ended early ({h.status})")
+    g = model.fdm.get
+    a = g("aero/alpha-rad")
+    X, Z = g("forces/fbx-prop-lbs"), g("forces/fbz-prop-lbs")
+    return float((X * math.cos(a) + Z * math.sin(a)) * 4.4482216152605)
+
+
+def windmill_glide(model: _Model, tr: JSBSimTrim, T: float = 6.0) -> float:
+    """JSBSim's free glide angle [rad] at tr.V and tr.phi with the engine-off propeller's force.
+
+    The free glide of :func:`jsbsim_trim` (propeller at rest) corrected by
+    the force of :func:`windmill_force`: sin(gamma) = sin(gamma_0) + F / (m g).
+    """
+    F = windmill_force(model, tr, T)
+    m = model.mass * 14.593902937206364
+    g = model.fdm.get("accelerations/gravity-ft_sec2") * FT
+    return math.asin(math.sin(tr.gamma) + F / (m * g))
 
 
 def _history_of(resp, label) -> History:
@@ -474,12 +514,49 @@ def _history_of(resp, label) -> History:
                    t_recovery=resp.t_recovery)
 
 
+#: Why a run ended, by status.
+END_REASON = {"completed": "ran to the horizon", "stalled": "stalled (alpha reached alpha_stall)",
+              "failed": "the integration failed",
+              "euler_singularity": "pitch attitude beyond 85 deg (Euler angles singular)"}
+
+
+def _first(t, mask):
+    i = np.flatnonzero(mask)
+    return float(t[i[0]]) if i.size else None
+
+
+def run_events(h: History, alpha_stall: float, T: float) -> dict:
+    """Where a run leaves the model's domain: its end, first stall alpha, first bank past 90 deg.
+
+    Returns t_end [s], status, ended_early (before `T`), t_alpha_stall and
+    t_bank_beyond_90 [s] (None if never), and a sentence ``end`` saying
+    where and why.
+    """
+    t_end = float(h.t[-1])
+    t_st = _first(h.t, h.alpha >= alpha_stall)
+    t_90 = _first(h.t, np.abs(h.phi) >= math.pi / 2)
+    early = t_end < T - 1e-6
+    why = END_REASON.get(h.status, h.status)
+    text = f"ends at {t_end:.2f} s: {why}" if early else f"runs the {T:g} s"
+    extra = []
+    if t_st is not None and h.status != "stalled":
+        extra.append(f"alpha passes alpha_stall = {math.degrees(alpha_stall):.2f} deg at "
+                     f"{t_st:.2f} s")
+    if t_90 is not None:
+        extra.append(f"departs: bank beyond 90 deg at {t_90:.2f} s (largest "
+                     f"{math.degrees(np.max(np.abs(h.phi))):.0f} deg)")
+    if extra:
+        text += "; " + "; ".join(extra)
+    return {"t_end": t_end, "status": h.status, "ended_early": early, "t_alpha_stall": t_st,
+            "t_bank_beyond_90": t_90, "end": text}
+
+
 def summary(h: History, alpha_stall: float, phi0: float, T: float | None = None) -> dict:
-    """The compared numbers of one history (degrees)."""
+    """The compared numbers of one history (degrees), with where and why it ended."""
     rec, sus, t_star, lost = verdict(h, alpha_stall, T)
     s = 1.0 if phi0 >= 0 else -1.0
     d = math.degrees
-    return {"status": h.status, "t_end": float(h.t[-1]),
+    return {**run_events(h, alpha_stall, float(h.t[-1]) if T is None else T),
             "gamma_min_deg": d(h.gamma.min()), "gamma_max_deg": d(h.gamma.max()),
             "bank_max_deg": d(s * h.phi.max() if s > 0 else h.phi.min()),
             "bank_final_deg": d(h.phi[-1]), "alpha_max_deg": d(h.alpha.max()),
@@ -512,6 +589,9 @@ class CrossCheck:
     d_delta_e: float
     actual_step: float
     A_jsbsim: np.ndarray = field(repr=False)
+    #: label -> end of the common time [s] of the RMS gap (the shorter of the two runs).
+    rms_window: dict = field(default_factory=dict)
+    T: float = 20.0
 
     def as_dict(self) -> dict:
         def modes(ms):
@@ -525,7 +605,11 @@ class CrossCheck:
                 "d_delta_e_deg": d(self.d_delta_e), "jsbsim_actual_step_deg": d(self.actual_step),
                 "summaries": self.summaries,
                 "rms_vs_spiralctl_deg": {k: {n: d(v) for n, v in r.items()}
-                                         for k, r in self.rms.items()}}
+                                         for k, r in self.rms.items()},
+                "rms_window_s": {k: [0.0, w] for k, w in self.rms_window.items()},
+                "rms_over_overlap_only": {k: w < self.T - 1e-6
+                                          for k, w in self.rms_window.items()},
+                "T": self.T}
 
 
 def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: float | None,
@@ -571,11 +655,21 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     A = jsbsim_linearize(model, jt)
     mj = modes(A)
     ms = mode_table(turn).modes
+    lo_e, hi_e = float(np.min(model.pos[0])), float(np.max(model.pos[0]))
+    if not lo_e <= jt.delta_e + d_delta_e <= hi_e:
+        raise InputError(f"elevator step {math.degrees(d_delta_e):g} deg puts JSBSim's elevator at "
+                         f"{math.degrees(jt.delta_e + d_delta_e):.1f} deg, beyond its travel "
+                         f"[{math.degrees(lo_e):.1f}, {math.degrees(hi_e):.1f}] deg")
     held = fly_jsbsim(model, jt, d_delta_e, T, hold_speed=True, label="JSBSim, speed held")
     free = fly_jsbsim(model, jt, d_delta_e, T, hold_speed=False, label="JSBSim, speed free")
     # The step JSBSim flew: the elevator position read back, after the servo's first 0.1 s.
     late = held.t >= min(0.1, held.t[-1])
     actual = float(np.median(held.delta_e[late]) - jt.delta_e)
+    if abs(actual - d_delta_e) > max(0.02 * abs(d_delta_e), math.radians(0.01)):
+        raise JSBSimError(f"{jsbsim_aircraft}: JSBSim flew an elevator step of "
+                          f"{math.degrees(actual):+.3f} deg where {math.degrees(d_delta_e):+g} "
+                          "deg was asked: its flight control system does not hold the surface "
+                          "at the command, so the two runs would not be the same manoeuvre")
     resp = simulate(turn, d_delta_e, T)
     sp = _history_of(resp, "spiralctl (constant speed)")
     a_s = aircraft.alpha_stall
@@ -583,10 +677,16 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     # spiralctl's own verdicts (event-located t*), not a resampled one.
     summaries[sp.label].update(recovered=bool(resp.recovered), sustained=bool(resp.sustained),
                                t_recovery=resp.t_recovery, height_lost_m=resp.height_lost)
+    if resp.status != "completed" and getattr(resp, "message", ""):
+        summaries[sp.label]["end"] = (f"ends at {sp.t[-1]:.2f} s: {resp.message}"
+                                      + summaries[sp.label]["end"].partition(";")[1]
+                                      + summaries[sp.label]["end"].partition(";")[2])
     rms = {held.label: rms_gap(sp, held), free.label: rms_gap(sp, free)}
+    window = {h.label: float(min(sp.t[-1], h.t[-1])) for h in (held, free)}
     return CrossCheck(jsbsim_trim=jt, turn=turn, modes_jsbsim=mj, modes_spiralctl=ms, held=held,
                       free=free, spiralctl=sp, summaries=summaries, rms=rms,
-                      d_delta_e=d_delta_e, actual_step=actual, A_jsbsim=A)
+                      d_delta_e=d_delta_e, actual_step=actual, A_jsbsim=A, rms_window=window,
+                      T=T)
 
 
 def match_modes(a, b):

@@ -25,7 +25,8 @@ How the FDM is probed (:class:`FDM`)
   status on (the FCS passes commands through at once) and derivatives are
   taken against the positions read back (``fcs/*-pos-rad``), never against
   the commands: the FCS rewrites the positions every frame.
-* Alpha ascends (stall hysteresis) from -2 deg up to 20 deg; the probe
+* Alpha ascends (stall hysteresis) from -2 deg up to 20 deg (from -12 deg
+  when the lift of 1 g at the probe speed lies below -2 deg: gliders); the probe
   altitude must be above 1.1 spans (no ground effect); the engine is off
   (no prop-wash), one file per flap setting. A lift still rising at 20 deg
   warns: alpha_stall is then the probe's edge, not the stall.
@@ -36,7 +37,10 @@ Conventions: body axes, forces and moments about the centre of gravity;
 CL is the lift, perpendicular to the velocity in the plane of symmetry
 (-Z of the stability axes), Cy the body side force; delta_a is the
 differential aileron (left - right)/2 with JSBSim's sign, so that the
-fitted Clda carries the sign of the data. The product of inertia is
+fitted Clda carries the sign of the data; an FCS that gives both ailerons
+the sign of the command (each position the differential deflection) has
+delta_a = (left + right)/2, read from the ailerons' response to the
+command (:meth:`FDM._aileron_convention`, named in the file's notes). The product of inertia is
 minus JSBSim's ``inertia/ixz-slugs_ft2``: JSBSim's accelerations obey
 L = Ixx p' - Ixy q' + ixz r' and N = Izz r' + ixz p' - Iyz q', so the usual
 Ixz = integral of x z dm (L = Ix p' - Ixz r') is -ixz (checked by a test).
@@ -44,6 +48,7 @@ Ixz = integral of x z dm (L = Ix p' - Ixz r') is -ixz (checked by a test).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 import time
@@ -86,6 +91,11 @@ RESIDUAL_WARN = 0.05
 RESIDUAL_GOOD = 0.005
 #: Derivatives smaller than this (absolute) count as zero in the residual.
 SCALE_FLOOR = 1e-4
+#: Largest polynomial coefficient written: what the loader accepts
+#: (:data:`spiralctl.aircraft.AERO_MAX`).
+COEFF_MAX = 1000.0
+#: Weight (against 1 inside the range) of the data between alpha = 0 and a range above it.
+ANCHOR_WEIGHT = 0.05
 #: One-sided control slopes differing by more than this share warn (surface nonlinearity).
 NONLINEAR_WARN = 0.1
 #: Ixz / Ixx above this warns (the model drops Ixz before it has it).
@@ -96,12 +106,23 @@ ASYM_WARN_DEG = 0.5
 KINK_SIZE = 0.1
 #: ... and no other break of a fifth of its size lies within this many degrees [deg].
 KINK_ISOLATION = 3.0
+#: The fit's slope departing from JSBSim's local (secant) slope by this share warns.
+SLOPE_WARN = 0.02
+#: Half-width of the local probe at --match-alpha [rad] (within one table segment).
+H_LOCAL = math.radians(0.05)
+#: Latitude of every probed and flown state [deg]: near the pole, where the Earth's
+#: rotation adds no centrifugal term to JSBSim's gravity (at the equator it takes 0.3 %
+#: off it, which the model's flat, non-rotating Earth does not have).
+LATITUDE_DEG = 89.0
 #: Central-difference steps.
 H_BETA = math.radians(1.0)
 H_RATE = 0.01
 H_CMD = 0.1
 #: Probe grid of alpha [deg] (ascending) and its step.
 ALPHA_PROBE = (-2.0, 20.0)
+#: Lowest alpha the probe reaches [deg]: when the 1-g lift lies below ALPHA_PROBE (a
+#: glider, a fast probe), the probe starts here.
+ALPHA_PROBE_MIN = -12.0
 ALPHA_STEP = 0.5
 
 
@@ -184,6 +205,12 @@ def _quiet_jsbsim(jsbsim):
         pass
 
 
+#: JSBSim's message for a property read that no part of the model defines.
+_MISSING_RE = re.compile(r"[Tt]he property (\S+) does not exist")
+#: Most such properties created at 0 before the model counts as not JSBSim's.
+_MAX_MISSING = 40
+
+
 class FDM:
     """One loaded JSBSim model, evaluated state by state through ``run_ic()``.
 
@@ -235,6 +262,8 @@ class FDM:
         if not ok:
             raise JSBSimError(f"JSBSim cannot load {aircraft!r}")
         self.fdm = fdm
+        #: Properties the model reads that nothing defines, created at 0 (see :meth:`run_ic`).
+        self.missing_inputs = []
         self.set = fdm.set_property_value
         self.get = fdm.get_property_value
         cat = set(p.split(" ")[0] for p in fdm.query_property_catalog("").split("\n"))
@@ -261,7 +290,9 @@ class FDM:
         else:
             self.da_props = (self._first("fcs/aileron-pos-rad"),)
         self.cmd = {"de": 0.0, "da": 0.0, "dr": 0.0}
+        self.da_sign = -1.0  # delta_a = (left + da_sign * right) / 2
         self._set_flaps(self.flaps_deg)
+        self.aileron_convention = self._aileron_convention()
         self.state(0.0, 0.0, hold=True, V=35.0)
         self.S = self.get("metrics/Sw-sqft") * FT**2
         self.b = self.get("metrics/bw-ft") * FT
@@ -276,6 +307,30 @@ class FDM:
             raise JSBSimError(f"{self.name}: no property {prop} (not a conventional "
                               "fixed-wing FCS)")
         return prop
+
+    def axis_functions(self):
+        """Names of the functions of JSBSim's ROLL and YAW axes: {"ROLL": [...], "YAW": [...]}.
+
+        Read from the aircraft file's ``<aerodynamics>`` (or the file it
+        names); only the names are taken, the values are JSBSim's.
+        """
+        out = {"ROLL": [], "YAW": []}
+        try:
+            aero = ET.parse(self.xml).getroot().find("aerodynamics")
+            if aero is not None and aero.get("file"):
+                sub = self.xml.parent / (aero.get("file") + ("" if aero.get("file").endswith(
+                    ".xml") else ".xml"))
+                aero = ET.parse(sub).getroot()
+        except (ET.ParseError, OSError):
+            return out
+        if aero is None:
+            return out
+        for ax in aero.findall("axis"):
+            name = (ax.get("name") or "").upper()
+            if name in out:
+                out[name] += [f.get("name") for f in ax.findall("function")
+                              if f.get("name") in self.catalog]
+        return out
 
     def _pointmass_names(self):
         try:
@@ -348,6 +403,7 @@ class FDM:
         """
         s = self.set
         s("ic/h-sl-ft", (self.altitude if h is None else h) / FT)
+        s("ic/lat-geod-deg", LATITUDE_DEG)
         s("ic/vt-fps", V / FT)
         s("ic/alpha-rad", alpha)
         s("ic/beta-rad", beta)
@@ -359,16 +415,128 @@ class FDM:
         s("ic/r-rad_sec", r)
         s("forces/hold-down", 1 if hold else 0)
         for _ in range(1 if hold else iterations):
-            self.fdm.run_ic()
+            self.run_ic()
+
+    def run_ic(self):
+        """``run_ic()``; an input no part of the model defines is created at 0 (and listed).
+
+        Aircraft written for FlightGear read properties FlightGear provides
+        (``/sim/model/pushback/...``, ``/controls/engines/...``) or that a
+        file names with a typo; JSBSim alone raises on the first read of
+        each. Each is created once at 0 (in the air, levers at rest) and
+        recorded in :attr:`missing_inputs`; any other JSBSim error is a
+        :class:`JSBSimError`.
+        """
+        self._guarded(self.fdm.run_ic)
+
+    def run(self):
+        """One time step (``run()``), missing inputs handled as by :meth:`run_ic`."""
+        return self._guarded(self.fdm.run)
+
+    def _guarded(self, call):
+        for _ in range(_MAX_MISSING):
+            try:
+                return call()
+            except Exception as e:  # JSBSim raises its own BaseError subclasses
+                if self.fdm.get_delta_t() == 0.0:  # run_ic() stopped between its suspend
+                    self.fdm.resume_integration()  # and resume of the integration
+                m = _MISSING_RE.search(str(e))
+                if m is None or m.group(1) in self.missing_inputs:
+                    raise JSBSimError(f"{self.name}: JSBSim fails: "
+                                      f"{' '.join(str(e).split())[:200]}") from None
+                node = self.fdm.get_property_manager().get_node(m.group(1), True)
+                if node is None:
+                    raise JSBSimError(f"{self.name}: the model reads {m.group(1)}, which "
+                                      "does not exist and cannot be created") from None
+                node.set_double_value(0.0)
+                self.missing_inputs.append(m.group(1))
+        raise JSBSimError(f"{self.name}: the model reads more than {_MAX_MISSING} properties "
+                          "that nothing defines (a FlightGear aircraft, not a JSBSim one): "
+                          + ", ".join(self.missing_inputs[:5]) + ", ...")
 
     def positions(self):
         """Surface positions read back [rad]: delta_e, delta_a (differential), delta_r."""
         g = self.get
         if len(self.da_props) == 2:
-            da = 0.5 * (g(self.da_props[0]) - g(self.da_props[1]))
+            da = 0.5 * (g(self.da_props[0]) + self.da_sign * g(self.da_props[1]))
         else:
             da = g(self.da_props[0])
         return g(self.de_prop), da, g(self.dr_prop)
+
+    def check_open_loop(self, V: float = 35.0):
+        """Refuse an FCS that moves the surfaces with the state (an FCS in the loop).
+
+        The model flies surface positions; an FCS that feeds back alpha, the
+        rates or the accelerations (the f16's fly-by-wire) moves them while
+        the commands stay put, so neither its derivatives nor a step of its
+        command mean what they mean in the model. The positions at the
+        present commands are read at states that differ in alpha, sideslip,
+        each rate, and with the accelerations on; any change beyond 1e-6 rad
+        is a :class:`JSBSimError` naming the surface and the state.
+        """
+        deg = math.degrees
+        k = 2 * V / max(self.b, 1e-3)
+        states = (("alpha 0 deg", dict(alpha=0.0, beta=0.0)),
+                  ("alpha 10 deg", dict(alpha=math.radians(10), beta=0.0)),
+                  ("sideslip 5 deg", dict(alpha=0.05, beta=math.radians(5))),
+                  ("a roll rate", dict(alpha=0.05, beta=0.0, p=0.05 * k)),
+                  ("a pitch rate", dict(alpha=0.05, beta=0.0, q=0.05 * k)),
+                  ("a yaw rate", dict(alpha=0.05, beta=0.0, r=0.05 * k)),
+                  ("the accelerations on (hold-down off)", dict(alpha=0.05, beta=0.0,
+                                                                q=0.02 * k, hold=False)))
+        ref = None
+        for what, kw in states:
+            kw.setdefault("hold", True)
+            a, b = kw.pop("alpha"), kw.pop("beta")
+            self.state(a, b, V=V, **kw)
+            pos = np.array(self.positions())
+            if ref is None:
+                ref = pos
+                continue
+            moved = np.abs(pos - ref) > 1e-6
+            if moved.any():
+                j = int(np.argmax(moved))
+                name = ("elevator", "aileron", "rudder")[j]
+                raise JSBSimError(f"{self.name}: the flight control system moves the {name} "
+                                  f"with the state ({deg(ref[j]):+.3f} deg at alpha 0 deg, "
+                                  f"{deg(pos[j]):+.3f} deg at {what}, the commands unchanged): "
+                                  f"an FCS in the loop, which the model (surface positions "
+                                  f"flown directly) cannot represent")
+        self.state(0.0, 0.0, V=V, hold=True)
+
+    def _aileron_convention(self):
+        """How the FCS signs the two ailerons, read from their response to the command.
+
+        Most FCS give the right aileron the opposite sign of the left one
+        (each position its own trailing-edge deflection): delta_a is then
+        (left - right)/2. Some drive both with the sign of the command (each
+        position the differential deflection): delta_a is their mean. One
+        that stays put leaves the other. Returns a sentence for the notes.
+        """
+        if len(self.da_props) == 1:
+            return f"{self.da_props[0]}"
+        moves = []
+        for c in (H_CMD, -H_CMD):
+            self.command(da=c)
+            self.state(0.0, 0.0, hold=True, V=35.0)
+            moves.append([self.get(p) for p in self.da_props])
+        self.command(da=0.0)
+        self.state(0.0, 0.0, hold=True, V=35.0)
+        dl, dr = (moves[0][i] - moves[1][i] for i in (0, 1))
+        left, right = self.da_props
+        if abs(dl) < 1e-9 and abs(dr) < 1e-9:
+            return f"(left - right)/2 of {left}, {right}"  # refused by the probe: does not move
+        if abs(dr) < 1e-9:
+            self.da_props = (left,)
+            return f"{left} (the right aileron does not follow the command)"
+        if abs(dl) < 1e-9:
+            self.da_props = (right,)
+            return f"{right} (the left aileron does not follow the command)"
+        if dl * dr > 0:
+            self.da_sign = 1.0
+            return (f"(left + right)/2 of {left}, {right}: this FCS gives both ailerons the "
+                    "sign of the command")
+        return f"(left - right)/2 of {left}, {right}"
 
     def coefficients(self):
         """CL, CD, Cy, Cl, Cm, Cn at the current state (body axes, about the CG)."""
@@ -429,7 +597,10 @@ _DERIVS = {
 }
 #: Terms JSBSim may have that the model has no place for (measured, reported).
 _UNMODELLED = {"Cyda": ("Cy", "da"), "Clde": ("Cl", "de"), "Cnde": ("Cn", "de"),
-               "Cmda": ("Cm", "da"), "Cmdr": ("Cm", "dr")}
+               "Cmda": ("Cm", "da"), "Cmdr": ("Cm", "dr"), "CLb": ("CL", "beta"),
+               "Cmb": ("Cm", "beta")}
+#: An unmodelled derivative at a matched turn larger than this (absolute, per rad) warns.
+UNMODELLED_WARN = 0.01
 
 
 @dataclass(frozen=True)
@@ -441,7 +612,9 @@ class Probe:
     alpha : ndarray, shape (N,)
         Angle of attack [rad], ascending.
     static : dict of str to ndarray
-        CL, CD, Cy, Cl, Cm, Cn at zero sideslip, rates and surfaces.
+        CL, CD, Cy, Cl, Cm, Cn at zero sideslip, rates and surfaces; CD_trim
+        the drag with the elevator where it trims Cm = 0 (NaN where that is
+        beyond its travel).
     derivs : dict of str to ndarray
         Each model derivative (per rad, or per non-dimensional rate).
     unmodelled : dict of str to ndarray
@@ -465,9 +638,22 @@ class Probe:
     seconds: float = 0.0
     #: Control derivative -> (N, 2) slopes for a positive and a negative deflection.
     one_sided: dict = field(default_factory=dict, repr=False)
+    #: Properties the model reads that nothing defines, created at 0 (:meth:`FDM.run_ic`).
+    missing_inputs: tuple = ()
+    #: How delta_a is formed from JSBSim's aileron positions (:meth:`FDM._aileron_convention`).
+    aileron: str = "(left - right)/2 of fcs/left-aileron-pos-rad, fcs/right-aileron-pos-rad"
+    #: alpha [rad] the fits were matched at (import_jsbsim's match), and whether at a turn.
+    match_alpha: float | None = None
+    match_turn: bool = False
+    #: Sideslip [rad] and non-dimensional rates p b/2V, q cbar/2V, r b/2V the probe was taken at.
+    state_nd: tuple = (0.0, 0.0, 0.0, 0.0)
+    #: "Cl", "Cn" -> {JSBSim function of the ROLL / YAW axis: its coefficient on the grid}
+    #: at zero sideslip, rates and surfaces (the terms behind Cl0, Cn0).
+    terms: dict = field(default_factory=dict, repr=False)
 
 
-def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = ALPHA_STEP) -> Probe:
+def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = ALPHA_STEP,
+          alphas=None, commands=(0.0, 0.0, 0.0), state=(0.0, 0.0, 0.0, 0.0)) -> Probe:
     """Measure the static coefficients and every derivative over an alpha grid.
 
     Parameters
@@ -479,6 +665,15 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
         Grid [deg], probed ascending (stall hysteresis).
     step_deg : float
         Grid step [deg].
+    alphas : array of float, optional
+        The grid itself [rad, ascending], instead of `alpha_deg`, `step_deg`.
+    commands : (float, float, float)
+        Elevator, aileron, rudder commands the probe is taken at (the
+        surface derivatives are central differences about them); the
+        positions there are in ``static["de"]``, ``["da"]``, ``["dr"]``.
+    state : (float, float, float, float)
+        Sideslip [rad] and body rates p, q, r [rad/s] the probe is taken at
+        (the derivatives are central differences about them).
 
     Returns
     -------
@@ -488,7 +683,8 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     if not (math.isfinite(V) and 5.0 <= V <= 150.0):
         raise InputError(f"probe speed V must be in [5, 150] m/s, got {V:g}")
     lo, hi = alpha_deg
-    grid = np.radians(np.arange(lo, hi + 1e-9, step_deg))
+    grid = (np.radians(np.arange(lo, hi + 1e-9, step_deg)) if alphas is None
+            else np.asarray(alphas, float))
     n_eval = 0
     b, c = fdm.b, fdm.cbar
     k_lat, k_lon = 2 * V / b, 2 * V / c  # non-dimensional rate -> rad/s
@@ -496,16 +692,28 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     derivs = {k: [] for k in _DERIVS}
     unmod = {k: [] for k in _UNMODELLED}
     sides = {k: [] for k, (_c, v) in _DERIVS.items() if v in ("de", "da", "dr")}
-    fdm.command(0.0, 0.0, 0.0)
+    cd_trim = []
+    pos0 = []
+    base = dict(zip(("de", "da", "dr"), (float(c) for c in commands)))
+    fdm.command(**base)
+    fdm.check_open_loop(V)
+    axis_fns = fdm.axis_functions()
+    terms = {"Cl": {n: [] for n in axis_fns["ROLL"]}, "Cn": {n: [] for n in axis_fns["YAW"]}}
     for a in grid:
         def ev(beta=0.0, p=0.0, q=0.0, r=0.0, hold=True):
             nonlocal n_eval
-            fdm.state(a, beta, V=V, p=p, q=q, r=r, hold=hold)
+            fdm.state(a, state[0] + beta, V=V, p=state[1] + p, q=state[2] + q,
+                      r=state[3] + r, hold=hold)
             n_eval += 1 if hold else 4
             return fdm.coefficients()
 
         C0 = ev()
+        qSb = fdm.get("aero/qbar-psf") * fdm.get("metrics/Sw-sqft") * fdm.get("metrics/bw-ft")
+        for coef in terms.values():
+            for n, vals in coef.items():
+                vals.append(fdm.get(n) / qSb if qSb else 0.0)
         p0 = fdm.positions()
+        pos0.append(p0)
         for k, i in _COEF.items():
             static[k].append(C0[i])
         d = {}
@@ -514,19 +722,33 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
         d["q"] = (ev(q=H_RATE * k_lon) - ev(q=-H_RATE * k_lon)) / (2 * H_RATE)
         d["r"] = (ev(r=H_RATE * k_lat) - ev(r=-H_RATE * k_lat)) / (2 * H_RATE)
         for j, (sname, kw) in enumerate((("de", "de"), ("da", "da"), ("dr", "dr"))):
-            fdm.command(**{kw: H_CMD})
+            fdm.command(**{kw: base[kw] + H_CMD})
             Cp, pp = ev(), fdm.positions()[j]
-            fdm.command(**{kw: -H_CMD})
+            fdm.command(**{kw: base[kw] - H_CMD})
             Cm_, pm = ev(), fdm.positions()[j]
-            fdm.command(**{kw: 0.0})
+            fdm.command(**{kw: base[kw]})
             if abs(pp - pm) < 1e-9:
-                raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command")
+                what = {"de": ("elevator", fdm.de_prop), "da": ("aileron", " and ".join(
+                    fdm.da_props)), "dr": ("rudder", fdm.dr_prop)}[sname]
+                raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command: "
+                                  f"the {what[0]} position ({what[1]}) stays put when "
+                                  f"fcs/{what[0]}-cmd-norm moves (this FCS drives the "
+                                  "aerodynamics through other properties, or has no such "
+                                  "surface)")
             d[sname] = (Cp - Cm_) / (pp - pm)
             if abs(pp - p0[j]) > 1e-9 and abs(p0[j] - pm) > 1e-9:
                 d[sname + "+"] = (Cp - C0) / (pp - p0[j])
                 d[sname + "-"] = (C0 - Cm_) / (p0[j] - pm)
             else:
                 d[sname + "+"] = d[sname + "-"] = d[sname]
+            if sname == "de":  # the drag with the elevator where it trims Cm = 0
+                cmd = base["de"] - C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
+                if abs(cmd) <= 1.0:
+                    fdm.command(de=cmd)
+                    cd_trim.append(ev()[1])
+                    fdm.command(de=base["de"])
+                else:
+                    cd_trim.append(math.nan)
         # alpha-dot: hold-down off against on at one state with a pitch rate.
         qa = 0.5 * k_lon * 0.02
         on = ev(q=qa)
@@ -547,10 +769,17 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
     g = fdm.get("accelerations/gravity-ft_sec2") * FT
     lim = fdm.surface_limits()
     arr = lambda dd: {k: np.array(v) for k, v in dd.items()}  # noqa: E731
+    static["CD_trim"] = cd_trim
+    for j, k in enumerate(("de", "da", "dr")):
+        static[k] = [p[j] for p in pos0]
+    fdm.command(0.0, 0.0, 0.0)
     return Probe(aircraft=fdm.name, V=V, altitude=fdm.altitude, alpha=grid, static=arr(static),
                  derivs=arr(derivs), unmodelled=arr(unmod), one_sided=arr(sides), mass=mp, geometry=geo, limits=lim,
                  rho=rho, g=g, flaps_deg=getattr(fdm, "flap_pos_deg", 0.0), evaluations=n_eval,
-                 seconds=time.perf_counter() - t0)
+                 seconds=time.perf_counter() - t0, missing_inputs=tuple(fdm.missing_inputs),
+                 aileron=fdm.aileron_convention,
+                 state_nd=(state[0], state[1] / k_lat, state[2] / k_lon, state[3] / k_lat),
+                 terms={c: {n: np.array(v) for n, v in d.items()} for c, d in terms.items()})
 
 
 # -- fitting -------------------------------------------------------------------
@@ -577,19 +806,76 @@ class Fit:
     note: str = ""
 
 
-def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD):
-    """Lowest-degree least-squares polynomial (<= max_deg) meeting `good`, or max_deg."""
+def _polyfit(a, y, max_deg, good=RESIDUAL_GOOD, ok=None, anchor=None, match=None):
+    """Lowest-degree least-squares polynomial (<= max_deg) meeting `good`, or max_deg.
+
+    Only candidates a data file can hold are taken: every coefficient at most
+    :data:`COEFF_MAX` in magnitude, and ``ok(coeffs)`` true when given; of
+    those the lowest degree meeting `good`, else the highest. A degree-0 fit
+    (the mean) is always admissible. `anchor` (alpha, y) are data outside
+    the range, fitted with the weight :data:`ANCHOR_WEIGHT` so that the
+    polynomial does not swing where it is extrapolated; the residual is
+    over `a` only. `match` (alpha0, value, slope or None) makes the
+    polynomial pass exactly through the value (and slope) at alpha0.
+    """
+    P = np.polynomial.polynomial
     scale = max(float(np.max(np.abs(y))), SCALE_FLOOR)
     best = None
-    for deg in range(0, min(max_deg, a.size - 1) + 1):
-        c = np.polynomial.polynomial.polyfit(a, y, deg)
-        res = float(np.max(np.abs(np.polynomial.polynomial.polyval(a, c) - y))) / scale
+    if anchor is not None and anchor[0].size:  # data outside the range, weighted down
+        aa, yy = np.r_[anchor[0], a], np.r_[anchor[1], y]
+        ww = np.r_[np.full(anchor[0].size, ANCHOR_WEIGHT), np.ones(a.size)]
+    else:
+        aa, yy, ww = a, y, np.ones(a.size)
+    n_con = 0 if match is None else (1 if match[2] is None else 2)
+    for deg in range(max(0, n_con - 1), min(max_deg, a.size - 1) + 1):
+        if match is None:
+            c = P.polyfit(aa, yy, deg, w=ww)
+        else:  # least squares with equality constraints (KKT system)
+            k = np.arange(deg + 1)
+            Vm = aa[:, None] ** k * ww[:, None]
+            A = [match[0] ** k]
+            b = [match[1]]
+            if match[2] is not None:
+                A.append(np.r_[0.0, k[1:] * match[0] ** (k[1:] - 1)])
+                b.append(match[2])
+            A = np.array(A)
+            M = np.block([[2 * Vm.T @ Vm, A.T], [A, np.zeros((len(b), len(b)))]])
+            rhs = np.r_[2 * Vm.T @ (yy * ww), b]
+            c = np.linalg.lstsq(M, rhs, rcond=None)[0][:deg + 1]
+        c = np.where(np.abs(c) < 1e-12, 0.0, c)
+        res = float(np.max(np.abs(P.polyval(a, c) - y))) / scale
+        if deg and (np.any(np.abs(c) > COEFF_MAX) or (ok is not None and not ok(c))):
+            continue
         best = (c, res)
         if res <= good:
             break
+    if best is None:  # (only with a slope to match: the straight line through it)
+        c = np.array([match[1] - match[2] * match[0], match[2]])
+        best = (c, float(np.max(np.abs(P.polyval(a, c) - y))) / scale)
     c, res = best
-    c = np.where(np.abs(c) < 1e-12, 0.0, c)
     return tuple(float(v) for v in c), res
+
+
+def slope_error(a, y, coeffs, lo, hi):
+    """Largest gap between a fit's slope and JSBSim's local slopes over [lo, hi].
+
+    JSBSim's local slope is the secant between neighbouring probe points
+    (a table's segment slope); the fit's is its derivative at the midpoint.
+    Returns (gap relative to the largest local slope, alpha of the worst
+    midpoint [rad], the fit's slope, JSBSim's) there.
+    """
+    P = np.polynomial.polynomial
+    sel = (a >= lo - 1e-9) & (a <= hi + 1e-9)
+    x, v = a[sel], y[sel]
+    if x.size < 2:
+        return 0.0, lo, 0.0, 0.0
+    mid = 0.5 * (x[1:] + x[:-1])
+    sec = np.diff(v) / np.diff(x)
+    fit = P.polyval(mid, P.polyder(np.asarray(coeffs, float))) if len(coeffs) > 1 else \
+        np.zeros(mid.size)
+    gap = np.abs(fit - sec) / max(float(np.max(np.abs(sec))), SCALE_FLOOR)
+    i = int(np.argmax(gap))
+    return float(gap[i]), float(mid[i]), float(fit[i]), float(sec[i])
 
 
 def _kinks(a, y, lo, hi):
@@ -622,13 +908,21 @@ def _kinks(a, y, lo, hi):
     return tuple(out)
 
 
-def fit_probe(pr: Probe, alpha_range=None) -> tuple[dict, tuple]:
+def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4), local=None) -> tuple[dict, tuple]:
     """Fit every derivative of the model over `alpha_range` [rad].
 
     CL0 + CLa(alpha) alpha and Cm0 + Cma(alpha) alpha together fit the
     static lift and pitching moment (CL0, Cm0 constants, CLa, Cma at most
     cubic); Cy0, Cl0, Cn0 are the side force and moments at zero sideslip,
     rates and surfaces; the others are the central differences.
+
+    `static_deg` caps the degrees of the static CL and Cm polynomials.
+    `local`, a :class:`Probe` of three alphas a0 - h, a0, a0 + h, makes
+    every fit pass through JSBSim's value and local slope in alpha (the
+    secant over +-h) at a0, so that the linearisation at a0 is JSBSim's.
+    Every coefficient is at most :data:`COEFF_MAX`, and CLa(alpha) stays
+    positive from alpha = 0 (or the range's low end, if lower) to its high
+    end, as the loader requires.
 
     Returns
     -------
@@ -642,21 +936,66 @@ def fit_probe(pr: Probe, alpha_range=None) -> tuple[dict, tuple]:
     if sel.sum() < 4:
         raise InputError(f"alpha range {math.degrees(lo):g}..{math.degrees(hi):g} deg holds "
                          f"{int(sel.sum())} probe points; need at least 4 (probe step "
-                         f"{ALPHA_STEP:g} deg over {ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg)")
+                         f"{ALPHA_STEP:g} deg over {math.degrees(a[0]):g}..{math.degrees(a[-1]):g} "
+                         "deg)")
     x = a[sel]
     fits = {}
-    for tot, c0, ca in (("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")):
+    a_chk = np.linspace(min(0.0, lo), hi, 33)
+
+    adj = {}
+    if local is not None:  # the local probe's statics less the model's surface terms
+        ls, ld = local.static, local.derivs
+        de, da, dr = (np.asarray(ls[k]) for k in ("de", "da", "dr"))
+        be, ph, qh, rh = local.state_nd
+        adj = {"CL": ls["CL"] - ld["CLde"] * de - ld["CLq"] * qh,
+               "Cm": ls["Cm"] - ld["Cmde"] * de - ld["Cmq"] * qh,
+               "Cy": ls["Cy"] - ld["Cydr"] * dr - ld["Cyb"] * be - ld["Cyp"] * ph
+               - ld["Cyr"] * rh,
+               "Cl": ls["Cl"] - ld["Clda"] * da - ld["Cldr"] * dr - ld["Clb"] * be
+               - ld["Clp"] * ph - ld["Clr"] * rh,
+               "Cn": ls["Cn"] - ld["Cnda"] * da - ld["Cndr"] * dr - ld["Cnb"] * be
+               - ld["Cnp"] * ph - ld["Cnr"] * rh, "CD": ls["CD"]}
+
+    def at(series, slope=False):  # the match of one series at a0, or None
+        if local is None:
+            return None
+        v = np.asarray(series)
+        s = (v[2] - v[0]) / (local.alpha[2] - local.alpha[0]) if slope else None
+        return (float(local.alpha[1]), float(v[1]), s)
+
+    def lift_rises(c):  # CLa(alpha) > 0: CL = c0 + (c1 + c2 a + ...) a
+        return bool(np.all(np.polynomial.polynomial.polyval(a_chk, c[1:]) > 0)) if c.size > 1 \
+            else False
+
+    for (tot, c0, ca), mdeg in zip((("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")), static_deg):
         y = pr.static[tot][sel]
-        coeffs, res = _polyfit(x, y, 4)
+        low = (a >= min(0.0, lo) - 1e-9) & (a < lo - 1e-9)
+        coeffs, res = _polyfit(x, y, mdeg, ok=lift_rises if tot == "CL" else None,
+                               anchor=(a[low], pr.static[tot][low]),
+                               match=at(adj[tot], True) if local else None)
         coeffs = coeffs + (0.0,) * (2 - len(coeffs)) if len(coeffs) < 2 else coeffs
         kinks = _kinks(a, pr.static[tot], lo, hi)
         fits[c0] = Fit(c0, (coeffs[0],), res, kinks)
         fits[ca] = Fit(ca, tuple(coeffs[1:]), res, kinks)
+    if "CD_trim" in pr.static:
+        cd = pr.static["CD_trim"]
+        ok_pts = sel & np.isfinite(cd)
+        low = (a >= min(0.0, lo) - 1e-9) & (a < lo - 1e-9) & np.isfinite(cd)
+        if ok_pts.sum() >= 4:
+            m_cd = at(adj["CD"], True) if local else None
+            coeffs, res = _polyfit(a[ok_pts], cd[ok_pts], 3, anchor=(a[low], cd[low]),
+                                   ok=lambda c: bool(np.all(
+                                       np.polynomial.polynomial.polyval(a_chk, c) > 0)),
+                                   match=m_cd if m_cd and np.isfinite(m_cd[1]) else None)
+            fits["CD"] = Fit("CD", coeffs, res, _kinks(a[np.isfinite(cd)],
+                                                       cd[np.isfinite(cd)], lo, hi))
     for tot, name in (("Cy", "Cy0"), ("Cl", "Cl0"), ("Cn", "Cn0")):
-        coeffs, res = _polyfit(x, pr.static[tot][sel], 3)
+        coeffs, res = _polyfit(x, pr.static[tot][sel], 3,
+                               match=at(adj[tot], True) if local else None)
         fits[name] = Fit(name, coeffs, res, _kinks(a, pr.static[tot], lo, hi))
     for name in _DERIVS:
-        coeffs, res = _polyfit(x, pr.derivs[name][sel], 3)
+        coeffs, res = _polyfit(x, pr.derivs[name][sel], 3,
+                               match=at(local.derivs[name], True) if local else None)
         fits[name] = Fit(name, coeffs, res, _kinks(a, pr.derivs[name], lo, hi))
     return fits, (lo, hi)
 
@@ -692,8 +1031,22 @@ def one_g_alpha(pr: Probe) -> float:
     need = pr.mass["m"] * pr.g / (0.5 * pr.rho * pr.V**2 * pr.geometry["S"])
     i = np.flatnonzero((CLt[:-1] - need) * (CLt[1:] - need) <= 0)
     if not i.size:
-        raise InputError(f"{pr.aircraft}: no alpha in the probe gives the lift of 1 g at "
-                         f"V = {pr.V:g} m/s (below the stall speed, or too fast)")
+        top = float(np.max(CLt))
+        if need > top:
+            vs = pr.V * math.sqrt(need / top) if top > 0 else math.inf
+            raise InputError(f"{pr.aircraft}: V = {pr.V:g} m/s is below the stall speed: the "
+                             f"lift of 1 g needs CL = {need:.3g}, the probe's largest "
+                             f"(pitch-trimmed) is {top:.3g} (1-g stall speed about {vs:.0f} "
+                             f"m/s at {pr.altitude:g} m; import at a higher --V)")
+        low = float(np.min(CLt))
+        flat = np.flatnonzero(np.abs(CLt - CLt[0]) > 1e-3 * max(abs(CLt[0]), 1e-3))
+        held = (f"; JSBSim's lift is held at CL = {CLt[0]:.3g} below alpha = "
+                f"{math.degrees(pr.alpha[flat[0] - 1]):g} deg" if flat.size and flat[0] > 2
+                else "")
+        raise InputError(f"{pr.aircraft}: V = {pr.V:g} m/s is too fast for the probe: the lift "
+                         f"of 1 g needs CL = {need:.3g}, below the lowest (pitch-trimmed) the "
+                         f"probe finds from alpha = {math.degrees(pr.alpha[0]):g} deg, "
+                         f"{low:.3g}{held} (import at a lower --V)")
     j = int(i[0])
     t = (need - CLt[j]) / (CLt[j + 1] - CLt[j])
     return float(pr.alpha[j] + t * (pr.alpha[j + 1] - pr.alpha[j]))
@@ -728,7 +1081,8 @@ def _poly_text(c):
 
 def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float = 1000.0,
                   flaps_deg: float = 0.0, alpha_range_deg=None, loading: dict | None = None,
-                  new_terms: bool = True, root=None) -> ImportResult:
+                  new_terms: bool = True, root=None, match_alpha_deg=None,
+                  match_turn=None) -> ImportResult:
     """Probe a JSBSim aircraft and write a spiralctl aircraft file.
 
     Parameters
@@ -751,8 +1105,21 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         Point-mass name or index -> weight [kg].
     new_terms : bool
         Write Ixz, Cy0, Cl0, Cn0 (the model terms for asymmetric aircraft
-        and products of inertia). False leaves them out, for a spiralctl
-        whose loader does not know them.
+        and products of inertia), the drag and the engine-off thrust. False
+        leaves them out, for a spiralctl whose loader does not know them.
+    match_alpha_deg : float, optional
+        An alpha [deg] in the fitted range where every fit passes through
+        JSBSim's value, and the static lift and pitching moment through
+        its local slope too (JSBSim's tables are piecewise linear: a
+        polynomial over the range misses their local slopes, and with them
+        the modes, e.g. by 19 % in the c172p's lift slope). Typically the
+        trim alpha of the turn to be studied.
+    match_turn : (float, float or None), optional
+        Bank and flight-path angle [rad] (None: the free glide) of a turn
+        at V: JSBSim is trimmed there (:func:`spiralctl.crosscheck.jsbsim_trim`)
+        and the fits match JSBSim at its trim alpha with its trim surfaces
+        (the surface terms of the model taken off), so that the model's
+        linearisation at that turn is JSBSim's. Overrides `match_alpha_deg`.
 
     Returns
     -------
@@ -765,21 +1132,87 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
             raise InputError(f"{name} must be a finite number, got {v}")
     if not 0.0 <= altitude <= 15000.0:
         raise InputError(f"altitude must be in [0, 15000] m, got {altitude:g}")
-    fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
-    pr = probe(fdm, V)
-    a_stall = alpha_stall(pr)
-    if alpha_range_deg is None:
-        lo = math.floor(math.degrees(one_g_alpha(pr)) / ALPHA_STEP) * ALPHA_STEP
-        rng = (math.radians(lo), a_stall)
-    else:
+    if alpha_range_deg is not None:
         lo, hi = alpha_range_deg
-        if not (ALPHA_PROBE[0] <= lo < hi <= ALPHA_PROBE[1]):
-            raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE[0]:g} <= low < high <= "
-                             f"{ALPHA_PROBE[1]:g} deg (the probed range)")
-        rng = (math.radians(lo), math.radians(hi))
-    fits, rng = fit_probe(pr, rng)
-    warns = _checks(pr, fits, rng, new_terms)
-    text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns)
+        if not (ALPHA_PROBE_MIN <= lo < hi <= ALPHA_PROBE[1]):
+            raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE_MIN:g} <= low < high "
+                             f"<= {ALPHA_PROBE[1]:g} deg (the range the probe can cover)")
+    fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+    if match_alpha_deg is not None and not (math.isfinite(match_alpha_deg)
+                                            and ALPHA_PROBE_MIN <= match_alpha_deg
+                                            <= ALPHA_PROBE[1]):
+        raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
+                         f" deg, got {match_alpha_deg:g}")
+
+    def fresh():  # a newly loaded model: no stall hysteresis left from an earlier probe
+        return FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+
+    low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
+    pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
+    if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
+        # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
+        pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
+    a_stall = alpha_stall(pr)
+    a1g = None
+    if alpha_range_deg is None:
+        a1g = one_g_alpha(pr)
+        lo = math.floor(math.degrees(a1g) / ALPHA_STEP) * ALPHA_STEP
+        rng = (math.radians(lo), a_stall)
+        if np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)) < 4:
+            raise InputError(f"{aircraft}: at V = {V:g} m/s the 1-g alpha "
+                             f"({math.degrees(a1g):.2f} deg) is within "
+                             f"{math.degrees(a_stall - a1g):.2f} deg of the stall "
+                             f"({math.degrees(a_stall):.2f} deg): too narrow a range to fit "
+                             "(import at a higher --V)")
+    else:
+        rng = tuple(math.radians(x) for x in alpha_range_deg)
+        try:
+            a1g = one_g_alpha(pr)
+        except InputError:
+            a1g = None
+        if a1g is not None and not rng[0] <= a1g <= rng[1]:
+            a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
+    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
+    text = fits = warns = None
+    why = []
+    local = None
+    if match_turn is not None:
+        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
+        local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
+                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
+    elif match_alpha_deg is not None:
+        a0 = math.radians(match_alpha_deg)
+        local = probe(fresh(), V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
+    if local is not None:
+        pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
+                                 match_turn=match_turn is not None)
+    if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
+        raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
+                         f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
+    for caps in _STATIC_DEGREES:
+        fits, rng = fit_probe(pr, rng, caps, local)
+        warns = _checks(pr, fits, rng, new_terms, None if local is None else local.alpha[1])
+        if local is not None:
+            for n, v in local.unmodelled.items():
+                if abs(v[1]) > UNMODELLED_WARN:
+                    warns.append(f"aero: JSBSim has {n} = {v[1]:+.4g} /rad at the matched "
+                                 f"alpha {math.degrees(local.alpha[1]):.2f} deg (sideslip "
+                                 f"{math.degrees(local.state_nd[0]):+.2f} deg), a term the model "
+                                 "does not have: its modes there can differ from JSBSim's")
+        if new_terms and idle is None:
+            warns.append("propulsion.idle_thrust: not measured (JSBSim does not trim a wings-"
+                         f"level free glide at V = {V:g} m/s): the speed-free model takes 0 N")
+        text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle)
+        bad = _usable(text, pr, rng, a1g)
+        if bad is None:
+            break
+        if "aero." not in bad and "trim" not in bad:  # not the fit's doing
+            raise JSBSimError(f"{aircraft}: the JSBSim data make a file that {bad}")
+        why.append(bad)
+    else:
+        raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "
+                          f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
+                          f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
     if out is not None:
         try:
             Path(out).write_text(text)
@@ -792,16 +1225,140 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
                         seconds=time.perf_counter() - t0)
 
 
-def _checks(pr, fits, rng, new_terms):
+def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg):
+    """JSBSim's trim (:func:`spiralctl.crosscheck.jsbsim_trim`) of the turn (phi, gamma) at pr.V.
+
+    The first guess is the probe's: the alpha of the turn's load factor on
+    the pitch-trimmed lift, its elevator; a failure is a :class:`JSBSimError`.
+    """
+    from . import crosscheck as cc
+    from .errors import TrimError
+
+    phi, gamma = turn
+    V = pr.V
+    g0 = math.radians(-8) if gamma is None else gamma
+    n = math.cos(g0) / math.cos(phi)
+    CLt = pr.static["CL"] - pr.derivs["CLde"] * pr.static["Cm"] / pr.derivs["Cmde"]
+    need = n * pr.mass["m"] * pr.g / (0.5 * pr.rho * V**2 * pr.geometry["S"])
+    top = int(np.argmax(CLt))
+    alpha = float(np.interp(need, CLt[:top + 1], pr.alpha[:top + 1]))
+    de = float(np.interp(alpha, pr.alpha, -pr.static["Cm"] / pr.derivs["Cmde"]))
+    guess = {"alpha": alpha, "beta": 0.0, "theta": g0 + alpha * math.cos(phi),
+             "psi_dot": pr.g * math.tan(phi) * math.cos(g0) / V, "delta_e": de,
+             "delta_a": 0.0, "delta_r": 0.0}
+    try:
+        model = cc._Model(pr.aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+        return cc.jsbsim_trim(model, V, phi, gamma, guess)
+    except TrimError as e:
+        raise JSBSimError(f"{pr.aircraft}: cannot match the fits at the turn: {e}") from None
+
+
+def _idle_thrust(aircraft, V, altitude, loading, flaps_deg):
+    """(N, note) of the engine-off propulsive force at V, or None if JSBSim cannot glide there.
+
+    JSBSim is trimmed in its wings-level free glide at V and flown 6 s with
+    the speed held (:func:`spiralctl.crosscheck.windmill_force`), so that a
+    propeller could windmill; the force along the velocity is read then.
+    """
+    from . import crosscheck as cc
+    from .errors import TrimError
+
+    try:
+        model = cc._Model(aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+        tr = cc.jsbsim_trim(model, V, 0.0, None)
+        F = cc.windmill_force(model, tr)
+    except (TrimError, JSBSimError):
+        return None
+    F = 0.0 if abs(F) < 1e-6 else F
+    note = (f"Engine off, as probed: JSBSim's propulsive force along the velocity "
+            f"(forces/fb[xz]-prop-lbs) after 6 s of its wings-level free glide at V = {V:g} "
+            f"m/s with the speed held, {F:.4g} N"
+            + (" (JSBSim's stopped engine holds the propeller still: no windmilling drag)"
+               if F == 0.0 else "; held constant at other speeds")
+            + ". Speed-free model only (--thrust idle, --power-off).")
+    return F, note
+
+
+#: Degree caps (CL, Cm) of the static fits, tried in turn until the file loads and trims.
+_STATIC_DEGREES = ((4, 4), (3, 4), (4, 3), (3, 3), (2, 4), (2, 3), (4, 2), (3, 2), (2, 2),
+                   (1, 4), (1, 3), (1, 2), (4, 1), (3, 1), (2, 1), (1, 1))
+
+
+def _below_probe(pr):
+    """Is the lift of 1 g (pitch-trimmed) below the lift at the probe's lowest alpha?"""
+    CLt = pr.static["CL"] - pr.derivs["CLde"] * pr.static["Cm"] / pr.derivs["Cmde"]
+    need = pr.mass["m"] * pr.g / (0.5 * pr.rho * pr.V**2 * pr.geometry["S"])
+    return bool(need < CLt[0])
+
+
+def glide_angle(pr: Probe, alpha: float) -> float:
+    """Flight-path angle [rad] of the engine-off glide at `alpha` [rad]: -atan(CD/CL)."""
+    CL = float(np.interp(alpha, pr.alpha, pr.static["CL"]))
+    CD = float(np.interp(alpha, pr.alpha, pr.static["CD"]))
+    return -math.atan2(CD, CL)
+
+
+def _usable(text, pr, rng, a1g):
+    """None if `text` loads and trims where it says it flies; else why not (one line).
+
+    The loader must accept it, and when the 1-g flight at the probe speed lies
+    in the fitted range, spiralctl must trim it there (wings level, at the
+    glide angle of JSBSim's lift and drag) with the trim alpha in the range.
+    """
+    from .aircraft import parse_aircraft
+    from .errors import AircraftFileError, TrimError
+    from .trim import trim
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            ac = parse_aircraft(text, f"<{pr.aircraft} imported>")
+        except (AircraftFileError, InputError) as e:
+            return f"the loader refuses it ({e})"
+        if a1g is None:
+            return None
+        gamma = glide_angle(pr, a1g)
+        try:
+            t = trim(ac, pr.V, 0.0, gamma)
+        except (TrimError, InputError) as e:
+            return (f"it does not trim wings level at V = {pr.V:g} m/s, gamma = "
+                    f"{math.degrees(gamma):.2f} deg ({e})")
+    tol = math.radians(0.5)
+    if not rng[0] - tol <= t.alpha <= rng[1] + tol:
+        return (f"its wings-level trim at V = {pr.V:g} m/s lies at alpha = "
+                f"{math.degrees(t.alpha):.2f} deg, outside the fitted range (JSBSim's 1-g "
+                f"alpha {math.degrees(a1g):.2f} deg)")
+    return None
+
+
+def _checks(pr, fits, rng, new_terms, a0=None):
     """The warnings of an import, each naming its key."""
     out = []
     deg = math.degrees
     rtxt = f"{deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
+    for tot, c0, ca in (("CL", "CL0", "CLa"), ("Cm", "Cm0", "Cma")):
+        gap, at, fit_s, jsb_s = slope_error(pr.alpha, pr.static[tot],
+                                            fits[c0].coeffs + fits[ca].coeffs, *rng)
+        if gap > SLOPE_WARN:
+            out.append(f"aero.{ca}: the fit's slope d{tot}/dalpha departs from JSBSim's local "
+                       f"slope by up to {100 * gap:.0f} % over alpha {rtxt} (at alpha = "
+                       f"{deg(at):.2f} deg: {fit_s:.3f} against {jsb_s:.3f} /rad; JSBSim's table "
+                       "is piecewise linear)"
+                       + (f"; it is JSBSim's at alpha = {deg(a0):.2f} deg, where the fits "
+                          "are matched"
+                          if a0 is not None else "; --match-alpha DEG makes it JSBSim's at "
+                          "the alpha of the turn to be studied, --alpha narrows the range"))
+    if pr.missing_inputs:
+        out.append(f"aircraft.source: the JSBSim model reads {len(pr.missing_inputs)} "
+                   f"propert{'y' if len(pr.missing_inputs) == 1 else 'ies'} that nothing in it "
+                   f"defines (inputs of a simulator around JSBSim, or a misspelt name), probed "
+                   f"at 0: {', '.join(pr.missing_inputs)}")
     if stall_beyond_probe(pr):
         out.append(f"limits.alpha_stall: the static CL still rises at the top of the probe "
                    f"(CL = {pr.static['CL'][-1]:.4g} at alpha = {deg(pr.alpha[-1]):g} deg): the "
                    f"stall lies beyond the probe and alpha_stall is only the probe's edge; the "
-                   f"probe range ({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg) cannot be raised "
+                   f"probe range ({deg(pr.alpha[0]):g}..{deg(pr.alpha[-1]):g} deg) cannot be "
+                   f"raised "
                    f"from the command line (--alpha chooses the fit range within it)")
     for name, f in fits.items():
         if name in ("CL0", "Cm0"):
@@ -837,25 +1394,57 @@ def _checks(pr, fits, rng, new_terms):
     pv = lambda n: np.polynomial.polynomial.polyval(a_ref, fits[n].coeffs)  # noqa: E731
     da_eq = np.degrees(-pv("Cl0") / pv("Clda"))
     dr_eq = np.degrees(-pv("Cn0") / pv("Cndr"))
-    if np.max(np.abs(da_eq)) > ASYM_WARN_DEG or np.max(np.abs(dr_eq)) > ASYM_WARN_DEG:
-        cg = mp["cg_in"]
-        out.append(f"aero.Cl0, aero.Cn0: the aircraft is asymmetric (CG {cg[1]:+.2f} in off the "
-                   f"centre line): Cl0 = {pv('Cl0')[1]:+.5f} at alpha = {deg(a_ref[1]):.1f} deg, "
-                   f"equivalent to {da_eq[0]:+.2f} / {da_eq[1]:+.2f} / {da_eq[2]:+.2f} deg of "
-                   f"aileron and {dr_eq[1]:+.2f} deg of rudder at alpha = "
-                   f"{deg(a_ref[0]):.1f} / {deg(a_ref[1]):.1f} / {deg(a_ref[2]):.1f} deg"
+    big_a, big_r = np.max(np.abs(da_eq)) > ASYM_WARN_DEG, np.max(np.abs(dr_eq)) > ASYM_WARN_DEG
+    if big_a or big_r:
+        keys = ", ".join(k for k, big in (("aero.Cl0", big_a), ("aero.Cn0", big_r)) if big)
+        causes = []
+        for coef, big in (("Cl0", big_a), ("Cn0", big_r)):
+            if big:
+                causes.append(f"{coef} = {pv(coef)[1]:+.5f} at alpha = {deg(a_ref[1]):.1f} deg: "
+                              + _asym_cause(pr, coef, a_ref[1], pv(coef)[1]))
+        out.append(f"{keys}: the aircraft is asymmetric ({'; '.join(causes)}), equivalent to "
+                   f"{da_eq[0]:+.2f} / {da_eq[1]:+.2f} / {da_eq[2]:+.2f} deg of aileron and "
+                   f"{dr_eq[1]:+.2f} deg of rudder at alpha = {deg(a_ref[0]):.1f} / "
+                   f"{deg(a_ref[1]):.1f} / {deg(a_ref[2]):.1f} deg"
                    + ("" if new_terms else "; Cy0, Cl0, Cn0 omitted from the file"))
     return out
 
 
-def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
+def _asym_cause(pr, coef, alpha, total):
+    """What makes `coef` (Cl0 or Cn0) nonzero at `alpha`: JSBSim's terms and the CG offset."""
+    parts = []
+    data = float(np.interp(alpha, pr.alpha, pr.static[coef[:2]]))
+    rest = data
+    for name, vals in pr.terms.get(coef[:2], {}).items():
+        v = float(np.interp(alpha, pr.alpha, vals))
+        if abs(v) > 0.1 * abs(total) and abs(v) > 1e-6:
+            parts.append(f"JSBSim's {name} {v:+.5f}")
+            rest -= v
+    y = pr.mass["cg_in"][1]
+    if abs(y) > 0.005:
+        parts.append(f"the CG {y:+.2f} in off the centre line"
+                     + (f" ({rest:+.5f})" if parts else ""))
+    elif not parts:
+        parts.append("the CG on the centre line, no single JSBSim term")
+    if abs(data - total) > 0.1 * abs(total):
+        parts.append(f"JSBSim's data {data:+.5f} there, the fit {total:+.5f}")
+    return ", ".join(parts)
+
+
+def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
     deg = math.degrees
     mp, geo = pr.mass, pr.geometry
     rtxt = f"alpha {deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
     n_pts = int(np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)))
     src = (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
            f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
-           f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}")
+           f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
+           + (f"; every fit through JSBSim's value and alpha-slope at alpha = "
+              f"{deg(pr.match_alpha):.3f} deg" + (" (at the matched turn's sideslip, rates and "
+              "surfaces, the model's terms for them taken off)" if pr.match_turn else "")
+              if pr.match_alpha is not None else "")
+           + (f"; properties nothing in the model defines probed at 0: "
+              f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
     k = SLUG * FT**2
     L = []
     w = L.append
@@ -911,6 +1500,14 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
             continue
         f = fits[n]
         w(f"{n} = {_poly_text(f.coeffs)}  # fit residual {100 * f.residual:.2f} %")
+    drag = new_terms and "CD" in fits
+    if drag:
+        f = fits["CD"]
+        w(f"CD = {_poly_text(f.coeffs)}  # fit residual {100 * f.residual:.2f} %")
+    if drag and idle is not None:
+        w("")
+        w("[propulsion]")
+        w(f'idle_thrust = "{idle[0]:.6g} N"')
     w("")
     w("[notes]")
     w('m = "inertia/mass-slugs of the loaded model (empty weight, point masses, fuel)."')
@@ -929,20 +1526,20 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
     w(f'rho = "atmosphere/rho-slugs_ft3 at the probe altitude {pr.altitude:g} m."')
     w('g = "accelerations/gravity-ft_sec2 at the probe point."')
     if stall_beyond_probe(pr):
-        w(f'alpha_stall = "The top of the ascending probe ({ALPHA_PROBE[0]:g}..'
-          f'{ALPHA_PROBE[1]:g} deg): the static CL still rises there, so the stall lies beyond '
+        w(f'alpha_stall = "The top of the ascending probe ({deg(pr.alpha[0]):g}..'
+          f'{deg(pr.alpha[-1]):g} deg): the static CL still rises there, so the stall lies beyond '
           f'the probe and this is only the probe\'s edge."')
     else:
         w(f'alpha_stall = "alpha of the largest static CL on the ascending probe '
-          f'({ALPHA_PROBE[0]:g}..{ALPHA_PROBE[1]:g} deg, parabola-refined)."')
+          f'({deg(pr.alpha[0]):g}..{deg(pr.alpha[-1]):g} deg, parabola-refined)."')
     if new_terms:
         for n, end in (("alpha_data_min", "low"), ("alpha_data_max", "high")):
             w(f'{n} = "The {end} end of the alpha range the derivatives were fitted over '
               f'({rtxt}); outside it they are extrapolated."')
     for n, what in (("delta_e_min", "elevator at command -1 / +1"),
                     ("delta_e_max", "elevator at command -1 / +1"),
-                    ("delta_a_max", "differential aileron (left - right)/2, the smaller of "
-                                    "commands -1 and +1"),
+                    ("delta_a_max", f"differential aileron, {pr.aileron}; the "
+                                    "smaller of commands -1 and +1"),
                     ("delta_r_max", "rudder, the smaller of commands -1 and +1")):
         w(f'{n} = "Position read back: {what}."')
     w('surface_rate_max = "Not in the JSBSim FCS (no rate limit); 60 deg/s assumed."')
@@ -980,6 +1577,18 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns):
                 if f.kinks else "")
         w(f'{n} = "{methods[n]}; fitted over {rtxt}, degree {len(f.coeffs) - 1}, fit residual '
           f'{100 * f.residual:.2f} % (max error / max value){kink}."')
+    if drag:
+        f = fits["CD"]
+        kink = (f"; table kink at alpha = {', '.join(f'{deg(x):.1f}' for x in f.kinks)} deg"
+                if f.kinks else "")
+        w(f'CD = "Drag of the speed-free model: the aerodynamic force along the velocity, '
+          f'-X_stab/(qbar S) from forces/fb[xz]-aero-lbs, with the elevator at the position that '
+          f'trims Cm = 0 at each alpha (a pitch-trimmed polar: the trim elevator\'s drag is in '
+          f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
+          f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
+          f'/ max value){kink}."')
+    if drag and idle is not None:
+        w(f'idle_thrust = "{idle[1]}"')
     return "\n".join(L) + "\n"
 
 
