@@ -1662,6 +1662,30 @@ def _compile(name):
             open(marker, "a").close()
 
 
+#: Entries that a second process compiles into the cache while this one compiles
+#: the others, on a first compilation of more than one (numba compiles on one
+#: core; the trims share no code with the searches).
+_HELPER_ENTRIES = ("_trim_range",)
+
+
+def _helper(todo):
+    """On a first compilation of `todo` (a cache, and no entry's marker), a
+    second process that compiles _HELPER_ENTRIES meanwhile; else None."""
+    import subprocess
+    import sys
+
+    mine = [n for n in todo if n in _HELPER_ENTRIES]
+    if (not mine or len(todo) == len(mine) or CACHE_FOLDER is None
+            or any(os.path.exists(_marker(n)) for n in todo)):
+        return None
+    code = f"from spiralctl import kernel; kernel.prepare({mine!r})"
+    try:
+        return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    except OSError:  # (no second process: this one compiles them all)
+        return None
+
+
 def compile_entries(names):
     """Compile (or load from numba's cache) the entries `names`, each under
     its compile lock.
@@ -1684,21 +1708,30 @@ def compile_entries(names):
                 said.append(text)
                 _cache_dir.note(text)
 
-        for n in todo:
-            f, sig = _ENTRIES[n][:2]
-            with compile_lock(CACHE_FOLDER, n, on_wait=partial(
-                    say, "waiting for another process that compiles the map kernel")):
-                if f.signatures:
-                    continue
-                timer = threading.Timer(NOTICE_AFTER, say, (
-                    f"compiling the map kernel once, about {secs} s ({where})",))
-                timer.daemon = True
-                timer.start()
-                try:
-                    _compile(n)
-                finally:
-                    timer.cancel()
-            secs -= _ENTRIES[n][3]
+        helper = _helper(todo)
+        if helper is not None:  # (its entry last: by then in the cache)
+            todo = [n for n in todo if n not in _HELPER_ENTRIES] + \
+                [n for n in todo if n in _HELPER_ENTRIES]
+            secs -= sum(_ENTRIES[n][3] for n in todo if n in _HELPER_ENTRIES)
+        try:
+            for n in todo:
+                f, sig = _ENTRIES[n][:2]
+                with compile_lock(CACHE_FOLDER, n, on_wait=partial(
+                        say, "waiting for another process that compiles the map kernel")):
+                    if f.signatures:
+                        continue
+                    timer = threading.Timer(NOTICE_AFTER, say, (
+                        f"compiling the map kernel once, about {secs} s ({where})",))
+                    timer.daemon = True
+                    timer.start()
+                    try:
+                        _compile(n)
+                    finally:
+                        timer.cancel()
+                secs -= _ENTRIES[n][3]
+        finally:
+            if helper is not None:
+                helper.wait()
 
 
 def compile_kernel():
