@@ -15,9 +15,9 @@ import tempfile
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting import sweep_family_figure
-from spiralctl.recovery import grid
-from spiralctl.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
+from spiralctl.plotting.plotting import sweep_family_figure
+from spiralctl.maps.recovery import grid
+from spiralctl.sweep.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
 
 ac = default_aircraft()
 variants = [Variant("nominal")] + variants_vary(ac, "Cnb", grid(0.04, 0.09, 0.025))

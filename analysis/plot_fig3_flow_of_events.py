@@ -10,7 +10,7 @@ pitch attitude and flight-path angle fall (phase C, Eqs. 18-20).
 
 Here the diagram is drawn above the time histories of the Fig. 4 case,
 grouped by phase. The phase boundaries are computed from the response by
-:func:`spiralctl.reproduce.event_phases`: phase A ends when alpha has settled
+:func:`spiralctl.reproduce.reproduce.event_phases`: phase A ends when alpha has settled
 (within 10 % of its change) at the longitudinal quasi-equilibrium; phase C
 starts at the maximum of gamma, where the descent begins to steepen again.
 """
@@ -19,9 +19,9 @@ starts at the maximum of gamma, where the descent begins to steepen again.
 import math
 
 from spiralctl import default_aircraft, trim
-from spiralctl.plotting import events_figure
-from spiralctl.reproduce import event_phases
-from spiralctl.simulate import simulate
+from spiralctl.plotting.plotting import events_figure
+from spiralctl.reproduce.reproduce import event_phases
+from spiralctl.analysis.simulate import simulate
 
 turn = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
 resp = simulate(turn, math.radians(-5), 20.0)

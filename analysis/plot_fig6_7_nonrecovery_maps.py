@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting import map_figure
-from spiralctl.recovery import grid, recovery_map
+from spiralctl.plotting.plotting import map_figure
+from spiralctl.maps.recovery import grid, recovery_map
 
 ac = default_aircraft()
 phi = grid(*np.radians([0.0, 70.0, 1.0]))
@@ -34,7 +34,7 @@ for V in (30.0, 35.0):
 # Figure 6: the map at 35 m/s.
 import dataclasses  # noqa: E402
 
-from spiralctl.recovery import _FIELDS  # noqa: E402
+from spiralctl.maps.recovery import _FIELDS  # noqa: E402
 
 at35 = dataclasses.replace(table, **{k: getattr(table, k)[table.V == 35.0] for k in _FIELDS})
 fig6 = map_figure(at35)

@@ -13,8 +13,8 @@ f(x1, u1) (Fig. 9). The metric is the RMS error of gamma over 0-10 s.
 import math
 
 from spiralctl import default_aircraft, trim
-from spiralctl.linear import compare_linear
-from spiralctl.plotting import linear_comparison_figure
+from spiralctl.analysis.linear import compare_linear
+from spiralctl.plotting.plotting import linear_comparison_figure
 
 turn = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
 cmp = compare_linear(turn, math.radians(-5), 20.0)

@@ -16,8 +16,8 @@ import math
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting import spiral_coefficient_figure
-from spiralctl.reproduce import spiral_coefficient_grid
+from spiralctl.plotting.plotting import spiral_coefficient_figure
+from spiralctl.reproduce.reproduce import spiral_coefficient_grid
 
 V = np.arange(26.0, 52.0, 2.0)
 banks = np.radians([0, 20, 30, 40, 50, 60])

@@ -16,10 +16,10 @@ nothing else), in JSBSim with the speed free, and in spiralctl.
 import math
 import warnings
 
-from spiralctl.aircraft import parse_aircraft
-from spiralctl.crosscheck import crosscheck, match_modes
-from spiralctl.jsbsim_import import import_jsbsim, loader_knows_new_terms
-from spiralctl.plotting import crosscheck_figure
+from spiralctl.aircraft.aircraft_file import parse_aircraft
+from spiralctl.jsbsim.crosscheck import crosscheck, match_modes
+from spiralctl.jsbsim.importer import import_jsbsim, loader_knows_new_terms
+from spiralctl.plotting.plotting import crosscheck_figure
 
 with warnings.catch_warnings(record=True) as caught:
     warnings.simplefilter("always")
@@ -47,12 +47,12 @@ fig = crosscheck_figure(cc)
 # %%
 # The fleet
 # ---------
-# Every bundled aircraft of :data:`spiralctl.crosscheck.FLEET`, each at a
+# Every bundled aircraft of :data:`spiralctl.jsbsim.crosscheck.FLEET`, each at a
 # gliding turn it can fly, imported at that speed and cross-checked the same
 # way: the largest relative gap over the modes (real or imaginary part),
 # then the peak bank and the lowest glide angle, JSBSim with the speed held
 # against spiralctl.
-from spiralctl.crosscheck import fleet  # noqa: E402
+from spiralctl.jsbsim.crosscheck import fleet  # noqa: E402
 
 print(f"{'aircraft':<8} {'V':>4} {'phi0':>5} {'gamma0':>7} {'mode gap':>22} "
       f"{'bank max J/S':>14} {'gamma min J/S':>15}")

@@ -3,7 +3,7 @@ The paper's missing data bounded: readings consistent with what it says
 ========================================================================
 
 The paper gives no Cnb, prints the alpha term of Cnr illegibly, and states
-neither alpha_stall nor the horizon T of its maps. :mod:`spiralctl.study`
+neither alpha_stall nor the horizon T of its maps. :mod:`spiralctl.analysis.study`
 draws readings of those four unknowns (a Latin hypercube over their
 plausible ranges), and keeps the readings under which every statement the
 paper makes holds: the Fig. 4 pull dives, the Fig. 5 pull recovers, recovery
@@ -17,8 +17,8 @@ paper's missing data, bounded" gives the full study's numbers.
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting import study_figure
-from spiralctl.study import STATEMENTS, UNKNOWNS, Reading, draw_readings, study
+from spiralctl.plotting.plotting import study_figure
+from spiralctl.analysis.study import STATEMENTS, UNKNOWNS, Reading, draw_readings, study
 
 ac = default_aircraft()
 shipped = Reading(Cnb=float(ac.aero["Cnb"][0]),

@@ -2,12 +2,12 @@
 Sec. V with python-control: the gliding turn by find_operating_point, then linearize
 ====================================================================================
 
-:func:`spiralctl.linear.nonlinear_system` is the nonlinear model, Eqs. (1)-(8),
+:func:`spiralctl.analysis.linear.nonlinear_system` is the nonlinear model, Eqs. (1)-(8),
 as a ``control.nlsys`` with outputs the seven states, gamma (Eq. 8),
 gamma_dot, the load factor and the side-force coefficient C_y. That is
 enough to pose the paper's equilibrium gliding turn, Eqs. (9)-(10), with
 python-control's own solver and to linearise about it with python-control,
-independently of :func:`spiralctl.trim.trim` and of the exact Jacobians.
+independently of :func:`spiralctl.model.trim.trim` and of the exact Jacobians.
 
 The formulation that works is **square**: 9 unknowns and 9 equations.
 
@@ -35,9 +35,11 @@ import math
 import control
 import numpy as np
 
-from spiralctl import default_aircraft, model, trim
-from spiralctl.linear import NONLINEAR_OUTPUT_NAMES, about_turn, nonlinear_system
-from spiralctl.plotting import eigenvalue_figure
+from spiralctl import default_aircraft
+from spiralctl.model import numeric as model
+from spiralctl import trim
+from spiralctl.analysis.linear import NONLINEAR_OUTPUT_NAMES, about_turn, nonlinear_system
+from spiralctl.plotting.plotting import eigenvalue_figure
 
 ac = default_aircraft()
 V, phi0, gamma0 = 35.0, math.radians(40), math.radians(-11.5)
@@ -75,7 +77,7 @@ print(f"load factor {y['load_factor']:.6f} (trim: {ref.load_factor:.6f}), Cy {y[
 # ``copy_names=True`` keeps the state, input and output names of the
 # nonlinear system on the linear one (python-control differences the model
 # forward with eps = 1e-6; the exact Jacobian of the sympy model is
-# :func:`spiralctl.linear.about_turn`).
+# :func:`spiralctl.analysis.linear.about_turn`).
 lin = control.linearize(sys, op.states, op.inputs, copy_names=True)
 print("states: ", lin.state_labels)
 print("inputs: ", lin.input_labels)

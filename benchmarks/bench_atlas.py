@@ -20,8 +20,8 @@ import time
 
 import numpy as np
 
-from spiralctl.aircraft import default_aircraft
-from spiralctl.recovery import CLASSES, classify_cells, grid
+from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.maps.recovery import CLASSES, classify_cells, grid
 
 
 def main():
@@ -29,7 +29,7 @@ def main():
     ap.add_argument("--chunk", type=int, default=20000)
     ap.add_argument("--limit", type=int, default=None)
     a = ap.parse_args()
-    from spiralctl import kernel
+    from spiralctl.maps import kernel
 
     ac = default_aircraft()
     V, phi, gam = grid(25, 55, 1), np.radians(grid(0, 70, 0.5)), np.radians(grid(-25, 0, 0.1))

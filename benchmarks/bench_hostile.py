@@ -6,7 +6,7 @@ process, and their ratios to the bounds (a ratio > 1 fails).
     python benchmarks/bench_hostile.py
 
 Uses every row of tests/catalogue.py plus the sweep-store damage of
-tests/test_store.py run through the command line (there a one-line warning and
+tests/sweep/test_store.py run through the command line (there a one-line warning and
 exit code 0 after recomputing is the expected outcome).
 """
 

@@ -2,14 +2,14 @@
 
 In one run, on this machine:
 
-1. the compiled kernel (:mod:`spiralctl.kernel`, numba, every core): the
+1. the compiled kernel (:mod:`spiralctl.maps.kernel`, numba, every core): the
    first call's compile-or-cache-load time, then the whole map in-process
    (trims included) and through the command line (``spiralctl map``, a fresh
    process: start-up, trims, kernel, CSV); the search with four cells in
    lockstep (the default; the median of a few runs) and cell by cell;
 2. the numpy batch engine (``engine="numpy"``) on the same map, and the
    cell-for-cell agreement of the two engines;
-3. the per-case ``solve_ivp`` reference (:func:`spiralctl.recovery.recovery_at`,
+3. the per-case ``solve_ivp`` reference (:func:`spiralctl.maps.recovery.recovery_at`,
    DOP853, rtol 1e-8) on a sample, its time per cell and the ratio;
 4. the agreement of the classes with a tight reference (the same per-case
    search at rtol 1e-10) on a sample that includes a cell on each side of
@@ -41,8 +41,8 @@ import time
 
 import numpy as np
 
-from spiralctl.aircraft import default_aircraft
-from spiralctl.recovery import classify_cells, grid, recovery_at, trim_cells
+from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.maps.recovery import classify_cells, grid, recovery_at, trim_cells
 
 # The class boundaries of a map, as the tests find them.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
@@ -53,7 +53,7 @@ def flops_per_call():
     """Operations of one right-hand-side call (sympy count_ops on the cse'd form)."""
     import sympy as sp
 
-    from spiralctl.symbolic import build_model
+    from spiralctl.model.symbolic import build_model
 
     M = build_model()
     rep, red = sp.cse(list(M.fq), optimizations="basic")
@@ -80,7 +80,7 @@ def vector_trig_flops():
     import re
     import shutil
 
-    from spiralctl import _kernel_jit, kernel
+    from spiralctl.maps import _kernel_jit, kernel
 
     lib = kernel.vector_math().split(" ")[0]
     if not (lib and _kernel_jit._VECTOR_TRIG and shutil.which("objdump")):
@@ -115,7 +115,7 @@ def bound_flops():
     (flops_per_call) with each sine and cosine it reads counted as the flops
     that the kernel's vector sine and cosine do per lane (vector_trig_flops),
     as one operation where they cannot be counted."""
-    from spiralctl import _generated_scalar as gs
+    from spiralctl.model import generated_scalar as gs
 
     ops, funcs = flops_per_call()
     tf = vector_trig_flops()
@@ -132,8 +132,9 @@ def map_search(ac, Vg, Pg, Gg, *, seeded=True, lanes=None):
     """The kernel's search of the map's trimmable cells, as classify_cells
     runs it (kernel.classify_chunk, Eq. 21): its rows, the cells', and its
     time [s] (the search's only: the trims are not timed)."""
-    from spiralctl import criteria, kernel
-    from spiralctl.recovery import _NO_STALL, _neighbours, _travel_step
+    from spiralctl.analysis import criteria
+    from spiralctl.maps import kernel
+    from spiralctl.maps.recovery import _NO_STALL, _neighbours, _travel_step
 
     z, cls, _r = trim_cells(ac, Vg, Pg, Gg)
     ok = np.flatnonzero(cls < 0)
@@ -200,7 +201,7 @@ def main():
     ap.add_argument("--cli-runs", type=int, default=7, help="timed runs of the CLI")
     ap.add_argument("--search-runs", type=int, default=7, help="timed runs of the search")
     a = ap.parse_args()
-    from spiralctl import kernel
+    from spiralctl.maps import kernel
 
     ac = default_aircraft()
     V = 35.0

@@ -7,7 +7,7 @@ The search of the 3621-cell map (paper Fig. 6 at V = 35 m/s, Eq. 21, as
    ratio to the arithmetic bound of one core (the flops of one call, as
    ``bench_map.py`` counts them, at the machine's measured peak divided by
    its cores); and its time on every core, for the threads' cost;
-2. a profile build of the same code (``spiralctl._kernel_jit`` compiled
+2. a profile build of the same code (``spiralctl.maps._kernel_jit`` compiled
    anew with the processor's cycle counter read at the end of each part of
    the lane search, ``PARTS``): each part's share, and its time per call
    (the shares of the profile build's time; reading the counter costs a
@@ -27,10 +27,10 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_map import bound_flops, machine_peak, map_search, same_search  # noqa: E402
 
-from spiralctl import kernel  # noqa: E402
-from spiralctl._kernel_native import _fresh_kernel  # noqa: E402
-from spiralctl.aircraft import default_aircraft  # noqa: E402
-from spiralctl.recovery import grid  # noqa: E402
+from spiralctl.maps import kernel  # noqa: E402
+from spiralctl.maps._kernel_native import _fresh_kernel  # noqa: E402
+from spiralctl.aircraft.aircraft_file import default_aircraft  # noqa: E402
+from spiralctl.maps.recovery import grid  # noqa: E402
 
 
 def main():

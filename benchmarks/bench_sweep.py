@@ -27,10 +27,10 @@ from pathlib import Path
 
 import numpy as np
 
-from spiralctl import kernel
-from spiralctl.aircraft import default_aircraft
-from spiralctl.recovery import classify_cells, grid
-from spiralctl.sweep import SweepSpec, run_sweep, variants_monte_carlo
+from spiralctl.maps import kernel
+from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.maps.recovery import classify_cells, grid
+from spiralctl.sweep.sweep import SweepSpec, run_sweep, variants_monte_carlo
 
 
 def parts(out):
@@ -101,7 +101,7 @@ def main():
             times[w] = time.perf_counter() - t0
         same = (parts(Path(d) / "inproc") == parts(Path(d) / "inproc2") == parts(Path(d) / "w1")
                 == parts(Path(d) / "w2"))
-        from spiralctl.sweep import load
+        from spiralctl.sweep.sweep import load
 
         res = load(Path(d) / "inproc")
     n = spec.n_cells

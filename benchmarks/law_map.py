@@ -2,15 +2,15 @@
 phi0 0..70 deg step 1, gamma0 -25..0 deg step 0.5, through the batch engine.
 
 The law (designed once, at the Fig. 4 case) flies every trimmable cell
-through :func:`spiralctl.law.law_map` (:func:`spiralctl.simulate.integrate_batch`
-with :class:`spiralctl.law.LawBatchController`); "recovers" is the criterion
+through :func:`spiralctl.law.law.law_map` (:func:`spiralctl.analysis.simulate.integrate_batch`
+with :class:`spiralctl.law.law.LawBatchController`); "recovers" is the criterion
 of the model reference, section Criterion (gamma > 0 and gamma_dot > 0 at some t* in [0, 20 s],
 alpha < alpha_stall throughout). Also reported: wings level (|phi| < 5 deg),
 the worst height loss and where, the peak alpha, the comparison of height
 lost with the -5 deg elevator-only step (batch engine, same tolerances) in
 every cell where both recover, and a cross-check of a random sample of cells
-against the per-case :func:`spiralctl.law.fly` (scipy DOP853 through
-:func:`spiralctl.simulate.simulate`), with the measured speed-up.
+against the per-case :func:`spiralctl.law.law.fly` (scipy DOP853 through
+:func:`spiralctl.analysis.simulate.simulate`), with the measured speed-up.
 
 Run: ``python benchmarks/law_map.py [--phi-step 1] [--gamma-step 0.5] [--sample 40] [--csv F]``
 """
@@ -24,11 +24,11 @@ import time
 
 import numpy as np
 
-from spiralctl import simulate as sim
-from spiralctl.aircraft import default_aircraft
-from spiralctl.law import WINGS_LEVEL, design, fly, law_map
-from spiralctl.recovery import trim_cells
-from spiralctl.trim import trim
+from spiralctl.analysis import simulate as sim
+from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.law.law import WINGS_LEVEL, design, fly, law_map
+from spiralctl.maps.recovery import trim_cells
+from spiralctl.model.trim import trim
 
 DE = math.radians(-5.0)
 

@@ -21,10 +21,10 @@ from multiprocessing import Pool
 
 import numpy as np
 
-from spiralctl.aircraft import AERO_NAMES, default_aircraft
+from spiralctl.aircraft.aircraft_file import AERO_NAMES, default_aircraft
 from spiralctl.errors import SpiralctlError
-from spiralctl.law import WINGS_LEVEL, design, fly
-from spiralctl.trim import trim
+from spiralctl.law.law import WINGS_LEVEL, design, fly
+from spiralctl.model.trim import trim
 
 FIG4 = (35.0, 40.0, -11.5)
 #: Coarse map: V = 30 and 35 m/s, phi 0..60 step 20 deg, gamma -25..-5 step 10 deg.

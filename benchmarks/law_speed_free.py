@@ -1,6 +1,6 @@
 """The recovery law on the speed-free model: the thrust it flies with, measured.
 
-For each of the law's thrusts (spiralctl.law.LAW_THRUSTS) the law flies every
+For each of the law's thrusts (spiralctl.law.law.LAW_THRUSTS) the law flies every
 cell of the 30 and 35 m/s maps (phi0 0:70:1 deg, gamma0 -25:0:0.5 deg) on the
 speed-free model; printed: the classes, the range of the cells it does not
 recover, peak speed, load factor and alpha, and the height lost against the
@@ -16,9 +16,9 @@ import time
 
 import numpy as np
 
-from spiralctl import law as lawmod
-from spiralctl.aircraft import default_aircraft
-from spiralctl.recovery import grid, recovery_map
+from spiralctl.law import law as lawmod
+from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.maps.recovery import grid, recovery_map
 
 
 def main():

@@ -127,7 +127,7 @@ def check_size(n: float, name: str, what: str | None = None) -> int:
 
 
 def range_count(start: float, stop: float, step: float) -> int:
-    """Points of the range start, start + step, ..., stop (as :func:`spiralctl.recovery.grid`).
+    """Points of the range start, start + step, ..., stop (as :func:`spiralctl.maps.recovery.grid`).
 
     Computed from the arithmetic alone and checked against the limit
     ``grid_points`` before the grid is built.

@@ -28,7 +28,7 @@ SPECIAL = {BIG: "the shipped file padded to 10 MB", FIFO: "FILE is a FIFO (named
 
 def prepare(edit, tmp):
     """Make the input of a row in directory `tmp`; the path that replaces ``{file}``."""
-    from spiralctl.aircraft import default_aircraft_path
+    from spiralctl.aircraft.aircraft_file import default_aircraft_path
 
     tmp = Path(tmp)
     f = tmp / "aircraft.toml"

@@ -9,7 +9,7 @@ from hypothesis import settings
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-from spiralctl.aircraft import default_aircraft  # noqa: E402
+from spiralctl.aircraft.aircraft_file import default_aircraft  # noqa: E402
 
 
 @pytest.fixture(scope="session")
@@ -19,14 +19,14 @@ def ac():
 
 @pytest.fixture(scope="session")
 def fig4(ac):
-    from spiralctl.trim import trim
+    from spiralctl.model.trim import trim
 
     return trim(ac, 35.0, math.radians(40), math.radians(-11.5))
 
 
 @pytest.fixture(scope="session")
 def fig5(ac):
-    from spiralctl.trim import trim
+    from spiralctl.model.trim import trim
 
     return trim(ac, 35.0, math.radians(40), math.radians(-0.5))
 
@@ -60,11 +60,11 @@ def pytest_configure(config):
     workers = getattr(config.option, "numprocesses", None)
     if hasattr(config, "workerinput") or not workers:  # a worker, or not a parallel run
         return
-    from spiralctl import kernel
+    from spiralctl.maps import kernel
 
     if kernel.available():
         config._kernel_loader = subprocess.Popen(
-            [sys.executable, "-c", "from spiralctl import kernel; kernel._load()"],
+            [sys.executable, "-c", "from spiralctl.maps import kernel; kernel._load()"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 

@@ -38,15 +38,19 @@ def _preimport(kernel_too=False):
     import tqdm  # noqa: F401
 
     import spiralctl.cli  # noqa: F401
-    from spiralctl import (aircraft, law, linear, modes, plotting,  # noqa: F401
-                           recovery, simulate, sweep)
+    from spiralctl.aircraft import aircraft_file as aircraft
+    from spiralctl.analysis import linear, modes, simulate  # noqa: F401
+    from spiralctl.law import law  # noqa: F401
+    from spiralctl.maps import recovery  # noqa: F401
+    from spiralctl.plotting import plotting  # noqa: F401
+    from spiralctl.sweep import sweep  # noqa: F401
 
     aircraft._ureg()
     aircraft.default_aircraft()
     if kernel_too:
         # The map kernel loaded (built, on a fresh install: 20-35 s) before the
         # child is forked, not by the child against its deadline.
-        from spiralctl import kernel
+        from spiralctl.maps import kernel
 
         kernel._load()
 

@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from spiralctl.aircraft import AircraftWarning, default_aircraft_path, parse_aircraft
+from spiralctl.aircraft.aircraft_file import AircraftWarning, default_aircraft_path, parse_aircraft
 from spiralctl.cli import COMMANDS, build_parser, main
 from spiralctl.errors import AircraftFileError, SpiralctlError
 
@@ -169,7 +169,7 @@ import numpy as np  # noqa: E402
 
 from spiralctl import validate  # noqa: E402
 from spiralctl.errors import InputError  # noqa: E402
-from spiralctl.output import OutputError, escape, target  # noqa: E402
+from spiralctl.io.output import OutputError, escape, target  # noqa: E402
 
 EXAMPLE_SECONDS = 5
 
@@ -213,7 +213,7 @@ unit_text = st.text(st.sampled_from(list("kgmsftlbfdegradHzN*/^()0123456789 -+.e
                             "angular rate"]))
 def test_fuzz_unit_parser_is_bounded(memory_cap, number, unit, dim):
     """class 1: any unit text is read or refused, quickly, with the documented error."""
-    from spiralctl.aircraft import _quantity
+    from spiralctl.aircraft.aircraft_file import _quantity
 
     def fail(key, reason):
         raise AircraftFileError(f"{key}: {reason}")
@@ -234,7 +234,7 @@ def test_fuzz_unit_parser_is_bounded(memory_cap, number, unit, dim):
                    st.floats(1e-300, 1e-6)))
 def test_fuzz_ranges_are_sized_before_they_are_built(memory_cap, a, b, s):
     """class 1: a range is refused or has at most the limit of points, as counted."""
-    from spiralctl.recovery import grid
+    from spiralctl.maps.recovery import grid
 
     with bounded():
         try:
@@ -251,12 +251,12 @@ _PART_SPEC = None
 
 
 def _part_store(tmp_root):
-    """A small sweep store made once (the stand-in engine of tests/test_store.py)."""
+    """A small sweep store made once (the stand-in engine of tests/sweep/test_store.py)."""
     global _PART_SPEC
     from test_store import _fake_rows
 
-    from spiralctl import sweep
-    from spiralctl.aircraft import default_aircraft
+    from spiralctl.sweep import sweep
+    from spiralctl.aircraft.aircraft_file import default_aircraft
 
     out = tmp_root / "store"
     if _PART_SPEC is None:
@@ -282,7 +282,7 @@ def part_store(tmp_path_factory):
 @given(data=st.data())
 def test_fuzz_part_damage_is_always_detected(memory_cap, part_store, data):
     """class 2: any change to a part's bytes is found; the reader never raises."""
-    from spiralctl import sweep
+    from spiralctl.sweep import sweep
 
     man = json.loads((part_store / "manifest.json").read_text())
     lay = sweep._layout(man)
@@ -344,9 +344,9 @@ def test_fuzz_echoed_keys_and_tables_are_one_line(memory_cap, key, table):
 def test_fuzz_api_values(memory_cap, fig4, x, what):
     """class 6: the API takes a value or refuses it with InputError (never hangs or
     fails otherwise)."""
-    from spiralctl.linear import about_quasi_equilibrium
-    from spiralctl.sweep import Variant
-    from spiralctl.trim import trim
+    from spiralctl.analysis.linear import about_quasi_equilibrium
+    from spiralctl.sweep.sweep import Variant
+    from spiralctl.model.trim import trim
 
     call = {"tol": lambda: trim(fig4.aircraft, 35.0, 0.7, -0.2, tol=x),
             "step": lambda: about_quasi_equilibrium(fig4, x),
@@ -370,7 +370,7 @@ def test_fuzz_bodies(ac, m, I, Ixz):
     import dataclasses
     import types
 
-    from spiralctl.aircraft import check_physical
+    from spiralctl.aircraft.aircraft_file import check_physical
 
     d = {f.name: getattr(ac, f.name) for f in dataclasses.fields(ac)}
     d.update(m=m, Ix=I[0], Iy=I[1], Iz=I[2], Ixz=Ixz)

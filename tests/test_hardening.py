@@ -1,5 +1,5 @@
 """Hardening against hostile input, by class (the command-line refusals are rows of
-tests/catalogue.py; the sweep store's damage is tests/test_store.py):
+tests/catalogue.py; the sweep store's damage is tests/sweep/test_store.py):
 
 1. sizes bounded before work (the limits and --limit);
 3. no traceback: unwritable output, full or closed stdout, a lost Dask cluster;
@@ -27,10 +27,10 @@ import numpy as np
 import pytest
 
 from spiralctl import validate
-from spiralctl.aircraft import check_physical, default_aircraft_path, load_aircraft, parse_aircraft
+from spiralctl.aircraft.aircraft_file import check_physical, default_aircraft_path, load_aircraft, parse_aircraft
 from spiralctl.cli import main
 from spiralctl.errors import InputError, SpiralctlError, TrimError
-from spiralctl.output import escape
+from spiralctl.io.output import escape
 
 MEMORY = 1536 << 20
 DEADLINE = 60
@@ -57,7 +57,7 @@ def edited(old, new):
 # -- 1. bounds ------------------------------------------------------------------
 
 def test_range_count_is_the_grid_size_and_is_checked_first():
-    from spiralctl.recovery import grid
+    from spiralctl.maps.recovery import grid
 
     for a, b, s in [(0, 70, 1), (-25, 0, 0.5), (0, 1, 0.3), (5, 5, 1), (0, 0.3, 0.1)]:
         assert validate.range_count(a, b, s) == grid(a, b, s).size
@@ -85,7 +85,7 @@ def test_limits_can_be_raised_and_lowered_for_one_call(capsys):
 
 
 def test_map_grid_is_not_built_before_the_cell_check(monkeypatch, capsys):
-    import spiralctl.recovery as rec
+    import spiralctl.maps.recovery as rec
 
     def boom(*a):
         raise AssertionError("grid built before the size check")
@@ -204,7 +204,7 @@ def test_dask_scheduler_dying_mid_run_is_one_line(tmp_path):
 # -- 4. no silent wrong number ----------------------------------------------------
 
 def test_climbing_cells_of_a_map_are_trim_infeasible(ac):
-    from spiralctl.recovery import recovery_map
+    from spiralctl.maps.recovery import recovery_map
 
     tab = recovery_map(ac, 35.0, np.radians([20.0, 40.0]), np.radians([-5.0, 0.0, 3.0, 8.0]),
                        T=3.0)
@@ -216,7 +216,7 @@ def test_climbing_cells_of_a_map_are_trim_infeasible(ac):
 
 
 def test_spurious_root_is_refused_not_returned(ac):
-    from spiralctl.trim import solve_trim, unphysical
+    from spiralctl.model.trim import solve_trim, unphysical
 
     V, phi, g = 20.0, math.radians(-24.72), math.radians(-89.0)
     z, res, _ = solve_trim(ac, V, phi, g)
@@ -224,13 +224,13 @@ def test_spurious_root_is_refused_not_returned(ac):
     assert z[3, 0] * phi < 0  # ... to a turn against the bank
     assert "against the bank" in unphysical(z, V, phi, g, ac.param_vector())[0]
     with pytest.raises(TrimError, match="turns against the bank"):
-        from spiralctl.trim import trim
+        from spiralctl.model.trim import trim
 
         trim(ac, V, phi, g)
 
 
 def test_every_accepted_trim_has_positive_load_factor_and_turns_with_the_bank(ac):
-    from spiralctl.trim import trim
+    from spiralctl.model.trim import trim
 
     rng = np.random.default_rng(3)
     n = 0
@@ -354,10 +354,10 @@ def test_aircraft_name_with_newline_is_escaped_in_output(tmp_path):
 # -- 6. the API refuses what the CLI refuses --------------------------------------
 
 def test_api_refusals(ac, fig4):
-    from spiralctl.linear import about_quasi_equilibrium
-    from spiralctl.simulate import simulate
-    from spiralctl.sweep import SweepSpec, Variant, variants_monte_carlo, variants_vary
-    from spiralctl.trim import trim
+    from spiralctl.analysis.linear import about_quasi_equilibrium
+    from spiralctl.analysis.simulate import simulate
+    from spiralctl.sweep.sweep import SweepSpec, Variant, variants_monte_carlo, variants_vary
+    from spiralctl.model.trim import trim
 
     cases = [
         (lambda: about_quasi_equilibrium(fig4, -5), "d_delta_e must be within"),
@@ -421,7 +421,7 @@ def test_map_and_sweep_horizon_is_checked_before_any_work(cmd, tmp_path, capsys)
     assert code == 2 and "horizon T = 1e+06 s is more than the limit of 600 s" in err
     assert err.count("\n") == 1 and not out.exists()
     with pytest.raises(InputError, match="horizon T"):
-        from spiralctl.aircraft import default_aircraft
-        from spiralctl.recovery import classify_cells
+        from spiralctl.aircraft.aircraft_file import default_aircraft
+        from spiralctl.maps.recovery import classify_cells
 
         classify_cells(default_aircraft(), 35.0, 0.5, -0.1, T=1e6)

@@ -12,10 +12,10 @@ import pint
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from spiralctl.aircraft import default_aircraft_path, parse_aircraft
+from spiralctl.aircraft.aircraft_file import default_aircraft_path, parse_aircraft
 from spiralctl.errors import StallError, TrimError
-from spiralctl.simulate import simulate
-from spiralctl.trim import trim
+from spiralctl.analysis.simulate import simulate
+from spiralctl.model.trim import trim
 
 LAT_SIGN = np.array([1, -1, -1, 1, -1, -1, 1])  # alpha beta p q r phi theta
 U_SIGN = np.array([1, -1, -1])  # delta_e delta_a delta_r

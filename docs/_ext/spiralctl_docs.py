@@ -4,7 +4,7 @@ Directives
 ----------
 ``.. spiralctl-equations::``
     Eqs. (1)-(8) and the aerodynamic coefficients, printed with
-    :func:`sympy.latex` from :func:`spiralctl.symbolic.build_model`, so the
+    :func:`sympy.latex` from :func:`spiralctl.model.symbolic.build_model`, so the
     theory page cannot disagree with the code.
 ``.. spiralctl-aircraft-table::``
     The shipped aircraft data file as a table: each value as written, in SI,
@@ -89,8 +89,8 @@ def model_equations():
     """
     import sympy as sp
 
-    from spiralctl.aircraft import AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO, PHYSICAL_NAMES
-    from spiralctl.symbolic import build_model
+    from spiralctl.aircraft.aircraft_file import AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO, PHYSICAL_NAMES
+    from spiralctl.model.symbolic import build_model
 
     M = build_model()
     alpha = M.x[0]
@@ -144,7 +144,7 @@ def trim_equations():
     """(label, latex) of the gliding-turn conditions (Eqs. 9-10) from the model."""
     import sympy as sp
 
-    from spiralctl.symbolic import build_model
+    from spiralctl.model.symbolic import build_model
 
     M = build_model()
     alpha, beta, p, q, r, phi, theta = M.x
@@ -199,7 +199,7 @@ def aircraft_rows(uncertain_only=False):
     """Rows (table, key, as written, SI, note) of the shipped aircraft file."""
     import math
 
-    from spiralctl.aircraft import default_aircraft, default_aircraft_path
+    from spiralctl.aircraft.aircraft_file import default_aircraft, default_aircraft_path
 
     path = default_aircraft_path()
     doc = tomllib.loads(path.read_text())
@@ -260,7 +260,7 @@ class ProducersDirective(SphinxDirective):  # noqa: D101
     has_content = False
 
     def run(self):
-        from spiralctl.reproduce import REGISTRY, _missing
+        from spiralctl.reproduce.reproduce import REGISTRY, _missing
 
         lines = [".. list-table::", "   :header-rows: 1", "   :widths: 22 40 38", "",
                  "   * - name", "     - title", "     - state in this build"]
@@ -315,7 +315,7 @@ def catalogue_rows(srcdir):
 
 def _printable(arg):
     """An argument as the shell would need it typed (control characters escaped)."""
-    from spiralctl.output import escape
+    from spiralctl.io.output import escape
 
     return escape(arg)
 

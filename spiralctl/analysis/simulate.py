@@ -1,0 +1,771 @@
+"""Nonlinear responses to an elevator step from a gliding turn (Sec. III of [1]_).
+
+From a trimmed :class:`~spiralctl.model.trim.GlidingTurn`, the elevator steps by
+``d_delta_e`` at t = 0 while aileron and rudder stay at their trim values
+(controls fixed; the model reference, responses). The dynamics of Eqs.
+(1)-(5) are integrated with :func:`scipy.integrate.solve_ivp` (DOP853,
+``rtol = 1e-8``, ``atol = 1e-10`` by default) with the attitude as a unit
+quaternion (:func:`spiralctl.model.numeric.rhs_q`), which has no singularity: a pull
+that loops the aircraft through theta = 90 deg is an ordinary trajectory.
+phi, theta and the heading psi are outputs, and the 3-D position (north,
+east, height up) is integrated for the flight path of paper Fig. 2.
+
+The integration stops, with its own status, when alpha reaches
+alpha_stall: past it the model says nothing true. The verdicts are those of
+:mod:`spiralctl.analysis.criteria`.
+
+References
+----------
+.. [1] Seed paper, Secs. III-IV, Eqs. (1)-(8), (21).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from . import criteria
+from ..model import numeric as model
+from ..errors import InputError, NumericalError
+from ..model.trim import GlidingTurn
+
+__all__ = [
+    "Response",
+    "simulate",
+    "RTOL",
+    "ATOL",
+    "STATUS",
+    "BatchResult",
+    "BATCH_STATUS",
+    "integrate_batch",
+]
+
+RTOL = 1e-8
+ATOL = 1e-10
+#: The integrator's largest step [s]. Unbounded, DOP853's steps on a held
+#: turn (a response that barely moves) grew to seconds, and its interpolant
+#: between them put excursions of 1e-8 to 1e-6 into sin(gamma): a level 45
+#: deg turn held by no pull read as recovered at t* = 9.4 s (V = 35 m/s, the
+#: paper's aircraft). Within 0.5 s steps sin(gamma) stays at round-off (1e-13).
+H_MAX = 0.5
+#: Meaning of each ``Response.status``.
+STATUS = {
+    "completed": "integrated to the horizon",
+    "stalled": "alpha reached alpha_stall; integration stopped",
+    "failed": "the integrator failed",
+}
+#: scipy's solve_ivp, imported on the first call of :func:`simulate`.
+solve_ivp = None
+#: Largest number of output samples of one response (T / dt + 1).
+MAX_SAMPLES = 2_000_000
+
+
+@dataclass(frozen=True)
+class Response:
+    """A nonlinear response (SI, radians).
+
+    Attributes
+    ----------
+    t : ndarray, shape (N,)
+        Time [s].
+    x : ndarray, shape (7, N)
+        alpha, beta, p, q, r, phi, theta [rad, rad/s]; phi and theta are
+        the 3-2-1 Euler angles of the integrated quaternion (phi unwrapped
+        along the history).
+    u : ndarray, shape (3, N)
+        delta_e, delta_a, delta_r [rad].
+    gamma, gamma_dot : ndarray, shape (N,)
+        Flight-path angle, Eq. (8) [rad], and its rate [rad/s].
+    load_factor : ndarray, shape (N,)
+        Lift over weight [-].
+    psi : ndarray, shape (N,)
+        Heading [rad] (unwrapped).
+    position : ndarray, shape (3, N)
+        North, east, height (up) from the start [m].
+    quaternion : ndarray, shape (4, N)
+        Attitude e0..e3, body to north-east-down (as integrated).
+    status : str
+        One of :data:`STATUS`.
+    t_recovery : float or None
+        First t* with gamma > 0 and gamma_dot > 0 (Eq. 21) [s], or None.
+    recovered : bool
+        The Eq. (21) verdict (:mod:`spiralctl.analysis.criteria`): t* met and alpha
+        below alpha_stall throughout.
+    sustained : bool
+        The ``sustained`` verdict (:mod:`spiralctl.analysis.criteria`).
+    """
+
+    turn: GlidingTurn = field(repr=False)
+    d_delta_e: float
+    T: float
+    t: np.ndarray = field(repr=False)
+    x: np.ndarray = field(repr=False)
+    u: np.ndarray = field(repr=False)
+    gamma: np.ndarray = field(repr=False)
+    gamma_dot: np.ndarray = field(repr=False)
+    load_factor: np.ndarray = field(repr=False)
+    psi: np.ndarray = field(repr=False)
+    position: np.ndarray = field(repr=False)
+    status: str
+    message: str
+    t_recovery: float | None
+    recovered: bool
+    #: Controller states (e.g. actuator positions) when a controller flew, else None.
+    xc: np.ndarray | None = field(default=None, repr=False)
+    quaternion: np.ndarray | None = field(default=None, repr=False)
+    sustained: bool = False
+    #: Speed history [m/s], shape (N,) (constant for the constant-speed model).
+    V: np.ndarray | None = field(default=None, repr=False)
+    #: The flight model integrated (:mod:`spiralctl.model.flight`).
+    model: str = "constant-speed"
+    #: Thrust history [N] (speed-free model), else None.
+    thrust: np.ndarray | None = field(default=None, repr=False)
+
+    @property
+    def overspeed(self) -> bool:
+        """V exceeded the aircraft's never-exceed speed V_NE somewhere."""
+        return self.V is not None and bool(np.max(self.V) > self.turn.aircraft.V_NE)
+
+    @property
+    def overstress(self) -> bool:
+        """The load factor exceeded the aircraft's limit load factor somewhere."""
+        return bool(np.max(self.load_factor) > self.turn.aircraft.n_limit)
+
+    def __getattr__(self, name):
+        # Named access to the state histories: resp.alpha, resp.phi, ...
+        if name in model.STATE_NAMES:
+            return self.x[model.STATE_NAMES.index(name)]
+        if name in model.INPUT_NAMES:
+            return self.u[model.INPUT_NAMES.index(name)]
+        raise AttributeError(name)
+
+    @property
+    def height_lost(self) -> float:
+        """Height lost from the start to t* (or to the end if no t*) [m]."""
+        tend = self.t_recovery if self.t_recovery is not None else self.t[-1]
+        h = np.interp(tend, self.t, self.position[2])
+        return float(-min(np.min(self.position[2][self.t <= tend], initial=0.0), h))
+
+    @property
+    def height_lost_total(self) -> float:
+        """Height lost from the start to the lowest point of the whole run [m]."""
+        return float(-min(np.min(self.position[2]), 0.0))
+
+    @property
+    def verdicts(self) -> dict:
+        """Both verdicts by criterion name (:data:`spiralctl.analysis.criteria.CRITERIA`)."""
+        return {"eq21": bool(self.recovered), "sustained": bool(self.sustained)}
+
+    @property
+    def dives_after_recovery(self) -> bool:
+        """Eq. (21) met, but the glide later gets steeper than at the start (by more
+        than :data:`spiralctl.analysis.criteria.SIGN_TOL`)."""
+        if self.t_recovery is None:
+            return False
+        return bool(np.min(self.gamma[self.t >= self.t_recovery])
+                    < self.turn.gamma - criteria.SIGN_TOL)
+
+    def columns(self, degrees: bool = True) -> dict:
+        """Time histories as named columns (deg, deg/s if `degrees`), for CSV."""
+        k = (180 / math.pi) if degrees else 1.0
+        suf = "_deg" if degrees else ""
+        cols = {"t": self.t}
+        for i, n in enumerate(model.STATE_NAMES):
+            cols[n + (suf if n in ("alpha", "beta", "phi", "theta") else
+                      ("_deg_s" if degrees else ""))] = self.x[i] * k
+        for i, n in enumerate(model.INPUT_NAMES):
+            cols[n + suf] = self.u[i] * k
+        cols["gamma" + suf] = self.gamma * k
+        cols["gamma_dot" + ("_deg_s" if degrees else "")] = self.gamma_dot * k
+        cols["load_factor"] = self.load_factor
+        cols["psi" + suf] = self.psi * k
+        cols["north_m"], cols["east_m"], cols["height_m"] = self.position
+        if self.model != "constant-speed":
+            cols["V_m_s"] = self.V
+            cols["thrust_N"] = self.thrust
+        return cols
+
+
+def _gamma_and_rate(sg, sg_dot):
+    """gamma = asin(sin gamma) and gamma_dot = (sin gamma)' / cos(gamma) (inf at 90 deg)."""
+    sg = np.clip(sg, -1.0, 1.0)
+    cg = np.sqrt(1.0 - sg**2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gd = np.where(cg > 0, sg_dot / np.where(cg > 0, cg, 1.0), np.sign(sg_dot) * np.inf)
+    return np.arcsin(sg), gd
+
+
+def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
+             dt: float = 0.02, rtol: float = RTOL, atol: float = ATOL,
+             control: Callable | None = None, method: str = "DOP853",
+             controller=None, model=None, thrust: str | None = None,
+             max_step: float = H_MAX) -> Response:
+    """Response of the nonlinear model to an elevator step from a gliding turn.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The trim (initial state and controls).
+    d_delta_e : float
+        Elevator step [rad]; negative is a nose-up pull.
+    T : float
+        Horizon [s].
+    dt : float
+        Output sample interval [s] (the integrator picks its own steps).
+    rtol, atol : float
+        Integrator tolerances.
+    control : callable, optional
+        ``control(t, x) -> u`` replacing the fixed controls (a recovery law);
+        ``x`` is the 7-state Euler form (alpha, beta, p, q, r, phi, theta).
+    controller : object, optional
+        A dynamic controller integrated with the airframe (e.g.
+        :class:`spiralctl.law.law.LawController`: a law flying rate-limited
+        servos). It has ``n_states``, ``x0`` (shape (n_states,)),
+        ``derivative(t, x, xc) -> xc_dot`` and ``output(t, x, xc) -> u``;
+        ``x`` is the airframe state in its 7-state Euler form, ``xc`` the
+        controller state. It flies all three surfaces, so `d_delta_e` must
+        then be 0. Its states are returned as ``Response.xc``.
+    method : str
+        :func:`scipy.integrate.solve_ivp` method.
+    max_step : float
+        The integrator's largest step [s] (:data:`H_MAX`, as the batch
+        engine's and the compiled kernel's).
+    model : str or FlightModel, optional
+        ``"constant-speed"`` (default, Eqs. 1-8 of [1]_) or ``"speed-free"``
+        (:mod:`spiralctl.model.flight`: V a state). With speed free `turn` may be a
+        :class:`~spiralctl.model.trim.SpeedFreeTurn` or a
+        :class:`~spiralctl.model.trim.GlidingTurn` (the same states and controls);
+        ``x`` given to `control` and `controller` then has 8 rows (V last).
+    thrust : str, optional
+        Speed free: the thrust law (``"trim"``, ``"idle"``, ``"max"``; default
+        the turn's, or the aircraft's ``[propulsion] thrust``).
+
+    Returns
+    -------
+    Response
+
+    Raises
+    ------
+    InputError
+        Non-finite or out-of-travel step, a non-positive horizon, or more
+        output samples than :data:`MAX_SAMPLES`.
+    """
+    global solve_ivp
+    if solve_ivp is None:  # scipy.integrate costs 0.4 s to import: only when needed
+        from scipy.integrate import solve_ivp
+    from ..model.flight import get_model
+    from ..model.trim import SpeedFreeTurn, check_elevator_step, speed_free_turn
+
+    mdl = get_model(model)
+    law = None
+    if mdl.speed_free:
+        sft = turn if isinstance(turn, SpeedFreeTurn) and thrust is None else \
+            speed_free_turn(getattr(turn, "turn", turn), thrust)
+        turn, law = sft.turn, sft.thrust_law
+    else:
+        turn = getattr(turn, "turn", turn)  # a SpeedFreeTurn's states and controls
+    ac = turn.aircraft
+    check_elevator_step(turn, d_delta_e)
+    from ..validate import check_finite, check_horizon, limit
+
+    # T finite and > 0, 0 < dt <= T, horizon and samples within the limits, before
+    # any allocation
+    check_horizon(T, dt)
+    if not check_finite(max_step, "max_step") > 0:
+        raise InputError(f"max_step must be a positive number of seconds, got {max_step!r}")
+    if T / dt + 1 > MAX_SAMPLES:
+        raise InputError(f"T / dt = {T / dt:.3g} output samples; at most {MAX_SAMPLES} "
+                         "(raise dt or shorten T)")
+    de = turn.delta_e + d_delta_e
+    if controller is not None and (control is not None or d_delta_e != 0):
+        raise InputError("a controller flies the elevator itself: pass d_delta_e = 0 "
+                         "and no control function with it")
+    P = mdl.params(ac, law)
+    V = turn.V
+    u0 = np.array([de, turn.delta_a, turn.delta_r])
+    nc = 0 if controller is None else int(controller.n_states)
+    NQ = mdl.n_qstates  # alpha, beta, p, q, r, e0..e3 (, V); then north, east, h; then xc
+
+    def xe(y):  # the Euler view of the integrated state (7 states, or 8 with V)
+        return mdl.euler_state(y[:NQ])[0]
+
+    if nc:
+        def uof(t, y):
+            return controller.output(t, xe(y), y[NQ + 3:])
+    elif control is not None:
+        def uof(t, y):
+            return control(t, xe(y))
+    else:
+        def uof(t, y):
+            return u0
+
+    # The work of one response is bounded (the limit "evaluations"): a response
+    # that runs away (a rate growing without damping, an aircraft file with a
+    # sign error) would otherwise take the integrator's steps down for minutes.
+    # Once the budget is spent, the terminal event `spent` stops the run at the
+    # time of that evaluation, and the response is "failed" up to there.
+    budget = int(limit("evaluations"))
+    calls = [0, T + 1.0]  # evaluations so far; the time at which the budget ran out
+
+    def f(t, y):
+        calls[0] += 1
+        if calls[0] >= budget:  # (the earliest time evaluated since: within the next step)
+            calls[1] = min(calls[1], t)
+        u = uof(t, y)
+        xd = mdl.rhs_q(y[:NQ], u, V, P)
+        kd = mdl.ned_q(y[:NQ], V)
+        if nc:
+            return np.concatenate([xd, kd, controller.derivative(t, xe(y), y[NQ + 3:])])
+        return np.concatenate([xd, kd])
+
+    def stall(t, y):
+        return y[0] - ac.alpha_stall
+    stall.terminal, stall.direction = True, 1
+
+    tol = criteria.SIGN_TOL
+
+    def climb(t, y):  # sin(gamma), Eq. (8): crosses SIGN_TOL upwards
+        return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[0] - tol
+    climb.terminal, climb.direction = False, 1
+
+    def pull_up(t, y):  # d sin(gamma)/dt crosses SIGN_TOL upwards (t* if gamma > 0 then)
+        return mdl.outputs_q(y[:NQ], uof(t, y), V, P)[1] - tol
+    pull_up.terminal, pull_up.direction = False, 1
+
+    def spent(t, y):  # > 0 until the evaluation budget runs out, then 0 at its time
+        return calls[1] - t
+    spent.terminal, spent.direction = True, -1
+
+    y0 = np.concatenate([mdl.quaternion_state(mdl.state(turn)), [0.0, 0.0, 0.0]]
+                        + ([np.asarray(controller.x0, float)] if nc else []))
+    t_eval = np.arange(0.0, T + 0.5 * dt, dt)
+    t_eval = t_eval[t_eval <= T]
+    sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
+                    max_step=max_step, events=[stall, climb, pull_up, spent])
+    if sol.status == -1:
+        status, msg = "failed", f"integrator failed: {sol.message}"
+    elif sol.status == 1 and sol.t_events[3].size:
+        rates = np.degrees(np.max(np.abs(np.column_stack([sol.y[2:5], sol.y_events[3][0][2:5]])),
+                                  axis=1))
+        status, msg = "failed", (
+            f"integrator stopped at t = {sol.t_events[3][0]:.3g} s of {T:g} s after {budget} "
+            f"right-hand-side evaluations (the limit 'evaluations'): the response runs away "
+            f"(largest |p|, |q|, |r| {rates[0]:.3g}, {rates[1]:.3g}, {rates[2]:.3g} deg/s)")
+    elif sol.status == 1 and sol.t_events[0].size:
+        status, msg = "stalled", (f"alpha reached alpha_stall = {math.degrees(ac.alpha_stall):g}"
+                                  f" deg at t = {sol.t_events[0][0]:.2f} s")
+    else:
+        status, msg = "completed", STATUS["completed"]
+    t, y = sol.t, sol.y
+    # Append the terminal event's point so the history ends where it stopped.
+    k = 3 if sol.t_events[3].size else 0
+    if sol.t_events[k].size:
+        t = np.append(t, sol.t_events[k][0])
+        y = np.concatenate([y, sol.y_events[k][0][:, None]], axis=1)
+    if t.size == 0:
+        raise NumericalError(f"integration produced no output: {sol.message}")
+    xq = y[:NQ]
+    x, psi = mdl.euler_state(xq)
+    x[5] = np.unwrap(x[5])
+    psi = np.unwrap(psi)
+    if control is not None or nc:
+        u = np.stack([np.asarray(uof(ti, y[:, i]), float) for i, ti in enumerate(t)], axis=1)
+    else:
+        u = np.repeat(u0[:, None], t.size, axis=1)
+    sg, sgd, nz, _cy = mdl.outputs_q(xq, u, V, P)[:4]
+    gamma, gamma_dot = _gamma_and_rate(sg, sgd)
+    # Eq. (21): the first t* with gamma > 0 and gamma_dot > 0 (events and samples).
+    ev = list(sol.t_events[1])
+    for te, ye in zip(sol.t_events[2], sol.y_events[2]):
+        if mdl.outputs_q(ye[:NQ], uof(te, ye), V, P)[0] > tol:
+            ev.append(te)
+    t_rec = criteria.eq21_time(t, sg, sgd, ev)
+    recovered = t_rec is not None and status != "stalled"
+    sus = criteria.sustained(t, gamma, x[5], t_rec, turn.gamma, T, stalled=status == "stalled",
+                             reached_T=status == "completed")
+    return Response(turn=turn, d_delta_e=float(d_delta_e), T=float(T), t=t, x=x, u=u,
+                    gamma=gamma, gamma_dot=gamma_dot, load_factor=nz, psi=psi,
+                    position=y[NQ:NQ + 3], status=status, message=msg, t_recovery=t_rec,
+                    recovered=recovered, xc=y[NQ + 3:] if nc else None, quaternion=xq[5:9],
+                    sustained=bool(sus),
+                    V=xq[9].copy() if mdl.speed_free else np.full(t.size, float(V)),
+                    model=mdl.name,
+                    thrust=mdl.outputs_q(xq, u, V, P)[4] if mdl.speed_free else None)
+
+
+# -- batch integration (recovery maps) ------------------------------------------
+#
+# The maps of Figs. 6-7 of [1]_ (spiralctl.maps.recovery). ``simulate`` above stays
+# the per-case reference (scipy solve_ivp, rtol 1e-8).
+#
+# The generated model broadcasts, so one call of the right-hand side serves a
+# few thousand trajectories and amortises numpy's per-call overhead; each
+# trajectory keeps its own adaptive Dormand-Prince step and stops as soon as
+# its question is answered (see benchmarks/bench_map.py for the measured times).
+
+#: Names of the codes in :attr:`BatchResult.status`.
+BATCH_STATUS = ("running", "completed", "stalled", "failed", "recovered")
+_RUN, _DONE, _STALL, _FAIL, _REC = range(5)
+
+# Dormand-Prince 5(4) tableau (Dormand & Prince 1980), the method of scipy's RK45.
+_DP_A = (
+    (),
+    (1 / 5,),
+    (3 / 40, 9 / 40),
+    (44 / 45, -56 / 15, 32 / 9),
+    (19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729),
+    (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656),
+    (35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84),
+)
+_DP_E = (71 / 57600, 0.0, -71 / 16695, 71 / 1920, -17253 / 339200, 22 / 525, -1 / 40)
+# Interior points of a step at which the cubic Hermite interpolants are checked.
+_HERMITE = tuple((2 * s**3 - 3 * s**2 + 1, s**3 - 2 * s**2 + s, -2 * s**3 + 3 * s**2, s**3 - s**2)
+                 for s in (0.25, 0.5, 0.75))
+_FRACS = (0.0, 0.25, 0.5, 0.75)
+
+
+@dataclass(frozen=True)
+class BatchResult:
+    """Summary of n responses integrated together (SI, radians).
+
+    Attributes
+    ----------
+    status : ndarray of int, shape (n,)
+        Index into :data:`BATCH_STATUS`: ``completed`` (reached T), ``stalled``
+        (alpha reached the stall limit), ``failed`` (step-size collapse or a
+        non-finite state), ``recovered`` (stopped at t* because asked to).
+    t_end : ndarray, shape (n,)
+        Time the trajectory stopped [s].
+    t_recovery : ndarray, shape (n,)
+        First t* with gamma > 0 and gamma_dot > 0, Eq. (21) [s]; NaN if none
+        before the trajectory stopped.
+    gamma_min : ndarray, shape (n,)
+        Lowest gamma up to t* (or to the end if no t*) [rad].
+    height_lost : ndarray, shape (n,)
+        Height lost from the start to t* (or to the end) [m], as
+        :attr:`Response.height_lost`.
+    alpha_max : ndarray, shape (n,)
+        Largest alpha seen (step ends and a cubic interpolant inside steps) [rad].
+    steps : ndarray of int, shape (n,)
+        Accepted steps.
+    load_factor_max : ndarray, shape (n,) or None
+        Largest load factor (lift over weight) at the step ends [-].
+    t_level : ndarray, shape (n,) or None
+        First time |phi| < ``phi_level`` (linear interpolation inside the
+        step) [s], NaN if never; None unless ``phi_level`` was given.
+    xc_end : ndarray, shape (nc, n) or None
+        Controller states where each trajectory stopped; None without a
+        controller.
+    gamma_min_after : ndarray, shape (n,) or None
+        Lowest gamma from t* to the end [rad] (step ends and a cubic
+        interpolant of sin gamma inside steps); NaN without t*.
+    gamma_end, phi_end : ndarray, shape (n,) or None
+        gamma and phi where the trajectory stopped [rad].
+    height_lost_total : ndarray, shape (n,) or None
+        Height lost from the start to the lowest point of the run [m].
+    V_max : ndarray, shape (n,) or None
+        Largest speed of the run (step ends) [m/s]: the speed itself at
+        constant speed.
+    """
+
+    status: np.ndarray
+    t_end: np.ndarray
+    t_recovery: np.ndarray
+    gamma_min: np.ndarray
+    height_lost: np.ndarray
+    alpha_max: np.ndarray
+    steps: np.ndarray
+    load_factor_max: np.ndarray | None = None
+    t_level: np.ndarray | None = None
+    xc_end: np.ndarray | None = None
+    gamma_min_after: np.ndarray | None = None
+    gamma_end: np.ndarray | None = None
+    phi_end: np.ndarray | None = None
+    height_lost_total: np.ndarray | None = None
+    V_max: np.ndarray | None = None
+
+    def status_names(self) -> np.ndarray:
+        """:attr:`status` as strings."""
+        return np.asarray(BATCH_STATUS, dtype=object)[self.status]
+
+    def eq21(self) -> np.ndarray:
+        """The Eq. (21) verdict of each run (:mod:`spiralctl.analysis.criteria`)."""
+        return ~np.isnan(self.t_recovery) & (self.status != _STALL)
+
+    def sustained(self, gamma0) -> np.ndarray:
+        """The ``sustained`` verdict of each run (:mod:`spiralctl.analysis.criteria`);
+        `gamma0` [rad], shape (n,) or scalar, the trim flight-path angles."""
+        return self.eq21() & (self.status == _DONE) & criteria.sustained_from_summary(
+            self.gamma_min_after, self.gamma_end, self.phi_end, gamma0)
+
+
+def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
+                    stop_at_recovery=False, rtol: float = 1e-6, atol: float = 1e-8,
+                    h0: float = 0.01, h_max: float = H_MAX, max_steps: int = 20000,
+                    controller=None, phi_level: float | None = None,
+                    stop_when_decided=False, gamma0=None, model=None) -> BatchResult:
+    """Integrate n responses of the model at once, controls fixed, with early exit.
+
+    The attitude is integrated as a quaternion (:func:`spiralctl.model.numeric.rhs_q`),
+    so no trajectory meets a singularity. Each trajectory has its own
+    adaptive Dormand-Prince 5(4) step; every iteration advances only the
+    trajectories still running (the right-hand side broadcasts over them).
+    A trajectory stops at T, when alpha reaches ``alpha_stop`` (checked at
+    step ends and on the cubic Hermite interpolant of alpha inside each
+    step), on a step-size collapse, or -- where ``stop_at_recovery`` -- at
+    the first t* meeting Eq. (21) of [1]_.
+
+    Parameters
+    ----------
+    x0 : ndarray, shape (7, n), or (8, n) with the speed-free model
+        Initial states (the trims), Euler form [rad, rad/s] (and V [m/s]
+        last, speed free); the heading starts at 0.
+    u : ndarray, shape (3, n), or None
+        Fixed controls (trim aileron and rudder, stepped elevator) [rad];
+        ignored (may be None) when a `controller` flies.
+    V : float or ndarray, shape (n,)
+        Speed [m/s] (speed free: unused, the speed is the state's last row).
+    P : ndarray, shape (P,) or (P, n)
+        Parameter vector(s) (:meth:`Aircraft.param_vector`, or speed free
+        :func:`spiralctl.model.flight.batch_params`), shared or per case.
+    T : float
+        Horizon [s].
+    alpha_stop : float or ndarray, shape (n,), optional
+        Stop when alpha reaches this [rad] (the stall); ``inf`` or None: never.
+    stop_at_recovery : bool or ndarray of bool, shape (n,)
+        Stop at t* (status ``recovered``) instead of integrating on to T.
+    rtol, atol : float
+        Local error tolerances (RMS norm over the 9 states).
+    h0, h_max : float
+        First and largest step [s].
+    max_steps : int
+        Iterations after which the trajectories still running are ``failed``.
+    controller : object, optional
+        A vectorised dynamic controller integrated with the airframe (e.g.
+        :class:`spiralctl.law.law.LawBatchController`), the batch form of
+        :func:`simulate`'s ``controller``. It has ``n_states`` (nc), ``x0``
+        (shape (nc, n): the initial controller states), and
+        ``derivative(x, xc, idx) -> xc_dot`` and ``output(x, xc, idx) -> u``
+        over the running subset: ``x`` shape (7, m) airframe states in the
+        Euler form, ``xc`` shape (nc, m), ``idx`` shape (m,) their indices in
+        0..n-1. The integrated state becomes (9 + nc, n) (the error norm runs
+        over all of it) and the controls of the airframe, of gamma_dot and of
+        the load factor are ``output``. Without it the controls are `u`, fixed.
+    phi_level : float, optional
+        Also record the first time |phi| < phi_level [rad] (``t_level``).
+    stop_when_decided : bool or ndarray of bool, shape (n,)
+        Stop (status ``recovered``) once both verdicts of
+        :mod:`spiralctl.analysis.criteria` are known: t* met, and gamma fallen below
+        `gamma0` after it (so not sustained). A later stall is then not seen:
+        use it only where the step is known not to stall (smaller than the
+        stall-limit step) or for the stall-free what-if.
+    gamma0 : float or ndarray, shape (n,)
+        The trim flight-path angles [rad] (with `stop_when_decided`).
+    model : str or FlightModel, optional
+        The flight model (:mod:`spiralctl.model.flight`); default constant speed.
+        Speed free, the integrated state has V as its tenth row, the height
+        is the quadrature of V sin(gamma) with V varying, and ``V_max`` is
+        the largest speed of each run.
+
+    Returns
+    -------
+    BatchResult
+
+    Notes
+    -----
+    Recovery, Eq. (21) in [1]_, is tested at step ends on the signs of
+    sin(gamma) and its rate (those of gamma and gamma_dot):
+
+    .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
+
+    with t* placed by linear interpolation of sin(gamma) (or of its rate)
+    inside the step where it first holds. The height h (up) is the
+    quadrature of V sin(gamma) by the cubic Hermite rule on the step-end
+    values of sin(gamma) and its rate.
+    """
+    from ..model.flight import get_model
+
+    mdl = get_model(model)
+    free = mdl.speed_free
+    x0 = np.array(x0, float, ndmin=2)
+    n = x0.shape[1]
+    NQ = mdl.n_qstates  # 9, or 10 with V
+    nc = 0 if controller is None else int(controller.n_states)
+    if not nc:
+        u = np.broadcast_to(np.asarray(u, float).reshape(3, -1), (3, n))
+    V = np.broadcast_to(np.asarray(V, float), (n,)).copy()
+    P = np.asarray(P, float)
+    per_case_P = P.ndim == 2
+    a_stop = np.broadcast_to(np.inf if alpha_stop is None else np.asarray(alpha_stop, float),
+                             (n,)).copy()
+    stop_rec = np.broadcast_to(np.asarray(stop_at_recovery, bool), (n,)).copy()
+    decide = np.broadcast_to(np.asarray(stop_when_decided, bool), (n,)).copy()
+    # (a run whose sin(gamma) falls below sin(gamma0 - SIGN_TOL) after t* has failed
+    # the sustained bound: spiralctl.analysis.criteria)
+    sg0 = np.sin(np.broadcast_to(np.asarray(0.0 if gamma0 is None else gamma0, float), (n,))
+                 - criteria.SIGN_TOL)
+
+    def Pc(idx):
+        return P[:, idx] if per_case_P else P
+
+    def euler(yy):  # the 7-state Euler view (controllers, phi)
+        return mdl.euler_state(yy[:9])[0][:7]
+
+    def controls(yy, idx):  # u at integrated states yy (9 + nc, m) of cases idx
+        return controller.output(euler(yy), yy[NQ:], idx) if nc else u[:, idx]
+
+    def rhs(yy, idx, ui, Vi, Pi):  # derivative of the integrated state
+        if not nc:
+            return mdl.rhs_q(yy, ui, Vi, Pi)
+        xs, xc = yy[:NQ], yy[NQ:]
+        xe = euler(yy)
+        return np.concatenate([mdl.rhs_q(xs, controller.output(xe, xc, idx), Vi, Pi),
+                               controller.derivative(xe, xc, idx)])
+
+    def out_gamma(yy, idx):  # sin(gamma) (Eq. 8), its rate and the load factor at yy
+        g = mdl.outputs_q(yy[:NQ], controls(yy, idx), V[idx], Pc(idx))
+        return g[0], g[1], g[2]
+
+    def bank(yy):
+        e0, e1, e2, e3 = yy[5:9]
+        return np.arctan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+
+    y = mdl.quaternion_state(x0[:8] if free else x0[:7])
+    vmax = y[9].copy() if free else V.copy()
+    if nc:
+        y = np.concatenate([y, np.array(controller.x0, float).reshape(nc, n)])
+    t = np.zeros(n)
+    h = np.full(n, float(h0))
+    status = np.zeros(n, int)
+    idx_all = np.arange(n)
+    k1 = rhs(y, idx_all, None if nc else u, V, Pc(idx_all))
+    sgam, sgdot, nmax = out_gamma(y, idx_all)
+    lvl = None if phi_level is None else float(phi_level)
+    t_lvl = None if lvl is None else np.where(np.abs(x0[5]) < lvl, 0.0, np.nan)
+    hgt = np.zeros(n)
+    hmin = np.zeros(n)
+    smin = sgam.copy()  # lowest sin(gamma) up to t* (or the end)
+    amax = y[0].copy()
+    t_rec = np.full(n, np.nan)
+    s_at = np.full(n, np.nan)
+    h_at = np.full(n, np.nan)
+    s_after = np.full(n, np.nan)  # lowest sin(gamma) from t* on
+    nsteps = np.zeros(n, int)
+    tol = criteria.SIGN_TOL  # signs beyond round-off (spiralctl.analysis.criteria)
+    at0 = (sgam > tol) & (sgdot > tol)  # Eq. (21) already holds at t = 0
+    t_rec[at0], s_at[at0], h_at[at0], s_after[at0] = 0.0, sgam[at0], 0.0, sgam[at0]
+    stop0 = at0 & stop_rec
+    bad = ~np.all(np.isfinite(k1), axis=0)
+    status[stop0] = _REC
+    status[bad] = _FAIL
+    with np.errstate(all="ignore"):
+        for _it in range(max_steps):
+            idx = np.flatnonzero(status == _RUN)
+            if idx.size == 0:
+                break
+            yi, ti, Vi, Pi = y[:, idx], t[idx], V[idx], Pc(idx)
+            ui = None if nc else u[:, idx]
+            hi = np.minimum(np.minimum(h[idx], h_max), T - ti)
+            ks = [k1[:, idx]]
+            for s in range(1, 7):
+                acc = yi.copy()
+                for j, a in enumerate(_DP_A[s]):
+                    if a:
+                        acc += (hi * a) * ks[j]
+                ks.append(rhs(acc, idx, ui, Vi, Pi))
+            ynew = acc  # stage 7 is evaluated at the 5th-order solution (FSAL)
+            err = sum(e * k for e, k in zip(_DP_E, ks) if e) * hi
+            sc = atol + rtol * np.maximum(np.abs(yi), np.abs(ynew))
+            en = np.sqrt(np.mean((err / sc) ** 2, axis=0))
+            finite = np.isfinite(en) & np.all(np.isfinite(ks[6]), axis=0)
+            ok = finite & (en <= 1.0)
+            fac = np.where(finite, np.clip(0.9 * np.maximum(en, 1e-10) ** -0.2, 0.2, 5.0), 0.2)
+            fac = np.where(ok, fac, np.minimum(fac, 1.0))
+            h[idx] = hi * fac
+            collapse = ~ok & (hi * fac < 1e-9)
+            status[idx[collapse]] = _FAIL
+            if not ok.any():
+                continue
+            a_ = idx[ok]
+            y0a, y1a, f0a, f1a, ha = yi[:, ok], ynew[:, ok], ks[0][:, ok], ks[6][:, ok], hi[ok]
+            s1, sd1, n1 = out_gamma(y1a, a_)
+            s0, sd0 = sgam[a_], sgdot[a_]
+            # Height: cubic Hermite quadrature of h' = V sin(gamma).
+            if free:  # V varying: Hermite on V s and its rate V' s + V s'
+                g0 = f0a[9] * s0 + y0a[9] * sd0
+                g1 = f1a[9] * s1 + y1a[9] * sd1
+                dh = 0.5 * ha * (y0a[9] * s0 + y1a[9] * s1) + ha**2 / 12 * (g0 - g1)
+                vmax[a_] = np.maximum(vmax[a_], y1a[9])
+            else:
+                dh = V[a_] * (0.5 * ha * (s0 + s1) + ha**2 / 12 * (sd0 - sd1))
+            h1 = hgt[a_] + dh
+            # alpha and sin(gamma) inside the step: cubic Hermite on end values and rates.
+            am = np.maximum(y0a[0], y1a[0])
+            sm = np.minimum(s0, s1)
+            pts = [s0]
+            for h00, h10, h01, h11 in _HERMITE:
+                am = np.maximum(am, h00 * y0a[0] + h10 * ha * f0a[0] + h01 * y1a[0]
+                                + h11 * ha * f1a[0])
+                pts.append(h00 * s0 + h10 * ha * sd0 + h01 * s1 + h11 * ha * sd1)
+                sm = np.minimum(sm, pts[-1])
+            pts.append(s1)
+            t1 = t[a_] + ha
+            had = ~np.isnan(t_rec[a_])
+            s_after[a_[had]] = np.minimum(s_after[a_[had]], sm[had])
+            # Eq. (21): first step end with gamma > 0 and gamma_dot > 0.
+            # sin(gamma) crossing SIGN_TOL upwards (there gamma_dot > 0) is found on the
+            # interpolant too, so that a brief climb inside a long step is seen.
+            frac = np.full(a_.size, np.inf)
+            for j in range(1, len(pts)):
+                c = ~had & np.isinf(frac) & (pts[j] > tol) & (pts[j - 1] <= tol)
+                frac[c] = _FRACS[j - 1] + 0.25 * ((tol - pts[j - 1][c])
+                                                  / (pts[j][c] - pts[j - 1][c]))
+            end = ~had & np.isinf(frac) & (s1 > tol) & (sd1 > tol)
+            frac[end] = 1.0
+            c = end & (s0 > tol) & (sd0 <= tol)
+            frac[c] = (tol - sd0[c]) / (sd1[c] - sd0[c])
+            new_rec = np.isfinite(frac)
+            if new_rec.any():
+                frac = np.clip(frac, 0.0, 1.0)
+                r = a_[new_rec]
+                fr = frac[new_rec]
+                t_rec[r] = t[r] + fr * ha[new_rec]
+                s_at[r] = np.minimum(smin[r], s0[new_rec] + fr * (s1[new_rec] - s0[new_rec]))
+                h_at[r] = np.minimum(hmin[r], hgt[r] + fr * dh[new_rec])
+                s_after[r] = s1[new_rec]
+            # commit the step
+            y[:, a_] = y1a
+            k1[:, a_] = f1a
+            t[a_] = t1
+            sgam[a_], sgdot[a_] = s1, sd1
+            hgt[a_] = h1
+            hmin[a_] = np.minimum(hmin[a_], h1)
+            smin[a_] = np.where(had, smin[a_], np.minimum(smin[a_], sm))
+            amax[a_] = np.maximum(amax[a_], am)
+            nsteps[a_] += 1
+            nmax[a_] = np.maximum(nmax[a_], n1)
+            if lvl is not None:  # first |phi| < lvl, linear inside the step
+                p0, p1 = np.abs(bank(y0a)), np.abs(bank(y1a))
+                new = np.isnan(t_lvl[a_]) & (p1 < lvl)
+                t_lvl[a_[new]] = t1[new] - ha[new] + ha[new] * np.clip(
+                    (p0[new] - lvl) / (p0[new] - p1[new]), 0.0, 1.0)
+            st = np.full(a_.size, _RUN)
+            st[t1 >= T * (1 - 1e-12)] = _DONE
+            st[stop_rec[a_] & ~np.isnan(t_rec[a_])] = _REC
+            st[decide[a_] & ~np.isnan(t_rec[a_]) & (s_after[a_] < sg0[a_])] = _REC
+            st[am >= a_stop[a_]] = _STALL
+            st[~np.all(np.isfinite(y1a), axis=0)] = _FAIL
+            status[a_] = st
+        status[status == _RUN] = _FAIL
+    none = np.isnan(t_rec)
+    s_at[none] = smin[none]
+    h_at[none] = hmin[none]
+    asin = lambda v: np.arcsin(np.clip(v, -1.0, 1.0))  # noqa: E731
+    return BatchResult(status=status, t_end=t, t_recovery=t_rec, gamma_min=asin(s_at),
+                       height_lost=np.maximum(0.0, -h_at), alpha_max=amax, steps=nsteps,
+                       load_factor_max=nmax, t_level=t_lvl, xc_end=y[NQ:] if nc else None,
+                       gamma_min_after=asin(s_after), gamma_end=asin(sgam), phi_end=bank(y),
+                       height_lost_total=np.maximum(0.0, -hmin), V_max=vmax)

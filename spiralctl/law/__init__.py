@@ -1,0 +1,5 @@
+"""Recovery by control law and by a pilot.
+
+- :mod:`.law`          the designed roll-levelling recovery law, its maps, reaction time
+- :mod:`.pilot`        a human pilot's sequenced technique (level, then pull)
+"""

@@ -1,0 +1,1360 @@
+"""A designed roll-levelling recovery law: level the wings, then pull.
+
+The pilot's rule against the spiral dive of [1]_ is "level the wings, then
+pull": pulling in a bank raises alpha, and through Clr(alpha) (the
+cross-coupling derivative, Eq. (13) in [1]_) feeds the spiral divergence
+that Sec. IV of [1]_ shows. This module makes the rule a control law.
+
+Lateral part (aileron and rudder)
+    Linear-quadratic regulator on the lateral states (beta, p, r, phi) of the
+    linear model about the gliding turn (the model reference, section Linearisations, item 1: the
+    exact Jacobians of Eqs. (1)-(7)), inputs (delta_a, delta_r):
+    ``[delta_a, delta_r] = -K [beta, p, r, phi]`` drives the bank, the
+    sideslip and the turn rates to the wings-level values (all zero by the
+    mirror symmetry of the aircraft). See :func:`design` for why LQR and
+    why these weights.
+Longitudinal part (elevator)
+    A pull-up on alpha, blended with the roll-out by a schedule on |phi|:
+    the alpha command goes from the trim alpha (no pull while the bank is
+    steep) to the pull-up command (full pull once |phi| is small). The
+    pull-up command is ``alpha_level + k_gamma (gamma_ref - gamma)`` (gamma
+    from Eq. (8)), capped at ``alpha_stall - alpha_margin``: full pull in the
+    dive, levelling off at a small climb instead of looping (the speed is
+    constant in the model of [1]_, so a held pull would loop). The elevator
+    tracks the alpha command with a second LQR, on the short-period part
+    (alpha, q) of the same linear model augmented with the integral of the
+    alpha error, plus the static feed-forward ``k_ff = -Cma/Cmde``. The
+    integral makes alpha reach its command whatever the true Cm derivatives
+    are: that is how the law bounds alpha below the stall (the "stall-limited
+    step" is not a fixed elevator deflection but the alpha command cap).
+Actuators
+    Each surface is a rate-limited first-order servo,
+    ``delta' = clip((delta_cmd - delta)/tau, -rate, rate)``, integrated with
+    the airframe by :func:`spiralctl.analysis.simulate.simulate` (its ``controller``
+    argument). Commands are clipped to the travel: aileron +-delta_a_max,
+    rudder +-delta_r_max, elevator within [delta_e_min, delta_e_max]; the
+    alpha-error integrator is bled while the elevator command is clipped
+    (back-calculation anti-windup, time constant 0.1 s). Defaults come from the
+    Aircraft (``delta_a_max``, ``delta_r_max``, ``surface_rate_max``);
+    :class:`LawParameters` can override them.
+
+References
+----------
+.. [1] Seed paper, Secs. III-V, Eqs. (1)-(8), (13), (17), (21).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import control
+import numpy as np
+
+from ..analysis import linear
+from ..model import numeric as model
+from ..aircraft.aircraft_file import Aircraft
+from ..errors import InputError
+from ..model.trim import GlidingTurn, check_condition, trim
+
+__all__ = [
+    "LawParameters",
+    "RecoveryLaw",
+    "LawController",
+    "LawBatchController",
+    "LAW_CLASSES",
+    "LAW_THRUST",
+    "LAW_THRUSTS",
+    "law_thrust",
+    "LawMap",
+    "law_cells",
+    "law_map",
+    "LATERAL_STATES",
+    "LATERAL_INPUTS",
+    "lateral_model",
+    "design",
+    "short_period_model",
+    "flight_path_angle",
+    "Engagement",
+    "closed_loop_eigenvalues",
+    "fly",
+    "DESIGN_POINT",
+    "WINGS_LEVEL",
+    "summary",
+    "DelayedController",
+    "DelayedBatchController",
+    "elevator_only",
+    "held_controls",
+    "fly_delayed",
+    "delayed_cells",
+    "delay_map",
+    "DELAY_RECOVERERS",
+    "stalled_before_recovery",
+    "minimum_altitude",
+]
+
+#: Indices of beta, p, r, phi in the state, and their names.
+LATERAL_STATES = ("beta", "p", "r", "phi")
+_LAT = [model.STATE_NAMES.index(n) for n in LATERAL_STATES]
+#: Lateral inputs, and their indices in u.
+LATERAL_INPUTS = ("delta_a", "delta_r")
+_LAT_U = [model.INPUT_NAMES.index(n) for n in LATERAL_INPUTS]
+#: Default design point: the paper's Fig. 4 case (V [m/s], phi [rad], gamma [rad]).
+DESIGN_POINT = (35.0, math.radians(40.0), math.radians(-11.5))
+#: |phi| below this is "wings level" in the reports [rad].
+WINGS_LEVEL = math.radians(5.0)
+
+
+@dataclass(frozen=True)
+class LawParameters:
+    """Design parameters of the recovery law (SI, radians).
+
+    Attributes
+    ----------
+    beta_max, p_max, r_max, phi_max : float
+        Bryson's-rule scales of the lateral LQR state weights,
+        Q = diag(1/x_max^2) [rad, rad/s, rad/s, rad].
+    alpha_err_max, q_max, z_max, delta_e_scale : float
+        Bryson's-rule scales of the elevator LQR: alpha error [rad], pitch
+        rate [rad/s], integral of the alpha error [rad s], elevator [rad].
+    delta_a_max, delta_r_max : float or None
+        Aileron and rudder travel +- [rad], also the Bryson scales of the
+        lateral R; None: the aircraft's values.
+    rate_max : float or None
+        Rate limit of every surface [rad/s]; None: the aircraft's
+        ``surface_rate_max``.
+    tau : float
+        Servo time constant [s].
+    alpha_margin : float
+        The alpha command never exceeds alpha_stall minus this [rad].
+    phi_pull_full, phi_pull_none : float
+        Pull schedule: full pull for |phi| <= phi_pull_full, none for
+        |phi| >= phi_pull_none, a cosine blend between [rad].
+    gamma_ref : float
+        Flight-path angle the pull-up levels off at [rad].
+    k_gamma : float
+        Alpha command per radian of flight-path error [-]: the pull-up is
+        alpha_level + k_gamma (gamma_ref - gamma), capped at the full pull.
+    use_rudder : bool
+        Design with rudder (coordination, yaw damping) or aileron only.
+    """
+
+    beta_max: float = math.radians(5.0)
+    p_max: float = math.radians(30.0)
+    r_max: float = math.radians(20.0)
+    phi_max: float = math.radians(10.0)
+    alpha_err_max: float = math.radians(1.0)
+    q_max: float = math.radians(10.0)
+    z_max: float = math.radians(1.0)
+    delta_e_scale: float = math.radians(5.0)
+    delta_a_max: float | None = None
+    delta_r_max: float | None = None
+    rate_max: float | None = None
+    tau: float = 0.05
+    alpha_margin: float = math.radians(1.0)
+    phi_pull_full: float = math.radians(30.0)
+    phi_pull_none: float = math.radians(60.0)
+    gamma_ref: float = math.radians(5.0)
+    k_gamma: float = 1.0
+    use_rudder: bool = True
+
+    def __post_init__(self):
+        for name in ("beta_max", "p_max", "r_max", "phi_max", "alpha_err_max", "q_max",
+                     "z_max", "delta_e_scale", "tau"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"law parameter {name} must be a finite number > 0, got {v}")
+        for name in ("delta_a_max", "delta_r_max", "rate_max"):
+            v = getattr(self, name)
+            if v is not None and not (math.isfinite(v) and v > 0):
+                raise InputError(f"law parameter {name} must be > 0 (or None), got {v}")
+        for name in ("alpha_margin", "k_gamma"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and v >= 0):
+                raise InputError(f"law parameter {name} must be a finite number >= 0, got {v}")
+        if not math.isfinite(self.gamma_ref) or abs(self.gamma_ref) >= math.pi / 4:
+            raise InputError(f"law parameter gamma_ref must be within (-45, 45) deg, got "
+                             f"{math.degrees(self.gamma_ref):g} deg")
+        if not 0 <= self.phi_pull_full < self.phi_pull_none <= math.pi / 2:
+            raise InputError("law parameters need 0 <= phi_pull_full < phi_pull_none <= 90 deg")
+
+
+def _jacobians(turn: GlidingTurn):
+    # The one place the linear model is taken: spiralctl.analysis.linear's model about the
+    # gliding turn (exact Jacobians of Eqs. (1)-(7) from the sympy model).
+    lm = linear.about_turn(turn)
+    return lm.A, lm.B
+
+
+def lateral_model(turn: GlidingTurn) -> control.StateSpace:
+    """Lateral part of the linear model about the gliding turn.
+
+    The (beta, p, r, phi) rows and columns of A0 = df/dx and the (delta_a,
+    delta_r) columns of B0 = df/du, the exact Jacobians of Eqs. (1)-(7) of
+    [1]_ from the sympy model (the model reference, section Linearisations, item 1), as a
+    python-control system with named states and inputs; outputs are the
+    states. The longitudinal-lateral coupling terms (alpha, q, theta
+    columns) are left out of the design model: the law is judged on the full
+    nonlinear model, and :func:`closed_loop_eigenvalues` keeps them.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The design trim.
+
+    Returns
+    -------
+    control.StateSpace
+        4 states, 2 inputs, 4 outputs.
+    """
+    A, B = _jacobians(turn)
+    return control.ss(A[np.ix_(_LAT, _LAT)], B[np.ix_(_LAT, _LAT_U)], np.eye(4),
+                      np.zeros((4, 2)), states=list(LATERAL_STATES),
+                      inputs=list(LATERAL_INPUTS), outputs=list(LATERAL_STATES),
+                      name="lateral")
+
+
+def short_period_model(turn: GlidingTurn) -> control.StateSpace:
+    """Short-period part (alpha, q; input delta_e) of the linear model, with
+    the integral z of alpha as a third state (z' = alpha): the elevator design model.
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The design trim.
+
+    Returns
+    -------
+    control.StateSpace
+        States alpha, q, z; input delta_e; outputs the states.
+    """
+    A, B = _jacobians(turn)
+    i = [0, 3]
+    Aa = np.zeros((3, 3))
+    Aa[:2, :2] = A[np.ix_(i, i)]
+    Aa[2, 0] = 1.0
+    Ba = np.zeros((3, 1))
+    Ba[:2, 0] = B[i, 0]
+    return control.ss(Aa, Ba, np.eye(3), np.zeros((3, 1)), states=["alpha", "q", "z"],
+                      inputs=["delta_e"], outputs=["alpha", "q", "z"], name="short_period")
+
+
+@dataclass(frozen=True)
+class Engagement:
+    """The law's memory of the trim it engaged at (all [rad], [rad/s]).
+
+    ``alpha0``, ``q0``, ``delta_e0``: trim angle of attack, pitch rate and
+    elevator (the servos start there; the pull is measured from there).
+    ``alpha_level``: the wings-level alpha of the DESIGN aircraft (nominal
+    data, never the true one) at the turn's speed and flight-path angle
+    gamma_ref, where the pull-up levels off.
+    """
+
+    alpha0: float
+    q0: float
+    delta_e0: float
+    alpha_level: float
+
+
+@dataclass(frozen=True)
+class RecoveryLaw:
+    """A designed recovery law (gains and limits), made by :func:`design`.
+
+    Attributes
+    ----------
+    aircraft : Aircraft
+        The aircraft the law was designed for (nominal data).
+    design_turn : GlidingTurn
+        The trim of the design.
+    params : LawParameters
+    K : ndarray, shape (2, 4)
+        Lateral LQR gain: [delta_a, delta_r] = -K [beta, p, r, phi].
+    K_lon : ndarray, shape (1, 3)
+        Elevator LQR gain on [alpha - alpha_ref, q - q0, z].
+    Q, R, Q_lon, R_lon : ndarray
+        LQR weights.
+    plant, plant_lon : control.StateSpace
+        The design models (:func:`lateral_model`, :func:`short_period_model`).
+    k_ff : float
+        Static elevator per alpha, -Cma/Cmde at the design alpha [-].
+    delta_a_max, delta_r_max, rate_max : float
+        Limits in force [rad, rad, rad/s].
+    """
+
+    aircraft: Aircraft = field(repr=False)
+    design_turn: GlidingTurn = field(repr=False)
+    params: LawParameters
+    K: np.ndarray = field(repr=False)
+    K_lon: np.ndarray = field(repr=False)
+    Q: np.ndarray = field(repr=False)
+    R: np.ndarray = field(repr=False)
+    Q_lon: np.ndarray = field(repr=False)
+    R_lon: np.ndarray = field(repr=False)
+    plant: control.StateSpace = field(repr=False)
+    plant_lon: control.StateSpace = field(repr=False)
+    k_ff: float
+    delta_a_max: float
+    delta_r_max: float
+    rate_max: float
+
+    @property
+    def alpha_pull(self) -> float:
+        """Cap of the alpha command, alpha_stall - alpha_margin [rad]."""
+        return self.aircraft.alpha_stall - self.params.alpha_margin
+
+    def pull_fraction(self, phi):
+        """Schedule of the pull on the bank `phi` [rad]: 1 (full) to 0 (none) [-]."""
+        a, b = self.params.phi_pull_full, self.params.phi_pull_none
+        s = np.clip((np.abs(phi) - a) / (b - a), 0.0, 1.0)
+        return 0.5 * (1.0 + np.cos(math.pi * s))
+
+    def alpha_command(self, x, engage: Engagement) -> float:
+        """Alpha command [rad] at airframe state `x`: pull-up blended on |phi|, capped."""
+        p = self.params
+        gamma = flight_path_angle(x)
+        a_up = min(engage.alpha_level + p.k_gamma * (p.gamma_ref - gamma), self.alpha_pull)
+        a0 = engage.alpha0
+        return min(a0 + float(self.pull_fraction(x[5])) * (a_up - a0), self.alpha_pull)
+
+    def raw_command(self, x, z: float, engage: Engagement) -> np.ndarray:
+        """Surface commands [delta_e, delta_a, delta_r] [rad] before the travel limits.
+
+        Parameters
+        ----------
+        x : ndarray, shape (7,)
+            Airframe state [rad, rad/s].
+        z : float
+            Integral of the alpha error [rad s].
+        engage : Engagement
+            Where the law took over.
+        """
+        da, dr = -self.K @ x[_LAT]
+        a_ref = self.alpha_command(x, engage)
+        k = self.K_lon[0]
+        de = (engage.delta_e0 + self.k_ff * (a_ref - engage.alpha0)
+              - k[0] * (x[0] - a_ref) - k[1] * (x[3] - engage.q0) - k[2] * z)
+        return np.array([de, da, dr])
+
+    def limits(self):
+        """(lower, upper) travel of [delta_e, delta_a, delta_r] [rad]."""
+        ac = self.aircraft
+        return (np.array([ac.delta_e_min, -self.delta_a_max, -self.delta_r_max]),
+                np.array([ac.delta_e_max, self.delta_a_max, self.delta_r_max]))
+
+    def engage(self, turn: GlidingTurn) -> Engagement:
+        """What the law remembers from the trim it takes over at."""
+        lvl = trim(self.aircraft, turn.V, 0.0, self.params.gamma_ref, climb=True)
+        return Engagement(alpha0=float(turn.alpha), q0=float(turn.q),
+                          delta_e0=float(turn.delta_e), alpha_level=float(lvl.alpha))
+
+    def controller(self, turn: GlidingTurn) -> "LawController":
+        """The law engaged at trim `turn`, with its servos, for :func:`simulate`."""
+        return LawController(self, turn)
+
+
+def flight_path_angle(x) -> float:
+    """Flight-path angle gamma [rad] from the state, Eq. (8) in [1]_."""
+    alpha, beta, _p, _q, _r, phi, theta = (float(v) for v in x[:7])
+    sg = (math.sin(theta) * math.cos(beta) * math.cos(alpha)  # [1] Eq. (8)
+          - math.sin(phi) * math.cos(theta) * math.sin(beta)
+          - math.cos(phi) * math.cos(theta) * math.cos(beta) * math.sin(alpha))
+    return math.asin(max(-1.0, min(1.0, sg)))
+
+
+class LawController:
+    """The law flying three rate-limited servos: the ``controller`` of :func:`simulate`.
+
+    States ``xc = [delta_e, delta_a, delta_r, z]``: the surface positions
+    [rad], starting at the trim, and the integral of the alpha error
+    [rad s], starting at 0. The output (what the airframe sees) is the
+    surface positions.
+    """
+
+    n_states = 4
+
+    def __init__(self, law: RecoveryLaw, turn: GlidingTurn):
+        self.law = law
+        self.turn = turn
+        self.x0 = np.concatenate([np.array(turn.u, float), [0.0]])
+        self.engagement = law.engage(turn)
+        self._lo, self._hi = law.limits()
+        self._rate, self._tau = law.rate_max, law.params.tau
+        self._tau_aw = 0.1  # anti-windup time constant [s]
+
+    def derivative(self, t, x, xc):
+        """Servo rates clip((cmd - delta)/tau, -rate, rate) [rad/s] and z' [rad]."""
+        law = self.law
+        raw = law.raw_command(x, xc[3], self.engagement)
+        cmd = np.clip(raw, self._lo, self._hi)
+        servo = np.clip((cmd - xc[:3]) / self._tau, -self._rate, self._rate)
+        e = x[0] - law.alpha_command(x, self.engagement)
+        # Back-calculation anti-windup: while the elevator command is clipped, bleed
+        # the integral so the unclipped command returns to the limit in ~tau_aw.
+        # (Continuous in the state, unlike conditional integration, which makes
+        # an adaptive integrator chatter at the switch.)
+        e += (cmd[0] - raw[0]) / (-law.K_lon[0, 2] * self._tau_aw)
+        return np.concatenate([servo, [e]])
+
+    def output(self, t, x, xc):
+        """Surface positions [rad]."""
+        return xc[:3]
+
+
+class LawBatchController:
+    """:class:`LawController` over a batch: the ``controller`` of
+    :func:`spiralctl.analysis.simulate.integrate_batch`.
+
+    The same law, term by term (schedule on |phi|, alpha-command cap, LQR
+    gains, travel clipping, servo rate limits, back-calculation anti-windup),
+    in numpy over n trajectories, each engaged at its own trim. States
+    ``xc = [delta_e, delta_a, delta_r, z]`` of shape (4, n), starting at the
+    trim controls and z = 0; output the surface positions.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    x0 : ndarray, shape (7, n)
+        Trim states [rad, rad/s] (where the law engages).
+    u0 : ndarray, shape (3, n)
+        Trim controls [rad] (where the servos start).
+    V : float or ndarray, shape (n,)
+        Speed [m/s].
+    """
+
+    n_states = 4
+
+    def __init__(self, law: RecoveryLaw, x0, u0, V):
+        x0 = np.asarray(x0, float).reshape(7, -1)
+        u0 = np.asarray(u0, float).reshape(3, -1)
+        n = x0.shape[1]
+        V = np.broadcast_to(np.asarray(V, float), (n,))
+        self.law = law
+        self.alpha0, self.q0, self.delta_e0 = x0[0].copy(), x0[3].copy(), u0[0].copy()
+        self.phi0 = x0[5].copy()  # (the trim's bank: where t_level starts)
+        # As RecoveryLaw.engage: the nominal aircraft's wings-level alpha at gamma_ref,
+        # one trim per distinct speed.
+        lvl = {v: float(trim(law.aircraft, v, 0.0, law.params.gamma_ref,
+                             climb=True).alpha) for v in np.unique(V).tolist()}
+        self.alpha_level = np.array([lvl[v] for v in V.tolist()])
+        self.x0 = np.concatenate([u0, np.zeros((1, n))])
+        lo, hi = law.limits()
+        self._lo, self._hi = lo[:, None], hi[:, None]
+        self._rate, self._tau = law.rate_max, law.params.tau
+        self._tau_aw = 0.1  # anti-windup time constant [s], as LawController
+
+    @classmethod
+    def from_turns(cls, law: RecoveryLaw, turns) -> "LawBatchController":
+        """The law engaged at each of the trims `turns` (a sequence of GlidingTurn)."""
+        return cls(law, np.stack([t.x for t in turns], axis=1),
+                   np.stack([np.asarray(t.u, float) for t in turns], axis=1),
+                   np.array([t.V for t in turns]))
+
+    def alpha_command(self, x, idx):
+        """Alpha command [rad], shape (m,), as :meth:`RecoveryLaw.alpha_command`."""
+        law, p = self.law, self.law.params
+        alpha, beta, phi, theta = x[0], x[1], x[5], x[6]
+        sg = (np.sin(theta) * np.cos(beta) * np.cos(alpha)  # [1] Eq. (8)
+              - np.sin(phi) * np.cos(theta) * np.sin(beta)
+              - np.cos(phi) * np.cos(theta) * np.cos(beta) * np.sin(alpha))
+        gamma = np.arcsin(np.clip(sg, -1.0, 1.0))
+        a_up = np.minimum(self.alpha_level[idx] + p.k_gamma * (p.gamma_ref - gamma),
+                          law.alpha_pull)
+        a0 = self.alpha0[idx]
+        return np.minimum(a0 + law.pull_fraction(phi) * (a_up - a0), law.alpha_pull)
+
+    def raw_command(self, x, z, idx):
+        """Surface commands (3, m) [rad] before the travel limits, as
+        :meth:`RecoveryLaw.raw_command`."""
+        law = self.law
+        dadr = -law.K @ x[_LAT]
+        a_ref = self.alpha_command(x, idx)
+        k = law.K_lon[0]
+        de = (self.delta_e0[idx] + law.k_ff * (a_ref - self.alpha0[idx])
+              - k[0] * (x[0] - a_ref) - k[1] * (x[3] - self.q0[idx]) - k[2] * z)
+        return np.concatenate([de[None], dadr]), a_ref
+
+    def derivative(self, x, xc, idx):
+        """Servo rates and z' (4, m), as :meth:`LawController.derivative`."""
+        raw, a_ref = self.raw_command(x, xc[3], idx)
+        cmd = np.clip(raw, self._lo, self._hi)
+        servo = np.clip((cmd - xc[:3]) / self._tau, -self._rate, self._rate)
+        e = x[0] - a_ref + (cmd[0] - raw[0]) / (-self.law.K_lon[0, 2] * self._tau_aw)
+        return np.concatenate([servo, e[None]])
+
+    def output(self, x, xc, idx):
+        """Surface positions (3, m) [rad]."""
+        return xc[:3]
+
+    def kernel_constants(self) -> np.ndarray:
+        """The law's numbers per trajectory, shape (N_LAW, n), in the order the
+        compiled kernel reads them (:func:`spiralctl.maps.kernel.fly_chunk`): after
+        the law's, the engagement time (-inf: at once), the controller's
+        number of states and the bank of the trim."""
+        law, p = self.law, self.law.params
+        n = self.alpha0.size
+        lo, hi = law.limits()
+        per = [self.alpha0, self.q0, self.delta_e0, self.alpha_level]
+        fixed = ([p.k_gamma, p.gamma_ref, law.alpha_pull, p.phi_pull_full, p.phi_pull_none]
+                 + list(np.asarray(law.K, float).ravel()) + list(law.K_lon[0]) + [law.k_ff]
+                 + list(lo) + list(hi) + [self._rate, self._tau, self._tau_aw])
+        return np.vstack([np.asarray(per, float)]
+                         + [np.full((1, n), float(v)) for v in fixed + [-math.inf, 4]]
+                         + [self.phi0[None]])
+
+
+#: Classes of a cell of the law's map.
+LAW_CLASSES = ("recovered", "not_recovered", "trim_infeasible", "numerical_fault",
+               "overspeed", "overstress")
+
+#: Thrusts of the law's flights with speed free, set as the law engages and
+#: then held: ``"clean"`` (the default, :data:`LAW_THRUST`), the trim thrust
+#: with any drag device retracted -- a glide steeper than the natural one
+#: trims only with a negative thrust, which becomes the idle thrust -- and the
+#: throttle not moved; ``"idle"``, the throttle closed (the idle thrust in
+#: every cell); ``"trim"``, the trim thrust, drag device included.
+LAW_THRUSTS = ("clean", "idle", "trim")
+#: The law's thrust with speed free. Pilots are taught power off, wings level,
+#: then pull; flown here, closing the throttle leaves 70 slow cells of the
+#: 30 m/s map (30-38 deg of bank, gamma0 -6 to -0.5 deg) without the energy to
+#: climb within the horizon, so the law keeps the power it has and only sheds
+#: the drag device (``benchmarks/law_speed_free.py`` measures all three).
+LAW_THRUST = "clean"
+
+
+@dataclass(frozen=True)
+class LawMap:
+    """Verdicts of the recovery law on n cells (SI, radians).
+
+    Attributes
+    ----------
+    cells : CellTable
+        The cells as the elevator-only map has them
+        (:class:`spiralctl.maps.recovery.CellTable`, same order), classification
+        one of :data:`LAW_CLASSES`; ``t_recovery`` (t* of Eq. (21) [s]),
+        ``gamma_min`` [rad] and ``height_lost`` (to t* [m]) for recovered
+        cells, NaN otherwise; ``step`` and ``stall_step`` NaN (the law has no
+        step); ``reason`` says why a cell is not recovered.
+    t_wings_level : ndarray, shape (n,)
+        First time |phi| < :data:`WINGS_LEVEL` [s] (NaN: never, or not flown).
+    alpha_max : ndarray, shape (n,)
+        Peak alpha over the flight [rad].
+    load_factor_max : ndarray, shape (n,)
+        Peak load factor (at the integrator's step ends) [-].
+    """
+
+    cells: "object"
+    t_wings_level: np.ndarray
+    alpha_max: np.ndarray
+    load_factor_max: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.cells)
+
+    def counts(self) -> dict:
+        """Number of cells in each of :data:`LAW_CLASSES`."""
+        return {c: int(np.sum(self.cells.classification == c)) for c in LAW_CLASSES}
+
+    def columns(self, degrees: bool = True) -> dict:
+        """Named columns for a CSV (deg if `degrees`)."""
+        k = 180 / math.pi if degrees else 1.0
+        s = "_deg" if degrees else ""
+        cols = {n: v for n, v in self.cells.columns(degrees).items()
+                if not n.startswith(("step", "stall_step"))}
+        reason = cols.pop("reason")
+        cols.update({"t_wings_level_s": self.t_wings_level, "alpha_max" + s: self.alpha_max * k,
+                     "load_factor_max": self.load_factor_max, "reason": reason})
+        return cols
+
+    @staticmethod
+    def concatenate(maps) -> "LawMap":
+        """Join maps (chunks), in order."""
+        from ..maps.recovery import CellTable
+
+        maps = list(maps)
+        return LawMap(cells=CellTable.concatenate([m.cells for m in maps]),
+                      **{k: np.concatenate([getattr(m, k) for m in maps])
+                         for k in ("t_wings_level", "alpha_max", "load_factor_max")})
+
+
+def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
+              rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
+              criterion: str = "eq21", model=None, thrust: str = LAW_THRUST,
+              engine: str = "auto") -> LawMap:
+    """Fly the law from n cells at once through the batch engine.
+
+    Each cell is trimmed (:func:`spiralctl.maps.recovery.trim_cells`, the trims of
+    the elevator-only map), the law engages at its trim, and all flights are
+    integrated together by :func:`spiralctl.analysis.simulate.integrate_batch` with
+    :class:`LawBatchController` over [0, T], stopping only at the stall or
+    a failure. A cell is ``recovered`` by the verdict of `criterion`
+    (:mod:`spiralctl.analysis.criteria`, the verdicts of :func:`fly`): for ``eq21``,
+    Eq. (21) of [1]_ met at some t* in [0, T] with alpha < alpha_stall over
+    all of [0, T]; both verdicts are kept (``class_eq21``,
+    ``class_sustained``).
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+        Designed once (on the nominal aircraft); never retuned here.
+    aircraft : Aircraft or None
+        The aircraft flown (its data, trims, stall); None: ``law.aircraft``.
+    V, phi, gamma : float or array_like, shape (n,)
+        Speed [m/s], bank [rad], flight-path angle [rad] (broadcast together).
+    T : float
+        Horizon [s].
+    rtol, atol, h_max : float
+        Batch integrator tolerances and largest step [s]. With the defaults
+        t* agrees with :func:`fly` (scipy DOP853, rtol 1e-8) to better than
+        1e-3 s and the height lost to better than 1e-2 m (tests/law/test_law.py).
+    criterion : {"eq21", "sustained"}
+        The verdict reported as the class.
+    model : str or FlightModel, optional
+        The flight model (:mod:`spiralctl.model.flight`); default constant speed.
+        Speed free, each cell starts from its trim with the trim thrust, the
+        thrust becomes `thrust` as the law engages, and a recovered flight
+        that exceeds the never-exceed speed ``V_NE`` or the
+        limit load factor ``n_limit`` anywhere in [0, T] is classed
+        ``overspeed`` or ``overstress`` instead.
+    thrust : str
+        Speed free: the thrust of the flights, one of :data:`LAW_THRUSTS`
+        (default :data:`LAW_THRUST`).
+    engine : {"auto", "kernel", "numpy"}
+        Who integrates the flights: the compiled kernel
+        (:func:`spiralctl.maps.kernel.fly_chunk`, the same integrator and law in
+        machine code; ``auto`` where numba imports) or the numpy batch engine
+        (:func:`spiralctl.analysis.simulate.integrate_batch`). Both give the same
+        classes (tests/maps/test_kernel.py).
+
+    Returns
+    -------
+    LawMap
+
+    Notes
+    -----
+    Recovery, Eq. (21) in [1]_:
+
+    .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
+    """
+    ac = law.aircraft if aircraft is None else aircraft
+    return _controller_cells(
+        lambda x0, u0, v, ok: LawBatchController(law, x0, u0, v), ac, V, phi, gamma, T=T,
+        rtol=rtol, atol=atol, h_max=h_max, criterion=criterion, model=model,
+        thrust=thrust, engine=engine)
+
+
+def law_thrust(ac: Aircraft, T_trim, thrust: str = LAW_THRUST):
+    """The thrust [N] of the law's flights (one of :data:`LAW_THRUSTS`) from the
+    trim thrust `T_trim` [N] (float or array), for the aircraft `ac`."""
+    if thrust == "idle":
+        return np.full_like(np.asarray(T_trim, float), float(ac.idle_thrust))
+    if thrust == "clean":
+        return np.maximum(T_trim, float(ac.idle_thrust))
+    if thrust == "trim":
+        return np.asarray(T_trim, float)
+    raise InputError(f"unknown thrust of the law's flights {thrust!r} (one of "
+                     f"{', '.join(LAW_THRUSTS)})")
+
+
+def _flight_params(ac, mdl, x0, u0, V, thrust):
+    """Parameters of the batch flights: the aircraft's, or speed free per cell, the
+    thrust of `thrust` (:func:`law_thrust`) from each cell's trim."""
+    if not mdl.speed_free:
+        return ac.param_vector()
+    from ..model.flight import batch_params
+
+    P = batch_params(ac, x0, u0, V, kind="trim")
+    P[-2] = law_thrust(ac, P[-2], thrust)
+    return P
+
+
+def _kernel_available() -> bool:
+    from ..maps import kernel
+
+    return kernel.available()
+
+
+def _fly_kernel(ctl, mdl, xs, V, P, *, T, alpha_stop, rtol, atol, h_max):
+    """The law's flights through the compiled kernel, as the batch engine's result."""
+    from ..maps import kernel
+    from ..analysis import simulate as sim
+
+    y0 = np.concatenate([mdl.quaternion_state(xs), ctl.x0])
+    res = kernel.fly_chunk(y0, V, P, ctl.kernel_constants(), T=T, alpha_stop=alpha_stop,
+                           rtol=rtol, atol=atol, h_max=h_max, phi_level=WINGS_LEVEL)
+    asin = lambda v: np.arcsin(np.clip(v, -1.0, 1.0))  # noqa: E731
+    return sim.BatchResult(status=res[:, 0].astype(int), t_end=res[:, 1],
+                           t_recovery=res[:, 2], gamma_min=asin(res[:, 3]),
+                           height_lost=np.maximum(0.0, -res[:, 4]), alpha_max=res[:, 6],
+                           steps=res[:, 11].astype(int), load_factor_max=res[:, 7],
+                           t_level=res[:, 16], gamma_min_after=asin(res[:, 8]),
+                           gamma_end=asin(res[:, 9]), phi_end=res[:, 10],
+                           height_lost_total=np.maximum(0.0, -res[:, 5]), V_max=res[:, 15])
+
+
+def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_max,
+                      criterion="eq21", tau=0.0, model=None, thrust="trim",
+                      engine="auto") -> LawMap:
+    """Trim n cells and fly ``make_controller(x0, u0, V, ok)`` from each through the batch
+    engine (``ok``: the indices of the cells that trim): the body of :func:`law_cells`,
+    shared with :func:`delayed_cells`, whose recovery engages at `tau` (scalar or (n,)):
+    a stall before it is said to be one."""
+    from ..maps import recovery as rec
+    from ..analysis import simulate as sim
+    from ..model.flight import get_model
+
+    mdl = get_model(model)
+    rec._check_engine(engine)
+    if not (math.isfinite(T) and T > 0):
+        raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
+    V, phi, gamma = (np.array(a, float).ravel() for a in np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
+    n = V.size
+    check_condition(V, phi, gamma)
+    z, cls, reason = rec.trim_cells(ac, V, phi, gamma, engine=engine)
+    ok = np.flatnonzero(cls < 0)
+    nan = lambda: np.full(n, np.nan)  # noqa: E731
+    t_rec, g_min, h_lost, h_tot, t_lvl, a_max, n_max, v_max = (nan() for _ in range(8))
+    by = {c: cls.copy() for c in ("eq21", "sustained")}
+    if ok.size:
+        alpha, beta, theta, psid, de0, da0, dr0 = z[:, ok]
+        ph = phi[ok]
+        x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(ph) * np.cos(theta),
+                       psid * np.cos(ph) * np.cos(theta), ph, theta])
+        u0 = np.stack([de0, da0, dr0])
+        ctl = make_controller(x0, u0, V[ok], ok)
+        P = _flight_params(ac, mdl, x0, u0, V[ok], thrust)
+        xs = np.concatenate([x0, V[ok][None]]) if mdl.speed_free else x0
+        inner = ctl.inner if type(ctl) is DelayedBatchController else ctl
+        compiled = type(inner) is LawBatchController and type(inner.law) is RecoveryLaw
+        available = engine != "numpy" and _kernel_available()
+        if engine == "kernel" and not compiled:
+            raise InputError("engine='kernel' flies the recovery law (and the elevator-only "
+                             "law) only; the sequenced pilot flies in the numpy engine")
+        if engine == "kernel" and not available:
+            raise InputError("engine='kernel' needs numba (and SPIRALCTL_NO_KERNEL unset)")
+        if engine == "kernel" or (engine == "auto" and compiled and available):
+            r = _fly_kernel(ctl, mdl, xs, V[ok], P, T=T, alpha_stop=ac.alpha_stall,
+                            rtol=rtol, atol=atol, h_max=h_max)
+        else:
+            r = sim.integrate_batch(xs, None, V[ok], P, T, alpha_stop=ac.alpha_stall,
+                                    controller=ctl, phi_level=WINGS_LEVEL, rtol=rtol,
+                                    atol=atol, h_max=h_max, model=mdl)
+        st = r.status
+        verdict = {"eq21": r.eq21(), "sustained": r.sustained(gamma[ok])}
+        lr = np.full(ok.size, "", dtype=object)
+        s = st == sim._STALL
+        tau_ok = np.broadcast_to(np.asarray(tau, float), (n,))[ok]
+        lr[s] = [f"alpha reached alpha_stall at t = {t:.2f} s"
+                 + (f", before the recovery engaged at {tc:g} s" if t < tc else "")
+                 for t, tc in zip(r.t_end[s], tau_ok[s])]
+        f = (st == sim._FAIL) & ~verdict["eq21"]
+        lr[f] = [f"{nm} at t = {t:.2f} s" for nm, t in zip(r.status_names()[f], r.t_end[f])]
+        lr[(st == sim._DONE) & ~verdict[criterion]] = (
+            "no t* with gamma > 0 and rising within T" if criterion == "eq21"
+            else "Eq. (21) not met, or the dive resumed after t*")
+        over_v = over_n = np.zeros(ok.size, bool)
+        if mdl.speed_free:  # the limits hold over the whole flight
+            over_v = r.V_max > ac.V_NE
+            over_n = r.load_factor_max > ac.n_limit
+        for c, got in verdict.items():
+            lc = np.where(got, rec.REC, rec.NOT)
+            lc[f & ~got] = rec.FAULT
+            lc[got & over_n] = rec.OVERSTRESS
+            lc[got & over_v] = rec.OVERSPEED
+            by[c][ok] = lc
+        lr[over_n] = [f"recovers, but the load factor reaches {v:.2f} (limit {ac.n_limit:g})"
+                      for v in r.load_factor_max[over_n]]
+        lr[over_v] = [f"recovers, but the speed reaches {v:.1f} m/s (V_NE {ac.V_NE:.1f} m/s)"
+                      for v in r.V_max[over_v]]
+        got = verdict[criterion] & ~over_v & ~over_n
+        reason[ok] = np.where(got, "", lr)
+        t_rec[ok] = np.where(got, r.t_recovery, np.nan)
+        g_min[ok] = np.where(got, r.gamma_min, np.nan)
+        h_lost[ok] = np.where(got, r.height_lost, np.nan)
+        h_tot[ok] = np.where(got, r.height_lost_total, np.nan)
+        t_lvl[ok], a_max[ok], n_max[ok] = r.t_level, r.alpha_max, r.load_factor_max
+        v_max[ok] = r.V_max
+    names = np.asarray(rec.CLASSES, dtype=object)
+    cells = rec.CellTable(V=V, phi=phi, gamma=gamma,
+                          classification=names[by[criterion]],
+                          step=nan(), stall_step=nan(), t_recovery=t_rec, gamma_min=g_min,
+                          height_lost=h_lost, reason=reason, T=float(T),
+                          alpha_stall=float(ac.alpha_stall), height_lost_total=h_tot,
+                          alpha_max=a_max, load_factor_max=n_max, V_max=v_max,
+                          class_eq21=names[by["eq21"]], class_sustained=names[by["sustained"]],
+                          criterion=criterion)
+    return LawMap(cells=cells, t_wings_level=t_lvl, alpha_max=a_max, load_factor_max=n_max)
+
+
+def law_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
+            chunk_size: int = 4096, progress=None, **kw) -> LawMap:
+    """The law's map on the grid V x phi x gamma, cells in the order of
+    :func:`spiralctl.maps.recovery.recovery_map` (V, then phi, then gamma).
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    aircraft : Aircraft or None
+        The aircraft flown; None: ``law.aircraft``.
+    V : float or array_like
+        Speeds [m/s].
+    phi, gamma : array_like
+        Bank and flight-path angle grids [rad].
+    T : float
+        Horizon [s].
+    chunk_size : int
+        Cells per call of :func:`law_cells`.
+    progress : callable, optional
+        Called with the number of cells finished after each chunk.
+    **kw
+        Passed to :func:`law_cells`.
+
+    Returns
+    -------
+    LawMap
+    """
+    from ..maps.recovery import grid_chunks
+
+    return LawMap.concatenate(grid_chunks(
+        lambda v, p, g: law_cells(law, aircraft, v, p, g, T=T, **kw), V, phi, gamma,
+        chunk_size, progress))
+
+
+def design(aircraft: Aircraft, turn: GlidingTurn | None = None,
+           params: LawParameters | None = None) -> RecoveryLaw:
+    """Design the recovery law on the linear model about a gliding turn.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    turn : GlidingTurn, optional
+        Design trim; the paper's Fig. 4 case (:data:`DESIGN_POINT`) of
+        `aircraft` if omitted.
+    params : LawParameters, optional
+
+    Returns
+    -------
+    RecoveryLaw
+
+    Notes
+    -----
+    Why LQR (``control.lqr``) rather than pole placement: the lateral plant
+    has two inputs for four states, so placement leaves the eigenvectors
+    (which input does what) free and unguided; LQR fixes them by trading
+    the state excursions against the control effort, and its guaranteed
+    margins (gain margin from 1/2 to infinity, phase margin 60 deg in each
+    input loop) cover the change of the plant from the design turn to the
+    other turns of the map and to the perturbed aircraft, with one design.
+
+    Why these weights: Bryson's rule, Q = diag(1/x_max^2), R = diag(1/u_max^2),
+    with u_max the aileron and rudder travel, so that the gains are sized to
+    the actuator limits rather than to arbitrary numbers. phi_max = 10 deg
+    makes bank the dominant error (the law's job is to level the wings);
+    beta_max = 5 deg asks for coordination; p_max = 30 deg/s and r_max =
+    20 deg/s are rates a light aircraft tolerates in a roll-out. For the
+    elevator, alpha_err_max = 1 deg (the stall margin) and z_max = 1 deg s
+    make the alpha tracking tight and without steady error, q_max = 10 deg/s
+    damps the pitch, and delta_e_scale = 5 deg (the paper's step) sizes the
+    elevator. The design is made at the Fig. 4 case because that is the
+    spiral dive the law must beat.
+
+    .. math::
+
+        \\min_u \\int_0^\\infty (x^T Q x + u^T R u)\\, dt, \\quad
+        \\dot x = A_0 x + B_0 u, \\quad u = -K x
+    """
+    p = params or LawParameters()
+    if turn is None:
+        turn = trim(aircraft, *DESIGN_POINT)
+    da_max = p.delta_a_max if p.delta_a_max is not None else aircraft.delta_a_max
+    dr_max = p.delta_r_max if p.delta_r_max is not None else aircraft.delta_r_max
+    rate = p.rate_max if p.rate_max is not None else aircraft.surface_rate_max
+    plant = lateral_model(turn)
+    Q = np.diag([1 / p.beta_max**2, 1 / p.p_max**2, 1 / p.r_max**2, 1 / p.phi_max**2])
+    if p.use_rudder:
+        R = np.diag([1 / da_max**2, 1 / dr_max**2])
+        K, _S, _E = control.lqr(plant, Q, R)
+    else:
+        R = np.array([[1 / da_max**2]])
+        K1, _S, _E = control.lqr(plant.A, plant.B[:, :1], Q, R)
+        K = np.vstack([K1, np.zeros((1, 4))])
+    plant_lon = short_period_model(turn)
+    Q_lon = np.diag([1 / p.alpha_err_max**2, 1 / p.q_max**2, 1 / p.z_max**2])
+    R_lon = np.array([[1 / p.delta_e_scale**2]])
+    K_lon, _S, _E = control.lqr(plant_lon, Q_lon, R_lon)
+    a0 = turn.alpha
+    k_ff = -float(aircraft.deriv("Cma", a0)) / float(aircraft.deriv("Cmde", a0))
+    return RecoveryLaw(aircraft=aircraft, design_turn=turn, params=p, K=np.asarray(K),
+                       K_lon=np.asarray(K_lon), Q=Q, R=R, Q_lon=Q_lon, R_lon=R_lon,
+                       plant=plant, plant_lon=plant_lon, k_ff=k_ff, delta_a_max=da_max,
+                       delta_r_max=dr_max, rate_max=rate)
+
+
+def closed_loop_eigenvalues(law: RecoveryLaw, turn: GlidingTurn | None = None) -> dict:
+    """Closed-loop eigenvalues [1/s] of the law about a gliding turn.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    turn : GlidingTurn, optional
+        Where to evaluate; the design turn if omitted. (Wings level at
+        gamma_ref, ``trim(ac, V, 0, law.params.gamma_ref, climb=True)``, is where the
+        recovery ends.)
+
+    Returns
+    -------
+    dict
+        ``"open_lateral"`` (4): the lateral design model at `turn`;
+        ``"lateral"`` (4): A - B K on it;
+        ``"open_short_period"`` (2) and ``"short_period"`` (3): the elevator
+        design model without and with its loop (A - B K_lon, integrator
+        included);
+        ``"open_full"`` (7): the full linear airframe A0;
+        ``"full"`` (11): the full 7-state linear airframe (all couplings)
+        with the three servos in their linear range (no clipping, no rate
+        limit), the integrator and every loop of the law closed, including
+        the alpha command's dependence on phi and gamma, linearised at
+        `turn`. Each sorted by real part.
+    """
+    turn = law.design_turn if turn is None else turn
+    A, B = _jacobians(turn)
+    lat = lateral_model(turn)
+    sp = short_period_model(turn)
+    eng = law.engage(turn)
+    # x' = A x + B d, d' = (G x + g z - d)/tau, z' = alpha - alpha_ref(x): Jacobians
+    # of the law by central differences at the turn (the law is piecewise smooth).
+    G = np.zeros((3, 7))
+    E = np.zeros(7)
+    h = 1e-7
+    for j in range(7):
+        e = np.zeros(7)
+        e[j] = h
+        G[:, j] = (law.raw_command(turn.x + e, 0.0, eng)
+                   - law.raw_command(turn.x - e, 0.0, eng)) / (2 * h)
+        E[j] = ((turn.x[0] + e[0] - law.alpha_command(turn.x + e, eng))
+                - (turn.x[0] - e[0] - law.alpha_command(turn.x - e, eng))) / (2 * h)
+    gz = np.array([-law.K_lon[0, 2], 0.0, 0.0])
+    tau = law.params.tau
+    Af = np.zeros((11, 11))
+    Af[:7, :7], Af[:7, 7:10] = A, B
+    Af[7:10, :7], Af[7:10, 7:10], Af[7:10, 10] = G / tau, -np.eye(3) / tau, gz / tau
+    Af[10, :7] = E
+
+    def srt(ev):
+        return np.array(sorted(ev, key=lambda z: (z.real, z.imag)))
+
+    return {"open_lateral": srt(np.linalg.eigvals(lat.A)),
+            "lateral": srt(np.linalg.eigvals(lat.A - lat.B @ law.K)),
+            "open_short_period": srt(np.linalg.eigvals(sp.A[:2, :2])),
+            "short_period": srt(np.linalg.eigvals(sp.A - sp.B @ law.K_lon)),
+            "open_full": srt(np.linalg.eigvals(A)),
+            "full": srt(np.linalg.eigvals(Af))}
+
+
+def summary(resp, wings_level: float = WINGS_LEVEL) -> dict:
+    """What a recovery achieved: the numbers ``spiralctl recover`` compares.
+
+    Parameters
+    ----------
+    resp : Response
+        Elevator-only or law-flown response.
+    wings_level : float
+        |phi| below which the wings count as level [rad].
+
+    Returns
+    -------
+    dict
+        status, recovered (Eq. 21), sustained, verdicts (both by name),
+        t_recovery [s], t_wings_level [s] (None: never), height_lost_m (to t*),
+        height_lost_total_m (whole run), load_factor_max, alpha_max_deg, phi_final_deg,
+        gamma_final_deg, message.
+    """
+    lvl = np.flatnonzero(np.abs(resp.phi) < wings_level)
+    return {"status": resp.status, "recovered": bool(resp.recovered),
+            "sustained": bool(resp.sustained), "verdicts": resp.verdicts,
+            "height_lost_total_m": resp.height_lost_total,
+            "t_recovery": resp.t_recovery,
+            "t_wings_level": float(resp.t[lvl[0]]) if lvl.size else None,
+            "height_lost_m": resp.height_lost, "load_factor_max": float(resp.load_factor.max()),
+            "alpha_max_deg": math.degrees(float(resp.alpha.max())),
+            "phi_final_deg": math.degrees(float(resp.phi[-1])),
+            "gamma_final_deg": math.degrees(float(resp.gamma[-1])), "message": resp.message}
+
+
+def fly(law: RecoveryLaw, turn: GlidingTurn, T: float = 20.0, **kw):
+    """Nonlinear response with the law flying from trim `turn`.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    turn : GlidingTurn
+        The initial trim (the law engages at t = 0).
+    T : float
+        Horizon [s].
+    **kw
+        Passed to :func:`spiralctl.analysis.simulate.simulate`; with the speed-free
+        model, ``thrust="clean"`` flies the law's default thrust of
+        :func:`law_cells` (:data:`LAW_THRUST`).
+
+    Returns
+    -------
+    Response
+        With ``xc`` the servo positions and the alpha-error integral.
+    """
+    from ..analysis.simulate import simulate
+
+    if kw.get("thrust") == "clean":  # (the law's thrust of law_cells; see LAW_THRUSTS)
+        import dataclasses
+
+        from ..model.flight import ThrustLaw, get_model
+        from ..model.trim import speed_free_turn
+
+        if not get_model(kw.get("model")).speed_free:
+            raise InputError("thrust 'clean' is a thrust of the speed-free model")
+        turn = getattr(turn, "turn", turn)
+        sft = speed_free_turn(turn, "trim")
+        sft = dataclasses.replace(sft, thrust_law=ThrustLaw(
+            "clean", float(law_thrust(turn.aircraft, sft.thrust, "clean")), 0.0))
+        return simulate(sft, 0.0, T, controller=law.controller(turn),
+                        **{k: v for k, v in kw.items() if k != "thrust"})
+    return simulate(turn, 0.0, T, controller=law.controller(turn), **kw)
+
+
+# -- reaction time: the recovery engaged after a delay -------------------------------
+#
+# The scenario: from the trimmed gliding turn the controls are "as flown" -- the
+# elevator stepped by d_delta_e at t = 0 (the paper's pull of Fig. 4, -5 deg, by
+# default), aileron and rudder at trim -- until the recovery engages at t = tau.
+# From tau on a recoverer flies the surfaces from where they are: the designed law,
+# the elevator-only pull (:func:`elevator_only`), or the sequenced pilot
+# (:mod:`spiralctl.law.pilot`). tau = 0 is the law engaged at t = 0 from trim, as
+# :func:`fly` and :func:`law_cells`. Heights lost count from t = 0.
+
+#: The recoverers of :func:`delayed_cells` and ``spiralctl recover --delay``.
+DELAY_RECOVERERS = ("law", "elevator", "pilot")
+
+
+def elevator_only(law: RecoveryLaw) -> RecoveryLaw:
+    """The elevator-only pull: `law` with its lateral loop removed and no bank schedule.
+
+    Aileron and rudder stay where they are (the lateral gain K is zero); the
+    elevator pulls at once, whatever the bank, to the law's alpha command
+    (the level-off command capped at alpha_stall - alpha_margin), tracked by
+    the law's own elevator loop. It is the "just pull" pilot, with the same
+    servos and alpha protection as the law, so that the difference to the
+    law is the roll-out alone.
+    """
+    p = replace(law.params, phi_pull_full=math.radians(89.0), phi_pull_none=math.pi / 2)
+    return replace(law, params=p, K=np.zeros_like(law.K))
+
+
+def held_controls(aircraft: Aircraft, u_trim, d_delta_e: float, tau: float) -> np.ndarray:
+    """The controls as flown before the recovery: trim with the elevator stepped.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    u_trim : array_like, shape (3,) or (3, n)
+        Trim [delta_e, delta_a, delta_r] [rad].
+    d_delta_e : float
+        Elevator step at t = 0 [rad] (negative: pull).
+    tau : float
+        Delay [s]; for tau = 0 there is no "as flown" interval and the trim
+        controls are returned unchanged.
+
+    Returns
+    -------
+    ndarray
+        Same shape as `u_trim`; the elevator clipped to its travel.
+    """
+    u = np.array(u_trim, float, copy=True)
+    u[0] = np.where(np.asarray(tau) > 0,
+                    np.clip(u[0] + d_delta_e, aircraft.delta_e_min, aircraft.delta_e_max), u[0])
+    return u
+
+
+def _check_delay(tau, d_delta_e):
+    try:
+        t = np.asarray(tau, float)
+    except (TypeError, ValueError):
+        raise InputError(f"delay must be a finite number >= 0 s, got {tau!r}") from None
+    if t.size == 0 or not (np.all(np.isfinite(t)) and np.all(t >= 0)):
+        raise InputError(f"delay must be a finite number >= 0 s, got {tau}")
+    if not math.isfinite(d_delta_e):
+        raise InputError(f"elevator step must be a finite number, got {d_delta_e}")
+
+
+class DelayedController:
+    """A :func:`spiralctl.analysis.simulate.simulate` controller engaged at t = tau.
+
+    Before tau the surfaces are held at `u_held` (all state derivatives
+    zero); from tau on `inner` flies from there. `inner` is a per-case
+    controller whose first three states are the surface positions and whose
+    output is those positions (:class:`LawController`,
+    :class:`spiralctl.law.pilot.PilotController`); its other states start at its
+    own ``x0`` when it engages.
+
+    Parameters
+    ----------
+    inner : controller
+    tau : float
+        Engagement time [s].
+    u_held : array_like, shape (3,)
+        Surface positions before tau [rad].
+    """
+
+    def __init__(self, inner, tau: float, u_held):
+        self.inner, self.tau = inner, float(tau)
+        self.n_states = int(inner.n_states)
+        self.x0 = np.concatenate([np.asarray(u_held, float),
+                                  np.asarray(inner.x0, float)[3:]])
+
+    def derivative(self, t, x, xc):
+        """Zero before tau, the inner controller's from tau on."""
+        if t < self.tau:
+            return np.zeros(self.n_states)
+        return self.inner.derivative(t, x, xc)
+
+    def output(self, t, x, xc):
+        """The surface positions."""
+        return self.inner.output(t, x, xc)
+
+
+class DelayedBatchController:
+    """A :func:`spiralctl.analysis.simulate.integrate_batch` controller engaged at t = tau.
+
+    The batch interface has no time argument, so the time is carried as one
+    more controller state, the clock c (c' = 1, c(0) = 0), the last of
+    ``xc``. While c < tau every other derivative is zero (the surfaces held
+    at `u_held`); from then on `inner` (a batch controller whose first three
+    states are the surface positions, e.g. :class:`LawBatchController`)
+    flies.
+
+    Parameters
+    ----------
+    inner : batch controller
+    tau : float or ndarray, shape (n,)
+        Engagement time [s].
+    u_held : ndarray, shape (3, n)
+        Surface positions before tau [rad].
+    """
+
+    def __init__(self, inner, tau, u_held):
+        u_held = np.asarray(u_held, float).reshape(3, -1)
+        n = u_held.shape[1]
+        self.inner = inner
+        self.tau = np.broadcast_to(np.asarray(tau, float), (n,)).copy()
+        self.n_states = int(inner.n_states) + 1
+        x0 = np.array(inner.x0, float).reshape(int(inner.n_states), n)
+        self.x0 = np.concatenate([u_held, x0[3:], np.zeros((1, n))])
+
+    def derivative(self, x, xc, idx):
+        """(n_states, m): zero before tau except the clock, the inner's from tau on."""
+        d = self.inner.derivative(x, xc[:-1], idx)
+        d = np.where(xc[-1] < self.tau[idx], 0.0, d)
+        return np.concatenate([d, np.ones((1, d.shape[1]))])
+
+    def output(self, x, xc, idx):
+        """The surface positions (3, m)."""
+        return self.inner.output(x, xc[:-1], idx)
+
+    def kernel_constants(self) -> np.ndarray:
+        """As :meth:`LawBatchController.kernel_constants` (the inner law's), with
+        the engagement times and five states."""
+        C = self.inner.kernel_constants()
+        C[30], C[31] = self.tau, 5
+        return C
+
+
+def _inner_per_case(recoverer, law, pilot, turn):
+    if recoverer == "law":
+        return LawController(law, turn)
+    if recoverer == "elevator":
+        return LawController(elevator_only(law), turn)
+    if recoverer == "pilot":
+        from .pilot import PilotController, SequencedPilot
+
+        return PilotController(pilot or SequencedPilot.design(law.aircraft), turn)
+    raise InputError(f"recoverer must be one of {', '.join(DELAY_RECOVERERS)}, got {recoverer!r}")
+
+
+def fly_delayed(law: RecoveryLaw, turn: GlidingTurn, tau: float, d_delta_e: float,
+                T: float = 20.0, *, recoverer: str = "law", pilot=None, **kw):
+    """Nonlinear response: the controls as flown until tau, then the recovery.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    turn : GlidingTurn
+        The initial trim.
+    tau : float
+        Reaction time: the recovery engages at t = tau [s]. 0: it flies from
+        t = 0 from trim (the elevator step never happens), as :func:`fly`.
+    d_delta_e : float
+        Elevator step of the controls as flown on [0, tau) [rad].
+    T : float
+        Horizon [s].
+    recoverer : str
+        ``"law"`` (the designed law), ``"elevator"`` (:func:`elevator_only`)
+        or ``"pilot"`` (:class:`spiralctl.law.pilot.SequencedPilot`).
+    pilot : SequencedPilot, optional
+        The pilot (default: designed on ``law.aircraft``).
+    **kw
+        Passed to :func:`spiralctl.analysis.simulate.simulate`.
+
+    Returns
+    -------
+    Response
+        Eq. (21) and the height lost over the whole flight from t = 0.
+    """
+    from ..analysis.simulate import simulate
+
+    _check_delay(tau, d_delta_e)
+    inner = _inner_per_case(recoverer, law, pilot, turn)
+    ctl = DelayedController(inner, tau, held_controls(turn.aircraft, turn.u, d_delta_e, tau))
+    return simulate(turn, 0.0, T, controller=ctl, **kw)
+
+
+def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: float,
+                  d_delta_e: float, *, recoverer: str = "law", pilot=None, T: float = 20.0,
+                  rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
+                  criterion: str = "eq21", engine: str = "auto") -> LawMap:
+    """:func:`fly_delayed` from n cells at once through the batch engine.
+
+    As :func:`law_cells` (same trims, same verdict: Eq. (21) at some t* in
+    [0, T] with alpha below alpha_stall throughout), with the recovery engaged
+    at tau through :class:`DelayedBatchController`.
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    aircraft : Aircraft or None
+        The aircraft flown; None: ``law.aircraft``.
+    V, phi, gamma : float or array_like, shape (n,)
+        Cells [m/s, rad, rad].
+    tau : float or array_like, shape (n,)
+        Reaction time [s] (one per cell, broadcast with the cells).
+    d_delta_e : float
+        Elevator step flown on [0, tau) [rad].
+    recoverer : str
+        One of :data:`DELAY_RECOVERERS`.
+    pilot : SequencedPilot, optional
+    T, rtol, atol, h_max : float
+        Horizon [s] and batch integrator settings (as :func:`law_cells`).
+    criterion : {"eq21", "sustained"}
+        The verdict reported as the class (both are kept, as :func:`law_cells`).
+    engine : {"auto", "kernel", "numpy"}
+        As :func:`law_cells`; the sequenced pilot flies in the numpy engine
+        only (``auto`` picks it there).
+
+    Returns
+    -------
+    LawMap
+    """
+    _check_delay(tau, d_delta_e)
+    ac = law.aircraft if aircraft is None else aircraft
+    if recoverer == "law":
+        def inner(x0, u0, v):
+            return LawBatchController(law, x0, u0, v)
+    elif recoverer == "elevator":
+        eo = elevator_only(law)
+
+        def inner(x0, u0, v):
+            return LawBatchController(eo, x0, u0, v)
+    elif recoverer == "pilot":
+        from .pilot import SequencedPilot
+
+        pl = pilot or SequencedPilot.design(law.aircraft)
+
+        def inner(x0, u0, v):
+            return pl.batch_controller(x0, u0, v)
+    else:
+        raise InputError(f"recoverer must be one of {', '.join(DELAY_RECOVERERS)}, "
+                         f"got {recoverer!r}")
+
+    V, phi, gamma, tau_all = (np.array(a, float).ravel() for a in np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma, tau))))
+
+    def make(x0, u0, v, ok):
+        t = tau_all[ok]
+        return DelayedBatchController(inner(x0, u0, v), t, held_controls(ac, u0, d_delta_e, t))
+
+    return _controller_cells(make, ac, V, phi, gamma, T=T, rtol=rtol, atol=atol, h_max=h_max,
+                             criterion=criterion, tau=tau_all, engine=engine)
+
+
+def delay_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: float,
+              d_delta_e: float, *, chunk_size: int = 4096, progress=None, **kw) -> LawMap:
+    """:func:`delayed_cells` on the grid V x phi x gamma (cells in the order of
+    :func:`law_map`).
+
+    Parameters
+    ----------
+    law : RecoveryLaw
+    aircraft : Aircraft or None
+    V, phi, gamma : array_like
+        Grids [m/s, rad, rad].
+    tau, d_delta_e : float
+        Reaction time [s] and the elevator step flown before it [rad].
+    chunk_size : int
+    progress : callable, optional
+    **kw
+        Passed to :func:`delayed_cells` (``recoverer``, ``pilot``, ``T``, ...).
+
+    Returns
+    -------
+    LawMap
+    """
+    from ..maps.recovery import grid_chunks
+
+    _check_delay(tau, d_delta_e)
+    return LawMap.concatenate(grid_chunks(
+        lambda v, p, g: delayed_cells(law, aircraft, v, p, g, tau, d_delta_e, **kw), V, phi,
+        gamma, chunk_size, progress))
+
+
+def stalled_before_recovery(m: LawMap) -> np.ndarray:
+    """Cells of a :func:`delay_map` lost to the stall before the recovery engaged (bool, (n,))."""
+    return np.array(["before the recovery engaged" in r for r in m.cells.reason], bool)
+
+
+def minimum_altitude(maps: dict, banks_deg) -> list:
+    """The "minimum altitude for recovery" table an instructor reads.
+
+    For each bank limit in `banks_deg` and each delay, the largest height lost
+    (from t = 0 to t*, Eq. 21) over every recovered cell with |phi0| up to that
+    bank and any glide angle of the map: the height above the ground needed to
+    recover from any of those spiral dives with that reaction time. Cells the
+    recovery does not save are counted beside it (a height cannot be given
+    for them).
+
+    Parameters
+    ----------
+    maps : dict
+        Delay tau [s] -> :class:`LawMap` (:func:`delay_map`, one speed, the
+        same grid for every tau).
+    banks_deg : sequence of float
+        Bank limits [deg].
+
+    Returns
+    -------
+    list of dict
+        One per bank limit: ``bank_max_deg``, and for each tau
+        ``height_m[tau]`` (nan if no cell recovered), ``lost[tau]`` (cells not
+        recovered), ``stalled[tau]`` (of them, stalled before the recovery),
+        ``cells`` (trimmable cells under the limit).
+    """
+    rows = []
+    for b in banks_deg:
+        row = {"bank_max_deg": float(b), "height_m": {}, "lost": {}, "stalled": {}, "cells": 0}
+        for tau, m in maps.items():
+            c = m.cells
+            under = np.abs(np.degrees(c.phi)) <= b + 1e-9
+            trimmed = under & (c.classification != "trim_infeasible")
+            rec = under & (c.classification == "recovered")
+            row["cells"] = int(trimmed.sum())
+            row["height_m"][tau] = float(np.max(c.height_lost[rec])) if rec.any() else math.nan
+            row["lost"][tau] = int(np.sum(trimmed & ~rec))
+            row["stalled"][tau] = int(np.sum(under & stalled_before_recovery(m)))
+        rows.append(row)
+    return rows

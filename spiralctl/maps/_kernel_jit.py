@@ -1,0 +1,1592 @@
+"""The kernel's compiled code: numba functions of the map search, the law's flights, the trims.
+
+:mod:`spiralctl.kernel` is the interface (inputs, threads, the choice of how
+the code is loaded); this module is the code itself, compiled by numba on
+first use and cached on disk (see ``docs/kernel.rst``). It allocates no
+memory: every work array comes from the caller, so that its machine code
+needs nothing of numba's run time and can be loaded without numba
+(:mod:`spiralctl._kernel_native`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+from functools import partial
+
+from numba import njit
+from numba.core import config as _numba_config
+
+from spiralctl.model import generated_scalar as _gs
+from spiralctl.model import generated_scalar_free as _gsf
+from spiralctl.maps.kernel import (_DONE, _FAIL, _FAULT_C, _NOT_C, _OVERSPEED_C, _OVERSTRESS_C,
+                                  _REC, _REC_C, _RUN, _STALL, _STALL_LIM_C, _compile_lock,
+                                  lane_layout, vector_math)
+
+# numpy's error model: a division by zero gives inf or NaN (which the integrator
+# turns into a numerical fault) instead of raising; without the check behind
+# every division, the model's sin and cos of one angle also merge into one
+# sincos call: the right-hand side costs about 40 % less. Fused multiply-adds
+# ("contract", the one fast-math flag: no reassociation, NaN and infinities kept):
+# the map about 2.5 % faster, its classes and steps the same bits, t* and the
+# heights within 3.5e-11 (docs/kernel.rst).
+# (numba's cache does not tell these options apart: after changing them,
+# delete the cache files, *.nbi and *.nbc, of the unchanged modules.)
+#: numba's options of every kernel function (and cache=True).
+JIT_OPTIONS = {"error_model": "numpy", "fastmath": {"contract"}}
+# (numba's cache off when spiralctl._kernel_native runs this module anew to build
+# the kernel's file: see there)
+_CACHE = globals().get("_NUMBA_CACHE", True)
+_jit = partial(njit, cache=_CACHE, **JIT_OPTIONS)
+
+_rhs = _jit()(_gs.rhs_q)
+_outputs = _jit()(_gs.outputs_q)
+# The speed-free model (10 states, V last; its parameters carry drag and thrust).
+_rhs_f = _jit()(_gsf.rhs_q)
+_outputs_f = _jit()(_gsf.outputs_q)
+_rhs_out = _jit()(_gs.rhs_outputs_q)
+_rhs_out_f = _jit()(_gsf.rhs_outputs_q)
+# Their lane forms (LANES trajectories at once; the lane search below), and the
+# sines and cosines they read: four lanes a call of the C library's vector
+# mathematics where the process has it (kernel.vector_math; numba's target
+# must then be this host, whose registers carry the four), else one by one.
+_rhs_lanes = _jit()(_gs.rhs_lanes)  # (benchmarks/bench_lanes.py's)
+_rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
+# (rhs_lanes, its derivatives to the rows of the integrator's stages 1-5: the
+# lane search's, which copies none)
+_rhs_k1, _rhs_k2, _rhs_k3, _rhs_k4, _rhs_k5 = (
+    _jit()(f) for f in (_gs.rhs_lanes_k1, _gs.rhs_lanes_k2, _gs.rhs_lanes_k3,
+                        _gs.rhs_lanes_k4, _gs.rhs_lanes_k5))
+_VECTOR_TRIG = bool(vector_math()) and _numba_config.CPU_NAME in (None, "host")
+
+
+def _vector_call(name, n_in=1):
+    """A numba intrinsic f(Z, src, dst) (n_in 1) or f(Z, x, y, dst) (n_in 2):
+    Z[dst:dst + 4] = name(Z[src:src + 4], ...), one call of libmvec's AVX2
+    variant `name` (four float64 in a ymm register for each argument)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    vty = ir.VectorType(ir.DoubleType(), 4)
+
+    def codegen(context, builder, signature, args):
+        a, *srcs, d = args
+        data = context.make_array(signature.args[0])(context, builder, a).data
+        xs = [builder.load(builder.bitcast(builder.gep(data, [s]), vty.as_pointer()), align=8)
+              for s in srcs]
+        fn = cgutils.get_or_insert_function(builder.module,
+                                            ir.FunctionType(vty, [vty] * n_in), name)
+        builder.store(builder.call(fn, xs),
+                      builder.bitcast(builder.gep(data, [d]), vty.as_pointer()), align=8)
+        return context.get_dummy_value()
+
+    if n_in == 1:
+        @intrinsic
+        def call(typingctx, arr, src, dst):
+            return types.void(arr, src, dst), codegen
+    else:
+        @intrinsic
+        def call(typingctx, arr, x, y, dst):
+            return types.void(arr, x, y, dst), codegen
+    return call
+
+
+if _VECTOR_TRIG:
+    # (separate calls of sin and cos: libmvec's sincos, which takes the lanes'
+    # addresses of its results, measured slower than the two)
+    _vsin4, _vcos4 = _vector_call("_ZGVdN4v_sin"), _vector_call("_ZGVdN4v_cos")
+    _SIN_ROWS, _COS_ROWS = _gs.LANE_SIN, _gs.LANE_COS
+
+    @_jit()
+    def _trig_lanes(Z):
+        """The rows of the sines and cosines of the lane forms, by libmvec."""
+        for k in range(len(_SIN_ROWS)):
+            _vsin4(Z, _SIN_ROWS[k][0] * 4, _SIN_ROWS[k][1] * 4)
+        for k in range(len(_COS_ROWS)):
+            _vcos4(Z, _COS_ROWS[k][0] * 4, _COS_ROWS[k][1] * 4)
+
+    _vpow4 = _vector_call("_ZGVdN4vv_pow", 2)
+
+    @_jit()
+    def _step_factors(F):
+        """max(norm, 1e-10) ** -0.2 of the lanes' error norms, by libmvec."""
+        for l in range(_LANES):
+            F[_LN + 4 + l] = max(F[_LN + l], 1e-10)
+        _vpow4(F, _LN + 4, _LN + 8, _LN + 4)
+else:
+    _trig_lanes = _jit()(_gs.trig_lanes)
+
+    @_jit()
+    def _step_factors(F):
+        """max(norm, 1e-10) ** -0.2 of the lanes' error norms."""
+        for l in range(_LANES):
+            F[_LN + 4 + l] = max(F[_LN + l], 1e-10) ** F[_LN + 8 + l]
+
+# A profile build (benchmarks/bench_parts.py runs this module anew with
+# _PROFILE_PARTS set): the lane search adds the processor's cycle counts of
+# its parts to F[_LANE_FLAT + k] (an F longer by _N_PARTS); off (every other
+# use), its branches are constant and compiled away.
+_PARTS = globals().get("_PROFILE_PARTS", False)
+#: The parts, in the order of F[_LANE_FLAT + k].
+PARTS = ("step sizes", "stage arguments", "sines and cosines", "right-hand side",
+         "stage copies", "error norms and step factors", "step ends", "run ends and search")
+_N_PARTS = len(PARTS)
+
+
+def _cycle_counter():
+    """A numba intrinsic: the processor's cycle counter (llvm.readcyclecounter)."""
+    from llvmlite import ir
+    from numba import types
+    from numba.core import cgutils
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def cycles(typingctx):
+        def codegen(context, builder, signature, args):
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(ir.IntType(64), []), "llvm.readcyclecounter")
+            return builder.call(fn, [])
+        return types.int64(), codegen
+    return cycles
+
+
+_cycles = _cycle_counter()
+
+
+def _atomic_take():
+    """A numba intrinsic take(A): A[0] += 1 atomically, returning the value
+    before (llvm atomicrmw fadd, sequentially consistent): the threads of a
+    lane search take their chains from one list through one counter."""
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+
+    @intrinsic
+    def take(typingctx, arr):
+        def codegen(context, builder, signature, args):
+            data = context.make_array(signature.args[0])(context, builder, args[0]).data
+            return builder.atomic_rmw("fadd", data, ir.Constant(ir.DoubleType(), 1.0),
+                                      "seq_cst")
+        return types.float64(arr), codegen
+    return take
+
+
+_take_chain = _atomic_take()
+
+
+@_jit(inline="always")
+def _part(F, k, c0):
+    """(A profile build) the cycles since the count c0 added to part k; the count now."""
+    c = _cycles()
+    F[_LANE_FLAT + k] += c - c0
+    return c
+
+# The trim equations (both models trim the gliding turn at constant speed).
+_trim_res = _jit()(_gs.trim_residual)
+_trim_jac = _jit()(_gs.trim_jacobian)
+
+#: spiralctl.criteria.SIGN_TOL, written here so that the kernel's caches follow it
+#: (tests/test_kernel.py checks the two are equal).
+_SIGN_TOL = 1e-9
+
+# Dormand-Prince 5(4) (the tableau of spiralctl.simulate).
+_A21 = 1 / 5
+_A31, _A32 = 3 / 40, 9 / 40
+_A41, _A42, _A43 = 44 / 45, -56 / 15, 32 / 9
+_A51, _A52, _A53, _A54 = 19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729
+_A61, _A62, _A63, _A64, _A65 = (9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176,
+                                -5103 / 18656)
+_A71, _A73, _A74, _A75, _A76 = 35 / 384, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84
+_E1, _E3, _E4, _E5, _E6, _E7 = (71 / 57600, -71 / 16695, 71 / 1920, -17253 / 339200,
+                                22 / 525, -1 / 40)
+
+@_jit()
+def _stage(k, s, y, u, V, P, free):
+    """k[s] = the right-hand side at y (constant-speed or speed-free model).
+
+    For the first evaluation of a run only: a compiled function that passes
+    its array arguments on to another (which numba assumes may raise) counts
+    their references, atomic operations that in the step loop cost a tenth
+    of the run; the loop calls the model itself."""
+    if free:
+        t = _rhs_f(y, u, P)
+        for i in range(10):
+            k[s, i] = t[i]
+    else:
+        t9 = _rhs(y, u, V, P)
+        for i in range(9):
+            k[s, i] = t9[i]
+
+@_jit()
+def _outs(y, u, V, P, free):
+    """sin(gamma), its rate, the load factor."""
+    if free:
+        o = _outputs_f(y, u, P)
+        return o[0], o[1], o[2]
+    o = _outputs(y, u, V, P)
+    return o[0], o[1], o[2]
+
+@_jit()
+def _bank(z):
+    """Bank angle phi [rad] of the quaternion z[5:9] (as simulate's bank)."""
+    e0, e1, e2, e3 = z[5], z[6], z[7], z[8]
+    return math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+
+@_jit()
+def _law_rates(k, s, z, nq, C):
+    """k[s, nq:nq + 4] = the recovery law's servo rates and alpha-error integral
+    rate at the state z (airframe, then the servo positions and the integral),
+    as spiralctl.law.LawBatchController.derivative; C: the law's numbers for
+    this cell (LawBatchController.kernel_constants). With C[31] = 5 states
+    the law engages at t = C[30], as spiralctl.law.DelayedBatchController:
+    before, the surfaces are held, and the fifth state is the clock."""
+    alpha, beta, p, q, r = z[0], z[1], z[2], z[3], z[4]
+    e0, e1, e2, e3 = z[5], z[6], z[7], z[8]
+    n2 = e0**2 + e1**2 + e2**2 + e3**2
+    phi = _bank(z)
+    theta = math.asin(min(max(-2 * (e1 * e3 - e0 * e2) / n2, -1.0), 1.0))
+    sg = (math.sin(theta) * math.cos(beta) * math.cos(alpha)  # Eq. (8)
+          - math.sin(phi) * math.cos(theta) * math.sin(beta)
+          - math.cos(phi) * math.cos(theta) * math.cos(beta) * math.sin(alpha))
+    gamma = math.asin(min(max(sg, -1.0), 1.0))
+    a_up = min(C[3] + C[4] * (C[5] - gamma), C[6])
+    a0 = C[0]
+    sp = min(max((abs(phi) - C[7]) / (C[8] - C[7]), 0.0), 1.0)
+    pull = 0.5 * (1.0 + math.cos(math.pi * sp))
+    a_ref = min(a0 + pull * (a_up - a0), C[6])
+    da = -(C[9] * beta + C[10] * p + C[11] * r + C[12] * phi)
+    dr = -(C[13] * beta + C[14] * p + C[15] * r + C[16] * phi)
+    de = (C[2] + C[20] * (a_ref - a0) - C[17] * (alpha - a_ref) - C[18] * (q - C[1])
+          - C[19] * z[nq + 3])
+    for i in range(3):
+        raw = de if i == 0 else (da if i == 1 else dr)
+        cmd = min(max(raw, C[21 + i]), C[24 + i])
+        k[s, nq + i] = min(max((cmd - z[nq + i]) / C[28], -C[27]), C[27])
+        if i == 0:
+            k[s, nq + 3] = alpha - a_ref + (cmd - raw) / (-C[19] * C[29])
+    if C[31] == 5:  # engaged at t = tau (C[30]): the clock z[nq + 4] runs at 1
+        if z[nq + 4] < C[30]:
+            for i in range(4):
+                k[s, nq + i] = 0.0
+        k[s, nq + 4] = 1.0
+
+@_jit(inline="always")
+def _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had):
+    """The events of one accepted step from its ends (alpha a, its rate f;
+    sin(gamma) s, its rate sd; the step hi): the largest alpha and the
+    smallest sin(gamma) over the step, the ends and the interior points of
+    their cubic Hermite interpolants (at 1/4, 1/2, 3/4 of the step), and,
+    while t* is not met (not `had`), the fraction of the step at which
+    Eq. (21) is met (inf: not in this step)."""
+    am = max(a0, a1)
+    sm = min(s0, s1)
+    prev = s0
+    frac = math.inf
+    for j in range(3):
+        sf = 0.25 * (j + 1)
+        h00 = 2 * sf**3 - 3 * sf**2 + 1
+        h10 = sf**3 - 2 * sf**2 + sf
+        h01 = -2 * sf**3 + 3 * sf**2
+        h11 = sf**3 - sf**2
+        am = max(am, h00 * a0 + h10 * hi * f0 + h01 * a1 + h11 * hi * f1)
+        pt = h00 * s0 + h10 * hi * sd0 + h01 * s1 + h11 * hi * sd1
+        sm = min(sm, pt)
+        if not had and math.isinf(frac) and pt > _SIGN_TOL and prev <= _SIGN_TOL:
+            frac = 0.25 * j + 0.25 * ((_SIGN_TOL - prev) / (pt - prev))
+        prev = pt
+    if not had and math.isinf(frac) and s1 > _SIGN_TOL and prev <= _SIGN_TOL:
+        frac = 0.75 + 0.25 * ((_SIGN_TOL - prev) / (s1 - prev))
+    if not had and math.isinf(frac) and s1 > _SIGN_TOL and sd1 > _SIGN_TOL:
+        frac = 1.0
+        if s0 > _SIGN_TOL and sd0 <= _SIGN_TOL:
+            frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
+    return am, sm, frac
+
+@_jit()
+def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
+              max_steps, res, decide, sg0, C, phi_level, W):
+    """One response; the summary into `res` (as BatchResult, one row).
+
+    ``decide``: stop (status recovered) once both verdicts are known: t*
+    met and sin(gamma) fallen below ``sg0`` = sin(gamma0) after it (the
+    ``stop_when_decided`` of :func:`spiralctl.simulate.integrate_batch`).
+
+    ``C``: the recovery law's numbers (see _law_rates; empty: none, the
+    controls are `u`). With a law, the state carries its 4 (or 5) states
+    after the airframe's, the controls are its servo positions, and the
+    error norm runs over all of it, as integrate_batch with a controller.
+    ``phi_level`` >= 0: record the first time |phi| < phi_level. ``W``: the work
+    array, shape (9, >= the state's length): rows 0-6 the stages, 7 the state,
+    8 the stage argument.
+
+    res: 0 status, 1 t_end, 2 t_recovery, 3 sin gamma min to t*, 4 height
+    at min to t* (<= 0), 5 height min over the run, 6 alpha max, 7 load
+    factor max, 8 sin gamma min after t*, 9 sin gamma at the end,
+    10 bank at the end, 11 steps, 12 rhs calls, 13 largest speed and 14 largest
+    load factor up to t* (or the end), 15 largest speed of the run, 16 the
+    first time |phi| < phi_level (NaN: never, or not asked). An airframe
+    state of 10 values is the speed-free model's (V last; `V` unused, `P`
+    its parameters).
+    """
+    nan = math.nan
+    ns = y0.shape[0]
+    nc = int(C[31]) if C.shape[0] else 0  # the law's 4 (or 5) states follow
+    nq = ns - nc
+    free = nq == 10  # the speed-free model: V is the last airframe state
+    k = W  # rows 0-6
+    y = W[7]
+    acc = W[8]
+    for i in range(ns):
+        y[i] = y0[i]
+    if nc:  # the law flies: the controls are its servo positions
+        for i in range(3):
+            u[i] = y[nq + i]
+        _law_rates(k, 0, y, nq, C)
+    _stage(k, 0, y, u, V, P, free)
+    calls = 1
+    s0, sd0, n0 = _outs(y, u, V, P, free)
+    vmax = y[9] if free else V  # largest speed and load factor up to t*
+    vmax_all = vmax  # and the largest speed of the whole run
+    n_to = n0
+    n_y = n0  # the load factor at y (the outputs are computed at each new state)
+    t = 0.0
+    h = h0
+    status = _RUN
+    hgt = 0.0
+    hmin = 0.0
+    smin = s0
+    amax = y[0]
+    nmax = n0
+    t_rec = nan
+    # first |phi| < phi_level (linear inside the step; phi_level < 0: not asked),
+    # at t = 0 on the bank of the trim as given, C[32], as integrate_batch does
+    t_lvl = nan
+    if phi_level >= 0 and (abs(C[32]) if nc else abs(_bank(y))) < phi_level:
+        t_lvl = 0.0
+    s_at = nan
+    h_at = nan
+    s_after = nan
+    steps = 0
+    if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
+        t_rec, s_at, h_at, s_after = 0.0, s0, 0.0, s0
+        if stop_at_rec:
+            status = _REC
+    for i in range(ns):
+        if not math.isfinite(k[0, i]):
+            status = _FAIL
+    it = 0
+    s1, sd1, n1 = s0, sd0, n0  # the outputs at the new state (of the last stage)
+    while status == _RUN and it < max_steps:
+        it += 1
+        hi = min(min(h, h_max), T - t)
+        for stage in range(1, 7):
+            # the stage's argument (one loop over the stages, so that the model
+            # is called at one place)
+            if stage == 1:
+                for i in range(ns):
+                    acc[i] = y[i] + hi * _A21 * k[0, i]
+            elif stage == 2:
+                for i in range(ns):
+                    acc[i] = y[i] + hi * (_A31 * k[0, i] + _A32 * k[1, i])
+            elif stage == 3:
+                for i in range(ns):
+                    acc[i] = y[i] + hi * (_A41 * k[0, i] + _A42 * k[1, i]
+                                          + _A43 * k[2, i])
+            elif stage == 4:
+                for i in range(ns):
+                    acc[i] = y[i] + hi * (_A51 * k[0, i] + _A52 * k[1, i]
+                                          + _A53 * k[2, i] + _A54 * k[3, i])
+            elif stage == 5:
+                for i in range(ns):
+                    acc[i] = y[i] + hi * (_A61 * k[0, i] + _A62 * k[1, i]
+                                          + _A63 * k[2, i] + _A64 * k[3, i]
+                                          + _A65 * k[4, i])
+            else:
+                for i in range(ns):
+                    acc[i] = y[i] + hi * (_A71 * k[0, i] + _A73 * k[2, i]
+                                          + _A74 * k[3, i] + _A75 * k[4, i]
+                                          + _A76 * k[5, i])
+            if nc:
+                for i in range(3):
+                    u[i] = acc[nq + i]
+                _law_rates(k, stage, acc, nq, C)
+            # (the model called here, not through _stage: see its docstring)
+            if stage == 6:  # the last stage at the new state: with its outputs
+                if free:
+                    g13 = _rhs_out_f(acc, u, P)
+                    for i in range(10):
+                        k[stage, i] = g13[i]
+                    s1, sd1, n1 = g13[10], g13[11], g13[12]
+                else:
+                    g12 = _rhs_out(acc, u, V, P)
+                    for i in range(9):
+                        k[stage, i] = g12[i]
+                    s1, sd1, n1 = g12[9], g12[10], g12[11]
+            elif free:
+                f10 = _rhs_f(acc, u, P)
+                for i in range(10):
+                    k[stage, i] = f10[i]
+            else:
+                f9 = _rhs(acc, u, V, P)
+                for i in range(9):
+                    k[stage, i] = f9[i]
+        calls += 6
+        ssum = 0.0
+        finite = True
+        for i in range(ns):
+            e = hi * (_E1 * k[0, i] + _E3 * k[2, i] + _E4 * k[3, i] + _E5 * k[4, i]
+                      + _E6 * k[5, i] + _E7 * k[6, i])
+            sc = atol + rtol * max(abs(y[i]), abs(acc[i]))
+            ssum += (e / sc) ** 2
+            if not math.isfinite(k[6, i]):
+                finite = False
+        en = math.sqrt(ssum / ns)
+        finite = finite and math.isfinite(en)
+        ok = finite and en <= 1.0
+        if finite:
+            fac = min(max(0.9 * max(en, 1e-10) ** -0.2, 0.2), 5.0)
+        else:
+            fac = 0.2
+        if not ok:
+            fac = min(fac, 1.0)
+        h = hi * fac
+        if not ok:
+            if hi * fac < 1e-9:
+                status = _FAIL
+            continue
+        # accepted
+        if free:  # h' = V sin(gamma) with V varying: Hermite on V s and (V s)'
+            f0, f1 = y[9] * s0, acc[9] * s1
+            g0, g1 = k[0, 9] * s0 + y[9] * sd0, k[6, 9] * s1 + acc[9] * sd1
+            dh = 0.5 * hi * (f0 + f1) + hi * hi / 12 * (g0 - g1)
+        else:
+            dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
+        h1 = hgt + dh
+        a0, a1 = y[0], acc[0]
+        f0, f1 = k[0, 0], k[6, 0]
+        had = not math.isnan(t_rec)
+        am, sm, frac = _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had)
+        fr = 1.0  # the part of the step up to t* (all of it while t* is not met)
+        if had:
+            s_after = min(s_after, sm)
+        elif not math.isinf(frac):
+            fr = min(max(frac, 0.0), 1.0)
+            t_rec = t + fr * hi
+            s_at = min(smin, s0 + fr * (s1 - s0))
+            h_at = min(hmin, hgt + fr * dh)
+            s_after = s1
+        if free:
+            vmax_all = max(vmax_all, acc[9])
+        if not had:  # speed and load factor up to t* (the limits of the search): in
+            # the step of t*, their values at t* (linear in the step), not at its end
+            n_to = max(n_to, n_y + fr * (n1 - n_y))
+            if free:
+                vmax = max(vmax, y[9] + fr * (acc[9] - y[9]))
+        if phi_level >= 0 and math.isnan(t_lvl):
+            p0, p1 = abs(_bank(y)), abs(_bank(acc))
+            if p1 < phi_level:
+                t_lvl = t + hi - hi + hi * min(max((p0 - phi_level) / (p0 - p1), 0.0),
+                                              1.0)
+        # commit
+        for i in range(ns):
+            y[i] = acc[i]
+            k[0, i] = k[6, i]
+        t = t + hi
+        s0, sd0 = s1, sd1
+        n_y = n1
+        hgt = h1
+        hmin = min(hmin, h1)
+        if not had:
+            smin = min(smin, sm)
+        amax = max(amax, am)
+        nmax = max(nmax, n1)
+        steps += 1
+        st = _RUN
+        if t >= T * (1 - 1e-12):
+            st = _DONE
+        if stop_at_rec and not math.isnan(t_rec):
+            st = _REC
+        if decide and not math.isnan(t_rec) and s_after < sg0:
+            st = _REC
+        if am >= alpha_stop:
+            st = _STALL
+        for i in range(ns):
+            if not math.isfinite(acc[i]):
+                st = _FAIL
+        status = st
+    if status == _RUN:
+        status = _FAIL
+    if math.isnan(t_rec):
+        s_at = smin
+        h_at = hmin
+    e0, e1, e2, e3 = y[5], y[6], y[7], y[8]
+    res[0] = status
+    res[1] = t
+    res[2] = t_rec
+    res[3] = s_at
+    res[4] = h_at
+    res[5] = hmin
+    res[6] = amax
+    res[7] = nmax
+    res[8] = s_after
+    res[9] = s0
+    res[10] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+    res[11] = steps
+    res[12] = calls
+    res[13] = vmax
+    res[14] = n_to
+    res[15] = vmax_all
+    res[16] = t_lvl
+
+@_jit()
+def _asin(v):
+    return math.asin(min(max(v, -1.0), 1.0))
+
+@_jit()
+def _verdicts(res, gamma0, phi_level, v_ne, n_lim):
+    """(Eq. 21, sustained, over V_NE, over the load limit) of one run summary
+    (spiralctl.criteria): a run that meets Eq. (21) only by exceeding V_NE or
+    the limit load factor before t* recovers by neither criterion."""
+    eq = (not math.isnan(res[2])) and res[0] != _STALL
+    over_v = eq and res[13] > v_ne
+    over_n = eq and not over_v and res[14] > n_lim
+    eq = eq and not (over_v or over_n)
+    if not (eq and res[0] == _DONE):
+        return eq, False, over_v, over_n
+    ph = (res[10] + math.pi) % (2 * math.pi) - math.pi
+    sus = _asin(res[8]) >= gamma0 - _SIGN_TOL and (_asin(res[9]) >= -_SIGN_TOL
+                                                  or abs(ph) <= phi_level)
+    return eq, sus, over_v, over_n
+
+@_jit()
+def _n_between(span, spacing):
+    return max(1, int(math.ceil(abs(span) / spacing - 1e-9)))
+
+@_jit()
+def _take(best, c, d, res):
+    """Keep for criterion c the larger pull (more negative d) and its numbers."""
+    if math.isnan(best[c, 0]) or d < best[c, 0]:
+        best[c, 0] = d
+        best[c, 1] = res[2]
+        best[c, 2] = _asin(res[3])
+        best[c, 3] = max(0.0, -res[4])
+        best[c, 4] = max(0.0, -res[5])
+        best[c, 5] = res[6]
+        best[c, 6] = res[7]
+        best[c, 7] = res[15]
+
+@_jit()
+def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
+    """One run of the stall-limit search at step `d`, to T or the stall (flags:
+    fault, rhs calls). True if it does not
+    stall; its summary is then kept in `safe` (the latest safe run: at the end
+    of either search, that of the stall-limit step). The verdicts of the
+    search's runs are not kept: the steps judged are the stall-limit step and
+    the admissible grid below it, the same whichever search found the limit."""
+    u[0] = de0 + d
+    integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
+              nolaw, -1.0, W)
+    return _probe_end(res, flags, safe)
+
+@_jit()
+def _probe_end(res, flags, safe):
+    """The end of a stall-limit run (summary `res`): its calls and a fault
+    into `flags`; True if it did not stall, its summary then kept in `safe`."""
+    flags[1] += res[12]
+    if res[0] == _FAIL:
+        flags[0] = 1.0
+    if res[0] == _DONE:
+        for i in range(res.shape[0]):
+            safe[i] = res[i]
+        return True
+    return False
+
+@_jit()
+def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+                 step_spacing, rtol, atol, phi_level, want_sus, v_ne, n_lim, guess, out,
+                 W):
+    """The search of spiralctl.recovery.classify_cells for one trimmed cell
+    (the sustained verdict only if `want_sus`; its class is then -1); `guess`
+    is a stall-limit step to start from [rad] (NaN: none). ``W``: the work
+    array, shape WORK (rows 0-8 integrate's, then the views below)."""
+    res = W[9]  # the summary of the last run
+    u = W[10]  # the controls (3)
+    flags = W[11, :2]  # the search's runs: a fault, their rhs calls
+    best = W[12:14]  # per criterion: the best step and its numbers (8)
+    cls = W[14, :2]  # per criterion: the class code (-1: not yet known)
+    limit = W[14, 2:4]  # per criterion: the stall-limited step
+    nolaw = W[15, :0]  # no controller: the controls are u
+    safe = W[15]  # the summary of the search's latest safe run (see _probe)
+    for i in range(2):
+        flags[i] = 0.0
+    u[1], u[2] = da0, dr0
+    over_v, over_n = False, False
+    for c in range(2):
+        for j in range(8):
+            best[c, j] = math.nan
+        cls[c] = -1
+        limit[c] = math.nan
+    early = False  # the best run of Eq. (21) stopped early (numbers over [0, t_end])
+    sg0 = math.sin(gamma0 - _SIGN_TOL)  # (a run below it has failed the sustained bound)
+    if not want_sus:
+        cls[1] = _NOT_C  # not asked: runs may stop at t*
+    stop_t = not want_sus
+    fault = False
+    calls = 0.0
+    ds = math.nan
+    stall_reachable = False
+    if not dT < 0:
+        cls[0] = _NOT_C
+        cls[1] = _NOT_C
+        ds = 0.0
+    else:
+        # the full travel, then the stall-limit search: runs to T or the stall
+        if _probe(x9, u, de0, dT, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
+            ds = dT
+        else:
+            stall_reachable = True
+            # The stall limit on the grid dT j / N (N = 2^k, the grid of a
+            # bisection of [0, dT] to step_tol): the largest safe j, j = 0 safe
+            # and j = N not. From a guess (the neighbouring cell's limit), a
+            # search that widens 1, 2, 4, ... steps from it brackets the limit,
+            # then halving; without one, plain halving of [0, N]. Both end on
+            # the same j wherever safety is monotone in the pull.
+            N = 1
+            while abs(dT) / N > step_tol:
+                N *= 2
+            jl, jh = 0, N
+            if guess < 0 and guess > dT and N > 2:
+                j0 = min(max(int(round(guess / dT * N)), 1), N - 1)
+                if _probe(x9, u, de0, dT * (j0 / N), V, P, T, a_s, rtol, atol, res, flags,
+                          safe, nolaw, W):
+                    jl, w = j0, 1
+                    while jl + w < jh:
+                        j = jl + w
+                        if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
+                                  res, flags, safe, nolaw, W):
+                            jl, w = j, 2 * w
+                        else:
+                            jh = j
+                            break
+                else:
+                    jh, w = j0, 1
+                    while jh - w > jl:
+                        j = jh - w
+                        if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
+                                  res, flags, safe, nolaw, W):
+                            jl = j
+                            break
+                        jh, w = j, 2 * w
+            while jh - jl > 1:
+                j = (jl + jh) // 2
+                if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol, res, flags,
+                          safe, nolaw, W):
+                    jl = j
+                else:
+                    jh = j
+            ds = dT * (jl / N)
+        calls += flags[1]
+        fault = flags[0] > 0
+        if ds < 0:
+            # the stall-limit step, judged on its run of the search (the latest safe one)
+            eq, sus, over_v, over_n = _verdicts(safe, gamma0, phi_level, v_ne, n_lim)
+            if eq:
+                _take(best, 0, ds, safe)
+            if sus:
+                _take(best, 1, ds, safe)
+            # the admissible grid ds k / m, the largest pull first: the first that
+            # meets a criterion is its best among the grid (the stall-limit step may
+            # already be better); runs stop once both verdicts are known
+            m = _n_between(ds, step_spacing)
+            for kk in range(m - 1, 0, -1):
+                d = ds * kk / m
+                need0 = math.isnan(best[0, 0]) or d < best[0, 0]
+                need1 = want_sus and (math.isnan(best[1, 0]) or d < best[1, 0])
+                if not (need0 or need1):
+                    break
+                u[0] = de0 + d
+                integrate(x9, u, V, P, T, a_s, stop_t, rtol, atol, 0.01, 0.5, 20000, res,
+                          want_sus, sg0, nolaw, -1.0, W)
+                calls += res[12]
+                eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
+                over_v, over_n = over_v or ov, over_n or on
+                if eq and need0:
+                    _take(best, 0, d, res)
+                    early = res[0] == _REC
+                if sus and need1:
+                    _take(best, 1, d, res)
+                if math.isnan(res[2]) and res[0] == _FAIL:
+                    fault = True
+        for c in range(2):
+            if cls[c] >= 0:
+                continue
+            if not math.isnan(best[c, 0]):
+                cls[c] = _REC_C
+            elif over_v:
+                cls[c] = _OVERSPEED_C
+            elif over_n:
+                cls[c] = _OVERSTRESS_C
+            elif fault:
+                cls[c] = _FAULT_C
+            elif not stall_reachable:
+                cls[c] = _NOT_C
+        if cls[0] < 0 or cls[1] < 0:
+            m = _n_between(dT - ds, step_spacing)
+            wfault = False
+            for kk in range(1, m + 1):
+                d = ds + (dT - ds) * kk / m
+                u[0] = de0 + d
+                integrate(x9, u, V, P, T, a_none, stop_t, rtol, atol, 0.01, 0.5, 20000,
+                          res, want_sus, sg0, nolaw, -1.0, W)
+                calls += res[12]
+                eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
+                over_v, over_n = over_v or ov, over_n or on
+                if cls[0] < 0 and eq and math.isnan(limit[0]):
+                    limit[0] = d
+                if cls[1] < 0 and sus and math.isnan(limit[1]):
+                    limit[1] = d
+                if math.isnan(res[2]) and res[0] == _FAIL:
+                    wfault = True
+                if ((cls[0] >= 0 or not math.isnan(limit[0]))
+                        and (cls[1] >= 0 or not math.isnan(limit[1]))):
+                    break
+            for c in range(2):
+                if cls[c] < 0:
+                    if not math.isnan(limit[c]):
+                        cls[c] = _STALL_LIM_C
+                    elif wfault:
+                        cls[c] = _FAULT_C
+                    else:
+                        cls[c] = _NOT_C
+            if wfault:
+                fault = True
+    if cls[0] == _REC_C and early:
+        # the whole run of the reported step: its height lost and peaks over [0, T]
+        u[0] = de0 + best[0, 0]
+        integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
+                  nolaw, -1.0, W)
+        calls += res[12]
+        best[0, 4] = max(0.0, -res[5])
+        best[0, 5] = res[6]
+        best[0, 6] = res[7]
+        best[0, 7] = res[15]
+    # 0-1 classes, 2 ds, 3 fault, 4 calls, then per criterion (5.., 13..):
+    # d (or the stall-limit step), t*, gamma min, height lost, height lost total,
+    # alpha max, load factor max, speed max
+    out[0] = cls[0]
+    out[1] = cls[1] if want_sus else -1
+    out[2] = ds
+    out[3] = 1.0 if fault else 0.0
+    out[4] = calls
+    for c in range(2):
+        o = 5 + 8 * c
+        for j in range(8):
+            out[o + j] = best[c, j] if cls[c] == _REC_C else math.nan
+        if cls[c] == _STALL_LIM_C:
+            out[o] = limit[c]
+
+@_jit(nogil=True)
+def _classify_range(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, lo, hi, W):
+    """Cells lo..hi-1 (without the GIL: the threads of classify_chunk run it).
+    A cell with `seed` set starts its stall-limit search from the limit of the
+    cell before it; a block never begins inside such a chain (see
+    _blocks), so the result does not depend on the blocks or the threads.
+    ``W``: a work array of shape WORK, the thread's own."""
+    for i in range(lo, hi):
+        guess = math.nan
+        if seed[i] > 0 and i > lo:
+            guess = out[i - 1, 2]
+        classify_one(X9[i], U0[i, 0], U0[i, 1], U0[i, 2], V[i], P[i], gamma0[i], T, a_s,
+                     a_none, dT[i], step_tol, step_spacing, rtol, atol, phi_level,
+                     want_sus, v_ne, n_lim, guess, out[i], W)
+
+
+@_jit(nogil=True)
+def _fly_range(X, V, P, C, T, a_s, rtol, atol, h_max, phi_level, out, lo, hi, W):
+    """Responses lo..hi-1 of fly_chunk (without the GIL, as _classify_range;
+    ``W``: a work array of shape WORK)."""
+    u = W[10]  # (integrate sets it to the servo positions at every stage)
+    for i in range(lo, hi):
+        integrate(X[i], u, V[i], P[i], T, a_s, False, rtol, atol, 0.01, h_max, 20000,
+                  out[i], False, 0.0, C[i], phi_level, W)
+
+
+
+
+@_jit()
+def _max_abs(R):
+    """max |R_i| of the 7 trim residuals; NaN if one is NaN (as numpy's max)."""
+    m = 0.0
+    for i in range(7):
+        a = abs(R[i])
+        if math.isnan(a):
+            return math.nan
+        m = max(m, a)
+    return m
+
+@_jit()
+def _lu_solve(A, x):
+    """x := A^-1 x for the 7 x 7 trim Jacobian A (overwritten): Gaussian
+    elimination with partial pivoting, the algorithm of LAPACK's dgesv, which
+    numpy.linalg.solve calls (the kernel's code calls no library but the C
+    library's mathematics: see the module). False if a pivot is zero (A
+    singular: numpy raises LinAlgError)."""
+    n = 7
+    for k in range(n):
+        p = k
+        m = abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > m:
+                p, m = i, abs(A[i, k])
+        if m == 0.0:
+            return False
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            x[k], x[p] = x[p], x[k]
+        for i in range(k + 1, n):
+            f = A[i, k] / A[k, k]
+            for j in range(k + 1, n):
+                A[i, j] -= f * A[k, j]
+            x[i] -= f * x[k]
+    for k in range(n - 1, -1, -1):
+        t = x[k]
+        for j in range(k + 1, n):
+            t -= A[k, j] * x[j]
+        x[k] = t / A[k, k]
+    return True
+
+@_jit()
+def _trim_one(z, phi0, gamma0, V, P, tol, max_iter, W):
+    """The damped Newton solve of spiralctl.trim.solve_trim for one cell: `z`
+    (the 7 unknowns) from its starting point to the solution, in place;
+    returns the max abs residual. Each iteration: the Newton step, halved (up
+    to 15 times) until the residual falls; a cell whose step does not make it
+    fall (or is not finite) stops there, as its next iterations in
+    solve_trim would repeat the same step. ``W``: rows 0-6 the Jacobian,
+    7 the residual, 8 the step, 9 the trial point, 10 its residual."""
+    J = W[0:7]
+    R, step, trial, Rt = W[7], W[8], W[9], W[10]
+    r = _trim_res(z, phi0, gamma0, V, P)
+    for i in range(7):
+        R[i] = r[i]
+    res = _max_abs(R)
+    for _ in range(max_iter):
+        if res < tol:
+            break
+        jt = _trim_jac(z, phi0, gamma0, V, P)
+        fin = True
+        for i in range(7):
+            step[i] = R[i]
+            fin = fin and math.isfinite(R[i])
+            for j in range(7):
+                J[i, j] = jt[7 * i + j]
+                fin = fin and math.isfinite(J[i, j])
+        if not (fin and _lu_solve(J, step)):
+            break  # no step: solve_trim's line search would find no fall
+        lam = 1.0
+        taken = False
+        for _ls in range(15):
+            for i in range(7):
+                trial[i] = z[i] - lam * step[i]
+            rt = _trim_res(trial, phi0, gamma0, V, P)
+            for i in range(7):
+                Rt[i] = rt[i]
+            tres = _max_abs(Rt)
+            if math.isfinite(tres) and not tres >= res:
+                for i in range(7):
+                    z[i] = trial[i]
+                    R[i] = Rt[i]
+                res = tres
+                taken = True
+                break
+            lam = lam / 2
+        if not taken:
+            break
+    return res
+
+@_jit(nogil=True)
+def _trim_range(Z, phi0, gamma0, V, P, tol, max_iter, res, lo, hi, W):
+    """Trims lo..hi-1 of kernel.solve_trims (without the GIL): row Z[i], the
+    cell's 7 unknowns, from its starting point to its solution; res[i] its
+    max abs residual. ``W``: a work array of shape WORK."""
+    for i in range(lo, hi):
+        res[i] = _trim_one(Z[i], phi0[i], gamma0[i], V[i], P[i], tol, max_iter, W)
+
+
+# ---------------------------------------------------------------------------
+# The lane search: classify_one over LANES cells at once, in lockstep.
+#
+# The same search and the same integrator as classify_one and integrate, for
+# the constant-speed model without a law; but LANES runs advance together,
+# step by step, so that their right-hand sides are computed together by
+# the vector units (the lane forms of _generated_scalar, rhs_lanes_k<s> and
+# rhs_outputs_lanes: the same arithmetic as rhs_q, lane by lane, so the same
+# numbers). Each lane flies its own cell's runs: when a run ends, the lane's
+# search (classify_one written as a state machine, _lane_search) picks its
+# next run, or the lane takes the next cell of its chain, or the next chain.
+# A chain's cells are searched in order by one lane, so that a cell's seed
+# (the limit of the cell before it) is the one classify_one would use.
+
+_LANES = _gs.LANES
+_LX, _LU, _LV, _LP, _LOUT = _gs.LANE_X, _gs.LANE_U, _gs.LANE_V, _gs.LANE_P, _gs.LANE_OUT
+# The lanes' flat array F (kernel.lane_layout): Z (the lane form's rows), then
+# the state at the step's start (9 rows, from _LY), the stages (7 x 9 rows,
+# from _LK), the step (9 rows, from _LH: each lane's repeated for every state,
+# so that the stage sums run over 36 values at fixed offsets, which LLVM
+# vectorises without a run-time check of overlap), the error terms (9 rows,
+# from _LE), the error norm, max(norm, 1e-10)^-0.2 and -0.2 (3 rows, from
+# _LN); per lane, LW[l] (kernel.LANE_WORK, rows of 17): 0-1 the run's
+# scalars, 2-3 the search's, 9-15 as classify_one's work array (res, u,
+# flags, best, classes, safe).
+_LY, _LK, _LH, _LE, _LN, _LANE_FLAT = lane_layout()
+_N36 = 9 * _LANES
+_ZX = _LX * _LANES  # (the stage's argument, in Z)
+# the run's scalars: LW[l, 0, .] and LW[l, 1, .]
+(_R_T, _R_H, _R_ST, _R_HGT, _R_HMIN, _R_SMIN, _R_AMAX, _R_NMAX, _R_TREC, _R_SAT, _R_HAT,
+ _R_SAFT, _R_STEPS, _R_IT, _R_S0, _R_SD0, _R_NY) = range(17)
+(_R_NTO, _R_CALLS, _R_TEND, _R_ASTOP, _R_STOP, _R_DECIDE, _R_SG0, _R_ON, _R_CELL,
+ _R_CHAIN_LO, _R_CHAIN_HI) = range(11)
+# the search's: LW[l, 2, .] and LW[l, 3, .]
+(_Q_PC, _Q_JL, _Q_JH, _Q_W, _Q_N, _Q_J, _Q_KK, _Q_M, _Q_DS, _Q_REACH, _Q_FAULT, _Q_CALLS,
+ _Q_OV, _Q_ON, _Q_EARLY, _Q_WFAULT, _Q_GUESS) = range(17)
+_Q_NEED0, _Q_NEED1, _Q_D, _Q_J0, _Q_SG0 = range(5)
+# the search's states (where a run's result goes, or what comes next)
+(_P_START, _P_FULL, _P_SEED0, _P_UP_LOOP, _P_UP, _P_DOWN_LOOP, _P_DOWN, _P_BISECT, _P_BIS,
+ _P_LIMIT, _P_GRID_LOOP, _P_GRID, _P_CLASSES, _P_BEYOND_LOOP, _P_BEYOND, _P_BEYOND_END,
+ _P_EARLY, _P_EARLY_RUN, _P_FINISH) = range(19)
+
+
+@_jit()
+def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, F, LW):
+    """Start lane l's run of cell i at step d (integrate's beginning); False
+    if it ended at once (its summary is then in LW[l, 9])."""
+    L = _LANES
+    R0, R1 = LW[l, 0], LW[l, 1]
+    u = LW[l, 10]
+    u[0] = U0[i, 0] + d
+    u[1], u[2] = U0[i, 1], U0[i, 2]
+    y0 = X9[i]
+    for j in range(3):
+        F[(_LU + j) * L + l] = u[j]
+    for j in range(9):
+        F[_LY + j * L + l] = y0[j]
+    k0 = _rhs(y0, u, V[i], P[i])
+    fin = True
+    for j in range(9):
+        F[_LK + j * L + l] = k0[j]
+        fin = fin and math.isfinite(k0[j])
+    o = _outputs(y0, u, V[i], P[i])
+    s0, sd0, n0 = o[0], o[1], o[2]
+    R1[_R_TEND], R1[_R_ASTOP] = T, alpha_stop
+    R1[_R_STOP] = 1.0 if stop_at_rec else 0.0
+    R1[_R_DECIDE] = 1.0 if decide else 0.0
+    R1[_R_SG0] = sg0
+    R1[_R_CALLS] = 1
+    R1[_R_NTO] = n0
+    R0[_R_NY] = n0
+    R0[_R_T] = 0.0
+    R0[_R_H] = 0.01
+    st = _RUN
+    R0[_R_HGT] = 0.0
+    R0[_R_HMIN] = 0.0
+    R0[_R_SMIN] = s0
+    R0[_R_AMAX] = y0[0]
+    R0[_R_NMAX] = n0
+    R0[_R_TREC] = math.nan
+    R0[_R_SAT] = math.nan
+    R0[_R_HAT] = math.nan
+    R0[_R_SAFT] = math.nan
+    R0[_R_STEPS] = 0
+    R0[_R_IT] = 0
+    R0[_R_S0], R0[_R_SD0] = s0, sd0
+    if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
+        R0[_R_TREC], R0[_R_SAT], R0[_R_HAT], R0[_R_SAFT] = 0.0, s0, 0.0, s0
+        if stop_at_rec:
+            st = _REC
+    if not fin:
+        st = _FAIL
+    R0[_R_ST] = st
+    if st != _RUN:
+        _lane_end(l, i, V, F, LW)
+        return False
+    return True
+
+
+@_jit()
+def _lane_end(l, i, V, F, LW):
+    """The summary of lane l's run into LW[l, 9] (integrate's end)."""
+    L = _LANES
+    R0, R1 = LW[l, 0], LW[l, 1]
+    res = LW[l, 9]
+    st = R0[_R_ST]
+    if st == _RUN:
+        st = _FAIL
+    s_at, h_at = R0[_R_SAT], R0[_R_HAT]
+    if math.isnan(R0[_R_TREC]):
+        s_at = R0[_R_SMIN]
+        h_at = R0[_R_HMIN]
+    e0, e1 = F[_LY + 5 * L + l], F[_LY + 6 * L + l]
+    e2, e3 = F[_LY + 7 * L + l], F[_LY + 8 * L + l]
+    res[0] = st
+    res[1] = R0[_R_T]
+    res[2] = R0[_R_TREC]
+    res[3] = s_at
+    res[4] = h_at
+    res[5] = R0[_R_HMIN]
+    res[6] = R0[_R_AMAX]
+    res[7] = R0[_R_NMAX]
+    res[8] = R0[_R_SAFT]
+    res[9] = R0[_R_S0]
+    res[10] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
+    res[11] = R0[_R_STEPS]
+    res[12] = R1[_R_CALLS]
+    res[13] = V[i]
+    res[14] = R1[_R_NTO]
+    res[15] = V[i]
+    res[16] = math.nan
+
+
+@_jit(inline="always")
+def _lane_step_end(l, V, F, LW):
+    """The end of lane l's step (integrate's loop after the stages: error
+    norm, step control, events, commit); True if its run ended."""
+    # (LW indexed in full, not through views such as LW[l, 0]: numba counts
+    # the references of a view, atomically, on every step)
+    L = _LANES
+    hi = F[_LH + l]
+    finite = True
+    for j in range(9):
+        if not math.isfinite(F[_LK + (54 + j) * L + l]):
+            finite = False
+    en = F[_LN + l]  # (the error norm and its power, every lane at once: the driver)
+    finite = finite and math.isfinite(en)
+    ok = finite and en <= 1.0
+    if finite:
+        fac = min(max(0.9 * F[_LN + 4 + l], 0.2), 5.0)
+    else:
+        fac = 0.2
+    if not ok:
+        fac = min(fac, 1.0)
+    LW[l, 0, _R_H] = hi * fac
+    if not ok:
+        if hi * fac < 1e-9:
+            LW[l, 0, _R_ST] = _FAIL
+            return True
+        return LW[l, 0, _R_IT] >= 20000
+    # accepted
+    s0, sd0 = LW[l, 0, _R_S0], LW[l, 0, _R_SD0]
+    s1 = F[(_LOUT + 9) * L + l]
+    sd1 = F[(_LOUT + 10) * L + l]
+    n1 = F[(_LOUT + 11) * L + l]
+    t = LW[l, 0, _R_T]
+    hgt = LW[l, 0, _R_HGT]
+    dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
+    h1 = hgt + dh
+    a0, a1 = F[_LY + l], F[_LX * L + l]
+    f0, f1 = F[_LK + l], F[_LK + 54 * L + l]
+    t_rec = LW[l, 0, _R_TREC]
+    had = not math.isnan(t_rec)
+    am, sm, frac = _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had)
+    fr = 1.0
+    if had:
+        LW[l, 0, _R_SAFT] = min(LW[l, 0, _R_SAFT], sm)
+    elif not math.isinf(frac):
+        fr = min(max(frac, 0.0), 1.0)
+        LW[l, 0, _R_TREC] = t + fr * hi
+        LW[l, 0, _R_SAT] = min(LW[l, 0, _R_SMIN], s0 + fr * (s1 - s0))
+        LW[l, 0, _R_HAT] = min(LW[l, 0, _R_HMIN], hgt + fr * dh)
+        LW[l, 0, _R_SAFT] = s1
+    if not had:
+        n_y = LW[l, 0, _R_NY]
+        LW[l, 1, _R_NTO] = max(LW[l, 1, _R_NTO], n_y + fr * (n1 - n_y))
+    # commit
+    fin = True
+    for j in range(9):
+        F[_LY + j * L + l] = F[(_LX + j) * L + l]
+        F[_LK + j * L + l] = F[_LK + (54 + j) * L + l]
+        fin = fin and math.isfinite(F[(_LX + j) * L + l])
+    t = t + hi
+    LW[l, 0, _R_T] = t
+    LW[l, 0, _R_S0], LW[l, 0, _R_SD0] = s1, sd1
+    LW[l, 0, _R_NY] = n1
+    LW[l, 0, _R_HGT] = h1
+    LW[l, 0, _R_HMIN] = min(LW[l, 0, _R_HMIN], h1)
+    if not had:
+        LW[l, 0, _R_SMIN] = min(LW[l, 0, _R_SMIN], sm)
+    LW[l, 0, _R_AMAX] = max(LW[l, 0, _R_AMAX], am)
+    LW[l, 0, _R_NMAX] = max(LW[l, 0, _R_NMAX], n1)
+    LW[l, 0, _R_STEPS] += 1
+    st = _RUN
+    if t >= LW[l, 1, _R_TEND] * (1 - 1e-12):
+        st = _DONE
+    t_rec = LW[l, 0, _R_TREC]
+    if LW[l, 1, _R_STOP] > 0 and not math.isnan(t_rec):
+        st = _REC
+    if LW[l, 1, _R_DECIDE] > 0 and not math.isnan(t_rec) and LW[l, 0, _R_SAFT] < LW[l, 1, _R_SG0]:
+        st = _REC
+    if am >= LW[l, 1, _R_ASTOP]:
+        st = _STALL
+    if not fin:
+        st = _FAIL
+    LW[l, 0, _R_ST] = st
+    return st != _RUN or LW[l, 0, _R_IT] >= 20000
+
+
+@_jit()
+def _lane_probe_end(l, LW):
+    """A stall-limit run of lane l has ended (classify_one's _probe): True if
+    it did not stall (its summary then kept as the latest safe run)."""
+    return _probe_end(LW[l, 9], LW[l, 11], LW[l, 15])
+
+
+@_jit()
+def _lane_judged(Q, res, g0, phi_level, v_ne, n_lim):
+    """A run of the admissible grid or beyond the stall has ended (summary
+    `res`): its calls counted and the limits it exceeded noted in the
+    search's scalars Q; returns its verdicts (Eq. 21, sustained)."""
+    Q[_Q_CALLS] += res[12]
+    eq, sus, ov, on = _verdicts(res, g0, phi_level, v_ne, n_lim)
+    if ov:
+        Q[_Q_OV] = 1.0
+    if on:
+        Q[_Q_ON] = 1.0
+    return eq, sus
+
+
+@_jit()
+def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                 phi_level, want_sus, v_ne, n_lim, out, F, LW):
+    """classify_one for lane l's cell as a state machine: from the state in
+    LW[l, 2, _Q_PC] (the start, or the step whose run has just ended), on to
+    the next run (started: True) or the end of the cell (its row of `out`
+    written: False). The decisions, and the order of the runs, are
+    classify_one's."""
+    Q, Q3 = LW[l, 2], LW[l, 3]
+    i = int(LW[l, 1, _R_CELL])
+    res, flags = LW[l, 9], LW[l, 11]
+    best, cls, limit = LW[l, 12:14], LW[l, 14, :2], LW[l, 14, 2:4]
+    dTi = dT[i]
+    g0 = gamma0[i]
+    stop_t = not want_sus
+    pc = int(Q[_Q_PC])
+    while True:
+        run = False  # a run to start: its step, stall, stop at t*, stop when decided
+        d, a_stop, s_rec, dec, sg0 = 0.0, a_s, False, False, 0.0
+        if pc == _P_START:
+            flags[0], flags[1] = 0.0, 0.0
+            for c in range(2):
+                for j in range(8):
+                    best[c, j] = math.nan
+                cls[c] = -1
+                limit[c] = math.nan
+            Q[_Q_OV], Q[_Q_ON], Q[_Q_EARLY], Q[_Q_FAULT] = 0.0, 0.0, 0.0, 0.0
+            Q[_Q_CALLS], Q[_Q_DS], Q[_Q_REACH] = 0.0, math.nan, 0.0
+            Q3[_Q_SG0] = math.sin(g0 - _SIGN_TOL)
+            if not want_sus:
+                cls[1] = _NOT_C
+            if not dTi < 0:
+                cls[0] = _NOT_C
+                cls[1] = _NOT_C
+                Q[_Q_DS] = 0.0
+                pc = _P_EARLY
+            else:
+                run, d, pc = True, dTi, _P_FULL
+        elif pc == _P_FULL:
+            if _lane_probe_end(l, LW):
+                Q[_Q_DS] = dTi
+                pc = _P_LIMIT
+            else:
+                Q[_Q_REACH] = 1.0
+                N = 1
+                while abs(dTi) / N > step_tol:
+                    N *= 2
+                Q[_Q_N], Q[_Q_JL], Q[_Q_JH] = N, 0, N
+                guess = Q[_Q_GUESS]
+                if guess < 0 and guess > dTi and N > 2:
+                    j0 = min(max(int(round(guess / dTi * N)), 1), N - 1)
+                    Q3[_Q_J0] = j0
+                    run, d, pc = True, dTi * (j0 / N), _P_SEED0
+                else:
+                    pc = _P_BISECT
+        elif pc == _P_SEED0:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL], Q[_Q_W] = Q3[_Q_J0], 1
+                pc = _P_UP_LOOP
+            else:
+                Q[_Q_JH], Q[_Q_W] = Q3[_Q_J0], 1
+                pc = _P_DOWN_LOOP
+        elif pc == _P_UP_LOOP:
+            if Q[_Q_JL] + Q[_Q_W] < Q[_Q_JH]:
+                j = Q[_Q_JL] + Q[_Q_W]
+                Q[_Q_J] = j
+                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_UP
+            else:
+                pc = _P_BISECT
+        elif pc == _P_UP:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
+                pc = _P_UP_LOOP
+            else:
+                Q[_Q_JH] = Q[_Q_J]
+                pc = _P_BISECT
+        elif pc == _P_DOWN_LOOP:
+            if Q[_Q_JH] - Q[_Q_W] > Q[_Q_JL]:
+                j = Q[_Q_JH] - Q[_Q_W]
+                Q[_Q_J] = j
+                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_DOWN
+            else:
+                pc = _P_BISECT
+        elif pc == _P_DOWN:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL] = Q[_Q_J]
+                pc = _P_BISECT
+            else:
+                Q[_Q_JH], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
+                pc = _P_DOWN_LOOP
+        elif pc == _P_BISECT:
+            jl, jh = int(Q[_Q_JL]), int(Q[_Q_JH])
+            if jh - jl > 1:
+                j = (jl + jh) // 2
+                Q[_Q_J] = j
+                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_BIS
+            else:
+                Q[_Q_DS] = dTi * (jl / Q[_Q_N])
+                pc = _P_LIMIT
+        elif pc == _P_BIS:
+            if _lane_probe_end(l, LW):
+                Q[_Q_JL] = Q[_Q_J]
+            else:
+                Q[_Q_JH] = Q[_Q_J]
+            pc = _P_BISECT
+        elif pc == _P_LIMIT:
+            Q[_Q_CALLS] += flags[1]
+            Q[_Q_FAULT] = 1.0 if flags[0] > 0 else 0.0
+            ds = Q[_Q_DS]
+            if ds < 0:
+                safe = LW[l, 15]
+                eq, sus, ov, on = _verdicts(safe, g0, phi_level, v_ne, n_lim)
+                Q[_Q_OV], Q[_Q_ON] = 1.0 if ov else 0.0, 1.0 if on else 0.0
+                if eq:
+                    _take(best, 0, ds, safe)
+                if sus:
+                    _take(best, 1, ds, safe)
+                m = _n_between(ds, step_spacing)
+                Q[_Q_M], Q[_Q_KK] = m, m - 1
+                pc = _P_GRID_LOOP
+            else:
+                pc = _P_CLASSES
+        elif pc == _P_GRID_LOOP:
+            kk = Q[_Q_KK]
+            pc = _P_CLASSES
+            if kk >= 1:
+                d = Q[_Q_DS] * kk / Q[_Q_M]
+                need0 = math.isnan(best[0, 0]) or d < best[0, 0]
+                need1 = want_sus and (math.isnan(best[1, 0]) or d < best[1, 0])
+                if need0 or need1:
+                    Q3[_Q_NEED0], Q3[_Q_NEED1], Q3[_Q_D] = need0, need1, d
+                    run, s_rec, dec, sg0, pc = True, stop_t, want_sus, Q3[_Q_SG0], _P_GRID
+        elif pc == _P_GRID:
+            eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
+            if eq and Q3[_Q_NEED0] > 0:
+                _take(best, 0, Q3[_Q_D], res)
+                Q[_Q_EARLY] = 1.0 if res[0] == _REC else 0.0
+            if sus and Q3[_Q_NEED1] > 0:
+                _take(best, 1, Q3[_Q_D], res)
+            if math.isnan(res[2]) and res[0] == _FAIL:
+                Q[_Q_FAULT] = 1.0
+            Q[_Q_KK] -= 1
+            pc = _P_GRID_LOOP
+        elif pc == _P_CLASSES:
+            for c in range(2):
+                if cls[c] >= 0:
+                    continue
+                if not math.isnan(best[c, 0]):
+                    cls[c] = _REC_C
+                elif Q[_Q_OV] > 0:
+                    cls[c] = _OVERSPEED_C
+                elif Q[_Q_ON] > 0:
+                    cls[c] = _OVERSTRESS_C
+                elif Q[_Q_FAULT] > 0:
+                    cls[c] = _FAULT_C
+                elif Q[_Q_REACH] == 0:
+                    cls[c] = _NOT_C
+            if cls[0] < 0 or cls[1] < 0:
+                Q[_Q_M] = _n_between(dTi - Q[_Q_DS], step_spacing)
+                Q[_Q_KK], Q[_Q_WFAULT] = 1, 0.0
+                pc = _P_BEYOND_LOOP
+            else:
+                pc = _P_EARLY
+        elif pc == _P_BEYOND_LOOP:
+            kk = Q[_Q_KK]
+            if kk <= Q[_Q_M]:
+                ds = Q[_Q_DS]
+                d = ds + (dTi - ds) * kk / Q[_Q_M]
+                Q3[_Q_D] = d
+                run, a_stop, s_rec, dec, sg0, pc = (True, a_none, stop_t, want_sus, Q3[_Q_SG0],
+                                                    _P_BEYOND)
+            else:
+                pc = _P_BEYOND_END
+        elif pc == _P_BEYOND:
+            eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
+            if cls[0] < 0 and eq and math.isnan(limit[0]):
+                limit[0] = Q3[_Q_D]
+            if cls[1] < 0 and sus and math.isnan(limit[1]):
+                limit[1] = Q3[_Q_D]
+            if math.isnan(res[2]) and res[0] == _FAIL:
+                Q[_Q_WFAULT] = 1.0
+            if ((cls[0] >= 0 or not math.isnan(limit[0]))
+                    and (cls[1] >= 0 or not math.isnan(limit[1]))):
+                pc = _P_BEYOND_END
+            else:
+                Q[_Q_KK] += 1
+                pc = _P_BEYOND_LOOP
+        elif pc == _P_BEYOND_END:
+            for c in range(2):
+                if cls[c] < 0:
+                    if not math.isnan(limit[c]):
+                        cls[c] = _STALL_LIM_C
+                    elif Q[_Q_WFAULT] > 0:
+                        cls[c] = _FAULT_C
+                    else:
+                        cls[c] = _NOT_C
+            if Q[_Q_WFAULT] > 0:
+                Q[_Q_FAULT] = 1.0
+            pc = _P_EARLY
+        elif pc == _P_EARLY:
+            pc = _P_FINISH
+            if cls[0] == _REC_C and Q[_Q_EARLY] > 0:
+                run, d, pc = True, best[0, 0], _P_EARLY_RUN
+        elif pc == _P_EARLY_RUN:
+            Q[_Q_CALLS] += res[12]
+            best[0, 4] = max(0.0, -res[5])
+            best[0, 5] = res[6]
+            best[0, 6] = res[7]
+            best[0, 7] = res[15]
+            pc = _P_FINISH
+        else:  # _P_FINISH
+            o = out[i]
+            o[0] = cls[0]
+            o[1] = cls[1] if want_sus else -1
+            o[2] = Q[_Q_DS]
+            o[3] = Q[_Q_FAULT]
+            o[4] = Q[_Q_CALLS]
+            for c in range(2):
+                b = 5 + 8 * c
+                for j in range(8):
+                    o[b + j] = best[c, j] if cls[c] == _REC_C else math.nan
+                if cls[c] == _STALL_LIM_C:
+                    o[b] = limit[c]
+            return False
+        if run:
+            Q[_Q_PC] = pc
+            if _lane_start(l, i, d, T, a_stop, s_rec, dec, sg0, X9, U0, V, P, F, LW):
+                return True
+            # (the run ended at once: its summary is in res; on to its state)
+
+
+@_jit()
+def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+               step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW):
+    """Give lane l its next cell (of its chain, else of the next chain to be
+    handed out: nxt[0], which the lanes of every thread take from) and start
+    its search, until a run is under way (the lane on) or no cell is left
+    (the lane off)."""
+    L = _LANES
+    R1 = LW[l, 1]
+    while True:
+        i = int(R1[_R_CELL]) + 1
+        if R1[_R_ON] == 0 or i >= R1[_R_CHAIN_HI]:
+            c = int(_take_chain(nxt))
+            if c >= chains.shape[0]:
+                R1[_R_ON] = 0.0
+                return
+            i = int(chains[c, 0])
+            R1[_R_CHAIN_LO], R1[_R_CHAIN_HI] = chains[c, 0], chains[c, 1]
+        R1[_R_CELL] = i
+        R1[_R_ON] = 1.0
+        LW[l, 2, _Q_GUESS] = (out[i - 1, 2] if seed[i] > 0 and i > R1[_R_CHAIN_LO]
+                              else math.nan)
+        F[_LV * L + l] = V[i]
+        for j in range(P.shape[1]):
+            F[(_LP + j) * L + l] = P[i, j]
+        LW[l, 2, _Q_PC] = _P_START
+        if _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+                        step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW):
+            return
+
+
+@_jit(nogil=True)
+def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F,
+                    LW):
+    """The cells of `chains` (rows [lo, hi), each a seeding chain) with
+    _LANES lanes in lockstep (without the GIL, as _classify_range; the same
+    rows of `out` as it gives). ``nxt``: the next chain to hand out (one
+    value, 0 at the start, taken atomically: the threads that search the
+    same chains share it). ``F``: the lanes' flat array (of the length
+    kernel.lane_layout()[5]), ``LW``: their scalars (LANE_WORK); the
+    thread's own."""
+    L = _LANES
+    for j in range(F.shape[0]):
+        F[j] = 0.0
+    for l in range(L):
+        F[_LN + 8 + l] = -0.2  # (the exponent of the step factor)
+    for l in range(L):
+        LW[l, 1, _R_ON] = 0.0
+        LW[l, 1, _R_CELL] = -1.0
+    for l in range(L):
+        _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
+                   step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
+    c = _cycles() if _PARTS else 0
+    while True:
+        on = False
+        for l in range(L):
+            if LW[l, 1, _R_ON] > 0:
+                LW[l, 0, _R_IT] += 1
+                F[_LH + l] = min(min(LW[l, 0, _R_H], 0.5), T - LW[l, 0, _R_T])
+                on = True
+            else:
+                F[_LH + l] = 0.0
+        if not on:
+            break
+        for j in range(1, 9):
+            for l in range(L):
+                F[_LH + j * L + l] = F[_LH + l]
+        if _PARTS:
+            c = _part(F, 0, c)
+        for stage in range(1, 7):
+            # the stage's argument (the 9 states of every lane in one loop)
+            if stage == 1:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * _A21 * F[_LK + i]
+            elif stage == 2:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A31 * F[_LK + i]
+                                                      + _A32 * F[_LK + _N36 + i])
+            elif stage == 3:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A41 * F[_LK + i]
+                                                      + _A42 * F[_LK + _N36 + i]
+                                                      + _A43 * F[_LK + 2 * _N36 + i])
+            elif stage == 4:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A51 * F[_LK + i]
+                                                      + _A52 * F[_LK + _N36 + i]
+                                                      + _A53 * F[_LK + 2 * _N36 + i]
+                                                      + _A54 * F[_LK + 3 * _N36 + i])
+            elif stage == 5:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A61 * F[_LK + i]
+                                                      + _A62 * F[_LK + _N36 + i]
+                                                      + _A63 * F[_LK + 2 * _N36 + i]
+                                                      + _A64 * F[_LK + 3 * _N36 + i]
+                                                      + _A65 * F[_LK + 4 * _N36 + i])
+            else:
+                for i in range(_N36):
+                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A71 * F[_LK + i]
+                                                      + _A73 * F[_LK + 2 * _N36 + i]
+                                                      + _A74 * F[_LK + 3 * _N36 + i]
+                                                      + _A75 * F[_LK + 4 * _N36 + i]
+                                                      + _A76 * F[_LK + 5 * _N36 + i])
+            if _PARTS:
+                c = _part(F, 1, c)
+            _trig_lanes(F)
+            if _PARTS:
+                c = _part(F, 2, c)
+            # the right-hand side, its derivatives to the stage's rows (the last
+            # stage's, with the outputs, copied there)
+            if stage == 1:
+                _rhs_k1(F)
+            elif stage == 2:
+                _rhs_k2(F)
+            elif stage == 3:
+                _rhs_k3(F)
+            elif stage == 4:
+                _rhs_k4(F)
+            elif stage == 5:
+                _rhs_k5(F)
+            else:
+                _rhs_out_lanes(F)
+            if _PARTS:
+                c = _part(F, 3, c)
+            if stage == 6:
+                for i in range(_N36):
+                    F[_LK + 6 * _N36 + i] = F[_LOUT * L + i]
+            if _PARTS:
+                c = _part(F, 4, c)
+        for i in range(_N36):  # the terms of the error norm, every lane at once
+            e = F[_LH + i] * (_E1 * F[_LK + i] + _E3 * F[_LK + 2 * _N36 + i]
+                              + _E4 * F[_LK + 3 * _N36 + i] + _E5 * F[_LK + 4 * _N36 + i]
+                              + _E6 * F[_LK + 5 * _N36 + i] + _E7 * F[_LK + 6 * _N36 + i])
+            sc = atol + rtol * max(abs(F[_LY + i]), abs(F[_ZX + i]))
+            F[_LE + i] = e / sc
+        for l in range(L):  # the error norms (the sum as integrate's: in its order,
+            F[_LN + l] = 0.0  # each square fused with its addition)
+        for j in range(9):
+            for l in range(L):
+                F[_LN + l] += F[_LE + j * L + l] ** 2
+        for l in range(L):
+            F[_LN + l] = math.sqrt(F[_LN + l] / 9)
+        _step_factors(F)
+        if _PARTS:
+            c = _part(F, 5, c)
+        for l in range(L):
+            if LW[l, 1, _R_ON] > 0:
+                LW[l, 1, _R_CALLS] += 6
+                i = int(LW[l, 1, _R_CELL])
+                ended = _lane_step_end(l, V[i], F, LW)
+                if _PARTS:
+                    c = _part(F, 6, c)
+                if ended:
+                    _lane_end(l, i, V, F, LW)
+                    if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
+                                        step_tol, step_spacing, phi_level, want_sus, v_ne,
+                                        n_lim, out, F, LW):
+                        _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none,
+                                   dT, step_tol, step_spacing, phi_level, want_sus, v_ne,
+                                   n_lim, seed, out, F, LW)
+                    if _PARTS:
+                        c = _part(F, 7, c)
+
+
+#: The one signature of each compiled entry (see :func:`compile_kernel`).
+_A1, _A2 = "float64[::1]", "float64[:, ::1]"
+_INTEGRATE_SIG = (f"void({_A1}, {_A1}, float64, {_A1}, float64, float64, boolean, float64, "
+                  f"float64, float64, float64, int64, {_A1}, boolean, float64, {_A1}, float64, "
+                  f"{_A2})")
+CLASSIFY_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64, {_A1}, "
+                f"float64, float64, float64, float64, float64, boolean, float64, float64, "
+                f"{_A1}, {_A2}, int64, int64, {_A2})")
+FLY_SIG = (f"void({_A2}, {_A1}, {_A2}, {_A2}, float64, float64, float64, float64, float64, "
+           f"float64, {_A2}, int64, int64, {_A2})")
+_A3 = "float64[:, :, ::1]"
+LANES_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64, {_A1}, "
+             f"float64, float64, float64, float64, float64, boolean, float64, float64, "
+             f"{_A1}, {_A2}, {_A2}, {_A1}, {_A1}, {_A3})")
+TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int64, int64, "
+            f"{_A2})")
+_COMPILED = [False]
+
+
+def compile_kernel():
+    """Compile (or load from numba's cache) the kernel, once per process.
+
+    Each entry gets its one signature, and no other: the literal constants
+    of the integrator's call sites (``False``, ``20000``) would otherwise each
+    compile a variant. The whole is done under the kernel's compile lock.
+    Returns the two entries, :func:`_classify_range` and :func:`_fly_range`."""
+    if not _COMPILED[0]:
+        # (numba's cache, its files shared by processes, is what the lock guards)
+        with _compile_lock() if _CACHE else contextlib.nullcontext():
+            for f, sig in ((integrate, _INTEGRATE_SIG), (_classify_range, CLASSIFY_SIG),
+                           (_fly_range, FLY_SIG), (_trim_range, TRIM_SIG),
+                           (_classify_lanes, LANES_SIG)):
+                if not f.signatures:
+                    f.compile(sig)
+                f.disable_compile()
+        _COMPILED[0] = True
+    return _classify_range, _fly_range

@@ -1,0 +1,1214 @@
+"""Recovery by elevator only: the criterion of Eq. (21) of [1]_ and the maps of Figs. 6-7.
+
+From an equilibrium gliding turn (gamma0 <= 0) the elevator steps by
+``d`` at t = 0, aileron and rudder held at trim (the model reference, section Responses). After
+Sec. IV of [1]_ a step is *admissible* when it is smaller in magnitude than
+the step that stalls,
+
+.. math:: |\\Delta\\delta_e| < |\\Delta\\delta_e(\\alpha_{stall})| \\quad \\forall t \\in [0, T],
+
+and the turn is *recovered* if an admissible step gives some t* in [0, T] with
+
+.. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1.
+   \\qquad (21)
+
+The search, the same in the per-case reference (:func:`recovery`, with
+:func:`spiralctl.analysis.simulate.simulate`) and in the batch engine
+(:func:`classify_cells`, with :func:`spiralctl.analysis.simulate.integrate_batch`):
+
+1. Only nose-up pulls (d < 0) are searched, down to the elevator's travel:
+   ``d_T = delta_e_min - delta_e0``.
+2. The stall-limit step ``d_s``: if the travel step ``d_T`` keeps
+   alpha < alpha_stall over [0, T], ``d_s = d_T``. Otherwise bisect between
+   0 and ``d_T`` on "alpha reaches alpha_stall within [0, T]" until the
+   bracket is at most ``step_tol`` (0.05 deg) wide; ``d_s`` is the admissible
+   end of the bracket. (Bisection assumes that a larger pull reaches a larger
+   alpha, which the short-period response makes so.)
+3. The admissible steps tested: the stall-limit step ``d_s`` itself and
+   the grid ``d_s k / m``, k = 1..m - 1, m = ceil(|d_s| / step_spacing)
+   (1 deg by default). The other runs of the bisection only find ``d_s``:
+   the verdict is the same whichever search finds the limit (the map's
+   kernel starts its search from a neighbouring cell's limit).
+4. Classes, exactly one per cell (:data:`CLASSES`):
+
+   ``recovered``
+       some admissible step meets Eq. (21); the reported step is the largest
+       such pull, with its t*, the lowest gamma and the height lost up to t*.
+   ``stall_limited``
+       no admissible step recovers, the stall is reachable within the travel,
+       and some larger pull would recover but every such pull stalls first:
+       one of the steps ``d_s + (d_T - d_s) k / m``, k = 1..m, m =
+       ceil(|d_T - d_s| / step_spacing), meets Eq. (21) in the model continued
+       past alpha_stall (linear aerodynamics extrapolated: a what-if, not a
+       flight prediction). The reported step is the smallest such pull; t*,
+       gamma_min and height lost are NaN (the what-if is not a recovery).
+   ``not_recovered``
+       no admissible step recovers, and no pull up to the travel would
+       recover even ignoring the stall.
+   ``trim_infeasible``
+       no gliding turn below the stall, or one that needs a control beyond
+       its travel (:func:`spiralctl.model.trim.trim` refuses it).
+   ``numerical_fault``
+       the answer depends on a trajectory the integrator could not follow
+       (a step-size collapse or a non-finite state), or the trim did not
+       converge without the stall explaining it. A failed probe of the stall
+       search is taken as inadmissible and never decides a cell by itself:
+       the cell is a fault only if no tested step recovers. Not guessed; the
+       reason is kept in the result. (The attitude is integrated as a
+       quaternion, so a pull that loops the aircraft is an ordinary
+       trajectory, not a fault.)
+
+Both verdicts of :mod:`spiralctl.analysis.criteria` come from the one search: each
+tested step is judged by Eq. (21) and by the ``sustained`` criterion, and
+each criterion has its own class (``class_eq21``, ``class_sustained``);
+``criterion`` chooses the one reported as ``classification``, with its step,
+t*, height lost (to t* and over the whole run), peak alpha and load factor.
+
+References
+----------
+.. [1] Seed paper, Sec. IV, Eq. (21), Figs. 6-7.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Iterable
+
+import numpy as np
+
+from ..analysis import criteria
+from ..analysis import simulate as _sim
+from ..aircraft.aircraft_file import Aircraft
+from ..errors import InputError, StallError, TrimError
+from ..model.trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim, stall_bank,
+                   trim, unphysical)
+
+__all__ = [
+    "CLASSES",
+    "NON_RECOVERY",
+    "Recovery",
+    "CellTable",
+    "recovery",
+    "recovery_at",
+    "classify_cells",
+    "trim_cells",
+    "recovery_map",
+    "grid_chunks",
+    "grid",
+    "STEP_TOL",
+    "STEP_SPACING",
+    "T_DEFAULT",
+]
+
+#: The cell classes, in the order used for codes and plots.
+CLASSES = ("recovered", "not_recovered", "stall_limited", "trim_infeasible", "numerical_fault",
+           "overspeed", "overstress")
+REC, NOT, STALL_LIM, INFEAS, FAULT, OVERSPEED, OVERSTRESS = range(7)
+#: The classes of the non-recovery domain (the boundary of Figs. 6-7 is its edge):
+#: a verdict that no admissible step recovers.
+NON_RECOVERY = ("not_recovered", "stall_limited", "overspeed", "overstress")
+
+#: Bisection tolerance on the stall-limit step [rad] (0.05 deg).
+STEP_TOL = math.radians(0.05)
+#: Spacing of the admissible (and beyond-stall) steps tested [rad] (1 deg).
+STEP_SPACING = math.radians(1.0)
+#: Default horizon [s].
+T_DEFAULT = 20.0
+#: Stall angle used for the beyond-stall what-if [rad]: in effect no stall.
+_NO_STALL = math.radians(89.0)
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """The recovery verdict of one cell (SI, radians).
+
+    Attributes
+    ----------
+    V, phi, gamma : float
+        Speed [m/s], bank [rad], flight-path angle [rad] of the trim.
+    classification : str
+        One of :data:`CLASSES`, by the criterion ``criterion``.
+    step : float
+        ``recovered``: the largest admissible pull that recovers [rad];
+        ``stall_limited``: the smallest pull beyond the stall limit that
+        would recover [rad]; otherwise NaN.
+    stall_step : float
+        Stall-limit step d_s (or the travel step if the stall is out of
+        reach) [rad]; NaN if not found.
+    t_recovery : float
+        t* of Eq. (21) for ``step`` [s] (``recovered`` only, else NaN).
+    gamma_min : float
+        Lowest gamma up to t* [rad] (``recovered`` only, else NaN).
+    height_lost : float
+        Height lost up to t* [m] (``recovered`` only, else NaN).
+    reason : str
+        Why (for ``trim_infeasible``, ``numerical_fault``, edge cases); "".
+    height_lost_total : float
+        Height lost over the whole run [0, T] of ``step`` [m] (``recovered``
+        only, else NaN).
+    alpha_max, load_factor_max : float
+        Peak alpha [rad] and load factor [-] of the run of ``step``
+        (``recovered`` only, else NaN).
+    V_max : float
+        Peak speed of the run of ``step`` [m/s] (the speed itself at
+        constant speed; ``recovered`` only, else NaN).
+    class_eq21, class_sustained : str
+        The class by each criterion (:mod:`spiralctl.analysis.criteria`).
+    criterion : str
+        The criterion of ``classification`` and of the step's numbers.
+    """
+
+    V: float
+    phi: float
+    gamma: float
+    classification: str
+    step: float = math.nan
+    stall_step: float = math.nan
+    t_recovery: float = math.nan
+    gamma_min: float = math.nan
+    height_lost: float = math.nan
+    reason: str = ""
+    height_lost_total: float = math.nan
+    alpha_max: float = math.nan
+    load_factor_max: float = math.nan
+    V_max: float = math.nan
+    class_eq21: str = ""
+    class_sustained: str = ""
+    criterion: str = "eq21"
+
+
+_FIELDS = tuple(f.name for f in dataclasses.fields(Recovery) if f.name != "criterion")
+_OPTIONAL = ("height_lost_total", "alpha_max", "load_factor_max", "V_max", "class_eq21",
+             "class_sustained")
+
+
+@dataclass(frozen=True)
+class CellTable:
+    """Verdicts of n cells as arrays (the batch engine's result).
+
+    Attributes are the fields of :class:`Recovery` as arrays of shape (n,)
+    (``classification``, ``class_eq21``, ``class_sustained`` and ``reason``
+    of dtype object).
+    """
+
+    V: np.ndarray
+    phi: np.ndarray
+    gamma: np.ndarray
+    classification: np.ndarray
+    step: np.ndarray
+    stall_step: np.ndarray
+    t_recovery: np.ndarray
+    gamma_min: np.ndarray
+    height_lost: np.ndarray
+    reason: np.ndarray
+    T: float = 20.0
+    alpha_stall: float = field(default=math.nan)
+    height_lost_total: np.ndarray | None = None
+    alpha_max: np.ndarray | None = None
+    load_factor_max: np.ndarray | None = None
+    V_max: np.ndarray | None = None
+    class_eq21: np.ndarray | None = None
+    class_sustained: np.ndarray | None = None
+    criterion: str = "eq21"
+
+    def __post_init__(self):
+        n = self.V.size
+        for k in _OPTIONAL:
+            if getattr(self, k) is None:
+                fill = (np.full(n, "", dtype=object) if k.startswith("class")
+                        else np.full(n, np.nan))
+                object.__setattr__(self, k, fill)
+
+    def __len__(self) -> int:
+        return int(self.V.size)
+
+    def record(self, i: int) -> Recovery:
+        """Cell `i` as a :class:`Recovery`."""
+        return Recovery(criterion=self.criterion, **{
+            k: (getattr(self, k)[i].item() if hasattr(getattr(self, k)[i], "item")
+                else getattr(self, k)[i]) for k in _FIELDS})
+
+    def records(self) -> list[Recovery]:
+        """All cells as :class:`Recovery` objects."""
+        return [self.record(i) for i in range(len(self))]
+
+    def counts(self, criterion: str | None = None) -> dict:
+        """Number of cells in each class (by `criterion`, default the table's)."""
+        cl = self.classes(criterion)
+        return {c: int(np.sum(cl == c)) for c in CLASSES}
+
+    def classes(self, criterion: str | None = None) -> np.ndarray:
+        """The classes by `criterion` (``eq21`` or ``sustained``; default the table's)."""
+        if criterion is None or criterion == self.criterion:
+            return self.classification
+        if criterion not in criteria.CRITERIA:
+            raise InputError(f"criterion must be one of {', '.join(criteria.CRITERIA)}, "
+                             f"got {criterion!r}")
+        return getattr(self, "class_" + criterion)
+
+    def codes(self, criterion: str | None = None) -> np.ndarray:
+        """Classes as integer codes (index into :data:`CLASSES`)."""
+        return np.array([CLASSES.index(c) for c in self.classes(criterion)], int)
+
+    @staticmethod
+    def concatenate(tables: Iterable["CellTable"]) -> "CellTable":
+        """Join tables (e.g. chunks computed separately), in order."""
+        tables = list(tables)
+        kw = {k: np.concatenate([getattr(t, k) for t in tables]) for k in _FIELDS}
+        return CellTable(**kw, T=tables[0].T, alpha_stall=tables[0].alpha_stall,
+                         criterion=tables[0].criterion)
+
+    def columns(self, degrees: bool = True) -> dict:
+        """Named columns for a CSV: V, phi0, gamma0, class, step, t*, height lost, ..."""
+        k = 180 / math.pi if degrees else 1.0
+        s = "_deg" if degrees else ""
+        return {"V_m_s": self.V, "phi0" + s: self.phi * k, "gamma0" + s: self.gamma * k,
+                "class": self.classification, "step" + s: self.step * k,
+                "t_star_s": self.t_recovery, "height_lost_m": self.height_lost,
+                "height_lost_total_m": self.height_lost_total,
+                "gamma_min" + s: self.gamma_min * k, "alpha_max" + s: self.alpha_max * k,
+                "load_factor_max": self.load_factor_max, "V_max_m_s": self.V_max,
+                "stall_step" + s: self.stall_step * k,
+                "class_eq21": self.class_eq21, "class_sustained": self.class_sustained,
+                "reason": self.reason}
+
+
+# -- the per-case reference (scipy solve_ivp through simulate) ------------------
+
+def _with_stall(aircraft: Aircraft, alpha_stall):
+    if alpha_stall is None or alpha_stall == aircraft.alpha_stall:
+        return aircraft
+    if not (math.isfinite(alpha_stall) and 0 < alpha_stall < math.pi / 2):
+        raise InputError(f"alpha_stall must be in (0, 90) deg, got {math.degrees(alpha_stall):g} deg")
+    return dataclasses.replace(aircraft, alpha_stall=float(alpha_stall))
+
+
+def _check_search(T, step_tol, step_spacing, rtol=1e-6, atol=1e-8):
+    if not (math.isfinite(rtol) and rtol >= 0):
+        raise InputError(f"rtol must be a finite number >= 0, got {rtol}")
+    if not (math.isfinite(atol) and atol > 0):
+        raise InputError(f"atol must be a finite number > 0 (the error scale of a state "
+                         f"that is 0), got {atol}")
+    from ..validate import check_horizon
+
+    check_horizon(T)  # finite, > 0 and within the limit 'horizon'
+    if not (math.isfinite(step_tol) and step_tol > 0):
+        raise InputError(f"step_tol must be > 0 rad, got {step_tol}")
+    if not (math.isfinite(step_spacing) and step_spacing > 0):
+        raise InputError(f"step_spacing must be > 0 rad, got {step_spacing}")
+
+
+def _travel_step(aircraft, delta_e0):
+    # The full nose-up pull, shrunk by a hair so that rounding cannot put it
+    # beyond the travel (simulate() refuses such a step).
+    return (aircraft.delta_e_min - delta_e0) * (1 - 1e-12)
+
+
+def _n_between(span, spacing):
+    return max(1, int(math.ceil(abs(span) / spacing - 1e-9)))
+
+
+def recovery_at(aircraft: Aircraft, V: float, phi: float, gamma: float, **kw) -> Recovery:
+    """Trim and apply :func:`recovery`; trim failures become their class.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V : float
+        Speed [m/s].
+    phi : float
+        Bank angle [rad].
+    gamma : float
+        Flight-path angle [rad].
+    **kw
+        Passed to :func:`recovery` (T, alpha_stall, step_tol, ...).
+    """
+    ac = _with_stall(aircraft, kw.pop("alpha_stall", None))
+    check_condition(V, phi, gamma)
+    try:
+        turn = trim(ac, V, phi, gamma)
+    except TrimError as e:
+        cls = INFEAS if _trim_infeasible(e) else FAULT
+        return Recovery(V=float(V), phi=float(phi), gamma=float(gamma),
+                        classification=CLASSES[cls], reason=str(e))
+    return recovery(turn, **kw)
+
+
+def _trim_infeasible(e: TrimError) -> bool:
+    # trim() raises StallError below the stall, TrimError naming a control
+    # "beyond its travel" or a pitch "beyond +-90 deg" for a turn that exists
+    # but is not flyable, and TrimError with the "best residual" when Newton
+    # (and continuation) did not converge: that is a numerical fault.
+    return isinstance(e, StallError) or "best residual" not in str(e)
+
+
+def _check_criterion(criterion):
+    if criterion not in criteria.CRITERIA:
+        raise InputError(f"criterion must be one of {', '.join(criteria.CRITERIA)}, "
+                         f"got {criterion!r}")
+
+
+def _check_model(model):
+    """The flight model of a search: the names of :mod:`spiralctl.model.flight`, as written."""
+    if model not in ("constant-speed", "speed-free"):
+        raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
+
+
+def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | None = None,
+             step_tol: float = STEP_TOL, step_spacing: float = STEP_SPACING,
+             rtol: float = _sim.RTOL, atol: float = _sim.ATOL,
+             criterion: str = "eq21", model: str = "constant-speed") -> Recovery:
+    """Recovery by elevator only from one gliding turn, Eq. (21) of [1]_ (per-case reference).
+
+    Each response is :func:`spiralctl.analysis.simulate.simulate` (scipy ``solve_ivp``,
+    DOP853). The search and the classes are those of the module docstring;
+    both verdicts (:mod:`spiralctl.analysis.criteria`) are found in the one search.
+    With the speed free, a step that meets Eq. (21) only by exceeding the
+    aircraft's V_NE or its limit load factor before t* (the output samples up
+    to t*, and t* itself) is refused, as in the map's kernel: a cell that no
+    step recovers but one was refused so is ``overspeed`` (or ``overstress``).
+
+    Parameters
+    ----------
+    turn : GlidingTurn
+        The trim.
+    T : float
+        Horizon [s].
+    alpha_stall : float, optional
+        Stall angle of attack [rad]; default the aircraft's.
+    step_tol : float
+        Bisection tolerance on the stall-limit step [rad].
+    step_spacing : float
+        Largest spacing of the steps tested [rad].
+    rtol, atol : float
+        Integrator tolerances.
+    criterion : {"eq21", "sustained"}
+        The criterion of ``classification`` and of the reported step.
+    model : {"constant-speed", "speed-free"}
+        The flight model of every response (speed free: from the same trim,
+        the thrust law of the aircraft's ``[propulsion]``).
+
+    Returns
+    -------
+    Recovery
+
+    Examples
+    --------
+    >>> import math
+    >>> from spiralctl.aircraft.aircraft_file import default_aircraft
+    >>> from spiralctl.model.trim import trim
+    >>> t = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-0.5))
+    >>> r = recovery(t)
+    >>> r.classification, r.class_sustained
+    ('recovered', 'not_recovered')
+    """
+    _check_search(T, step_tol, step_spacing, rtol, atol)
+    _check_criterion(criterion)
+    _check_model(model)
+    free = model == "speed-free"
+    ac = _with_stall(turn.aircraft, alpha_stall)
+    if ac is not turn.aircraft:
+        turn = dataclasses.replace(turn, aircraft=ac)
+    base = dict(V=turn.V, phi=turn.phi, gamma=turn.gamma, criterion=criterion)
+    if turn.alpha >= ac.alpha_stall:
+        return Recovery(**base, classification=CLASSES[INFEAS], class_eq21=CLASSES[INFEAS],
+                        class_sustained=CLASSES[INFEAS],
+                        reason="trim angle of attack at or above alpha_stall")
+
+    def run(d, tr=turn):
+        return _sim.simulate(tr, d, T, rtol=rtol, atol=atol, model=model if free else None)
+
+    def refused(r):
+        """OVERSPEED or OVERSTRESS if `r` meets Eq. (21) only beyond V_NE or the limit
+        load factor before t* (speed free), else None."""
+        if not (free and r.recovered):
+            return None
+        ts, upto = r.t_recovery, r.t <= r.t_recovery
+        for k, y, lim in ((OVERSPEED, r.V, ac.V_NE), (OVERSTRESS, r.load_factor, ac.n_limit)):
+            if max(float(np.max(y[upto], initial=-np.inf)), float(np.interp(ts, r.t, y))) > lim:
+                return k
+        return None
+
+    def verdict(r, c, k):
+        """Criterion c's verdict of `r`, whose refusal (:func:`refused`) is `k`."""
+        if k is not None:
+            return False
+        return r.recovered if c == "eq21" else r.sustained
+
+    best = {c: None for c in criteria.CRITERIA}  # (step, response) of the largest pull
+    over = set()  # the limits that refused a step (speed free)
+
+    def consider(d, r):
+        k = refused(r)
+        if k is not None:
+            over.add(k)
+        for c in best:
+            if verdict(r, c, k) and (best[c] is None or d < best[c][0]):
+                best[c] = (d, r)
+
+    faults = []
+    dT = _travel_step(ac, turn.delta_e)
+    if not dT < 0:
+        return Recovery(**base, classification=CLASSES[NOT], class_eq21=CLASSES[NOT],
+                        class_sustained=CLASSES[NOT], stall_step=0.0,
+                        reason="trim elevator at its nose-up travel limit")
+    r = run(dT)
+    if r.status == "failed":
+        faults.append(f"travel step {math.degrees(dT):.2f} deg: {r.message}")
+    stall_reachable = r.status != "completed"
+    if not stall_reachable:
+        consider(dT, r)
+        ds = dT
+    else:
+        # The bisection's runs find the limit; only the last safe one, that of the
+        # stall-limit step, is judged (with the grid below it), so that the verdict
+        # does not depend on which search found the limit.
+        lo, hi, r_lo = 0.0, dT, None
+        while lo - hi > step_tol:
+            mid = 0.5 * (lo + hi)
+            r = run(mid)
+            if r.status == "completed":
+                lo, r_lo = mid, r
+            else:  # stalled; or failed, taken as inadmissible (never decides alone)
+                hi = mid
+                if r.status == "failed":
+                    faults.append(f"stall search at step {math.degrees(mid):.2f} deg: "
+                                  f"{r.message}")
+        ds = lo
+        if r_lo is not None:
+            consider(ds, r_lo)
+    base["stall_step"] = ds
+    if ds < 0:
+        m = _n_between(ds, step_spacing)
+        for k in range(1, m):
+            d = ds * k / m
+            if all(b is not None and d >= b[0] for b in best.values()):
+                continue  # a larger pull already recovers by both criteria
+            r = run(d)
+            consider(d, r)
+            if r.status == "failed" and r.t_recovery is None:
+                faults.append(f"step {math.degrees(d):.2f} deg: {r.message}")
+    cls = {}
+    for c in best:
+        if best[c] is not None:
+            cls[c] = REC
+        elif over:
+            cls[c] = min(over)  # overspeed before overstress
+        elif faults:
+            cls[c] = FAULT
+        elif not stall_reachable:
+            cls[c] = NOT
+    what = [c for c in best if c not in cls]
+    limit_step = {}
+    if what:
+        # Would a larger pull recover, were it not for the stall?
+        what_if = dataclasses.replace(turn, aircraft=dataclasses.replace(
+            ac, alpha_stall=_NO_STALL))
+        m = _n_between(dT - ds, step_spacing)
+        wfault = ""
+        for k in range(1, m + 1):
+            d = ds + (dT - ds) * k / m
+            r = run(d, what_if)
+            k_r = refused(r)
+            for c in what:
+                if c not in limit_step and verdict(r, c, k_r):
+                    limit_step[c] = d
+            if r.status == "failed" and r.t_recovery is None:
+                wfault = wfault or f"beyond-stall step {math.degrees(d):.2f} deg: {r.message}"
+            if all(c in limit_step for c in what):
+                break
+        for c in what:
+            cls[c] = STALL_LIM if c in limit_step else (FAULT if wfault else NOT)
+        if wfault:
+            faults.append(wfault)
+    c = criterion
+    out = dict(base, classification=CLASSES[cls[c]], class_eq21=CLASSES[cls["eq21"]],
+               class_sustained=CLASSES[cls["sustained"]])
+    if cls[c] in (FAULT,):
+        out["reason"] = faults[0]
+    if cls[c] == REC:
+        d, r = best[c]
+        tr = r.t_recovery
+        out.update(step=d, t_recovery=tr, height_lost=r.height_lost,
+                   gamma_min=float(np.min(np.append(r.gamma[r.t <= tr],
+                                                    np.interp(tr, r.t, r.gamma)))),
+                   height_lost_total=r.height_lost_total, alpha_max=float(r.alpha.max()),
+                   load_factor_max=float(r.load_factor.max()),
+                   V_max=float(np.max(r.V)) if free else float(turn.V))
+    elif cls[c] == STALL_LIM:
+        out["step"] = limit_step[c]
+    return Recovery(**out)
+
+
+# -- the batch engine ------------------------------------------------------------
+
+def _check_engine(engine):
+    """The engine of a batch search or of its trims (see :func:`classify_cells`)."""
+    if engine not in ("auto", "kernel", "numpy"):
+        raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
+
+
+def _solve_trims(ac, V, phi, gamma, P, engine):
+    """:func:`spiralctl.model.trim.solve_trim` of n cells (z, residual): by the compiled
+    kernel (:func:`spiralctl.maps.kernel.solve_trims`, the same method, on every core
+    without holding the interpreter) for ``engine="kernel"``, or ``"auto"`` where
+    it runs; else by numpy."""
+    from . import kernel
+
+    if engine == "kernel" or (engine == "auto" and kernel.available()):
+        return kernel.solve_trims(initial_guess(ac, V, phi, gamma), phi, gamma, V, P,
+                                  tol=TRIM_TOL)
+    z, res, _its = solve_trim(ac, V, phi, gamma, P=P)
+    return z, res
+
+
+def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine="auto"):
+    """Trim n cells together and classify the ones that cannot be flown.
+
+    The trims of the maps (:func:`classify_cells`, and the law's map in
+    :mod:`spiralctl.law.law`): :func:`spiralctl.model.trim.solve_trim` for all cells (or
+    its method compiled, :func:`spiralctl.maps.kernel.solve_trims`; see `engine`), a
+    per-cell :func:`spiralctl.model.trim.trim` (its continuation in bank) where that
+    did not converge, and the checks of the model reference, section Trim
+    (alpha below the stall, controls within their travel, |theta| < 90 deg).
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+        Gives the limits (and the data unless `params`).
+    V, phi, gamma : ndarray, shape (n,)
+        Speed [m/s], bank [rad], flight-path angle [rad].
+    params : ndarray, shape (P, n), optional
+        Per-cell parameter vectors; a trim that does not converge directly
+        is then a ``numerical_fault`` (no continuation fallback).
+    P : ndarray, optional
+        The parameter vector(s) used (default `params`, else the aircraft's).
+    engine : {"auto", "kernel", "numpy"}
+        Who solves the trims: the compiled kernel (``auto``: where numba is
+        installed) or numpy. Both run the same method; their solutions agree
+        to round-off (within 3e-12 where they converge to the same root), but
+        where Newton wanders far from its starting point before it converges
+        (a cell at the edge of the envelope, banked beyond 80 deg or at a very
+        low speed: 2 of 130,000 cells in a test over the default aircraft's
+        envelope) round-off can send the two to different roots, and the cell's
+        reason for being infeasible may then differ.
+
+    Returns
+    -------
+    z : ndarray, shape (7, n)
+        alpha, beta, theta, psi_dot, delta_e, delta_a, delta_r [rad, rad/s].
+    cls : ndarray of int, shape (n,)
+        -1 for a flyable trim, else the index in :data:`CLASSES`
+        (``trim_infeasible`` or ``numerical_fault``).
+    reason : ndarray of object, shape (n,)
+        Why a cell is not flyable ("" otherwise).
+
+    Warns
+    -----
+    AircraftWarning
+        Once per call, with their number, when flyable trims lie outside the
+        alpha range of the aircraft's data (``[limits] alpha_data_min``,
+        ``alpha_data_max``): their derivatives are extrapolated.
+    """
+    from ..model.trim import _trim
+
+    _check_engine(engine)
+    ac = aircraft
+    a_s = ac.alpha_stall
+    n = V.size
+    if P is None:
+        P = ac.param_vector() if params is None else np.asarray(params, float)
+    Pfull = P
+    cls = np.full(n, -1)
+    reason = np.full(n, "", dtype=object)
+
+    # ---- trims ----
+    z = np.full((7, n), np.nan)
+    if n:
+        z, res = _solve_trims(ac, V, phi, gamma, Pfull, engine)
+    else:
+        res = np.zeros(0)
+    conv = res < TRIM_TOL
+    # Climbs (no thrust) and spurious roots (n <= 0, turning against the bank).
+    sp = unphysical(z, V, phi, gamma, Pfull) if n else np.zeros(0, dtype=object)
+    spur = conv & (sp != "")
+    reason[spur] = sp[spur]
+    with np.errstate(invalid="ignore"):
+        bad_trim = conv & ~spur & ~(z[0] < a_s)
+        reason[bad_trim] = "trim angle of attack at or above alpha_stall"
+        bad_trim |= spur
+        for j, lo, hi, nm in ((2, -math.pi / 2, math.pi / 2, "pitch attitude"),
+                              (4, ac.delta_e_min, ac.delta_e_max, "elevator"),
+                              (5, -ac.delta_a_max, ac.delta_a_max, "aileron"),
+                              (6, -ac.delta_r_max, ac.delta_r_max, "rudder")):
+            b = conv & ~bad_trim & ~((z[j] >= lo) & (z[j] <= hi)) if j != 2 else \
+                conv & ~bad_trim & ~(np.abs(z[j]) < hi)
+            reason[b] = f"trim {nm} beyond its travel" if j != 2 else "pitch beyond +-90 deg"
+            bad_trim |= b
+    cls[bad_trim] = INFEAS
+    if params is not None:
+        cls[~conv] = FAULT
+        reason[~conv] = "trim did not converge (per-cell params: no continuation fallback)"
+    else:
+        # As trim(), for the cells not converged and the spurious roots (not the
+        # refused climbs): beyond the stall bank -> infeasible; else retry the one
+        # cell with trim()'s continuation in bank.
+        phis = {}
+        for i in np.flatnonzero(~conv | (spur & ~(gamma > 0))):
+            key = (V[i], gamma[i])
+            if key not in phis:
+                phis[key] = stall_bank(ac, V[i], gamma[i])
+            ps = phis[key]
+            if ps is not None and abs(phi[i]) >= ps:
+                cls[i], reason[i] = INFEAS, "no gliding turn below the stall"
+                continue
+            try:
+                t_i = _trim(ac, V[i], phi[i], gamma[i])  # (counted below, not warned each)
+            except TrimError as e:
+                cls[i] = INFEAS if _trim_infeasible(e) else FAULT
+                reason[i] = str(e)
+                continue
+            cls[i], reason[i] = -1, ""  # (a spurious root that the continuation replaced)
+            z[:, i] = [t_i.alpha, t_i.beta, t_i.theta, t_i.psi_dot, t_i.delta_e, t_i.delta_a,
+                       t_i.delta_r]
+    _warn_cells_outside_data(ac, z[0], cls < 0)
+    return z, cls, reason
+
+
+def _warn_cells_outside_data(ac: Aircraft, alpha, flyable):
+    """One AircraftWarning for the flyable cells trimmed outside the data's alpha range."""
+    import warnings
+
+    from ..aircraft.aircraft_file import AircraftWarning
+    from ..model.trim import _data_range_text, _outside_data
+
+    out = flyable & _outside_data(ac, alpha)
+    if out.any():
+        a = np.degrees(alpha[out])
+        warnings.warn(f"{ac.path or ac.name}: {int(out.sum())} of {int(flyable.sum())} trimmed "
+                      f"cells trim at alpha {a.min():.2f}..{a.max():.2f} deg, outside "
+                      f"{_data_range_text(ac)}: the derivatives are extrapolated there",
+                      AircraftWarning, stacklevel=2)  # (one location: the same text shows once)
+
+
+class _Best:
+    """Per cell, the largest pull meeting a criterion, with its run's numbers."""
+
+    KEYS = ("t", "g", "h", "ht", "a", "n")
+
+    def __init__(self, m):
+        self.d = np.full(m, np.nan)
+        self.v = {k: np.full(m, np.nan) for k in self.KEYS}
+        self.partial = np.zeros(m, bool)  # the best run stopped before T
+
+    def take(self, cell, d, r, ok):
+        """Runs i with ok[i] (cell[i], step d[i], BatchResult r): keep larger pulls."""
+        got = np.flatnonzero(ok)
+        # most negative steps last, so that they win where a cell repeats
+        for i in got[np.argsort(-d[got], kind="stable")]:
+            c = cell[i]
+            if not (self.d[c] <= d[i]):  # NaN: nothing yet
+                self.d[c] = d[i]
+                self.partial[c] = r.status[i] == _sim._REC
+                for k, arr in zip(self.KEYS, (r.t_recovery, r.gamma_min, r.height_lost,
+                                              r.height_lost_total, r.alpha_max,
+                                              r.load_factor_max)):
+                    self.v[k][c] = arr[i]
+
+    def forget(self, cells):
+        """Nothing kept for `cells` (their latest run replaces what was kept)."""
+        self.d[cells] = np.nan
+        self.partial[cells] = False
+        for k in self.KEYS:
+            self.v[k][cells] = np.nan
+
+    def merge(self, other):
+        """Keep, per cell, the larger pull of this and `other`."""
+        for c in np.flatnonzero(~np.isnan(other.d)):
+            if not (self.d[c] <= other.d[c]):
+                self.d[c] = other.d[c]
+                self.partial[c] = other.partial[c]
+                for k in self.KEYS:
+                    self.v[k][c] = other.v[k][c]
+
+
+def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
+                   alpha_stall: float | None = None, params=None,
+                   step_tol: float = STEP_TOL, step_spacing: float = STEP_SPACING,
+                   rtol: float = 1e-6, atol: float = 1e-8,
+                   criterion: str = "eq21", engine: str = "auto",
+                   both: bool | None = None, model: str = "constant-speed",
+                   seed: bool = True) -> CellTable:
+    """Classify n cells at once by the criteria of :mod:`spiralctl.analysis.criteria` (batch engine).
+
+    The same search and classes as :func:`recovery` (module docstring), with
+    the trims solved together (:func:`spiralctl.model.trim.solve_trim`) and every
+    round of responses integrated together
+    (:func:`spiralctl.analysis.simulate.integrate_batch`). Both verdicts (Eq. 21 of
+    [1]_ and ``sustained``) come from the one search. Deterministic, and each
+    cell is independent of the others: a chunk of cells can be computed
+    anywhere and the chunks joined with :meth:`CellTable.concatenate`.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V, phi, gamma : float or array_like, shape (n,)
+        Speed [m/s], bank [rad], flight-path angle [rad] of each cell
+        (broadcast together).
+    T : float
+        Horizon [s].
+    alpha_stall : float, optional
+        Stall angle of attack [rad]; default the aircraft's.
+    params : ndarray, shape (P, n), optional
+        Per-cell parameter vectors (Monte Carlo); the aircraft still gives
+        the limits. A trim that does not converge directly is then a
+        ``numerical_fault`` (no per-cell continuation fallback).
+    step_tol, step_spacing : float
+        As in :func:`recovery` [rad].
+    rtol, atol : float
+        Tolerances of the batch integrator.
+    criterion : {"eq21", "sustained"}
+        The criterion of ``classification`` and of the reported numbers.
+    model : {"constant-speed", "speed-free"}
+        The flight model (:mod:`spiralctl.model.flight`). With ``speed-free`` (the
+        compiled kernel only) the thrust follows the aircraft's thrust model
+        (held at each cell's trim value by default) and a step that meets
+        Eq. (21) only by exceeding ``V_NE`` or the limit load factor
+        ``n_limit`` before t* is refused: such cells are ``overspeed`` or
+        ``overstress`` when no other step recovers.
+    both : bool, optional
+        Search for both verdicts (default: only with ``criterion =
+        "sustained"``, which needs Eq. (21) anyway). Without it the
+        ``class_sustained`` column is empty and the runs below the stall
+        limit stop at t* (cheaper).
+    engine : {"auto", "kernel", "numpy"}
+        ``kernel``: the compiled search of :mod:`spiralctl.maps.kernel` (numba),
+        on all the threads numba was given; ``numpy``: the same search with
+        :func:`spiralctl.analysis.simulate.integrate_batch`; ``auto`` (default): the
+        kernel where numba imports. Both give the same classes (tested).
+    seed : bool
+        Kernel only: the stall-limit search of a cell starts from the limit
+        of the cell before it when that is its neighbour (same speed, bank
+        and aircraft, the next flight-path angle), instead of bisecting the
+        whole travel; the limit is the same wherever the stall is monotone
+        in the pull (see :func:`spiralctl.maps.kernel.classify_chunk`).
+
+    Returns
+    -------
+    CellTable
+    """
+    _check_search(T, step_tol, step_spacing, rtol, atol)
+    _check_criterion(criterion)
+    _check_engine(engine)
+    _check_model(model)
+    if model == "speed-free":
+        from . import kernel
+
+        if engine == "numpy" or not kernel.available():
+            raise InputError("speed-free maps run in the compiled kernel only (numba); the "
+                             "numpy batch engine flies the constant-speed model")
+        engine = "kernel"
+    want_sus = (criterion == "sustained") if both is None else bool(both) or (
+        criterion == "sustained")
+    ac = _with_stall(aircraft, alpha_stall)
+    a_s = ac.alpha_stall
+    V, phi, gamma = (np.array(a, float) for a in np.broadcast_arrays(
+        *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
+    V, phi, gamma = V.ravel(), phi.ravel(), gamma.ravel()
+    n = V.size
+    check_condition(V, phi, gamma)
+    Pfull = ac.param_vector() if params is None else np.asarray(params, float)
+    if Pfull.ndim == 2 and Pfull.shape != (ac.param_vector().size, n):
+        raise InputError(f"params must have shape (P, n) = ({ac.param_vector().size}, {n}), "
+                         f"got {Pfull.shape}")
+
+    # (the numpy engine trims with numpy too: it needs no numba, and it checks the
+    # kernel's trims as well as its search)
+    z, cls, reason = trim_cells(ac, V, phi, gamma, params=params, P=Pfull, engine=engine)
+    ok = np.flatnonzero(cls < 0)
+
+    # ---- responses ----
+    alpha, beta, theta, psid, de0, da0, dr0 = z[:, ok]
+    x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(phi[ok]) * np.cos(theta),
+                   psid * np.cos(phi[ok]) * np.cos(theta), phi[ok], theta])
+    Vok, g0 = V[ok], gamma[ok]
+    Pok = Pfull[:, ok] if Pfull.ndim == 2 else Pfull
+    m_ok = ok.size
+    dT = _travel_step(ac, de0)
+    if engine == "auto":
+        from . import kernel
+        engine = "kernel" if kernel.available() else "numpy"
+    if engine == "kernel":
+        return _classify_kernel(V, phi, gamma, cls, reason, ok, x0, np.stack([de0, da0, dr0]),
+                                Vok, Pok, g0, dT, T=T, a_s=a_s, step_tol=step_tol,
+                                step_spacing=step_spacing, rtol=rtol, atol=atol,
+                                criterion=criterion, want_sus=want_sus,
+                                speed_free=model == "speed-free", aircraft=ac,
+                                neighbours=_neighbours(Vok, phi[ok], g0, Pok) if seed else None)
+
+    def run(sel, d, *, stall=True, decide=False):
+        """Integrate cells ok[sel] with steps d to T (or until both verdicts are
+        known, where `decide`); return the BatchResult."""
+        u = np.stack([de0[sel] + d, da0[sel], dr0[sel]])
+        return _sim.integrate_batch(
+            x0[:, sel], u, Vok[sel], Pok[:, sel] if Pok.ndim == 2 else Pok, T,
+            alpha_stop=a_s if stall else _NO_STALL, rtol=rtol, atol=atol,
+            stop_when_decided=decide and want_sus, stop_at_recovery=decide and not want_sus,
+            gamma0=g0[sel])
+
+    best = {c: _Best(m_ok) for c in criteria.CRITERIA}
+
+    def consider(sel, d, r, mask=None):
+        """Keep, per cell and criterion, the largest pull that meets it."""
+        mask = np.ones(sel.size, bool) if mask is None else mask
+        best["eq21"].take(sel, d, r, mask & r.eq21())
+        if want_sus:
+            best["sustained"].take(sel, d, r, mask & r.sustained(g0[sel]))
+
+    lc = {c: np.full(m_ok, -1) for c in criteria.CRITERIA}  # local classes
+    if not want_sus:
+        lc["sustained"][:] = NOT  # not asked (reported as "")
+    fault = np.full(m_ok, "", dtype=object)  # why a run failed (never decides alone)
+    no_pull = ~(dT < 0)
+    for c in lc:
+        lc[c][no_pull] = NOT
+    note = np.full(m_ok, "", dtype=object)
+    note[no_pull] = "trim elevator at its nose-up travel limit"
+    ds = np.where(no_pull, 0.0, np.nan)
+    sel = np.flatnonzero(~no_pull)
+    stall_reachable = np.zeros(m_ok, bool)
+    if sel.size:
+        r = run(sel, dT[sel])
+        f = r.status == _sim._FAIL
+        fault[sel[f]] = "travel step: integrator failed"
+        done = r.status == _sim._DONE
+        consider(sel, dT[sel], r, mask=done)  # the travel step is the stall-limit step
+        stall_reachable[sel[~done]] = True
+        ds[sel[done]] = dT[sel[done]]
+        # ---- bisection on the stall-limit step, all cells together ----
+        # (the verdicts of its runs are not kept, but for the last safe one of each
+        # cell: the run of its stall-limit step, judged with the grid below it)
+        at_ds = {c: _Best(m_ok) for c in (best if want_sus else ("eq21",))}
+        lo = np.zeros(m_ok)
+        hi = dT.copy()
+        act = sel[~done]
+        while act.size:
+            act = act[lo[act] - hi[act] > step_tol]
+            if not act.size:
+                break
+            mid = 0.5 * (lo[act] + hi[act])
+            r = run(act, mid)
+            c = r.status == _sim._DONE
+            lo[act[c]] = mid[c]
+            hi[act[~c]] = mid[~c]  # stalled, or failed: taken as inadmissible
+            for cr, b in at_ds.items():
+                b.forget(act[c])
+                b.take(act, mid, r, c & (r.eq21() if cr == "eq21" else r.sustained(g0[act])))
+            f = r.status == _sim._FAIL
+            for i in act[f]:
+                fault[i] = fault[i] or "stall search: integrator failed"
+        ds[stall_reachable] = lo[stall_reachable]
+        for cr, b in at_ds.items():
+            best[cr].merge(b)
+    # ---- the admissible steps between ----
+    live = np.flatnonzero(ds < 0)
+    if live.size:
+        mm = np.array([_n_between(v, step_spacing) for v in ds[live]])
+        cell = np.repeat(live, mm - 1)
+        k = np.concatenate([np.arange(1, q) for q in mm]) if cell.size else np.zeros(0, int)
+        d = ds[cell] * k / mm[np.searchsorted(live, cell)] if cell.size else np.zeros(0)
+        keep = ~((d >= best["eq21"].d[cell]) & (d >= best["sustained"].d[cell]))
+        cell, d = cell[keep], d[keep]
+        if cell.size:
+            # steps below the stall limit: stop once both verdicts are known
+            r = run(cell, d, decide=True)
+            consider(cell, d, r)
+            f = np.isnan(r.t_recovery) & (r.status == _sim._FAIL)
+            for i in cell[f]:
+                fault[i] = fault[i] or "a tested step: integrator failed"
+    for c in lc:
+        und = lc[c] < 0
+        lc[c][und & ~np.isnan(best[c].d)] = REC
+        und = lc[c] < 0
+        lc[c][und & (fault != "")] = FAULT
+        lc[c][(lc[c] < 0) & ~stall_reachable] = NOT
+    # ---- would a pull beyond the stall recover? ----
+    what = np.flatnonzero((lc["eq21"] < 0) | (lc["sustained"] < 0))
+    limit = {c: np.full(m_ok, np.nan) for c in lc}
+    if what.size:
+        mm = np.array([_n_between(dT[i] - ds[i], step_spacing) for i in what])
+        cell = np.repeat(what, mm)
+        k = np.concatenate([np.arange(1, q + 1) for q in mm])
+        mc = np.repeat(mm, mm)
+        d = ds[cell] + (dT[cell] - ds[cell]) * k / mc
+        r = run(cell, d, stall=False, decide=True)
+        got = {"eq21": r.eq21(),
+               "sustained": r.sustained(g0[cell]) if want_sus else np.zeros(cell.size, bool)}
+        wfault = np.zeros(m_ok, bool)
+        wfault[cell[np.isnan(r.t_recovery) & (r.status == _sim._FAIL)]] = True
+        for c in lc:
+            # smallest pull (largest d) that would recover, per cell
+            for c_, d_ in zip(cell[got[c]], d[got[c]]):
+                if not (limit[c][c_] >= d_):
+                    limit[c][c_] = d_
+            und = lc[c] < 0
+            lc[c][und & ~np.isnan(limit[c])] = STALL_LIM
+            und = lc[c] < 0
+            lc[c][und & wfault] = FAULT
+            lc[c][lc[c] < 0] = NOT
+        for i in np.flatnonzero(wfault):
+            fault[i] = fault[i] or "a beyond-stall step: integrator failed"
+    # the whole run of each reported Eq. (21) step that stopped early: its height
+    # lost and peaks over [0, T]
+    b = best["eq21"]
+    redo = np.flatnonzero((lc["eq21"] == REC) & b.partial)
+    if redo.size:
+        r = run(redo, b.d[redo])
+        b.v["ht"][redo] = np.maximum(0.0, r.height_lost_total)
+        b.v["a"][redo], b.v["n"][redo] = r.alpha_max, r.load_factor_max
+    main = lc[criterion]
+    cls_main = cls.copy()
+    cls_main[ok] = main
+    lreason = np.where(main == FAULT, fault, note)
+    reason[ok] = lreason
+    out = {k: np.full(n, np.nan) for k in ("step", "stall_step", "t_recovery", "gamma_min",
+                                           "height_lost", "height_lost_total", "alpha_max",
+                                           "load_factor_max")}
+    out["stall_step"][ok] = ds
+    b = best[criterion]
+    out["step"][ok] = np.where(main == REC, b.d, np.where(main == STALL_LIM, limit[criterion],
+                                                          np.nan))
+    for key, k in (("t_recovery", "t"), ("gamma_min", "g"), ("height_lost", "h"),
+                   ("height_lost_total", "ht"), ("alpha_max", "a"),
+                   ("load_factor_max", "n")):
+        out[key][ok] = np.where(main == REC, b.v[k], np.nan)
+    out["V_max"] = np.full(n, np.nan)
+    out["V_max"][ok] = np.where(main == REC, Vok, np.nan)  # constant speed
+    names = np.asarray(CLASSES, dtype=object)
+    by = {}
+    for c in lc:
+        cc = cls.copy()
+        cc[ok] = lc[c]
+        by["class_" + c] = names[cc]
+    if not want_sus:
+        by["class_sustained"] = np.full(n, "", dtype=object)
+    return CellTable(V=V, phi=phi, gamma=gamma, classification=names[cls_main],
+                     reason=reason, T=float(T), alpha_stall=float(a_s), criterion=criterion,
+                     **by, **out)
+
+
+#: The farthest flight-path angle step between two cells that seed each other [rad].
+_SEED_REACH = math.radians(2.0)
+
+
+def _neighbours(V, phi, gamma, P):
+    """The seeding chains of the kernel's stall-limit search: cell i continues
+    the chain of cell i - 1 if it is its neighbour (same speed, bank and
+    parameters, the flight-path angle at most :data:`_SEED_REACH` away: the
+    map's order), and a chain restarts every :data:`spiralctl.maps.kernel.BLOCK`
+    cells of a run of neighbours, counted from the run's first cell. The
+    chains of a row of the map thus depend on that row only (maps are chunked
+    in whole rows, :func:`grid_chunks`)."""
+    from .kernel import BLOCK
+
+    nb = np.zeros(V.size, bool)
+    if V.size > 1:
+        same = (V[1:] == V[:-1]) & (phi[1:] == phi[:-1]) & (
+            np.abs(gamma[1:] - gamma[:-1]) <= _SEED_REACH)
+        if np.ndim(P) == 2:
+            same &= np.all(P[:, 1:] == P[:, :-1], axis=0)
+        nb[1:] = same
+        # position of each cell in its run of neighbours
+        start = np.flatnonzero(~nb)
+        run = np.arange(V.size) - start[np.searchsorted(start, np.arange(V.size),
+                                                        side="right") - 1]
+        nb &= run % BLOCK != 0
+    return nb
+
+
+def _classify_kernel(V, phi, gamma, cls, reason, ok, x0, u0, Vok, Pok, g0, dT, *, T, a_s,
+                     step_tol, step_spacing, rtol, atol, criterion, want_sus,
+                     speed_free=False, aircraft=None, neighbours=None):
+    """The search of :func:`classify_cells` by the compiled kernel (both criteria)."""
+    from . import kernel
+
+    n = V.size
+    lim = {}
+    if speed_free:
+        from ..model import flight as models
+
+        # Per-cell speed-free parameters: each cell's own data, the drag and thrust of
+        # the aircraft, the thrust that trims each cell where it is held at trim.
+        extra = models.batch_params(aircraft, x0, u0, Vok)
+        base = np.broadcast_to(np.asarray(Pok, float).reshape(Pok.shape[0], -1),
+                               (Pok.shape[0], Vok.size))
+        Pok = np.concatenate([base, extra[base.shape[0]:]])
+        if aircraft.thrust_model == "trim":
+            Pok[-2] = models.trim_thrust(x0, u0, Vok, Pok)
+        lim = {"speed_free": True, "v_ne": aircraft.V_NE, "n_limit": aircraft.n_limit}
+    res = kernel.classify_chunk(x0, u0, Vok, Pok, g0, T=T, alpha_stall=a_s,
+                                alpha_none=_NO_STALL, dT=dT, step_tol=step_tol,
+                                step_spacing=step_spacing, rtol=rtol, atol=atol,
+                                phi_level=criteria.PHI_LEVEL, sustained=want_sus,
+                                neighbours=neighbours, **lim)
+    names = np.asarray(CLASSES, dtype=object)
+    by = {}
+    for j, c in enumerate(criteria.CRITERIA):
+        cc = cls.copy()
+        cc[ok] = res[:, j].astype(int)
+        by["class_" + c] = names[cc]
+    if not want_sus:
+        by["class_sustained"] = np.full(n, "", dtype=object)
+    j = criteria.CRITERIA.index(criterion)
+    main = cls.copy()
+    main[ok] = res[:, j].astype(int)
+    out = {k: np.full(n, np.nan) for k in ("step", "stall_step", "t_recovery", "gamma_min",
+                                           "height_lost", "height_lost_total", "alpha_max",
+                                           "load_factor_max", "V_max")}
+    out["stall_step"][ok] = res[:, 2]
+    o = 5 + 8 * j
+    for i, key in enumerate(("step", "t_recovery", "gamma_min", "height_lost",
+                             "height_lost_total", "alpha_max", "load_factor_max", "V_max")):
+        out[key][ok] = res[:, o + i]
+    lreason = np.full(ok.size, "", dtype=object)
+    lreason[(res[:, j] == FAULT)] = "a tested step: integrator failed"
+    lreason[(res[:, 2] == 0.0) & (res[:, j] == NOT)] = "trim elevator at its nose-up travel limit"
+    reason = reason.copy()
+    reason[ok] = lreason
+    return CellTable(V=V, phi=phi, gamma=gamma, classification=names[main], reason=reason,
+                     T=float(T), alpha_stall=float(a_s), criterion=criterion, **by, **out)
+
+
+def grid(start: float, stop: float, step: float) -> np.ndarray:
+    """start, start + step, ... up to stop (included when it lies on the grid).
+
+    Raises
+    ------
+    InputError
+        step <= 0 or not finite, stop < start, or a non-finite bound.
+    """
+    for nm, v in (("start", start), ("stop", stop), ("step", step)):
+        if not math.isfinite(v):
+            raise InputError(f"range {nm} must be a finite number, got {v}")
+    if not step > 0:
+        raise InputError(f"range step must be > 0, got {step:g}")
+    if stop < start:
+        raise InputError(f"range {start:g}:{stop:g}:{step:g} is reversed (stop < start)")
+    from ..validate import range_count
+
+    k = range_count(start, stop, step) - 1  # checked against the limit before allocating
+    return start + step * np.arange(k + 1)
+
+
+def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
+                 progress: Callable[[int], None] | None = None,
+                 scheduler: str | None = None, connect_timeout: float = 10.0,
+                 **kw) -> CellTable:
+    """The classified grid V x phi x gamma (paper Figs. 6-7), in chunks.
+
+    Parameters
+    ----------
+    aircraft : Aircraft
+    V : float or array_like
+        Speeds [m/s].
+    phi, gamma : array_like
+        Bank and flight-path angle grids [rad].
+    chunk_size : int
+        Cells per call of :func:`classify_cells` (each chunk is independent).
+    progress : callable, optional
+        Called with the number of cells finished after each chunk.
+    scheduler : str, optional
+        Address of a Dask scheduler (``tcp://HOST:PORT``, as for
+        :func:`spiralctl.sweep.sweep.run_sweep`): the chunks run on its workers, each
+        a call of :func:`classify_cells`; the table is the same as in-process.
+    connect_timeout : float
+        Seconds to wait for the scheduler [s].
+    **kw
+        Passed to :func:`classify_cells`.
+
+    Returns
+    -------
+    CellTable
+        Cells ordered by V, then phi, then gamma.
+    """
+    if scheduler is None:
+        return CellTable.concatenate(grid_chunks(
+            lambda v, p, g: classify_cells(aircraft, v, p, g, **kw), V, phi, gamma,
+            chunk_size, progress))
+    from ..io.output import escape
+    from ..sweep.sweep import _close, _connect, _lost_cluster, _shorten
+
+    client = _connect(scheduler, connect_timeout)
+    try:
+        ac_f = client.scatter(aircraft, broadcast=True, hash=False)
+        futs = grid_chunks(lambda v, p, g: client.submit(_map_chunk, ac_f, v, p, g, kw,
+                                                         pure=False, retries=2),
+                           V, phi, gamma, chunk_size)
+        parts = [None] * len(futs)
+        index = {f.key: i for i, f in enumerate(futs)}
+        from distributed import as_completed
+
+        try:
+            for f in as_completed(futs, loop=client.loop):
+                parts[index[f.key]] = f.result()
+                if progress is not None:
+                    progress(len(parts[index[f.key]]))
+        except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
+            if not _lost_cluster(e):
+                raise
+            msg = _shorten(str(e)) or type(e).__name__
+            raise InputError(f"--scheduler {escape(scheduler)}: the cluster was lost during "
+                             f"the map ({type(e).__name__}: {escape(msg)})") from None
+    finally:
+        _close(client)
+    return CellTable.concatenate(parts)
+
+
+def _map_chunk(aircraft, V, phi, gamma, kw):
+    """One chunk of :func:`recovery_map` on a Dask worker (one kernel thread: the
+    cluster's parallelism is its workers, as many as the machines have cores)."""
+    from . import kernel
+
+    kernel.set_threads(1)
+    return classify_cells(aircraft, V, phi, gamma, **kw)
+
+
+def grid_chunks(cell_fn: Callable, V, phi, gamma, chunk_size: int = 4096,
+                progress: Callable[[int], None] | None = None) -> list:
+    """Apply ``cell_fn(V, phi, gamma)`` to the grid V x phi x gamma, chunk by chunk.
+
+    The cells are ordered by V, then phi, then gamma (the order of every map);
+    the results of the chunks are returned in order, for the caller to join.
+    A chunk holds whole rows (all the gamma of one V and phi): `chunk_size`
+    is rounded down to a multiple of the row, and is one row at least, so
+    that what the kernel's search shares between neighbouring cells of a row
+    (:func:`spiralctl.maps.kernel.classify_chunk`) does not depend on it.
+
+    Parameters
+    ----------
+    cell_fn : callable
+        Classifies cells given as 1-D arrays [m/s, rad, rad].
+    V : float or array_like
+        Speeds [m/s].
+    phi, gamma : array_like
+        Bank and flight-path angle grids [rad].
+    chunk_size : int
+        Cells per call of `cell_fn`.
+    progress : callable, optional
+        Called with the number of cells finished after each chunk.
+    """
+    Vg, Pg, Gg = (a.ravel() for a in np.meshgrid(np.atleast_1d(np.asarray(V, float)),
+                                                 np.atleast_1d(np.asarray(phi, float)),
+                                                 np.atleast_1d(np.asarray(gamma, float)),
+                                                 indexing="ij"))
+    parts = []
+    row = max(1, np.atleast_1d(gamma).size)
+    step = max(1, int(chunk_size) // row) * row
+    for s0 in range(0, max(Vg.size, 1), step):
+        sl = slice(s0, min(Vg.size, s0 + step))
+        parts.append(cell_fn(Vg[sl], Pg[sl], Gg[sl]))
+        if progress is not None:
+            progress(sl.stop - sl.start)
+    return parts

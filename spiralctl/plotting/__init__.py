@@ -1,0 +1,4 @@
+"""Figures.
+
+- :mod:`.plotting` every figure (the only module importing matplotlib)
+"""

@@ -1,0 +1,4 @@
+"""Sweeps: maps over variants of an aircraft, resumable results.
+
+- :mod:`.sweep`   variants, executors, the resumable store of results
+"""
