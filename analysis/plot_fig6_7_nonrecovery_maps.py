@@ -34,9 +34,10 @@ for V in (30.0, 35.0):
 # Figure 6: the map at 35 m/s.
 import dataclasses  # noqa: E402
 
-from spiralctl.maps.recovery import _FIELDS  # noqa: E402
+from spiralctl.maps.recovery import RECOVERY_FIELDS  # noqa: E402
 
-at35 = dataclasses.replace(table, **{k: getattr(table, k)[table.V == 35.0] for k in _FIELDS})
+at35 = dataclasses.replace(table, **{k: getattr(table, k)[table.V == 35.0]
+                                     for k in RECOVERY_FIELDS})
 fig6 = map_figure(at35)
 
 # %%

@@ -70,7 +70,7 @@ def main():
     t0 = time.perf_counter()
     e = elevator_only(ac, c.V[ok], c.phi[ok], c.gamma[ok], z)
     t_elev = time.perf_counter() - t0
-    elev_rec = (e.status == sim._DONE) & ~np.isnan(e.t_recovery)
+    elev_rec = (e.status == sim.STATUS_DONE) & ~np.isnan(e.t_recovery)
     alpha0 = z[0]
     print(f"  elevator-only -5 deg step on the {ok.size} trimmable cells (batch): "
           f"{t_elev:.1f} s wall")

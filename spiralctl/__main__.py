@@ -1,4 +1,6 @@
 """``python -m spiralctl`` runs the command line."""
-from .cli import _entry
+import sys
 
-_entry()
+from .cli import main
+
+sys.exit(main())

@@ -213,14 +213,14 @@ unit_text = st.text(st.sampled_from(list("kgmsftlbfdegradHzN*/^()0123456789 -+.e
                             "angular rate"]))
 def test_fuzz_unit_parser_is_bounded(memory_cap, number, unit, dim):
     """class 1: any unit text is read or refused, quickly, with the documented error."""
-    from spiralctl.aircraft.aircraft_file import _quantity
+    from spiralctl.aircraft.aircraft_file import parse_quantity
 
     def fail(key, reason):
         raise AircraftFileError(f"{key}: {reason}")
 
     with bounded():
         try:
-            v = _quantity(f"{number} {unit}", dim, "k", fail)
+            v = parse_quantity(f"{number} {unit}", dim, "k", fail)
         except AircraftFileError as e:
             assert "\n" not in str(e)
             return

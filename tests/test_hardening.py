@@ -27,7 +27,8 @@ import numpy as np
 import pytest
 
 from spiralctl import validate
-from spiralctl.aircraft.aircraft_file import check_physical, default_aircraft_path, load_aircraft, parse_aircraft
+from spiralctl.aircraft.aircraft_file import (check_physical, default_aircraft_path, load_aircraft,
+                                              parse_aircraft)
 from spiralctl.cli import main
 from spiralctl.errors import InputError, SpiralctlError, TrimError
 from spiralctl.io.output import escape

@@ -89,7 +89,8 @@ def model_equations():
     """
     import sympy as sp
 
-    from spiralctl.aircraft.aircraft_file import AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO, PHYSICAL_NAMES
+    from spiralctl.aircraft.aircraft_file import (AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO,
+                                                  PHYSICAL_NAMES)
     from spiralctl.model.symbolic import build_model
 
     M = build_model()

@@ -241,7 +241,7 @@ class Aircraft:
     def __post_init__(self):
         aero = {}
         for k, v in dict(self.aero).items():
-            aero[k] = _coefficients(v, f"aero.{k}")
+            aero[k] = parse_coefficients(v, f"aero.{k}")
         object.__setattr__(self, "aero", MappingProxyType(aero))
         object.__setattr__(self, "notes", MappingProxyType(dict(self.notes)))
         check_physical(self)
@@ -306,7 +306,7 @@ class Aircraft:
         for k, v in derivs.items():
             if k not in aero:
                 raise KeyError(f"unknown derivative {k!r}")
-            aero[k] = _coefficients(v, f"aero.{k}")
+            aero[k] = parse_coefficients(v, f"aero.{k}")
         return dataclasses.replace(self, aero=aero)
 
     def stall_lift(self, trimmed: bool = True) -> tuple[float, float]:
@@ -347,7 +347,7 @@ def _rebuild_aircraft(kw):
     return Aircraft(**kw)
 
 
-def _coefficients(v, key: str) -> tuple:
+def parse_coefficients(v, key: str) -> tuple:
     """Polynomial coefficients of a derivative, checked: 1 to MAX_POLY_TERMS finite
     numbers of magnitude at most AERO_MAX (a number is one coefficient)."""
     if isinstance(v, (str, bytes, dict)) or isinstance(v, bool):
@@ -625,14 +625,14 @@ def _parse_aircraft(text: str, where: str) -> Aircraft:
 
     for (t, k), (dim, required, default, check, why) in _DIMENSIONAL.items():
         if k in doc[t]:
-            v = _quantity(doc[t][k], dim, f"{t}.{k}", fail)
+            v = parse_quantity(doc[t][k], dim, f"{t}.{k}", fail)
         elif required:
             fail(f"{t}.{k}", "missing key")
         elif default is None:  # optional, no default: not given
             values[k] = None
             continue
         else:
-            v = _quantity(default, dim, f"{t}.{k}", fail)
+            v = parse_quantity(default, dim, f"{t}.{k}", fail)
         if not check(v):
             shown = f"{math.degrees(v):.6g} deg" if dim == "angle" else f"{v:.6g} (SI)"
             hint = _radians_hint(doc[t][k]) if dim == "angle" and k in doc[t] else ""
@@ -739,7 +739,7 @@ def _body_axes(given, aero, fail):
         fail("aero.axes_alpha", "missing key (the angle of attack of the stability axes, "
                                 "e.g. \"2.2 deg\")")
     v = given["axes_alpha"]
-    alpha = _quantity(v, "angle", "aero.axes_alpha", fail)
+    alpha = parse_quantity(v, "angle", "aero.axes_alpha", fail)
     if not abs(alpha) < math.radians(30):
         fail("aero.axes_alpha", f"must be within +-30 deg, got {math.degrees(alpha):.6g} deg"
                                 f"{_radians_hint(v)}")
@@ -777,7 +777,7 @@ def _speed_free_data(doc, values, aero, fail):
                     fail(f"{t}.{k}", f"must be a number, not {v!r}")
                 v = float(v)
             else:
-                v = _quantity(v, dim, f"{t}.{k}", fail)
+                v = parse_quantity(v, dim, f"{t}.{k}", fail)
             if not check(v):
                 fail(f"{t}.{k}", f"{why}, got {v:.6g} (SI)")
             out[k] = v
@@ -845,7 +845,7 @@ def _finite_number(v):
         return False
 
 
-def _quantity(v, dim, key, fail):
+def parse_quantity(v, dim, key, fail):
     """Parse a dimensional value to SI, checking its dimension.
 
     The magnitude is read by a regular expression and :func:`float`, the

@@ -84,7 +84,7 @@ def _number(v, key):
 
 def cases() -> list[PublishedCase]:
     """The bundled cases of ``published_modes.toml``, with their aircraft loaded."""
-    from .aircraft_file import _quantity
+    from .aircraft_file import parse_quantity
 
     def fail(key, reason):
         raise InputError(f"published_modes.toml: {key}: {reason}")
@@ -110,9 +110,9 @@ def cases() -> list[PublishedCase]:
             modes.append(pm)
         out.append(PublishedCase(
             aircraft=ac, file=c["aircraft"], source=c["source"],
-            V=_quantity(c["V"], "[length]/[time]", f"{where}.V", fail),
-            phi=_quantity(c["phi"], "angle", f"{where}.phi", fail),
-            gamma=_quantity(c["gamma"], "angle", f"{where}.gamma", fail),
+            V=parse_quantity(c["V"], "[length]/[time]", f"{where}.V", fail),
+            phi=parse_quantity(c["phi"], "angle", f"{where}.phi", fail),
+            gamma=parse_quantity(c["gamma"], "angle", f"{where}.gamma", fail),
             modes=tuple(modes)))
     return out
 

@@ -408,7 +408,8 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
 
 #: Names of the codes in :attr:`BatchResult.status`.
 BATCH_STATUS = ("running", "completed", "stalled", "failed", "recovered")
-_RUN, _DONE, _STALL, _FAIL, _REC = range(5)
+#: The codes, in that order.
+STATUS_RUN, STATUS_DONE, STATUS_STALL, STATUS_FAIL, STATUS_REC = range(5)
 
 # Dormand-Prince 5(4) tableau (Dormand & Prince 1980), the method of scipy's RK45.
 _DP_A = (
@@ -493,12 +494,12 @@ class BatchResult:
 
     def eq21(self) -> np.ndarray:
         """The Eq. (21) verdict of each run (:mod:`spiralctl.analysis.criteria`)."""
-        return ~np.isnan(self.t_recovery) & (self.status != _STALL)
+        return ~np.isnan(self.t_recovery) & (self.status != STATUS_STALL)
 
     def sustained(self, gamma0) -> np.ndarray:
         """The ``sustained`` verdict of each run (:mod:`spiralctl.analysis.criteria`);
         `gamma0` [rad], shape (n,) or scalar, the trim flight-path angles."""
-        return self.eq21() & (self.status == _DONE) & criteria.sustained_from_summary(
+        return self.eq21() & (self.status == STATUS_DONE) & criteria.sustained_from_summary(
             self.gamma_min_after, self.gamma_end, self.phi_end, gamma0)
 
 
@@ -659,11 +660,11 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     t_rec[at0], s_at[at0], h_at[at0], s_after[at0] = 0.0, sgam[at0], 0.0, sgam[at0]
     stop0 = at0 & stop_rec
     bad = ~np.all(np.isfinite(k1), axis=0)
-    status[stop0] = _REC
-    status[bad] = _FAIL
+    status[stop0] = STATUS_REC
+    status[bad] = STATUS_FAIL
     with np.errstate(all="ignore"):
         for _it in range(max_steps):
-            idx = np.flatnonzero(status == _RUN)
+            idx = np.flatnonzero(status == STATUS_RUN)
             if idx.size == 0:
                 break
             yi, ti, Vi, Pi = y[:, idx], t[idx], V[idx], Pc(idx)
@@ -686,7 +687,7 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
             fac = np.where(ok, fac, np.minimum(fac, 1.0))
             h[idx] = hi * fac
             collapse = ~ok & (hi * fac < 1e-9)
-            status[idx[collapse]] = _FAIL
+            status[idx[collapse]] = STATUS_FAIL
             if not ok.any():
                 continue
             a_ = idx[ok]
@@ -752,14 +753,14 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
                 new = np.isnan(t_lvl[a_]) & (p1 < lvl)
                 t_lvl[a_[new]] = t1[new] - ha[new] + ha[new] * np.clip(
                     (p0[new] - lvl) / (p0[new] - p1[new]), 0.0, 1.0)
-            st = np.full(a_.size, _RUN)
-            st[t1 >= T * (1 - 1e-12)] = _DONE
-            st[stop_rec[a_] & ~np.isnan(t_rec[a_])] = _REC
-            st[decide[a_] & ~np.isnan(t_rec[a_]) & (s_after[a_] < sg0[a_])] = _REC
-            st[am >= a_stop[a_]] = _STALL
-            st[~np.all(np.isfinite(y1a), axis=0)] = _FAIL
+            st = np.full(a_.size, STATUS_RUN)
+            st[t1 >= T * (1 - 1e-12)] = STATUS_DONE
+            st[stop_rec[a_] & ~np.isnan(t_rec[a_])] = STATUS_REC
+            st[decide[a_] & ~np.isnan(t_rec[a_]) & (s_after[a_] < sg0[a_])] = STATUS_REC
+            st[am >= a_stop[a_]] = STATUS_STALL
+            st[~np.all(np.isfinite(y1a), axis=0)] = STATUS_FAIL
             status[a_] = st
-        status[status == _RUN] = _FAIL
+        status[status == STATUS_RUN] = STATUS_FAIL
     none = np.isnan(t_rec)
     s_at[none] = smin[none]
     h_at[none] = hmin[none]

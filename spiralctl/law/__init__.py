@@ -2,4 +2,5 @@
 
 - :mod:`.law`          the designed roll-levelling recovery law, its maps, reaction time
 - :mod:`.pilot`        a human pilot's sequenced technique (level, then pull)
+- :mod:`.design_point` the design point both start from
 """

@@ -51,11 +51,12 @@ from dataclasses import dataclass, field, replace
 import control
 import numpy as np
 
-from ..analysis import linear
-from ..model import numeric as model
 from ..aircraft.aircraft_file import Aircraft
+from ..analysis import linear
 from ..errors import InputError
+from ..model import numeric as model
 from ..model.trim import GlidingTurn, check_condition, trim
+from .design_point import DESIGN_POINT
 
 __all__ = [
     "LawParameters",
@@ -99,8 +100,6 @@ _LAT = [model.STATE_NAMES.index(n) for n in LATERAL_STATES]
 #: Lateral inputs, and their indices in u.
 LATERAL_INPUTS = ("delta_a", "delta_r")
 _LAT_U = [model.INPUT_NAMES.index(n) for n in LATERAL_INPUTS]
-#: Default design point: the paper's Fig. 4 case (V [m/s], phi [rad], gamma [rad]).
-DESIGN_POINT = (35.0, math.radians(40.0), math.radians(-11.5))
 #: |phi| below this is "wings level" in the reports [rad].
 WINGS_LEVEL = math.radians(5.0)
 
@@ -703,7 +702,7 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
     from ..model.flight import get_model
 
     mdl = get_model(model)
-    rec._check_engine(engine)
+    rec.check_engine(engine)
     if not (math.isfinite(T) and T > 0):
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
     V, phi, gamma = (np.array(a, float).ravel() for a in np.broadcast_arrays(
@@ -742,14 +741,14 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
         st = r.status
         verdict = {"eq21": r.eq21(), "sustained": r.sustained(gamma[ok])}
         lr = np.full(ok.size, "", dtype=object)
-        s = st == sim._STALL
+        s = st == sim.STATUS_STALL
         tau_ok = np.broadcast_to(np.asarray(tau, float), (n,))[ok]
         lr[s] = [f"alpha reached alpha_stall at t = {t:.2f} s"
                  + (f", before the recovery engaged at {tc:g} s" if t < tc else "")
                  for t, tc in zip(r.t_end[s], tau_ok[s])]
-        f = (st == sim._FAIL) & ~verdict["eq21"]
+        f = (st == sim.STATUS_FAIL) & ~verdict["eq21"]
         lr[f] = [f"{nm} at t = {t:.2f} s" for nm, t in zip(r.status_names()[f], r.t_end[f])]
-        lr[(st == sim._DONE) & ~verdict[criterion]] = (
+        lr[(st == sim.STATUS_DONE) & ~verdict[criterion]] = (
             "no t* with gamma > 0 and rising within T" if criterion == "eq21"
             else "Eq. (21) not met, or the dive resumed after t*")
         over_v = over_n = np.zeros(ok.size, bool)

@@ -50,8 +50,8 @@ import control
 import numpy as np
 from scipy.optimize import brentq
 
-from ..analysis import linear
 from ..aircraft.aircraft_file import Aircraft
+from ..analysis import linear
 from ..errors import InputError
 from ..model.trim import GlidingTurn, trim
 
@@ -171,7 +171,7 @@ class SequencedPilot:
     def design(cls, aircraft: Aircraft, params: PilotParameters | None = None,
                turn: GlidingTurn | None = None) -> "SequencedPilot":
         """Read the pilot's gains off the linear model about `turn` (default: the Fig. 4 case)."""
-        from .law import DESIGN_POINT
+        from .design_point import DESIGN_POINT
 
         p = params or PilotParameters()
         turn = trim(aircraft, *DESIGN_POINT) if turn is None else turn

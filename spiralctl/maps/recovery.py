@@ -82,8 +82,8 @@ from ..analysis import criteria
 from ..analysis import simulate as _sim
 from ..aircraft.aircraft_file import Aircraft
 from ..errors import InputError, StallError, TrimError
-from ..model.trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim, stall_bank,
-                   trim, unphysical)
+from ..model.trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim,
+                          stall_bank, trim, unphysical)
 
 __all__ = [
     "CLASSES",
@@ -179,7 +179,7 @@ class Recovery:
     criterion: str = "eq21"
 
 
-_FIELDS = tuple(f.name for f in dataclasses.fields(Recovery) if f.name != "criterion")
+RECOVERY_FIELDS = tuple(f.name for f in dataclasses.fields(Recovery) if f.name != "criterion")
 _OPTIONAL = ("height_lost_total", "alpha_max", "load_factor_max", "V_max", "class_eq21",
              "class_sustained")
 
@@ -228,7 +228,7 @@ class CellTable:
         """Cell `i` as a :class:`Recovery`."""
         return Recovery(criterion=self.criterion, **{
             k: (getattr(self, k)[i].item() if hasattr(getattr(self, k)[i], "item")
-                else getattr(self, k)[i]) for k in _FIELDS})
+                else getattr(self, k)[i]) for k in RECOVERY_FIELDS})
 
     def records(self) -> list[Recovery]:
         """All cells as :class:`Recovery` objects."""
@@ -256,7 +256,7 @@ class CellTable:
     def concatenate(tables: Iterable["CellTable"]) -> "CellTable":
         """Join tables (e.g. chunks computed separately), in order."""
         tables = list(tables)
-        kw = {k: np.concatenate([getattr(t, k) for t in tables]) for k in _FIELDS}
+        kw = {k: np.concatenate([getattr(t, k) for t in tables]) for k in RECOVERY_FIELDS}
         return CellTable(**kw, T=tables[0].T, alpha_stall=tables[0].alpha_stall,
                          criterion=tables[0].criterion)
 
@@ -544,7 +544,7 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 
 # -- the batch engine ------------------------------------------------------------
 
-def _check_engine(engine):
+def check_engine(engine):
     """The engine of a batch search or of its trims (see :func:`classify_cells`)."""
     if engine not in ("auto", "kernel", "numpy"):
         raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
@@ -612,9 +612,9 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine
         alpha range of the aircraft's data (``[limits] alpha_data_min``,
         ``alpha_data_max``): their derivatives are extrapolated.
     """
-    from ..model.trim import _trim
+    from ..model.trim import trim_quiet
 
-    _check_engine(engine)
+    check_engine(engine)
     ac = aircraft
     a_s = ac.alpha_stall
     n = V.size
@@ -665,7 +665,7 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine
                 cls[i], reason[i] = INFEAS, "no gliding turn below the stall"
                 continue
             try:
-                t_i = _trim(ac, V[i], phi[i], gamma[i])  # (counted below, not warned each)
+                t_i = trim_quiet(ac, V[i], phi[i], gamma[i])  # (counted below, not warned each)
             except TrimError as e:
                 cls[i] = INFEAS if _trim_infeasible(e) else FAULT
                 reason[i] = str(e)
@@ -682,14 +682,14 @@ def _warn_cells_outside_data(ac: Aircraft, alpha, flyable):
     import warnings
 
     from ..aircraft.aircraft_file import AircraftWarning
-    from ..model.trim import _data_range_text, _outside_data
+    from ..model.trim import data_range_text, outside_data
 
-    out = flyable & _outside_data(ac, alpha)
+    out = flyable & outside_data(ac, alpha)
     if out.any():
         a = np.degrees(alpha[out])
         warnings.warn(f"{ac.path or ac.name}: {int(out.sum())} of {int(flyable.sum())} trimmed "
                       f"cells trim at alpha {a.min():.2f}..{a.max():.2f} deg, outside "
-                      f"{_data_range_text(ac)}: the derivatives are extrapolated there",
+                      f"{data_range_text(ac)}: the derivatives are extrapolated there",
                       AircraftWarning, stacklevel=2)  # (one location: the same text shows once)
 
 
@@ -711,7 +711,7 @@ class _Best:
             c = cell[i]
             if not (self.d[c] <= d[i]):  # NaN: nothing yet
                 self.d[c] = d[i]
-                self.partial[c] = r.status[i] == _sim._REC
+                self.partial[c] = r.status[i] == _sim.STATUS_REC
                 for k, arr in zip(self.KEYS, (r.t_recovery, r.gamma_min, r.height_lost,
                                               r.height_lost_total, r.alpha_max,
                                               r.load_factor_max)):
@@ -801,7 +801,7 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     """
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
-    _check_engine(engine)
+    check_engine(engine)
     _check_model(model)
     if model == "speed-free":
         from . import kernel
@@ -881,9 +881,9 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     stall_reachable = np.zeros(m_ok, bool)
     if sel.size:
         r = run(sel, dT[sel])
-        f = r.status == _sim._FAIL
+        f = r.status == _sim.STATUS_FAIL
         fault[sel[f]] = "travel step: integrator failed"
-        done = r.status == _sim._DONE
+        done = r.status == _sim.STATUS_DONE
         consider(sel, dT[sel], r, mask=done)  # the travel step is the stall-limit step
         stall_reachable[sel[~done]] = True
         ds[sel[done]] = dT[sel[done]]
@@ -900,13 +900,13 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
                 break
             mid = 0.5 * (lo[act] + hi[act])
             r = run(act, mid)
-            c = r.status == _sim._DONE
+            c = r.status == _sim.STATUS_DONE
             lo[act[c]] = mid[c]
             hi[act[~c]] = mid[~c]  # stalled, or failed: taken as inadmissible
             for cr, b in at_ds.items():
                 b.forget(act[c])
                 b.take(act, mid, r, c & (r.eq21() if cr == "eq21" else r.sustained(g0[act])))
-            f = r.status == _sim._FAIL
+            f = r.status == _sim.STATUS_FAIL
             for i in act[f]:
                 fault[i] = fault[i] or "stall search: integrator failed"
         ds[stall_reachable] = lo[stall_reachable]
@@ -925,7 +925,7 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
             # steps below the stall limit: stop once both verdicts are known
             r = run(cell, d, decide=True)
             consider(cell, d, r)
-            f = np.isnan(r.t_recovery) & (r.status == _sim._FAIL)
+            f = np.isnan(r.t_recovery) & (r.status == _sim.STATUS_FAIL)
             for i in cell[f]:
                 fault[i] = fault[i] or "a tested step: integrator failed"
     for c in lc:
@@ -947,7 +947,7 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
         got = {"eq21": r.eq21(),
                "sustained": r.sustained(g0[cell]) if want_sus else np.zeros(cell.size, bool)}
         wfault = np.zeros(m_ok, bool)
-        wfault[cell[np.isnan(r.t_recovery) & (r.status == _sim._FAIL)]] = True
+        wfault[cell[np.isnan(r.t_recovery) & (r.status == _sim.STATUS_FAIL)]] = True
         for c in lc:
             # smallest pull (largest d) that would recover, per cell
             for c_, d_ in zip(cell[got[c]], d[got[c]]):
@@ -1138,9 +1138,9 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
             lambda v, p, g: classify_cells(aircraft, v, p, g, **kw), V, phi, gamma,
             chunk_size, progress))
     from ..io.output import escape
-    from ..sweep.sweep import _close, _connect, _lost_cluster, _shorten
+    from ..sweep.cluster import close, connect, lost_cluster, shorten
 
-    client = _connect(scheduler, connect_timeout)
+    client = connect(scheduler, connect_timeout)
     try:
         ac_f = client.scatter(aircraft, broadcast=True, hash=False)
         futs = grid_chunks(lambda v, p, g: client.submit(_map_chunk, ac_f, v, p, g, kw,
@@ -1156,13 +1156,13 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
                 if progress is not None:
                     progress(len(parts[index[f.key]]))
         except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
-            if not _lost_cluster(e):
+            if not lost_cluster(e):
                 raise
-            msg = _shorten(str(e)) or type(e).__name__
+            msg = shorten(str(e)) or type(e).__name__
             raise InputError(f"--scheduler {escape(scheduler)}: the cluster was lost during "
                              f"the map ({type(e).__name__}: {escape(msg)})") from None
     finally:
-        _close(client)
+        close(client)
     return CellTable.concatenate(parts)
 
 

@@ -19,7 +19,9 @@ Both come from the one sympy derivation of :mod:`spiralctl.model.symbolic`:
 
 Every layer takes a :class:`FlightModel`: its state names and sizes, its
 right-hand side, Jacobians and outputs (all broadcasting over a batch, as
-:mod:`spiralctl.model.numeric`), its parameter vector and its trim. The callables
+:mod:`spiralctl.model.numeric`) and its parameter vector; its trim is
+:func:`spiralctl.model.trim.trim`, or, speed free,
+:func:`spiralctl.model.trim.trim_speed_free` (thrust a trim unknown). The callables
 have one signature for both models, ``f(x, u, V, P)``; the speed-free model
 ignores ``V`` (the speed is its last state) and takes the longer parameter
 vector of :meth:`FlightModel.params`.
@@ -325,16 +327,6 @@ class FlightModel:
         if not self.speed_free:
             return _model.ned_q(x, V)
         return _stack(_gf.ned_q(x))
-
-    # -- trim ----------------------------------------------------------------------
-    def trim(self, aircraft: Aircraft, V: float, phi: float, gamma: float, **kw):
-        """The equilibrium gliding turn: :func:`spiralctl.model.trim.trim`, or, speed free,
-        :func:`spiralctl.model.trim.trim_speed_free` (thrust a trim unknown)."""
-        from . import trim as _trim
-
-        if self.speed_free:
-            return _trim.trim_speed_free(aircraft, V, phi, gamma, **kw)
-        return _trim.trim(aircraft, V, phi, gamma, **kw)
 
 
 CONSTANT_SPEED = FlightModel(

@@ -374,12 +374,12 @@ def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float =
     >>> t.residual < 1e-10
     True
     """
-    turn = _trim(aircraft, V, phi, gamma, tol=tol, climb=climb)
+    turn = trim_quiet(aircraft, V, phi, gamma, tol=tol, climb=climb)
     _warn_outside_data(turn)
     return turn
 
 
-def _outside_data(aircraft: Aircraft, alpha) -> np.ndarray:
+def outside_data(aircraft: Aircraft, alpha) -> np.ndarray:
     """Where alpha [rad] lies outside the alpha range of the aircraft's aerodynamic
     data (all False when the aircraft has none; NaN is not outside)."""
     a = np.asarray(alpha, float)
@@ -390,7 +390,7 @@ def _outside_data(aircraft: Aircraft, alpha) -> np.ndarray:
         return (a < lo) | (a > hi)
 
 
-def _data_range_text(aircraft: Aircraft) -> str:
+def data_range_text(aircraft: Aircraft) -> str:
     lo, hi = (math.degrees(a) for a in (aircraft.alpha_data_min, aircraft.alpha_data_max))
     return (f"the alpha range of its aerodynamic data, {lo:.2f}..{hi:.2f} deg "
             "(limits.alpha_data_min, alpha_data_max)")
@@ -399,16 +399,16 @@ def _data_range_text(aircraft: Aircraft) -> str:
 def _warn_outside_data(turn: "GlidingTurn") -> None:
     """An AircraftWarning if the trim alpha lies outside the aircraft's data range."""
     ac = turn.aircraft
-    if _outside_data(ac, turn.alpha):
+    if outside_data(ac, turn.alpha):
         warnings.warn(f"{ac.path or ac.name}: the gliding turn at V = {turn.V:g} m/s, phi = "
                       f"{math.degrees(turn.phi):g} deg, gamma = {math.degrees(turn.gamma):g} "
                       f"deg trims at alpha = {math.degrees(turn.alpha):.2f} deg, outside "
-                      f"{_data_range_text(ac)}: the derivatives are extrapolated there",
+                      f"{data_range_text(ac)}: the derivatives are extrapolated there",
                       AircraftWarning, stacklevel=3)
 
 
-def _trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float = TRIM_TOL,
-          climb: bool = False) -> GlidingTurn:
+def trim_quiet(aircraft: Aircraft, V: float, phi: float, gamma: float, *,
+               tol: float = TRIM_TOL, climb: bool = False) -> GlidingTurn:
     """:func:`trim` without its warning of a trim outside the data range (the batch
     trims count such trims and warn once)."""
     check_condition(V, phi, gamma)
@@ -916,7 +916,7 @@ def trim_power_off(aircraft: Aircraft, V: float, phi: float, *, tol: float = TRI
     where = f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg"
 
     def excess(g):
-        t = _trim(aircraft, V, phi, g, tol=tol)  # (the final trim warns, once)
+        t = trim_quiet(aircraft, V, phi, g, tol=tol)  # (the final trim warns, once)
         return float(models.trim_thrust(t.x, t.u, t.V, P)) - T_idle
 
     # First estimate: the wings-level polar at the lift of the turn.

@@ -408,11 +408,11 @@ def _map_producer(speeds, stem):
 
         from ..io.csvfile import write_columns
         from ..plotting.plotting import map_figure, save
-        from ..maps.recovery import _FIELDS
+        from ..maps.recovery import RECOVERY_FIELDS
 
         tab = _map_table(aircraft)
         sel = np.isin(tab.V, speeds)
-        sub = dataclasses.replace(tab, **{k: getattr(tab, k)[sel] for k in _FIELDS})
+        sub = dataclasses.replace(tab, **{k: getattr(tab, k)[sel] for k in RECOVERY_FIELDS})
         png = outdir / f"{stem}.png"
         save(map_figure(sub), png)
         cols = sub.columns(degrees=True)
@@ -538,9 +538,9 @@ def _law_map_slice(m, sl):
     import dataclasses
 
     from ..law.law import LawMap
-    from ..maps.recovery import _FIELDS
+    from ..maps.recovery import RECOVERY_FIELDS
 
-    cells = dataclasses.replace(m.cells, **{k: getattr(m.cells, k)[sl] for k in _FIELDS})
+    cells = dataclasses.replace(m.cells, **{k: getattr(m.cells, k)[sl] for k in RECOVERY_FIELDS})
     return LawMap(cells=cells, t_wings_level=m.t_wings_level[sl], alpha_max=m.alpha_max[sl],
                   load_factor_max=m.load_factor_max[sl])
 

@@ -77,9 +77,10 @@ from typing import Callable, Iterable, Iterator, Sequence
 
 import numpy as np
 
-from ..aircraft.aircraft_file import AERO_NAMES, PARAM_NAMES, Aircraft, _coefficients
+from ..aircraft.aircraft_file import AERO_NAMES, PARAM_NAMES, Aircraft, parse_coefficients
 from ..errors import InputError
 from ..io.output import OutputError, escape, write_atomic
+from .cluster import close, connect, lost_cluster, shorten
 
 __all__ = [
     "Variant",
@@ -134,7 +135,7 @@ class Variant:
                                  "coefficients)") from None
             if name not in AERO_NAMES:
                 raise InputError(f"variant {self.label!r}: unknown derivative {name!r}")
-            ov.append((name, _coefficients(coeffs, f"variant {self.label}: aero.{name}")))
+            ov.append((name, parse_coefficients(coeffs, f"variant {self.label}: aero.{name}")))
         object.__setattr__(self, "overrides", tuple(ov))
 
     def apply(self, aircraft: Aircraft) -> Aircraft:
@@ -775,7 +776,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int = 0,
     from ..validate import check_size
 
     check_size(workers, "workers", "--workers: processes")
-    client = _connect(scheduler, connect_timeout) if scheduler is not None else None
+    client = connect(scheduler, connect_timeout) if scheduler is not None else None
     try:
         todo = _prepare(spec, out, resume)
         done = spec.n_cells - sum(len(spec.chunk_cells(k)) for k in todo)
@@ -802,7 +803,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int = 0,
             _write_manifest(out, man, entries)
     finally:
         if client is not None:
-            _close(client)
+            close(client)
     return {"chunks_total": spec.n_chunks, "chunks_run": len(todo),
             "chunks_skipped": spec.n_chunks - len(todo), "n_cells": spec.n_cells,
             "out": str(out)}
@@ -841,76 +842,6 @@ def _run_pool(spec, todo, workers) -> Iterator:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _connect(scheduler: str, timeout: float):
-    """A Dask client of `scheduler` (a one-line InputError if it cannot be had)."""
-    from ..validate import limit
-
-    if not (isinstance(timeout, (int, float)) and 0 < timeout
-            <= limit("scheduler_timeout")):
-        raise InputError(f"--scheduler-timeout must be in (0, {limit('scheduler_timeout'):g}] s, "
-                         f"got {timeout}; raise the bound with --limit "
-                         "scheduler_timeout=S")
-    if not isinstance(scheduler, str) or "://" not in scheduler:
-        raise InputError(f"--scheduler {escape(repr(scheduler))}: expected an address like "
-                         "tcp://HOST:PORT")
-    scheme, _sep, rest = scheduler.partition("://")
-    if scheme != "tcp" or not rest or any(c.isspace() for c in rest):
-        raise InputError(f"--scheduler {escape(scheduler)}: only tcp:// addresses are "
-                         "supported (tcp://HOST:PORT)")
-    host, _sep, port = rest.rpartition(":")
-    if not host or not (port.isdigit() and 1 <= int(port) <= 65535):
-        raise InputError(f"--scheduler {escape(scheduler)}: expected tcp://HOST:PORT with a "
-                         "port number from 1 to 65535")
-    try:
-        from distributed import Client
-    except ImportError:
-        raise InputError("--scheduler needs dask.distributed: pip install "
-                         "'spiralctl[distributed]'") from None
-    import socket
-    import time
-
-    try:
-        # A port that refuses, or a host name that does not resolve, fails here at
-        # once (Dask's client would retry it until the timeout); the client then
-        # has what is left of the timeout.
-        t0 = time.monotonic()
-        socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
-        left = max(timeout - (time.monotonic() - t0), min(timeout, 1.0))
-        return Client(scheduler, timeout=f"{left}s", set_as_default=False)
-    except (OSError, TimeoutError, ValueError) as e:
-        msg = " ".join(str(e).split()) or type(e).__name__
-        raise InputError(f"--scheduler {escape(scheduler)}: cannot connect "
-                         f"({escape(_shorten(msg, 200))})") from None
-
-
-def _shorten(text: str, width: int = 160) -> str:
-    """`text` on one line, cut at a word to at most `width` characters."""
-    import textwrap
-
-    return textwrap.shorten(" ".join(str(text).split()), width, placeholder=" ...")
-
-
-def _lost_cluster(e: BaseException) -> bool:
-    """Whether `e`, raised while waiting for a Dask result, means the cluster was
-    lost (the connection, the scheduler, the task's worker), not an error of
-    the task itself."""
-    from distributed.client import FutureCancelledError
-
-    return isinstance(e, (FutureCancelledError, OSError, TimeoutError)) or \
-        type(e).__module__.startswith(("distributed", "asyncio", "concurrent"))
-
-
-def _close(client):
-    """Close a Dask client without hanging or raising (the scheduler may be gone)."""
-    import logging
-
-    logging.getLogger("distributed").setLevel(logging.CRITICAL)
-    try:
-        client.close(timeout=2)
-    except Exception:  # noqa: BLE001 - the cluster is gone; nothing to clean up
-        pass
-
-
 def _dask_chunk(spec, k):
     from ..maps import kernel
 
@@ -936,8 +867,8 @@ def _run_dask(client, spec, todo) -> Iterator:
             try:
                 yield f.result()
             except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
-                if _lost_cluster(e):
-                    msg = escape(_shorten(str(e))) or type(e).__name__
+                if lost_cluster(e):
+                    msg = escape(shorten(str(e))) or type(e).__name__
                     raise InputError(f"--scheduler {escape(client.scheduler.address)}: the "
                                      f"cluster was lost during the sweep ({type(e).__name__}: "
                                      f"{msg}); the finished parts are kept, run again with "

@@ -170,7 +170,8 @@ def test_batch_trims_warn_once_with_the_count_outside_the_data_range(monkeypatch
     import warnings
 
     from spiralctl.maps import recovery as rec
-    from spiralctl.aircraft.aircraft_file import AircraftWarning, default_aircraft_path, parse_aircraft
+    from spiralctl.aircraft.aircraft_file import (AircraftWarning, default_aircraft_path,
+                                                  parse_aircraft)
 
     text = default_aircraft_path().read_text().replace(
         'surface_rate_max = "60 deg/s"\n',
