@@ -62,7 +62,6 @@ KNOWN_PRIVATE = {
 KNOWN_LONG = {
     "spiralctl.analysis.simulate:integrate_batch",
     "spiralctl.analysis.simulate:simulate",
-    "spiralctl.cli:_run_recover",
     "spiralctl.jsbsim.importer:_file_text",
     "spiralctl.maps._kernel_jit:_classify_lanes",
     "spiralctl.maps._kernel_jit:_lane_search",

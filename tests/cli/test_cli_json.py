@@ -9,6 +9,7 @@ import os
 import pytest
 
 from spiralctl import cli
+from spiralctl.cli import common as cli_common
 from spiralctl.reproduce import reproduce as rp
 from spiralctl.cli import COMMANDS, main
 from spiralctl.io.csvfile import SIGNIFICANT_DIGITS, format_number
@@ -57,7 +58,7 @@ def test_json_has_the_common_shape(command, tmp_path, capsys, monkeypatch):
         argv += ["--out", str(tmp_path / "paper")]
     d = _json(capsys, argv)
     assert d["command"] == command
-    assert d["version"] == cli._version()
+    assert d["version"] == cli_common.package_version()
     assert isinstance(d["files"], dict)
     assert list(d)[:2] == ["command", "version"] and list(d)[-1] == "files"
     for path in d["files"].values():

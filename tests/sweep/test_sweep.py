@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from spiralctl import cli
+from spiralctl.cli import sweep as cli_sweep
 from spiralctl.errors import InputError
 from spiralctl.maps.recovery import recovery_map
 from spiralctl.sweep.sweep import (SweepSpec, load, run_sweep, variants_monte_carlo,
@@ -30,7 +31,7 @@ ARGV = ["sweep", "--phi", "10:60:10", "--gamma", "-20:0:5", "--T", "5", "--monte
 
 def spec_from_cli(extra=()):
     args = cli.build_parser().parse_args(ARGV + ["--out", "unused", *extra])
-    return cli._sweep_spec(args)
+    return cli_sweep._sweep_spec(args)
 
 
 def parts(out):

@@ -1,0 +1,415 @@
+"""What the commands share: argument types and groups, the aircraft and the trim
+of a command, tables, JSON, files written, progress bars' switch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+
+from ..errors import SpiralctlError
+
+
+#: The paper's Fig. 4 case: the defaults of every single-condition command.
+DEFAULT_V, DEFAULT_PHI_DEG, DEFAULT_GAMMA_DEG, DEFAULT_DE_DEG = 35.0, 40.0, -11.5, -5.0
+
+
+class UsageError(SpiralctlError):
+    """A command-line argument that cannot be parsed."""
+
+
+def finite_float(text: str) -> float:
+    """argparse type: a finite float (no nan, no inf)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"must be a finite number, got {text!r}")
+    return v
+
+
+def positive_float(text: str) -> float:
+    """argparse type: a finite float > 0."""
+    v = finite_float(text)
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
+    return v
+
+
+#: The output interval of the responses the CLI asks for [s] (simulate's dt).
+RESPONSE_DT = 0.02
+
+
+def horizon_float(text: str) -> float:
+    """argparse type: a response's horizon, at least one output interval."""
+    v = finite_float(text)
+    if not v >= RESPONSE_DT:
+        raise argparse.ArgumentTypeError(f"must be at least {RESPONSE_DT:g} s (the output "
+                                         f"interval of the response), got {text!r}")
+    return v
+
+
+def aircraft_arg(p):
+    p.add_argument("--aircraft", metavar="FILE", default=None,
+                   help="aircraft data file (TOML, see the docs); default: the shipped "
+                        "Appendix A aircraft of the paper")
+
+
+def condition_args(p, gamma_default=DEFAULT_GAMMA_DEG):
+    g = p.add_argument_group("gliding turn (defaults: the paper's Fig. 4 case)")
+    g.add_argument("--V", type=finite_float, default=DEFAULT_V, metavar="M_S",
+                   help=f"speed [m/s] (default {DEFAULT_V:g})")
+    g.add_argument("--phi", type=finite_float, default=DEFAULT_PHI_DEG, metavar="DEG",
+                   help=f"bank angle [deg], |phi| < 90 (default {DEFAULT_PHI_DEG:g})")
+    g.add_argument("--gamma", type=finite_float, default=gamma_default, metavar="DEG",
+                   help=f"flight-path angle [deg], negative descending "
+                        f"(default {gamma_default:g})")
+
+
+def step_args(p, what="elevator step"):
+    """--de (the elevator step) and --T (the horizon) of the response commands."""
+    p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
+                   help=f"{what} [deg], negative = nose-up pull (default {DEFAULT_DE_DEG:g})")
+    p.add_argument("--T", type=horizon_float, default=20.0, metavar="S",
+                   help=f"horizon [s], at least {RESPONSE_DT:g} (default 20)")
+
+
+def progress_disabled(no_progress: bool) -> bool:
+    """True when no progress bar should be drawn: ``--no-progress``, or stderr is
+    not a terminal (a log file or CI, where tqdm's ``\\r`` updates would pile up
+    into one long line)."""
+    if no_progress:
+        return True
+    try:
+        return not sys.stderr.isatty()
+    except (AttributeError, ValueError):  # closed or replaced stream
+        return True
+
+
+def aircraft_from(args):
+    from ..aircraft.aircraft_file import load_aircraft
+
+    return load_aircraft(args.aircraft)
+
+
+#: Names of --model (spiralctl.model.flight.MODEL_NAMES, without importing numpy here).
+MODEL_CHOICES = ("constant-speed", "speed-free")
+
+
+#: Names of --thrust (spiralctl.aircraft.aircraft_file.THRUST_MODELS).
+THRUST_CHOICES = ("trim", "idle", "max")
+
+
+def model_args(p, power_off=False):
+    """--model (and --thrust, optionally --power-off) of the commands that integrate or
+    linearise."""
+    g = p.add_argument_group("flight model")
+    g.add_argument("--model", choices=MODEL_CHOICES, default="constant-speed",
+                   help="constant-speed (the paper's Eqs. 1-8, default) or speed-free (speed a "
+                        "state: along-path force with drag and thrust)")
+    g.add_argument("--thrust", choices=THRUST_CHOICES, default=None,
+                   help="speed-free: thrust held at its trim value (trim), idle, or full power "
+                        "with its speed law (max); default the aircraft file's [propulsion]")
+    if power_off:
+        g.add_argument("--power-off", action="store_true",
+                       help="speed-free: the power-off gliding turn (idle thrust); gamma is "
+                            "solved for and --gamma is ignored")
+
+
+def trim_from(args):
+    from ..model.trim import trim
+
+    ac = aircraft_from(args)
+    model = getattr(args, "model", None) or "constant-speed"
+    power_off = getattr(args, "power_off", False)
+    thrust = getattr(args, "thrust", None)
+    if model != "speed-free":
+        if power_off:
+            raise UsageError("--power-off needs --model speed-free")
+        if thrust is not None:
+            raise UsageError("--thrust needs --model speed-free")
+        return trim(ac, args.V, math.radians(args.phi), math.radians(args.gamma))
+    from ..model.trim import speed_free_turn, trim_power_off, trim_speed_free
+
+    if power_off:
+        t = trim_power_off(ac, args.V, math.radians(args.phi))
+        if thrust not in (None, "idle"):
+            t = speed_free_turn(t.turn, thrust, power_off=True)
+        args.gamma = math.degrees(t.gamma)
+        return t
+    return trim_speed_free(ac, args.V, math.radians(args.phi), math.radians(args.gamma),
+                           thrust=thrust)
+
+
+def thrust_law_text(law, digits):
+    """'T0 + T1 V N' of a thrust law, the sign of T1 written once ('2200 - 14.1 V N')."""
+    sign = "-" if law.T_1 < 0 else "+"
+    return f"{law.T_0:.{digits}g} {sign} {abs(law.T_1):.{digits}g} V N"
+
+
+#: Help text of every command's --json flag (the shape is the same for all).
+JSON_HELP = ("print one JSON object on stdout instead of the text: 'command', "
+             "'version', the command's results (angles in degrees, keys ending in "
+             "_deg; SI otherwise; null for a missing or non-finite number) and "
+             "'files' (what was written)")
+
+
+def json_arg(p):
+    p.add_argument("--json", action="store_true", help=JSON_HELP)
+
+
+def jsonable(v):
+    """Plain JSON types; NaN and infinities become None (strict JSON has no NaN)."""
+    import numpy as np
+
+    if isinstance(v, dict):
+        return {str(k): jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return [jsonable(x) for x in v.tolist()]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        return v if math.isfinite(v) else None
+    if v is None or isinstance(v, str):
+        return v
+    return str(v)
+
+
+def print_json(command: str, result: dict, files=None) -> None:
+    """THE machine-readable output of every command (``--json``).
+
+    One JSON object on stdout: ``{"command": ..., "version": ..., <result>,
+    "files": {...}}``. ``result`` keys are the command's own (angles in
+    degrees with a ``_deg`` suffix, SI otherwise); ``files`` maps what was
+    written (``csv``, ``plot``, ``out``, ...) to its path, ``{}`` if nothing.
+    """
+    out = {"command": command, "version": package_version()}
+    out.update(result)
+    out["files"] = {k: str(v) for k, v in (files or {}).items() if v}
+    print(json.dumps(jsonable(out), indent=2, allow_nan=False))
+
+
+def esc(text):
+    from ..io.output import escape
+
+    return escape(text)
+
+
+def print_table(rows, title=None):
+    if title:
+        print(title)
+    w = max(len(r[0]) for r in rows)
+    for name, value, unit in rows:
+        if isinstance(value, float):
+            value = f"{value:12.6g}" if math.isfinite(value) else f"{value!s:>12}"
+        print(f"  {name:<{w}}  {value!s:>12}  {unit}")
+
+
+def steady_from(t, de_deg):
+    from ..errors import TrimError
+    from ..model.trim import steady_state
+
+    try:
+        return steady_state(t, math.radians(de_deg)), None
+    except TrimError as e:
+        return None, str(e)
+
+
+def check_writable(path, flag, figure=False):
+    """The path a write will really produce (``FILE`` -> ``FILE.png`` for a figure),
+    checked before any work (:func:`spiralctl.io.output.target`)."""
+    from ..io.output import target
+
+    return target(path, flag, figure=figure)
+
+
+def print_written(paths):
+    from ..io.output import escape
+
+    for p in paths:
+        print(f"wrote {escape(p)}")
+
+
+def check_horizon_arg(args):
+    """The horizon --T of a response command, checked (limit ``horizon``) before the trim."""
+    from ..validate import check_horizon
+
+    check_horizon(args.T, 0.02)
+
+
+def write_csv(path, cols, flag="--out"):
+    """Write named columns (numbers, or strings such as a map's class) as CSV; the path."""
+    from ..io.csvfile import write_columns
+
+    return write_columns(path, cols, flag)
+
+
+def range_arg(text: str):
+    """argparse type: ``start:stop:step`` in degrees, or a single number."""
+    parts = text.split(":")
+    if len(parts) == 1:
+        v = finite_float(parts[0])
+        return (v, v, 1.0)
+    if len(parts) != 3:
+        raise argparse.ArgumentTypeError(f"range must be start:stop:step, got {text!r}")
+    return tuple(finite_float(p) for p in parts)
+
+
+def grid_args(g, parser=None):
+    """The grid options of ``map`` and ``sweep`` (one definition for both)."""
+    # Let '--gamma -25:0:0.5' read the range as a value, not as an option.
+    (parser or g)._negative_number_matcher = re.compile(
+        r"^-\d+$|^-\d*\.\d+$|^-[0-9.eE+\-]*:[0-9.eE+\-:]*$")
+    g.add_argument("--V", type=positive_float, action="append", metavar="M_S",
+                   help="speed [m/s]; repeat for several (default 35)")
+    g.add_argument("--phi", type=range_arg, default=(0.0, 70.0, 1.0), metavar="START:STOP:STEP",
+                   help="bank angles [deg] (default 0:70:1)")
+    g.add_argument("--gamma", type=range_arg, default=(-25.0, 0.0, 0.5),
+                   metavar="START:STOP:STEP", help="flight-path angles [deg] (default -25:0:0.5)")
+    g.add_argument("--T", type=positive_float, default=20.0, metavar="S",
+                   help="horizon [s] (default 20)")
+    g.add_argument("--alpha-stall", type=positive_float, default=None, metavar="DEG",
+                   help="stall angle of attack [deg] (default: the aircraft file's)")
+    g.add_argument("--criterion", choices=("eq21", "sustained"), default="eq21",
+                   help="verdict of the 'class' column and the plot: the paper's Eq. (21) "
+                        "(default) or 'sustained' (gamma stays above gamma0 after t*, ends "
+                        "climbing or wings level); with 'sustained' a map searches, prints "
+                        "and writes both verdicts (class_eq21, class_sustained)")
+    g.add_argument("--model", choices=MODEL_CHOICES, default="constant-speed",
+                   help="flight model of every cell: constant-speed (the paper's, default) or "
+                        "speed-free")
+
+
+def speeds_of(args, command):
+    """The speeds of --V [m/s] (35 by default), each once: a speed given twice
+    would classify every cell of its grid twice."""
+    Vs = args.V or [35.0]
+    seen = set()
+    for v in Vs:
+        if v in seen:
+            raise UsageError(f"{command}: --V {v:g} is given twice")
+        seen.add(v)
+    return Vs
+
+
+def grid_cells(Vs, args):
+    """The cells of the speeds `Vs` (:func:`speeds_of`) and the grid options' ranges, from
+    the range arithmetic alone (checked before any grid is built; an InputError for a
+    range that is not one)."""
+    from ..validate import range_count
+
+    return len(Vs) * range_count(*args.phi) * range_count(*args.gamma)
+
+
+def batch_model_kw(args, command, law=False):
+    """``{"model": ...}`` for the batch engine, or a usage error while it cannot run it."""
+    import inspect
+
+    if args.model == "constant-speed":
+        return {}
+    from ..maps import recovery
+
+    funcs = [recovery.classify_cells]
+    if law:
+        from ..law import law as lawmod
+
+        funcs.append(lawmod.law_cells)
+    for f in funcs:
+        if "model" not in inspect.signature(f).parameters:
+            raise UsageError(f"{command} --model {args.model}: not yet supported (the batch "
+                             f"engine, {f.__module__}.{f.__name__}, runs the constant-speed "
+                             "model only)")
+    return {"model": args.model}
+
+
+def int_at_least_1(flag):
+    def parse(text):
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+        if v < 1:
+            raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+        return v
+    parse.__name__ = flag
+    return parse
+
+
+def scheduler_args(exclusive, group):
+    """--scheduler (in the group exclusive with --workers) and --scheduler-timeout:
+    the same for map and sweep."""
+    exclusive.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                           help="run the chunks on the Dask cluster of this scheduler, one "
+                                "kernel thread per Dask thread (needs spiralctl[distributed])")
+    group.add_argument("--scheduler-timeout", type=positive_float, default=None, metavar="S",
+                       help="with --scheduler: seconds to wait for it (default 10)")
+
+
+def scheduler_timeout_of(args, command):
+    """--scheduler-timeout [s] (10 by default), a usage error without --scheduler."""
+    if args.scheduler_timeout is not None and args.scheduler is None:
+        raise UsageError(f"{command}: --scheduler-timeout needs --scheduler")
+    return 10.0 if args.scheduler_timeout is None else args.scheduler_timeout
+
+
+def quiet_dask():
+    """Dask's own log lines (tracebacks of a lost connection) off: errors are one line."""
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio"):
+        lg = logging.getLogger(name)
+        lg.setLevel(logging.CRITICAL + 1)
+        lg.propagate = False
+    try:  # distributed configures its handlers at import; silence them as well
+        import distributed  # noqa: F401
+
+        for name in list(logging.root.manager.loggerDict):
+            if name.startswith("distributed"):
+                logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+    except ImportError:
+        pass
+
+
+def fmt_eig(z):
+    if abs(z.imag) < 1e-9:
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g}{z.imag:+.4g}j"
+
+
+def load_arg(text: str):
+    """argparse type: ``NAME=KG`` (a JSBSim point mass by name or index, weight in kg)."""
+    name, eq, kg = text.partition("=")
+    if not eq or not name.strip():
+        raise argparse.ArgumentTypeError(f"expected NAME=KG, got {text!r}")
+    return name.strip(), finite_float(kg)
+
+
+def jsbsim_args(p):
+    p.add_argument("--altitude", type=finite_float, default=1000.0, metavar="M",
+                   help="altitude [m] (default 1000; above 1.1 spans: no ground effect)")
+    p.add_argument("--flaps", type=finite_float, default=0.0, metavar="DEG",
+                   help="flap setting [deg] (default 0; one file per setting)")
+    p.add_argument("--load", type=load_arg, action="append", metavar="NAME=KG",
+                   help="weight of a JSBSim point mass (by name or index) [kg]; repeat")
+
+
+def loading(args):
+    return {n: kg for n, kg in (args.load or [])} or None
+
+
+def package_version():
+    try:
+        from importlib.metadata import version
+
+        return version("spiralctl")
+    except Exception:
+        return "unknown"

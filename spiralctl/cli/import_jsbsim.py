@@ -1,0 +1,70 @@
+"""``spiralctl import-jsbsim``: its parser (:func:`add_parser`) and its run (:func:`run`)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from .common import (check_writable, finite_float, jsbsim_args, json_arg, loading, positive_float,
+                     print_json)
+
+
+def _alpha_range_arg(text: str):
+    """argparse type: ``LOW:HIGH`` alpha range [deg]."""
+    parts = text.split(":")
+    if len(parts) != 2:
+        raise argparse.ArgumentTypeError(f"alpha range must be LOW:HIGH in deg, got {text!r}")
+    lo, hi = (finite_float(x) for x in parts)
+    if not lo < hi:
+        raise argparse.ArgumentTypeError(f"alpha range needs LOW < HIGH, got {text!r}")
+    return lo, hi
+
+
+def add_parser(sub):
+    p = sub.add_parser("import-jsbsim", help="an aircraft file from a JSBSim model",
+                       description="Probe a JSBSim aircraft (pip install 'spiralctl[jsbsim]') at "
+                                   "one speed and altitude, engine off, and write a spiralctl "
+                                   "aircraft file: mass, inertias (Ixz too), geometry, limits "
+                                   "and every derivative fitted as a polynomial in alpha over "
+                                   "the flown alpha range, each key with its provenance note; "
+                                   "the file carries that range (a trim outside it warns that "
+                                   "the derivatives are extrapolated). "
+                                   "Warns, naming the key, on a fit residual above 5 %, a "
+                                   "table kink in the range, Ixz/Ixx above 2 %, an "
+                                   "asymmetric aircraft (with the equivalent aileron) and a "
+                                   "lift still rising at the top of the probe (alpha_stall "
+                                   "is then only the probe's edge).")
+    p.add_argument("aircraft", metavar="AIRCRAFT", help="JSBSim aircraft name (e.g. c172p)")
+    p.add_argument("--out", metavar="FILE.toml", required=True, help="aircraft file to write")
+    p.add_argument("--V", type=positive_float, default=35.0, metavar="M_S",
+                   help="probe speed [m/s] (default 35)")
+    p.add_argument("--alpha", type=_alpha_range_arg, default=None, metavar="LOW:HIGH",
+                   help="alpha range of the fit [deg] (default: from the 1-g alpha at V to "
+                        "the stall)")
+    jsbsim_args(p)
+    p.add_argument("--no-new-terms", action="store_true",
+                   help="leave out Ixz, Cy0, Cl0, Cn0 (for a spiralctl that does not know them)")
+    json_arg(p)
+    return p
+
+
+def run(args):
+    from ..jsbsim.importer import import_jsbsim
+
+    check_writable(args.out, "--out")
+    r = import_jsbsim(args.aircraft, args.out, V=args.V, altitude=args.altitude,
+                      flaps_deg=args.flaps, alpha_range_deg=args.alpha, loading=loading(args),
+                      new_terms=not args.no_new_terms)
+    lo, hi = (math.degrees(a) for a in r.alpha_range)
+    if args.json:
+        print_json("import-jsbsim", {
+            "aircraft": args.aircraft, "evaluations": r.probe.evaluations,
+            "seconds": r.seconds, "alpha_range_deg": [lo, hi],
+            "alpha_stall_deg": math.degrees(r.alpha_stall),
+            "warnings": [str(w) for w in r.warnings]}, {"out": args.out})
+        return 0
+    print(f"JSBSim {args.aircraft}: {r.probe.evaluations} evaluations in {r.seconds:.2f} s; "
+          f"derivatives fitted over alpha {lo:.1f}..{hi:.1f} deg, alpha_stall "
+          f"{math.degrees(r.alpha_stall):.2f} deg, {len(r.warnings)} warning(s)")
+    print(f"wrote {args.out}")
+    return 0

@@ -1,0 +1,45 @@
+"""``spiralctl reproduce``: its parser (:func:`add_parser`) and its run (:func:`run`)."""
+
+from __future__ import annotations
+
+from .common import aircraft_arg, aircraft_from, json_arg, print_json, progress_disabled
+
+
+def add_parser(sub):
+    p = sub.add_parser("reproduce", help="write every figure and table of the paper into a folder",
+                       description="From the aircraft (default: the shipped Appendix A "
+                                   "aircraft), write every figure and table of the paper's "
+                                   "analysis that the installed modules can make into DIR, "
+                                   "with an index.html that shows them (a figure whose module "
+                                   "cannot be imported is listed there as skipped).")
+    p.add_argument("--out", metavar="DIR", default="spiralctl-reproduce",
+                   help="output folder, created if missing (default: spiralctl-reproduce)")
+    aircraft_arg(p)
+    p.add_argument("--quiet", action="store_true",
+                   help="no progress bar (none either when stderr is not a terminal)")
+    json_arg(p)
+    return p
+
+
+def run(args):
+    from ..reproduce.reproduce import ReproduceError, reproduce
+
+    rep = reproduce(args.out, aircraft=aircraft_from(args) if args.aircraft else None,
+                    progress=not progress_disabled(args.quiet))
+    done = [o for o in rep.outcomes if o.files]
+    skipped = [o for o in rep.outcomes if o.skipped]
+    if args.json:
+        print_json("reproduce", {
+            "seconds": rep.seconds, "outdir": str(rep.outdir),
+            "producers": [{"name": o.producer.name, "title": o.producer.title,
+                           "files": [str(f) for f in o.files], "skipped": o.skipped,
+                           "error": o.error, "seconds": o.seconds} for o in rep.outcomes]},
+            {"index": rep.index})
+    else:
+        print(f"wrote {len(rep.files)} files for {len(done)} figures/tables in "
+              f"{rep.seconds:.1f} s; {len(skipped)} skipped (see the index)")
+        print(f"wrote {rep.index}")
+    if rep.failed:
+        raise ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
+                                       for o in rep.failed))
+    return 0
