@@ -15,8 +15,8 @@ import tempfile
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting.plotting import sweep_family_figure
 from spiralctl.maps.recovery import grid
+from spiralctl.plotting.plotting import sweep_family_figure
 from spiralctl.sweep.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
 
 ac = default_aircraft()

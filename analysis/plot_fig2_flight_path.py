@@ -14,8 +14,8 @@ for the -5 deg elevator step of the spiral dive of Fig. 4 from the same turn.
 import math
 
 from spiralctl import default_aircraft, trim
-from spiralctl.plotting.plotting import flight_path_figure
 from spiralctl.analysis.simulate import simulate
+from spiralctl.plotting.plotting import flight_path_figure
 
 turn = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
 period = 2 * math.pi / turn.psi_dot

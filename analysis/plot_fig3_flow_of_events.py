@@ -19,9 +19,9 @@ starts at the maximum of gamma, where the descent begins to steepen again.
 import math
 
 from spiralctl import default_aircraft, trim
+from spiralctl.analysis.simulate import simulate
 from spiralctl.plotting.plotting import events_figure
 from spiralctl.reproduce.reproduce import event_phases
-from spiralctl.analysis.simulate import simulate
 
 turn = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
 resp = simulate(turn, math.radians(-5), 20.0)

@@ -12,8 +12,8 @@ from gamma0 = -0.5 deg it climbs (paper Fig. 5).
 import math
 
 from spiralctl import default_aircraft, trim
-from spiralctl.plotting.plotting import response_figure
 from spiralctl.analysis.simulate import simulate
+from spiralctl.plotting.plotting import response_figure
 
 ac = default_aircraft()
 responses = []

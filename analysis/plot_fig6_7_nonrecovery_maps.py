@@ -18,8 +18,8 @@ import math
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting.plotting import map_figure
 from spiralctl.maps.recovery import grid, recovery_map
+from spiralctl.plotting.plotting import map_figure
 
 ac = default_aircraft()
 phi = grid(*np.radians([0.0, 70.0, 1.0]))

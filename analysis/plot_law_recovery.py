@@ -13,9 +13,9 @@ elevator alone dives.
 import math
 
 from spiralctl import default_aircraft, trim
+from spiralctl.analysis.simulate import simulate
 from spiralctl.law import law as recovery_law
 from spiralctl.plotting.plotting import recovery_figure
-from spiralctl.analysis.simulate import simulate
 
 ac = default_aircraft()
 turn = trim(ac, 35.0, math.radians(40), math.radians(-11.5))

@@ -17,8 +17,8 @@ paper's missing data, bounded" gives the full study's numbers.
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.plotting.plotting import study_figure
 from spiralctl.analysis.study import STATEMENTS, UNKNOWNS, Reading, draw_readings, study
+from spiralctl.plotting.plotting import study_figure
 
 ac = default_aircraft()
 shipped = Reading(Cnb=float(ac.aero["Cnb"][0]),

@@ -36,9 +36,9 @@ import control
 import numpy as np
 
 from spiralctl import default_aircraft
-from spiralctl.model import numeric as model
 from spiralctl import trim
 from spiralctl.analysis.linear import NONLINEAR_OUTPUT_NAMES, about_turn, nonlinear_system
+from spiralctl.model import numeric as model
 from spiralctl.plotting.plotting import eigenvalue_figure
 
 ac = default_aircraft()

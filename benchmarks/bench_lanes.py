@@ -39,9 +39,9 @@ import time
 import numpy as np
 from numba import njit
 
-from spiralctl.model import generated_scalar as gs
-from spiralctl.maps._kernel_jit import JIT_OPTIONS
 from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.maps._kernel_jit import JIT_OPTIONS
+from spiralctl.model import generated_scalar as gs
 from spiralctl.model.flight import get_model
 
 #: Rows of the lanes' input: the 9 states, the 3 controls, sin/cos of alpha and beta.

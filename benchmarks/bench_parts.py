@@ -27,9 +27,9 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_map import bound_flops, machine_peak, map_search, same_search  # noqa: E402
 
+from spiralctl.aircraft.aircraft_file import default_aircraft  # noqa: E402
 from spiralctl.maps import kernel  # noqa: E402
 from spiralctl.maps._kernel_native import _fresh_kernel  # noqa: E402
-from spiralctl.aircraft.aircraft_file import default_aircraft  # noqa: E402
 from spiralctl.maps.recovery import grid  # noqa: E402
 
 

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import numpy as np
 
-from spiralctl.maps import kernel
 from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.maps import kernel
 from spiralctl.maps.recovery import classify_cells, grid
 from spiralctl.sweep.sweep import SweepSpec, run_sweep, variants_monte_carlo
 

@@ -24,8 +24,8 @@ import time
 
 import numpy as np
 
-from spiralctl.analysis import simulate as sim
 from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.analysis import simulate as sim
 from spiralctl.law.law import WINGS_LEVEL, design, fly, law_map
 from spiralctl.maps.recovery import trim_cells
 from spiralctl.model.trim import trim

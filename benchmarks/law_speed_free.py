@@ -16,8 +16,8 @@ import time
 
 import numpy as np
 
-from spiralctl.law import law as lawmod
 from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.law import law as lawmod
 from spiralctl.maps.recovery import grid, recovery_map
 
 

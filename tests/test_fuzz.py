@@ -255,8 +255,8 @@ def _part_store(tmp_root):
     global _PART_SPEC
     from test_store import _fake_rows
 
-    from spiralctl.sweep import sweep
     from spiralctl.aircraft.aircraft_file import default_aircraft
+    from spiralctl.sweep import sweep
 
     out = tmp_root / "store"
     if _PART_SPEC is None:
@@ -345,8 +345,8 @@ def test_fuzz_api_values(memory_cap, fig4, x, what):
     """class 6: the API takes a value or refuses it with InputError (never hangs or
     fails otherwise)."""
     from spiralctl.analysis.linear import about_quasi_equilibrium
-    from spiralctl.sweep.sweep import Variant
     from spiralctl.model.trim import trim
+    from spiralctl.sweep.sweep import Variant
 
     call = {"tol": lambda: trim(fig4.aircraft, 35.0, 0.7, -0.2, tol=x),
             "step": lambda: about_quasi_equilibrium(fig4, x),

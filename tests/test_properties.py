@@ -13,8 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from spiralctl.aircraft.aircraft_file import default_aircraft_path, parse_aircraft
-from spiralctl.errors import StallError, TrimError
 from spiralctl.analysis.simulate import simulate
+from spiralctl.errors import StallError, TrimError
 from spiralctl.model.trim import trim
 
 LAT_SIGN = np.array([1, -1, -1, 1, -1, -1, 1])  # alpha beta p q r phi theta

@@ -27,8 +27,8 @@ import tomllib
 from dataclasses import dataclass
 from importlib import resources
 
-from .aircraft_file import Aircraft, load_aircraft
 from ..errors import InputError
+from .aircraft_file import Aircraft, load_aircraft
 
 __all__ = ["PublishedMode", "PublishedCase", "cases", "compare", "MODE_NAMES"]
 

@@ -25,8 +25,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.flight import CONSTANT_SPEED, SPEED_FREE
-from .simulate import Response, simulate
 from ..model.trim import GlidingTurn, SpeedFreeTurn, speed_free_turn
+from .simulate import Response, simulate
 
 __all__ = ["ModelComparison", "compare_models", "derivatives_at_trim", "GAMMA_TOL"]
 

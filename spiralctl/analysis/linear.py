@@ -43,12 +43,12 @@ from dataclasses import dataclass, field
 import control
 import numpy as np
 
-from ..model import numeric as model
-from ..model import numeric as _cs  # the module, where a `model=` argument shadows it
 from ..aircraft.aircraft_file import Aircraft
 from ..errors import InputError
-from .simulate import Response, simulate
+from ..model import numeric as _cs  # the module, where a `model=` argument shadows it
+from ..model import numeric as model
 from ..model.trim import GlidingTurn, longitudinal_quasi_equilibrium
+from .simulate import Response, simulate
 
 __all__ = [
     "OUTPUT_NAMES",

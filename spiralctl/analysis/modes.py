@@ -45,9 +45,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..model import numeric as model
 from ..aircraft.aircraft_file import Aircraft
 from ..errors import InputError
+from ..model import numeric as model
 
 __all__ = [
     "Mode",

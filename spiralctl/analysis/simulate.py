@@ -27,10 +27,10 @@ from typing import Callable
 
 import numpy as np
 
-from . import criteria
-from ..model import numeric as model
 from ..errors import InputError, NumericalError
+from ..model import numeric as model
 from ..model.trim import GlidingTurn
+from . import criteria
 
 __all__ = [
     "Response",

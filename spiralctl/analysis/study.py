@@ -158,10 +158,10 @@ def study(aircraft: Aircraft, readings, *, phi_deg=(0.0, 70.0, 5.0),
         The coarse map of S3-S5 [deg].
     """
     from ..errors import TrimError
-    from .modes import mode_table
     from ..maps.recovery import classify_cells, grid
-    from .simulate import simulate
     from ..model.trim import trim
+    from .modes import mode_table
+    from .simulate import simulate
 
     phi, gam = np.radians(grid(*phi_deg)), np.radians(grid(*gamma_deg))
     n = len(readings)

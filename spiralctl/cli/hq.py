@@ -11,8 +11,8 @@ from .common import (aircraft_arg, aircraft_from, check_writable, DEFAULT_V, fin
 
 
 def _hq_class(text: str) -> str:
-    from ..errors import InputError
     from ..analysis.hq import normalise_class
+    from ..errors import InputError
 
     try:
         return normalise_class(text)

@@ -140,8 +140,8 @@ def run(args):
     if args.law:
         import dataclasses
 
-        from ..law import law as lawmod
         from ..errors import TrimError
+        from ..law import law as lawmod
 
         ac_law = ac if args.alpha_stall is None else dataclasses.replace(
             ac, alpha_stall=kw["alpha_stall"])

@@ -84,9 +84,9 @@ def _print_delay(args, res):
 
 
 def run(args):
-    from ..law import law as lawmod
-    from ..errors import TrimError
     from ..analysis.simulate import simulate
+    from ..errors import TrimError
+    from ..law import law as lawmod
     from ..model.trim import trim
 
     check_horizon_arg(args)

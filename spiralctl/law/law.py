@@ -674,8 +674,8 @@ def _kernel_available() -> bool:
 
 def _fly_kernel(ctl, mdl, xs, V, P, *, T, alpha_stop, rtol, atol, h_max):
     """The law's flights through the compiled kernel, as the batch engine's result."""
-    from ..maps import kernel
     from ..analysis import simulate as sim
+    from ..maps import kernel
 
     y0 = np.concatenate([mdl.quaternion_state(xs), ctl.x0])
     res = kernel.fly_chunk(y0, V, P, ctl.kernel_constants(), T=T, alpha_stop=alpha_stop,
@@ -697,8 +697,8 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
     engine (``ok``: the indices of the cells that trim): the body of :func:`law_cells`,
     shared with :func:`delayed_cells`, whose recovery engages at `tau` (scalar or (n,)):
     a stall before it is said to be one."""
-    from ..maps import recovery as rec
     from ..analysis import simulate as sim
+    from ..maps import recovery as rec
     from ..model.flight import get_model
 
     mdl = get_model(model)

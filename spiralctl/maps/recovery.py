@@ -78,9 +78,9 @@ from typing import Callable, Iterable
 
 import numpy as np
 
+from ..aircraft.aircraft_file import Aircraft
 from ..analysis import criteria
 from ..analysis import simulate as _sim
-from ..aircraft.aircraft_file import Aircraft
 from ..errors import InputError, StallError, TrimError
 from ..model.trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim,
                           stall_bank, trim, unphysical)

@@ -51,11 +51,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..aircraft.aircraft_file import MAX_POLY_TERMS, Aircraft
+from ..errors import InputError
 from . import generated as _gc
 from . import generated_free as _gf
 from . import numeric as _model
-from ..aircraft.aircraft_file import MAX_POLY_TERMS, Aircraft
-from ..errors import InputError
 
 __all__ = [
     "FlightModel",

@@ -13,9 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..aircraft.aircraft_file import Aircraft
 from . import generated as _g
 from . import generated_scalar as _gs
-from ..aircraft.aircraft_file import Aircraft
 
 __all__ = [
     "STATE_NAMES",

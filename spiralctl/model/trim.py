@@ -32,9 +32,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import numeric as model
 from ..aircraft.aircraft_file import Aircraft, AircraftWarning
 from ..errors import InputError, StallError, TrimError
+from . import numeric as model
 
 __all__ = [
     "GlidingTurn",

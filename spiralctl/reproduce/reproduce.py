@@ -275,8 +275,8 @@ def _write_csv(path: Path, header: Sequence[str], rows) -> Path:
 
 
 def _fig2(outdir: Path, aircraft: Aircraft) -> list[Path]:
-    from ..plotting.plotting import flight_path_figure, save
     from ..analysis.simulate import simulate
+    from ..plotting.plotting import flight_path_figure, save
 
     turn = _turn(aircraft, FIG4)
     period = 2 * math.pi / abs(turn.psi_dot)
@@ -305,8 +305,8 @@ def _fig3(outdir: Path, aircraft: Aircraft) -> list[Path]:
 def _response_producer(case, fig, stem, what):
     def produce(outdir: Path, aircraft: Aircraft) -> list[Path]:
         from ..errors import TrimError
-        from ..plotting.plotting import response_figure, save, verdict_text
         from ..model.trim import steady_state
+        from ..plotting.plotting import response_figure, save, verdict_text
 
         resp = _response(aircraft, case)
         try:
@@ -407,8 +407,8 @@ def _map_producer(speeds, stem):
         import dataclasses
 
         from ..io.csvfile import write_columns
-        from ..plotting.plotting import map_figure, save
         from ..maps.recovery import RECOVERY_FIELDS
+        from ..plotting.plotting import map_figure, save
 
         tab = _map_table(aircraft)
         sel = np.isin(tab.V, speeds)
@@ -435,8 +435,8 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """Cnb, missing from the paper's table (the model reference, section Data), varied."""
     import shutil
 
-    from ..plotting.plotting import plot_sweep
     from ..maps.recovery import grid
+    from ..plotting.plotting import plot_sweep
     from ..sweep.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
 
     variants = [Variant("nominal")] + variants_vary(aircraft, "Cnb", grid(*CNB_VALUES))
@@ -496,8 +496,8 @@ def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:
 def _law_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """The maps of Figs. 6-7 flown by the recovery law, next to the elevator-only ones."""
     from ..law import law as lawmod
-    from ..plotting.plotting import plot_law_map
     from ..maps.recovery import grid
+    from ..plotting.plotting import plot_law_map
 
     table = _map_table(aircraft)
     law = lawmod.design(aircraft)
@@ -549,8 +549,8 @@ def _delay_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """Height needed to recover over (phi0, gamma0) for reaction times of 0-3 s."""
     from ..law import law as lawmod
     from ..law.pilot import SequencedPilot
-    from ..plotting.plotting import delay_map_figure, minimum_altitude_figure, save
     from ..maps.recovery import grid
+    from ..plotting.plotting import delay_map_figure, minimum_altitude_figure, save
 
     law = lawmod.design(aircraft)
     pilot = SequencedPilot.design(aircraft)
@@ -632,9 +632,9 @@ HQ_CLASS, HQ_CATEGORY = "I", "B"
 def _hq(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """MIL-F-8785C levels of the lateral modes over speed and bank, and the wings-level spiral."""
     from ..analysis import hq
-    from ..plotting.plotting import plot_hq
     from ..maps.recovery import grid
     from ..model.trim import trim
+    from ..plotting.plotting import plot_hq
 
     g = hq.assess_grid(aircraft, np.array(HQ_SPEEDS), np.radians(grid(*HQ_BANKS_DEG)),
                        math.radians(HQ_GAMMA_DEG), HQ_CLASS, HQ_CATEGORY)
@@ -876,8 +876,8 @@ def _sf_map_table(aircraft: Aircraft):
 
 def _model_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """The maps of Figs. 6-7 on the speed-free model beside the constant-speed ones."""
-    from ..plotting.plotting import model_maps_figure, save
     from ..maps.recovery import CLASSES
+    from ..plotting.plotting import model_maps_figure, save
 
     cs = _map_table(aircraft)
     sf = _sf_map_table(aircraft)
@@ -897,8 +897,8 @@ def _model_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
 def _law_speed_free(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """The recovery law on the speed-free model over the maps of Figs. 6-7."""
     from ..law import law as lawmod
-    from ..plotting.plotting import plot_law_map
     from ..maps.recovery import grid
+    from ..plotting.plotting import plot_law_map
 
     el = _sf_map_table(aircraft)
     law = lawmod.design(aircraft)
@@ -945,8 +945,8 @@ STUDY_READINGS = 48
 
 def _missing_data(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """The readings of the unknowns consistent with the paper (spiralctl.analysis.study)."""
-    from ..plotting.plotting import save, study_figure
     from ..analysis.study import STATEMENTS, UNKNOWNS, Reading, draw_readings, study
+    from ..plotting.plotting import save, study_figure
 
     shipped = Reading(Cnb=float(aircraft.aero["Cnb"][0]),
                       Cnr_1=float((list(aircraft.aero["Cnr"]) + [0.0])[1]),

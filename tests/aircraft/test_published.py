@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from spiralctl.aircraft.aircraft_file import parse_aircraft, stability_to_body
-from spiralctl.errors import AircraftFileError
 from spiralctl.aircraft.published import cases, compare
+from spiralctl.errors import AircraftFileError
 
 #: The largest relative gap of the real or the imaginary part of a root.
 TOL = 0.025

@@ -6,10 +6,10 @@ import control
 import numpy as np
 import pytest
 
-from spiralctl.model import numeric as model
 from spiralctl.aircraft.aircraft_file import default_aircraft
 from spiralctl.analysis.linear import NONLINEAR_OUTPUT_NAMES, about_turn, nonlinear_system
 from spiralctl.analysis.simulate import simulate
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import trim
 
 STATES = list(model.STATE_NAMES)

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 from spiralctl.analysis import hq
-from spiralctl.model import numeric as model
 from spiralctl.analysis.modes import Mode, ModeTable
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import trim
 
 LN2 = math.log(2.0)

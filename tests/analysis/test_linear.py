@@ -8,12 +8,12 @@ import control
 import numpy as np
 import pytest
 
-from spiralctl.model import numeric as model
-from spiralctl.cli import main
-from spiralctl.errors import InputError, StallError
 from spiralctl.analysis.linear import (OUTPUT_NAMES, about_quasi_equilibrium, about_turn,
                               compare_linear, linearize, nonlinear_system)
 from spiralctl.analysis.simulate import simulate
+from spiralctl.cli import main
+from spiralctl.errors import InputError, StallError
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import trim
 
 DE = math.radians(-5.0)

@@ -9,13 +9,13 @@ import numpy as np
 import pytest
 from scipy.optimize import linear_sum_assignment
 
-from spiralctl.model import numeric as model
-from spiralctl.cli import main
-from spiralctl.errors import InputError
 from spiralctl.analysis.linear import about_turn
 from spiralctl.analysis.modes import (FAST_MODES, SLOW_MODES, mode_table, modes,
                                       participation_factors, phases, separation_ratio)
 from spiralctl.analysis.simulate import simulate
+from spiralctl.cli import main
+from spiralctl.errors import InputError
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import longitudinal_quasi_equilibrium, trim
 
 LONG = [0, 3, 6]     # alpha, q, theta

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from spiralctl.model import numeric as model
 from spiralctl.analysis.simulate import simulate
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import trim
 
 DE = math.radians(-5)

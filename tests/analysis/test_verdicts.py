@@ -9,11 +9,11 @@ import numpy as np
 import pytest
 
 from spiralctl.analysis import criteria
-from spiralctl.model import numeric as model
-from spiralctl.errors import StallError, TrimError
 from spiralctl.analysis.linear import about_quasi_equilibrium, about_turn
-from spiralctl.maps.recovery import classify_cells, recovery
 from spiralctl.analysis.simulate import integrate_batch, simulate
+from spiralctl.errors import StallError, TrimError
+from spiralctl.maps.recovery import classify_cells, recovery
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import steady_state, trim
 
 DEG = math.pi / 180

@@ -9,10 +9,10 @@ import os
 import pytest
 
 from spiralctl import cli
-from spiralctl.cli import common as cli_common
-from spiralctl.reproduce import reproduce as rp
 from spiralctl.cli import COMMANDS, main
+from spiralctl.cli import common as cli_common
 from spiralctl.io.csvfile import SIGNIFICANT_DIGITS, format_number
+from spiralctl.reproduce import reproduce as rp
 
 SMALL_GRID = ["--phi", "0:60:20", "--gamma", "-20:0:10", "--T", "5"]
 

@@ -7,11 +7,11 @@ import numpy as np
 import pytest
 import scipy.linalg
 
-from spiralctl.model import numeric as model
+from spiralctl.analysis.simulate import simulate
 from spiralctl.errors import InputError, SpiralctlError
 from spiralctl.law.law import (WINGS_LEVEL, LawParameters, closed_loop_eigenvalues, design, fly,
                            flight_path_angle)
-from spiralctl.analysis.simulate import simulate
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import trim
 
 DE = math.radians(-5)

@@ -6,9 +6,9 @@ import math
 import numpy as np
 import pytest
 
+from spiralctl.analysis import simulate as sim
 from spiralctl.law import law as lawmod
 from spiralctl.model import flight as models
-from spiralctl.analysis import simulate as sim
 from spiralctl.model.trim import trim
 
 DEG = math.pi / 180

@@ -240,8 +240,8 @@ def test_fallback_without_the_kernel(ac, monkeypatch):
 def test_speed_free_kernel_run_equals_simulate(ac):
     """One speed-free response in the kernel (V a state, thrust held at trim) against
     simulate(model="speed-free") (scipy DOP853): t*, height lost, peak speed."""
-    from spiralctl.model import numeric as model, flight as models
     from spiralctl.analysis.simulate import simulate
+    from spiralctl.model import numeric as model, flight as models
     from spiralctl.model.trim import trim
 
     for ph, g, d in ((40.0, -0.5, -5.0), (20.0, -5.0, -3.0), (40.0, -11.5, -5.0)):
@@ -450,8 +450,8 @@ def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
     pull until then), flown by the kernel and by the numpy engine: the same
     classes, numbers within the integrator's tolerance; the sequenced pilot is
     refused by the kernel (it flies in the numpy engine)."""
-    from spiralctl.law import law as lawmod
     from spiralctl.errors import InputError
+    from spiralctl.law import law as lawmod
 
     law_ = lawmod.design(ac)
     # (5 deg of bank: exactly the wings-level threshold, where t_level starts)
@@ -476,8 +476,8 @@ def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
 def test_fly_chunk_checks_its_input(ac):
     """Wrong shapes, a parameter vector of the other model, or two controllers in one
     chunk: a one-line InputError, not a run off the end of an array."""
-    from spiralctl.law import law as lawmod
     from spiralctl.errors import InputError
+    from spiralctl.law import law as lawmod
 
     law_ = lawmod.design(ac)
     ctl, xq, xc = _law_states(ac, law_, 2, 5)

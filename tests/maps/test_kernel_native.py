@@ -123,8 +123,8 @@ def test_a_damaged_file_is_built_again(tmp_path, monkeypatch):
     nk = kn.load()
     assert built == [(bad, key)] and kn._read(bad, key) is not None
     # the reloaded code runs: the law flown from three trims
-    from spiralctl.law import law as lawmod
     from spiralctl.aircraft.aircraft_file import default_aircraft
+    from spiralctl.law import law as lawmod
 
     ac = default_aircraft()
     lm = lawmod.law_cells(lawmod.design(ac), ac, 35.0, np.radians([20.0, 40.0, 50.0]),

@@ -7,11 +7,11 @@ import math
 import numpy as np
 import pytest
 
+from spiralctl.analysis.simulate import integrate_batch, simulate
 from spiralctl.cli import main
 from spiralctl.errors import InputError
 from spiralctl.maps.recovery import (CLASSES, CellTable, classify_cells, grid, recovery,
                                 recovery_at, recovery_map)
-from spiralctl.analysis.simulate import integrate_batch, simulate
 
 from boundaries import covering_cells, near_boundary
 
@@ -169,9 +169,9 @@ def test_batch_trims_warn_once_with_the_count_outside_the_data_range(monkeypatch
     import dataclasses
     import warnings
 
-    from spiralctl.maps import recovery as rec
     from spiralctl.aircraft.aircraft_file import (AircraftWarning, default_aircraft_path,
                                                   parse_aircraft)
+    from spiralctl.maps import recovery as rec
 
     text = default_aircraft_path().read_text().replace(
         'surface_rate_max = "60 deg/s"\n',

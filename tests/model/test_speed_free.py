@@ -6,11 +6,11 @@ import math
 import numpy as np
 import pytest
 
-from spiralctl.model import numeric as model, flight as models, symbolic
 from spiralctl.aircraft.aircraft_file import parse_aircraft, default_aircraft_path
-from spiralctl.errors import AircraftFileError, InputError
 from spiralctl.analysis.modes import mode_table, phugoid_periods
 from spiralctl.analysis.simulate import simulate
+from spiralctl.errors import AircraftFileError, InputError
+from spiralctl.model import numeric as model, flight as models, symbolic
 from spiralctl.model.trim import speed_free_turn, trim, trim_power_off, trim_speed_free
 
 F = models.SPEED_FREE

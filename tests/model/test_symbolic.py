@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import reference_model as ref
-from spiralctl.model import numeric as model, symbolic
 from spiralctl.aircraft.aircraft_file import AERO_NAMES
+from spiralctl.model import numeric as model, symbolic
 
 
 @pytest.mark.slow  # (a whole derivation; the scalar module's check stays quick)

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from spiralctl.model import numeric as model
 from spiralctl.errors import InputError, StallError, TrimError
+from spiralctl.model import numeric as model
 from spiralctl.model.trim import longitudinal_quasi_equilibrium, solve_trim, stall_bank, trim
 
 LATERAL = ("beta", "p", "r", "phi", "delta_a", "delta_r", "psi_dot")

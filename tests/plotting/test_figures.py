@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from spiralctl.plotting import plotting
 from spiralctl.aircraft.aircraft_file import default_aircraft
-from spiralctl.maps.recovery import grid, recovery_map
 from spiralctl.analysis.simulate import simulate
+from spiralctl.maps.recovery import grid, recovery_map
 from spiralctl.model.trim import trim
+from spiralctl.plotting import plotting
 
 
 @pytest.fixture(scope="module")

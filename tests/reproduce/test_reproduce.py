@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from spiralctl import cli
-from spiralctl.reproduce import reproduce as rp
 from spiralctl.model.trim import trim
+from spiralctl.reproduce import reproduce as rp
 
 
 class _Links(HTMLParser):

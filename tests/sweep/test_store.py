@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from spiralctl.sweep import sweep
 from spiralctl.errors import InputError
+from spiralctl.sweep import sweep
 from spiralctl.sweep.sweep import SweepSpec, load, run_sweep, variants_monte_carlo, verify
 
 
