@@ -41,40 +41,29 @@ extensions = [
     "spiralctl_docs",
 ]
 
-#: THE list of documented modules, in the order of the paper (one place).
+#: THE list of documented modules, by subpackage as the package is laid out (one
+#: place): the API reference has a section per subpackage, its modules in this order.
 #: A module that does not import (e.g. an optional dependency missing) is left out
 #: of the API reference and named on the page; add new modules here.
-API_MODULES = [
-    "spiralctl.aircraft.aircraft_file",
-    "spiralctl.aircraft.cache",
-    "spiralctl.model.symbolic",
-    "spiralctl.model.numeric",
-    "spiralctl.model.flight",
-    "spiralctl.model.trim",
-    "spiralctl.analysis.linear",
-    "spiralctl.analysis.modes",
-    "spiralctl.analysis.simulate",
-    "spiralctl.analysis.criteria",
-    "spiralctl.analysis.compare_models",
-    "spiralctl.maps.recovery",
-    "spiralctl.maps.kernel",
-    "spiralctl.maps._kernel_jit",
-    "spiralctl.maps._kernel_native",
-    "spiralctl.analysis.study",
-    "spiralctl.sweep.sweep",
-    "spiralctl.law.law",
-    "spiralctl.law.pilot",
-    "spiralctl.analysis.hq",
-    "spiralctl.jsbsim.importer",
-    "spiralctl.jsbsim.crosscheck",
-    "spiralctl.reproduce.reproduce",
-    "spiralctl.plotting.plotting",
-    "spiralctl.io.csvfile",
-    "spiralctl.cli",
-    "spiralctl.errors",
-    "spiralctl.validate",
-    "spiralctl.io.output",
-]
+API_MODULES = {
+    "spiralctl.aircraft": ["spiralctl.aircraft.aircraft_file", "spiralctl.aircraft.cache"],
+    "spiralctl.model": ["spiralctl.model.symbolic", "spiralctl.model.numeric",
+                        "spiralctl.model.flight", "spiralctl.model.trim"],
+    "spiralctl.analysis": ["spiralctl.analysis.simulate", "spiralctl.analysis.criteria",
+                           "spiralctl.analysis.linear", "spiralctl.analysis.modes",
+                           "spiralctl.analysis.hq", "spiralctl.analysis.compare_models",
+                           "spiralctl.analysis.study"],
+    "spiralctl.maps": ["spiralctl.maps.recovery", "spiralctl.maps.kernel",
+                       "spiralctl.maps._kernel_jit", "spiralctl.maps._kernel_native"],
+    "spiralctl.law": ["spiralctl.law.law", "spiralctl.law.pilot"],
+    "spiralctl.sweep": ["spiralctl.sweep.sweep", "spiralctl.sweep.cluster"],
+    "spiralctl.jsbsim": ["spiralctl.jsbsim.importer", "spiralctl.jsbsim.crosscheck"],
+    "spiralctl.reproduce": ["spiralctl.reproduce.reproduce"],
+    "spiralctl.plotting": ["spiralctl.plotting.plotting"],
+    "spiralctl.io": ["spiralctl.io.output", "spiralctl.io.csvfile"],
+    "spiralctl.cli": ["spiralctl.cli"],
+    "spiralctl": ["spiralctl.errors", "spiralctl.validate"],
+}
 spiralctl_api_modules = API_MODULES
 
 exclude_patterns = ["_build", "**.ipynb_checkpoints", "auto_examples/*.ipynb",

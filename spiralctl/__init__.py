@@ -1,34 +1,25 @@
 """spiralctl: flight dynamics and control analysis of the spiral dive.
 
-The package walks the paper in order (one module per concept):
+The package in subpackages, one per concept (each lists its modules):
 
-- :mod:`spiralctl.aircraft.aircraft_file`  the aircraft data, loaded from a TOML file
-- :mod:`spiralctl.aircraft.cache` a verified cache of parsed aircraft files (fast start)
-- :mod:`spiralctl.model.symbolic`  the one sympy model, Eqs. (1)-(10)
-- :mod:`spiralctl.model.numeric`     the numeric model generated from it
-- :mod:`spiralctl.model.flight`    the two flight models: constant speed (the paper's), speed free
-- :mod:`spiralctl.model.trim`      the equilibrium gliding turn
-- :mod:`spiralctl.analysis.simulate`  nonlinear responses to an elevator step
-- :mod:`spiralctl.analysis.compare_models` one case on both models: what constant speed costs
-- :mod:`spiralctl.analysis.linear`    state-space models about the turn and the quasi-equilibrium
-- :mod:`spiralctl.analysis.modes`     named modes, Cs, time-scale separation, phases
-- :mod:`spiralctl.analysis.criteria`  the verdicts, defined once: Eq. (21) and ``sustained``
-- :mod:`spiralctl.maps.recovery`  the elevator-only search and the maps of Figs. 6-7
-- :mod:`spiralctl.maps.kernel`    the compiled (numba) map kernel, generated from the model
-- :mod:`spiralctl.analysis.study`     the paper's missing data bounded by its statements
-- :mod:`spiralctl.law.law`       the designed roll-levelling recovery law, reaction time
-- :mod:`spiralctl.law.pilot`     a human pilot's sequenced technique (level, then pull)
-- :mod:`spiralctl.analysis.hq`        handling-qualities levels of the modes (MIL-F-8785C)
-- :mod:`spiralctl.sweep.sweep`     variants, executors, resumable sweep results
-- :mod:`spiralctl.jsbsim.importer` an aircraft file from a JSBSim model (probe and fit)
-- :mod:`spiralctl.jsbsim.crosscheck` the same pull flown in JSBSim and in spiralctl
-- :mod:`spiralctl.reproduce.reproduce` every figure of the paper into one folder
-- :mod:`spiralctl.plotting.plotting`  figures (the only module importing matplotlib)
-- :mod:`spiralctl.io.csvfile`   the one CSV writer of named columns (one precision)
-- :mod:`spiralctl.cli`       the ``spiralctl`` command
+- :mod:`spiralctl.aircraft`  the aircraft data, loaded from a TOML file; the published aircraft
+- :mod:`spiralctl.model`     the one sympy model, Eqs. (1)-(10), the code generated from it,
+  the two flight models (constant speed, the paper's; speed free), the gliding turn
+- :mod:`spiralctl.analysis`  responses to an elevator step, the verdicts (Eq. (21),
+  ``sustained``), linear models, named modes, handling qualities, both models compared,
+  the paper's missing data bounded
+- :mod:`spiralctl.maps`      the elevator-only search and the maps of Figs. 6-7, the
+  compiled (numba) map kernel
+- :mod:`spiralctl.law`       the designed roll-levelling recovery law, reaction time, a
+  human pilot's sequenced technique
+- :mod:`spiralctl.sweep`     variants, executors, resumable sweep results
+- :mod:`spiralctl.jsbsim`    an aircraft file from a JSBSim model; the same pull in both
+- :mod:`spiralctl.reproduce` every figure of the paper into one folder
+- :mod:`spiralctl.plotting`  figures (the only subpackage importing matplotlib)
+- :mod:`spiralctl.io`        every file written, every echoed text escaped; the one CSV writer
+- :mod:`spiralctl.cli`       the ``spiralctl`` command, one module per subcommand
 - :mod:`spiralctl.errors`    the exception hierarchy
 - :mod:`spiralctl.validate`  size limits and checks shared by the CLI and the API
-- :mod:`spiralctl.io.output`    every file written, every echoed text escaped
 
 The model as implemented, with every choice made in reading the paper, is
 the documentation's model reference (``docs/model.rst``).

@@ -339,32 +339,44 @@ class ErrorCatalogueDirective(SphinxDirective):  # noqa: D101
 # -- API pages from the one module list ----------------------------------------------------
 
 def write_api_pages(app):
+    """One page per module and an index with a section per subpackage (its
+    docstring's first line, then its modules), from ``API_MODULES``."""
     outdir = Path(app.srcdir) / "api"
     outdir.mkdir(exist_ok=True)
     present, absent = [], []
-    for mod in app.config.spiralctl_api_modules:
-        try:
-            importlib.import_module(mod)
-        except ImportError:
-            absent.append(mod)
+    lines = ["API reference", "=============", "",
+             "The package's modules, by subpackage (generated from ``API_MODULES`` in "
+             "``docs/conf.py``).", ""]
+    for package, modules in app.config.spiralctl_api_modules.items():
+        here = []
+        for mod in modules:
+            try:
+                importlib.import_module(mod)
+            except ImportError:
+                absent.append(mod)
+                continue
+            here.append(mod)
+            text = f"{mod}\n{'=' * len(mod)}\n\n.. automodule:: {mod}\n"
+            page = outdir / f"{mod}.rst"
+            if not page.exists() or page.read_text() != text:
+                page.write_text(text)
+        present += here
+        if not here:
             continue
-        present.append(mod)
-        text = f"{mod}\n{'=' * len(mod)}\n\n.. automodule:: {mod}\n"
-        page = outdir / f"{mod}.rst"
-        if not page.exists() or page.read_text() != text:
-            page.write_text(text)
+        doc = (importlib.import_module(package).__doc__ or "").strip().splitlines()
+        title = f"``{package}``"
+        lines += [title, "-" * len(title), ""]
+        if doc and package != "spiralctl":
+            lines += [doc[0], ""]
+        lines += [".. toctree::", "   :maxdepth: 1", ""] + [f"   {m}" for m in here] + [""]
     for stale in outdir.glob("spiralctl.*.rst"):
         if stale.stem not in present:
             stale.unlink()
-    lines = ["API reference", "=============", "",
-             "The package's modules, in the order of the paper (generated from "
-             "``API_MODULES`` in ``docs/conf.py``).", "", ".. toctree::", "   :maxdepth: 1", ""]
-    lines += [f"   {m}" for m in present]
     if absent:
-        lines += ["", "Not in this build (the module does not import): "
+        lines += ["Not in this build (the module does not import): "
                   + ", ".join(f"``{m}``" for m in absent) + "."]
     index = outdir / "index.rst"
-    text = "\n".join(lines) + "\n"
+    text = "\n".join(lines).rstrip("\n") + "\n"
     if not index.exists() or index.read_text() != text:
         index.write_text(text)
 
@@ -423,7 +435,7 @@ def escape_absolute_values(app, what, name, obj, options, lines):
 
 
 def setup(app):
-    app.add_config_value("spiralctl_api_modules", [], "env")
+    app.add_config_value("spiralctl_api_modules", {}, "env")
     app.add_directive("spiralctl-equations", EquationsDirective)
     app.add_directive("spiralctl-aircraft-table", AircraftTableDirective)
     app.add_directive("spiralctl-producers", ProducersDirective)
