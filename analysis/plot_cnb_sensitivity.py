@@ -17,7 +17,9 @@ import numpy as np
 from spiralctl import default_aircraft
 from spiralctl.maps.recovery import grid
 from spiralctl.plotting.plotting import sweep_family_figure
-from spiralctl.sweep.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
+from spiralctl.sweep.executors import run_sweep
+from spiralctl.sweep.store import boundary, load
+from spiralctl.sweep.variants import SweepSpec, Variant, variants_vary
 
 ac = default_aircraft()
 variants = [Variant("nominal")] + variants_vary(ac, "Cnb", grid(0.04, 0.09, 0.025))

@@ -30,7 +30,8 @@ import numpy as np
 from spiralctl.aircraft.aircraft_file import default_aircraft
 from spiralctl.maps import kernel
 from spiralctl.maps.recovery import classify_cells, grid
-from spiralctl.sweep.sweep import SweepSpec, run_sweep, variants_monte_carlo
+from spiralctl.sweep.executors import run_sweep
+from spiralctl.sweep.variants import SweepSpec, variants_monte_carlo
 
 
 def parts(out):
@@ -101,7 +102,7 @@ def main():
             times[w] = time.perf_counter() - t0
         same = (parts(Path(d) / "inproc") == parts(Path(d) / "inproc2") == parts(Path(d) / "w1")
                 == parts(Path(d) / "w2"))
-        from spiralctl.sweep.sweep import load
+        from spiralctl.sweep.store import load
 
         res = load(Path(d) / "inproc")
     n = spec.n_cells

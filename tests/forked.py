@@ -43,7 +43,7 @@ def _preimport(kernel_too=False):
     from spiralctl.law import law  # noqa: F401
     from spiralctl.maps import recovery  # noqa: F401
     from spiralctl.plotting import plotting  # noqa: F401
-    from spiralctl.sweep import sweep  # noqa: F401
+    from spiralctl.sweep import executors, store, variants  # noqa: F401
 
     aircraft._ureg()
     aircraft.default_aircraft()

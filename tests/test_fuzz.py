@@ -253,23 +253,23 @@ _PART_SPEC = None
 def _part_store(tmp_root):
     """A small sweep store made once (the stand-in engine of tests/sweep/test_store.py)."""
     global _PART_SPEC
-    from test_store import _fake_rows
+    from sweep_rows import fake_rows
 
     from spiralctl.aircraft.aircraft_file import default_aircraft
-    from spiralctl.sweep import sweep
+    from spiralctl.sweep import executors, variants
 
     out = tmp_root / "store"
     if _PART_SPEC is None:
         ac = default_aircraft()
-        _PART_SPEC = sweep.SweepSpec(ac, [35.0], np.radians([10.0, 30.0]),
-                                     np.radians([-10.0, 0.0]), criterion={"T": 3.0},
-                                     chunk_size=3)
-        orig = sweep.chunk_rows
-        sweep.chunk_rows = _fake_rows
+        _PART_SPEC = variants.SweepSpec(ac, [35.0], np.radians([10.0, 30.0]),
+                                        np.radians([-10.0, 0.0]), criterion={"T": 3.0},
+                                        chunk_size=3)
+        orig = executors.chunk_rows
+        executors.chunk_rows = fake_rows
         try:
-            sweep.run_sweep(_PART_SPEC, out)
+            executors.run_sweep(_PART_SPEC, out)
         finally:
-            sweep.chunk_rows = orig
+            executors.chunk_rows = orig
     return out
 
 
@@ -282,10 +282,10 @@ def part_store(tmp_path_factory):
 @given(data=st.data())
 def test_fuzz_part_damage_is_always_detected(memory_cap, part_store, data):
     """class 2: any change to a part's bytes is found; the reader never raises."""
-    from spiralctl.sweep import sweep
+    from spiralctl.sweep import store
 
     man = json.loads((part_store / "manifest.json").read_text())
-    lay = sweep._layout(man)
+    lay = store._layout(man)
     entry = man["parts"]["part-000000.csv"]
     good = (part_store / "parts" / "part-000000.csv").read_bytes()
     op = data.draw(st.sampled_from(["flip", "insert", "delete", "replace", "truncate"]))
@@ -300,9 +300,9 @@ def test_fuzz_part_damage_is_always_detected(memory_cap, part_store, data):
     (d / "parts").mkdir(parents=True, exist_ok=True)
     (d / "parts" / "part-000000.csv").write_bytes(bad)
     with bounded():
-        rows, reason = sweep._read_part(d, lay, 0, entry)
+        rows, reason = store._read_part(d, lay, 0, entry)
         assert rows is None and reason == "checksum mismatch" or reason == "empty file"
-        rows, reason = sweep._read_part(d, lay, 0, None)  # the schema alone never raises
+        rows, reason = store._read_part(d, lay, 0, None)  # the schema alone never raises
         assert (rows is None) == bool(reason)
 
 
@@ -346,7 +346,7 @@ def test_fuzz_api_values(memory_cap, fig4, x, what):
     fails otherwise)."""
     from spiralctl.analysis.linear import about_quasi_equilibrium
     from spiralctl.model.trim import trim
-    from spiralctl.sweep.sweep import Variant
+    from spiralctl.sweep.variants import Variant
 
     call = {"tol": lambda: trim(fig4.aircraft, 35.0, 0.7, -0.2, tol=x),
             "step": lambda: about_quasi_equilibrium(fig4, x),

@@ -358,7 +358,7 @@ def test_api_refusals(ac, fig4):
     from spiralctl.analysis.linear import about_quasi_equilibrium
     from spiralctl.analysis.simulate import simulate
     from spiralctl.model.trim import trim
-    from spiralctl.sweep.sweep import SweepSpec, Variant, variants_monte_carlo, variants_vary
+    from spiralctl.sweep.variants import SweepSpec, Variant, variants_monte_carlo, variants_vary
 
     cases = [
         (lambda: about_quasi_equilibrium(fig4, -5), "d_delta_e must be within"),

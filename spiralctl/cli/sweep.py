@@ -75,7 +75,7 @@ def _sweep_spec(args):
 
     from ..errors import InputError
     from ..maps.recovery import grid
-    from ..sweep.sweep import SweepSpec, Variant, variants_monte_carlo, variants_vary
+    from ..sweep.variants import SweepSpec, Variant, variants_monte_carlo, variants_vary
 
     from ..validate import check_size, range_count
 
@@ -127,7 +127,8 @@ def run(args):
 
     from tqdm import tqdm
 
-    from ..sweep.sweep import load, run_sweep
+    from ..sweep.executors import run_sweep
+    from ..sweep.store import load
 
     spec = _sweep_spec(args)
     if args.plot:
@@ -201,7 +202,7 @@ def _sweep_summary(res, spec, args) -> dict:
 
     import numpy as np
 
-    from ..sweep.sweep import NON_RECOVERY, boundary
+    from ..sweep.store import NON_RECOVERY, boundary
 
     deg = 180 / math.pi
     nv = len(spec.variants)

@@ -1121,7 +1121,7 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
         Called with the number of cells finished after each chunk.
     scheduler : str, optional
         Address of a Dask scheduler (``tcp://HOST:PORT``, as for
-        :func:`spiralctl.sweep.sweep.run_sweep`): the chunks run on its workers, each
+        :func:`spiralctl.sweep.executors.run_sweep`): the chunks run on its workers, each
         a call of :func:`classify_cells`; the table is the same as in-process.
     connect_timeout : float
         Seconds to wait for the scheduler [s].

@@ -619,8 +619,8 @@ def sweep_family_figure(res, title=None):
 
     Parameters
     ----------
-    res : spiralctl.sweep.sweep.SweepResult
-        A sweep of one-derivative variants (:func:`spiralctl.sweep.sweep.variants_vary`).
+    res : spiralctl.sweep.store.SweepResult
+        A sweep of one-derivative variants (:func:`spiralctl.sweep.variants.variants_vary`).
     title : str, optional
 
     Returns
@@ -629,7 +629,7 @@ def sweep_family_figure(res, title=None):
     """
     from matplotlib import cm, colors
 
-    from ..sweep.sweep import boundary
+    from ..sweep.store import boundary
 
     fam = _families(res)
     if not fam:
@@ -681,8 +681,8 @@ def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
 
     Parameters
     ----------
-    res : spiralctl.sweep.sweep.SweepResult
-        E.g. a Monte Carlo sweep (:func:`spiralctl.sweep.sweep.variants_monte_carlo`).
+    res : spiralctl.sweep.store.SweepResult
+        E.g. a Monte Carlo sweep (:func:`spiralctl.sweep.variants.variants_monte_carlo`).
     title : str, optional
     percentiles : tuple of float
         Percentiles over the variants of the boundary bank drawn at each gamma0 [%].
@@ -691,7 +691,7 @@ def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
     -------
     matplotlib.figure.Figure
     """
-    from ..sweep.sweep import boundary, fraction_recovered
+    from ..sweep.store import boundary, fraction_recovered
 
     Vs = np.unique(res.V)
     fig, axes = _panels(Vs.size, 8, 6)

@@ -437,7 +437,9 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
 
     from ..maps.recovery import grid
     from ..plotting.plotting import plot_sweep
-    from ..sweep.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
+    from ..sweep.executors import run_sweep
+    from ..sweep.store import boundary, load
+    from ..sweep.variants import SweepSpec, Variant, variants_vary
 
     variants = [Variant("nominal")] + variants_vary(aircraft, "Cnb", grid(*CNB_VALUES))
     spec = SweepSpec(aircraft, np.array([35.0]), np.radians(grid(*CNB_PHI_DEG)),
@@ -457,7 +459,7 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
     table = _write_csv(outdir / "cnb_sensitivity_boundary.csv",
                        ["variant"] + [f"phi_b at gamma0 = {math.degrees(x):g} deg" for x in g],
                        rows)
-    # (the sweep's store, its parts verified when loaded: spiralctl.sweep.sweep.load(work))
+    # (the sweep's store, its parts verified when loaded: spiralctl.sweep.store.load(work))
     return [png, table, work / "manifest.json"]
 
 
@@ -1158,8 +1160,8 @@ REGISTRY: list[Producer] = [
                        "the elevator alone (constant-speed model: not a placard)."}),
     Producer("cnb_sensitivity", "Beyond the paper: sensitivity of the non-recovery boundary "
              "to Cnb (missing from the paper's table)", _cnb,
-             requires=("spiralctl.maps.recovery", "spiralctl.sweep.sweep"),
-             source="spiralctl.sweep.sweep with Cnb = 0.04..0.09",
+             requires=("spiralctl.maps.recovery", "spiralctl.sweep.executors"),
+             source="spiralctl.sweep with Cnb = 0.04..0.09",
              captions={"cnb_sensitivity.png":
                        "The boundary of non-recovery at V = 35 m/s (smallest bank not "
                        "recovered at each gamma0, the values of the table below, marked) "

@@ -1,5 +1,5 @@
 """The Dask cluster of a sweep or a map: connect, close, and tell a lost
-cluster from an error of a task (shared by :mod:`spiralctl.sweep.sweep` and
+cluster from an error of a task (shared by :mod:`spiralctl.sweep.executors` and
 :mod:`spiralctl.maps.recovery`)."""
 
 from ..errors import InputError

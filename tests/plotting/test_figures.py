@@ -25,7 +25,9 @@ def test_staircase_passes_through_the_points():
 
 
 def test_sweep_family_markers_are_the_tabulated_boundary(ac, tmp_path):
-    from spiralctl.sweep.sweep import SweepSpec, Variant, boundary, load, run_sweep, variants_vary
+    from spiralctl.sweep.executors import run_sweep
+    from spiralctl.sweep.store import boundary, load
+    from spiralctl.sweep.variants import SweepSpec, Variant, variants_vary
 
     variants = [Variant("nominal")] + variants_vary(ac, "Cnb", [0.05, 0.08])
     spec = SweepSpec(ac, np.array([35.0]), np.radians(grid(0, 60, 10)),

@@ -10,7 +10,6 @@ through the command line once.
 """
 
 import json
-import math
 import os
 import re
 import shutil
@@ -21,26 +20,18 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from sweep_rows import fake_rows
+
 from spiralctl.errors import InputError
-from spiralctl.sweep import sweep
-from spiralctl.sweep.sweep import SweepSpec, load, run_sweep, variants_monte_carlo, verify
-
-
-def _fake_rows(spec, k):
-    """Rows of chunk k as the engine writes them, from the cell alone (deterministic)."""
-    cells = np.fromiter(spec.chunk_cells(k), int)
-    vi, V, phi, gamma = spec.cell_conditions(cells)
-    classes = ("recovered", "not_recovered", "stall_limited", "trim_infeasible")
-    f = sweep._fmt
-    return [[str(c), str(v), spec.variants[v].label, f(Vc), f(math.degrees(p)),
-             f(math.degrees(g)), classes[c % 4], f(-0.1 * (c % 5)), f(1.0 + c / 7) if c % 4 == 0
-             else "", f(10.0 * c), f(math.degrees(g) - 1), "", ""]
-            for c, v, Vc, p, g in zip(cells, vi, V, phi, gamma)]
+from spiralctl.sweep import executors, store, variants
+from spiralctl.sweep.executors import run_sweep
+from spiralctl.sweep.store import load, verify
+from spiralctl.sweep.variants import SweepSpec, variants_monte_carlo
 
 
 @pytest.fixture
 def fake_engine(monkeypatch):
-    monkeypatch.setattr(sweep, "chunk_rows", _fake_rows)
+    monkeypatch.setattr(executors, "chunk_rows", fake_rows)
 
 
 @pytest.fixture(scope="module")
@@ -70,7 +61,7 @@ def _replace(field, old, new):
         p = out / "parts" / "part-000001.csv"
         ls = _lines(p)
         cols = ls[2].decode().split(",")
-        i = sweep.COLUMNS.index(field)
+        i = variants.COLUMNS.index(field)
         assert cols[i] == old, cols
         cols[i] = new
         ls[2] = ",".join(cols).encode()
@@ -112,7 +103,7 @@ DAMAGE = [
 @pytest.fixture(scope="module")
 def fresh(spec, tmp_path_factory):
     mp = pytest.MonkeyPatch()
-    mp.setattr(sweep, "chunk_rows", _fake_rows)
+    mp.setattr(executors, "chunk_rows", fake_rows)
     out = tmp_path_factory.mktemp("fresh") / "s"
     run_sweep(spec, out)
     mp.undo()
@@ -158,7 +149,7 @@ def test_damaged_read_only_store_is_refused_naming_the_part(spec, fresh, tmp_pat
     out = tmp_path / "s"
     shutil.copytree(fresh, out)
     _replace("class", "not_recovered", "stall_limited")(out)
-    monkeypatch.setattr(sweep.os, "access", lambda *a, **k: False)  # as a read-only mount
+    monkeypatch.setattr(store.os, "access", lambda *a, **k: False)  # as a read-only mount
     with pytest.raises(InputError, match=r"read-only and holds damaged data: "
                                          r"part-000001\.csv \(checksum mismatch\)"):
         run_sweep(spec, out, resume=True)
@@ -232,9 +223,9 @@ def test_store_of_the_first_format_is_read_and_upgraded(spec, fresh, tmp_path, f
     (out / "parts" / "part-000002.csv").write_bytes(b"cell\n1\n")  # schema-invalid: found
     with pytest.raises(InputError, match=r"part-000002\.csv: damaged part"):
         load(out)
-    with pytest.warns(sweep.SweepWarning, match=r"part-000002\.csv is damaged"):
+    with pytest.warns(store.SweepWarning, match=r"part-000002\.csv is damaged"):
         info = run_sweep(spec, out, resume=True)
     assert info["chunks_run"] == 1
     man = json.loads((out / "manifest.json").read_text())
-    assert man["format"] == sweep.FORMAT and len(man["parts"]) == spec.n_chunks
+    assert man["format"] == variants.FORMAT and len(man["parts"]) == spec.n_chunks
     assert not verify(out)

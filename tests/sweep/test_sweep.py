@@ -1,4 +1,4 @@
-"""Sweep engine (spiralctl.sweep.sweep): executors agree cell for cell, nothing is lost
+"""Sweep engine (spiralctl.sweep): executors agree cell for cell, nothing is lost
 when a sweep or a Dask worker is killed, resume neither recomputes nor duplicates,
 variants are reproducible from their seed.
 
@@ -20,8 +20,9 @@ from spiralctl import cli
 from spiralctl.cli import sweep as cli_sweep
 from spiralctl.errors import InputError
 from spiralctl.maps.recovery import recovery_map
-from spiralctl.sweep.sweep import (SweepSpec, load, run_sweep, variants_monte_carlo,
-                             variants_vary)
+from spiralctl.sweep.executors import run_sweep
+from spiralctl.sweep.store import load
+from spiralctl.sweep.variants import SweepSpec, variants_monte_carlo, variants_vary
 
 # Two Monte Carlo variants x 30 cells, T = 5 s, chunks of 7: 9 chunks; chunk 4
 # (cells 28-34) holds cells of both variants.
