@@ -381,8 +381,7 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
     if speed_free:
         X9 = np.concatenate([X9, np.broadcast_to(np.asarray(V, float), (n,))[None]])
     P = np.asarray(P, float)
-    from ..model import (generated_scalar as _generated_scalar,
-                         generated_scalar_free as _generated_scalar_free)
+    from ..model import generated_scalar as _generated_scalar, generated_scalar_free as _generated_scalar_free
     from ..errors import InputError
 
     if lanes is None:
@@ -490,8 +489,7 @@ def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
                          f"of shape ({N_LAW}, n), one controller for all, expected; got "
                          f"{y0.shape} and {C.shape}")
     if n:
-        from ..model import (generated_scalar as _generated_scalar,
-                             generated_scalar_free as _generated_scalar_free)
+        from ..model import generated_scalar as _generated_scalar, generated_scalar_free as _generated_scalar_free
 
         need = (_generated_scalar_free if y0.shape[0] - nc == 10
                 else _generated_scalar).N_PARAMS
