@@ -442,6 +442,8 @@ def setup(app):
     app.add_directive("spiralctl-error-catalogue", ErrorCatalogueDirective)
     app.connect("config-inited", config_inited)
     app.connect("autodoc-process-docstring", escape_absolute_values, priority=100)
-    app.connect("builder-inited", write_api_pages)
+    # before autosummary (which reads every page at builder-inited): a stale page of a
+    # module no longer listed is gone before it is read
+    app.connect("builder-inited", write_api_pages, priority=100)
     app.connect("build-finished", copy_mathjax)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
