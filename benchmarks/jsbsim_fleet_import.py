@@ -43,7 +43,7 @@ def main():
     ap.add_argument("--V", type=float, default=35.0, help="probe speed [m/s]")
     ap.add_argument("--crosscheck", action="store_true", help="also run crosscheck at --V")
     args = ap.parse_args()
-    from spiralctl.jsbsim_import import bundled_aircraft
+    from spiralctl.jsbsim.importer import bundled_aircraft
 
     names = args.names or bundled_aircraft()
     tmp = tempfile.mkdtemp(prefix="jsbsim-fleet-")

@@ -1,34 +1,25 @@
 """spiralctl: flight dynamics and control analysis of the spiral dive.
 
-The package walks the paper in order (one module per concept):
+The package in subpackages, one per concept (each lists its modules):
 
-- :mod:`spiralctl.aircraft`  the aircraft data, loaded from a TOML file
-- :mod:`spiralctl.aircraft_cache` a verified cache of parsed aircraft files (fast start)
-- :mod:`spiralctl.symbolic`  the one sympy model, Eqs. (1)-(10)
-- :mod:`spiralctl.model`     the numeric model generated from it
-- :mod:`spiralctl.models`    the two flight models: constant speed (the paper's), speed free
-- :mod:`spiralctl.trim`      the equilibrium gliding turn
-- :mod:`spiralctl.simulate`  nonlinear responses to an elevator step
-- :mod:`spiralctl.compare_models` one case on both models: what constant speed costs
-- :mod:`spiralctl.linear`    state-space models about the turn and the quasi-equilibrium
-- :mod:`spiralctl.modes`     named modes, Cs, time-scale separation, phases
-- :mod:`spiralctl.criteria`  the verdicts, defined once: Eq. (21) and ``sustained``
-- :mod:`spiralctl.recovery`  the elevator-only search and the maps of Figs. 6-7
-- :mod:`spiralctl.kernel`    the compiled (numba) map kernel, generated from the model
-- :mod:`spiralctl.study`     the paper's missing data bounded by its statements
-- :mod:`spiralctl.law`       the designed roll-levelling recovery law, reaction time
-- :mod:`spiralctl.pilot`     a human pilot's sequenced technique (level, then pull)
-- :mod:`spiralctl.hq`        handling-qualities levels of the modes (MIL-F-8785C)
+- :mod:`spiralctl.aircraft`  the aircraft data, loaded from a TOML file; the published aircraft
+- :mod:`spiralctl.model`     the one sympy model, Eqs. (1)-(10), the code generated from it,
+  the two flight models (constant speed, the paper's; speed free), the gliding turn
+- :mod:`spiralctl.analysis`  responses to an elevator step, the verdicts (Eq. (21),
+  ``sustained``), linear models, named modes, handling qualities, both models compared,
+  the paper's missing data bounded
+- :mod:`spiralctl.maps`      the elevator-only search and the maps of Figs. 6-7, the
+  compiled (numba) map kernel
+- :mod:`spiralctl.law`       the designed roll-levelling recovery law, reaction time, a
+  human pilot's sequenced technique
 - :mod:`spiralctl.sweep`     variants, executors, resumable sweep results
-- :mod:`spiralctl.jsbsim_import` an aircraft file from a JSBSim model (probe and fit)
-- :mod:`spiralctl.crosscheck` the same pull flown in JSBSim and in spiralctl
+- :mod:`spiralctl.jsbsim`    an aircraft file from a JSBSim model; the same pull in both
 - :mod:`spiralctl.reproduce` every figure of the paper into one folder
-- :mod:`spiralctl.plotting`  figures (the only module importing matplotlib)
-- :mod:`spiralctl.csvfile`   the one CSV writer of named columns (one precision)
-- :mod:`spiralctl.cli`       the ``spiralctl`` command
+- :mod:`spiralctl.plotting`  figures (the only subpackage importing matplotlib)
+- :mod:`spiralctl.io`        every file written, every echoed text escaped; the one CSV writer
+- :mod:`spiralctl.cli`       the ``spiralctl`` command, one module per subcommand
 - :mod:`spiralctl.errors`    the exception hierarchy
 - :mod:`spiralctl.validate`  size limits and checks shared by the CLI and the API
-- :mod:`spiralctl.output`    every file written, every echoed text escaped
 
 The model as implemented, with every choice made in reading the paper, is
 the documentation's model reference (``docs/model.rst``).
@@ -38,10 +29,10 @@ Submodules are imported on first use so that ``import spiralctl`` is cheap.
 
 from importlib import import_module
 
-from .aircraft import Aircraft, default_aircraft, load_aircraft
+from .aircraft.aircraft_file import Aircraft, default_aircraft, load_aircraft
 from .errors import (AircraftFileError, InputError, NumericalError, SpiralctlError,
                      StallError, TrimError)
-from .trim import GlidingTurn, trim
+from .model.trim import GlidingTurn, trim
 
 __all__ = [
     "Aircraft", "default_aircraft", "load_aircraft",
@@ -50,7 +41,7 @@ __all__ = [
     "GlidingTurn", "trim", "simulate",
 ]
 
-_LAZY = {"simulate": ("spiralctl.simulate", "simulate")}
+_LAZY = {"simulate": ("spiralctl.analysis.simulate", "simulate")}
 
 
 def __getattr__(name):

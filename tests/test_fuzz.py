@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from spiralctl.aircraft import AircraftWarning, default_aircraft_path, parse_aircraft
+from spiralctl.aircraft.aircraft_file import AircraftWarning, default_aircraft_path, parse_aircraft
 from spiralctl.cli import COMMANDS, build_parser, main
 from spiralctl.errors import AircraftFileError, SpiralctlError
 
@@ -169,7 +169,7 @@ import numpy as np  # noqa: E402
 
 from spiralctl import validate  # noqa: E402
 from spiralctl.errors import InputError  # noqa: E402
-from spiralctl.output import OutputError, escape, target  # noqa: E402
+from spiralctl.io.output import OutputError, escape, target  # noqa: E402
 
 EXAMPLE_SECONDS = 5
 
@@ -213,14 +213,14 @@ unit_text = st.text(st.sampled_from(list("kgmsftlbfdegradHzN*/^()0123456789 -+.e
                             "angular rate"]))
 def test_fuzz_unit_parser_is_bounded(memory_cap, number, unit, dim):
     """class 1: any unit text is read or refused, quickly, with the documented error."""
-    from spiralctl.aircraft import _quantity
+    from spiralctl.aircraft.aircraft_file import parse_quantity
 
     def fail(key, reason):
         raise AircraftFileError(f"{key}: {reason}")
 
     with bounded():
         try:
-            v = _quantity(f"{number} {unit}", dim, "k", fail)
+            v = parse_quantity(f"{number} {unit}", dim, "k", fail)
         except AircraftFileError as e:
             assert "\n" not in str(e)
             return
@@ -234,7 +234,7 @@ def test_fuzz_unit_parser_is_bounded(memory_cap, number, unit, dim):
                    st.floats(1e-300, 1e-6)))
 def test_fuzz_ranges_are_sized_before_they_are_built(memory_cap, a, b, s):
     """class 1: a range is refused or has at most the limit of points, as counted."""
-    from spiralctl.recovery import grid
+    from spiralctl.maps.recovery import grid
 
     with bounded():
         try:
@@ -251,25 +251,25 @@ _PART_SPEC = None
 
 
 def _part_store(tmp_root):
-    """A small sweep store made once (the stand-in engine of tests/test_store.py)."""
+    """A small sweep store made once (the stand-in engine of tests/sweep/test_store.py)."""
     global _PART_SPEC
-    from test_store import _fake_rows
+    from sweep_rows import fake_rows
 
-    from spiralctl import sweep
-    from spiralctl.aircraft import default_aircraft
+    from spiralctl.aircraft.aircraft_file import default_aircraft
+    from spiralctl.sweep import executors, variants
 
     out = tmp_root / "store"
     if _PART_SPEC is None:
         ac = default_aircraft()
-        _PART_SPEC = sweep.SweepSpec(ac, [35.0], np.radians([10.0, 30.0]),
-                                     np.radians([-10.0, 0.0]), criterion={"T": 3.0},
-                                     chunk_size=3)
-        orig = sweep.chunk_rows
-        sweep.chunk_rows = _fake_rows
+        _PART_SPEC = variants.SweepSpec(ac, [35.0], np.radians([10.0, 30.0]),
+                                        np.radians([-10.0, 0.0]), criterion={"T": 3.0},
+                                        chunk_size=3)
+        orig = executors.chunk_rows
+        executors.chunk_rows = fake_rows
         try:
-            sweep.run_sweep(_PART_SPEC, out)
+            executors.run_sweep(_PART_SPEC, out)
         finally:
-            sweep.chunk_rows = orig
+            executors.chunk_rows = orig
     return out
 
 
@@ -282,10 +282,10 @@ def part_store(tmp_path_factory):
 @given(data=st.data())
 def test_fuzz_part_damage_is_always_detected(memory_cap, part_store, data):
     """class 2: any change to a part's bytes is found; the reader never raises."""
-    from spiralctl import sweep
+    from spiralctl.sweep import store
 
     man = json.loads((part_store / "manifest.json").read_text())
-    lay = sweep._layout(man)
+    lay = store._layout(man)
     entry = man["parts"]["part-000000.csv"]
     good = (part_store / "parts" / "part-000000.csv").read_bytes()
     op = data.draw(st.sampled_from(["flip", "insert", "delete", "replace", "truncate"]))
@@ -300,9 +300,9 @@ def test_fuzz_part_damage_is_always_detected(memory_cap, part_store, data):
     (d / "parts").mkdir(parents=True, exist_ok=True)
     (d / "parts" / "part-000000.csv").write_bytes(bad)
     with bounded():
-        rows, reason = sweep._read_part(d, lay, 0, entry)
+        rows, reason = store._read_part(d, lay, 0, entry)
         assert rows is None and reason == "checksum mismatch" or reason == "empty file"
-        rows, reason = sweep._read_part(d, lay, 0, None)  # the schema alone never raises
+        rows, reason = store._read_part(d, lay, 0, None)  # the schema alone never raises
         assert (rows is None) == bool(reason)
 
 
@@ -344,9 +344,9 @@ def test_fuzz_echoed_keys_and_tables_are_one_line(memory_cap, key, table):
 def test_fuzz_api_values(memory_cap, fig4, x, what):
     """class 6: the API takes a value or refuses it with InputError (never hangs or
     fails otherwise)."""
-    from spiralctl.linear import about_quasi_equilibrium
-    from spiralctl.sweep import Variant
-    from spiralctl.trim import trim
+    from spiralctl.analysis.linear import about_quasi_equilibrium
+    from spiralctl.model.trim import trim
+    from spiralctl.sweep.variants import Variant
 
     call = {"tol": lambda: trim(fig4.aircraft, 35.0, 0.7, -0.2, tol=x),
             "step": lambda: about_quasi_equilibrium(fig4, x),
@@ -370,7 +370,7 @@ def test_fuzz_bodies(ac, m, I, Ixz):
     import dataclasses
     import types
 
-    from spiralctl.aircraft import check_physical
+    from spiralctl.aircraft.aircraft_file import check_physical
 
     d = {f.name: getattr(ac, f.name) for f in dataclasses.fields(ac)}
     d.update(m=m, Ix=I[0], Iy=I[1], Iz=I[2], Ixz=Ixz)

@@ -4,7 +4,7 @@ Directives
 ----------
 ``.. spiralctl-equations::``
     Eqs. (1)-(8) and the aerodynamic coefficients, printed with
-    :func:`sympy.latex` from :func:`spiralctl.symbolic.build_model`, so the
+    :func:`sympy.latex` from :func:`spiralctl.model.symbolic.build_model`, so the
     theory page cannot disagree with the code.
 ``.. spiralctl-aircraft-table::``
     The shipped aircraft data file as a table: each value as written, in SI,
@@ -89,8 +89,9 @@ def model_equations():
     """
     import sympy as sp
 
-    from spiralctl.aircraft import AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO, PHYSICAL_NAMES
-    from spiralctl.symbolic import build_model
+    from spiralctl.aircraft.aircraft_file import (AERO_NAMES, MAX_POLY_TERMS, OPTIONAL_AERO,
+                                                  PHYSICAL_NAMES)
+    from spiralctl.model.symbolic import build_model
 
     M = build_model()
     alpha = M.x[0]
@@ -144,7 +145,7 @@ def trim_equations():
     """(label, latex) of the gliding-turn conditions (Eqs. 9-10) from the model."""
     import sympy as sp
 
-    from spiralctl.symbolic import build_model
+    from spiralctl.model.symbolic import build_model
 
     M = build_model()
     alpha, beta, p, q, r, phi, theta = M.x
@@ -199,7 +200,7 @@ def aircraft_rows(uncertain_only=False):
     """Rows (table, key, as written, SI, note) of the shipped aircraft file."""
     import math
 
-    from spiralctl.aircraft import default_aircraft, default_aircraft_path
+    from spiralctl.aircraft.aircraft_file import default_aircraft, default_aircraft_path
 
     path = default_aircraft_path()
     doc = tomllib.loads(path.read_text())
@@ -260,7 +261,7 @@ class ProducersDirective(SphinxDirective):  # noqa: D101
     has_content = False
 
     def run(self):
-        from spiralctl.reproduce import REGISTRY, _missing
+        from spiralctl.reproduce.reproduce import REGISTRY, _missing
 
         lines = [".. list-table::", "   :header-rows: 1", "   :widths: 22 40 38", "",
                  "   * - name", "     - title", "     - state in this build"]
@@ -315,7 +316,7 @@ def catalogue_rows(srcdir):
 
 def _printable(arg):
     """An argument as the shell would need it typed (control characters escaped)."""
-    from spiralctl.output import escape
+    from spiralctl.io.output import escape
 
     return escape(arg)
 
@@ -338,32 +339,44 @@ class ErrorCatalogueDirective(SphinxDirective):  # noqa: D101
 # -- API pages from the one module list ----------------------------------------------------
 
 def write_api_pages(app):
+    """One page per module and an index with a section per subpackage (its
+    docstring's first line, then its modules), from ``API_MODULES``."""
     outdir = Path(app.srcdir) / "api"
     outdir.mkdir(exist_ok=True)
     present, absent = [], []
-    for mod in app.config.spiralctl_api_modules:
-        try:
-            importlib.import_module(mod)
-        except ImportError:
-            absent.append(mod)
+    lines = ["API reference", "=============", "",
+             "The package's modules, by subpackage (generated from ``API_MODULES`` in "
+             "``docs/conf.py``).", ""]
+    for package, modules in app.config.spiralctl_api_modules.items():
+        here = []
+        for mod in modules:
+            try:
+                importlib.import_module(mod)
+            except ImportError:
+                absent.append(mod)
+                continue
+            here.append(mod)
+            text = f"{mod}\n{'=' * len(mod)}\n\n.. automodule:: {mod}\n"
+            page = outdir / f"{mod}.rst"
+            if not page.exists() or page.read_text() != text:
+                page.write_text(text)
+        present += here
+        if not here:
             continue
-        present.append(mod)
-        text = f"{mod}\n{'=' * len(mod)}\n\n.. automodule:: {mod}\n"
-        page = outdir / f"{mod}.rst"
-        if not page.exists() or page.read_text() != text:
-            page.write_text(text)
+        doc = (importlib.import_module(package).__doc__ or "").strip().splitlines()
+        title = f"``{package}``"
+        lines += [title, "-" * len(title), ""]
+        if doc and package != "spiralctl":
+            lines += [doc[0], ""]
+        lines += [".. toctree::", "   :maxdepth: 1", ""] + [f"   {m}" for m in here] + [""]
     for stale in outdir.glob("spiralctl.*.rst"):
         if stale.stem not in present:
             stale.unlink()
-    lines = ["API reference", "=============", "",
-             "The package's modules, in the order of the paper (generated from "
-             "``API_MODULES`` in ``docs/conf.py``).", "", ".. toctree::", "   :maxdepth: 1", ""]
-    lines += [f"   {m}" for m in present]
     if absent:
-        lines += ["", "Not in this build (the module does not import): "
+        lines += ["Not in this build (the module does not import): "
                   + ", ".join(f"``{m}``" for m in absent) + "."]
     index = outdir / "index.rst"
-    text = "\n".join(lines) + "\n"
+    text = "\n".join(lines).rstrip("\n") + "\n"
     if not index.exists() or index.read_text() != text:
         index.write_text(text)
 
@@ -422,13 +435,15 @@ def escape_absolute_values(app, what, name, obj, options, lines):
 
 
 def setup(app):
-    app.add_config_value("spiralctl_api_modules", [], "env")
+    app.add_config_value("spiralctl_api_modules", {}, "env")
     app.add_directive("spiralctl-equations", EquationsDirective)
     app.add_directive("spiralctl-aircraft-table", AircraftTableDirective)
     app.add_directive("spiralctl-producers", ProducersDirective)
     app.add_directive("spiralctl-error-catalogue", ErrorCatalogueDirective)
     app.connect("config-inited", config_inited)
     app.connect("autodoc-process-docstring", escape_absolute_values, priority=100)
-    app.connect("builder-inited", write_api_pages)
+    # before autosummary (which reads every page at builder-inited): a stale page of a
+    # module no longer listed is gone before it is read
+    app.connect("builder-inited", write_api_pages, priority=100)
     app.connect("build-finished", copy_mathjax)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}

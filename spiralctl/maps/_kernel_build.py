@@ -1,0 +1,142 @@
+"""The map kernel's build: what its compiled code is made from and with.
+
+The digest of its sources (the name of its numba cache folder), the lock
+held while an entry compiles, the C library's vector mathematics it links,
+and the layout of its work arrays. :mod:`spiralctl.maps.kernel` (the
+interface) and :mod:`spiralctl.maps._kernel_jit` (the code) both use it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+
+#: The files whose code the kernel compiles (the key of its cache folder), from
+#: the package's folder.
+SOURCES = ("maps/kernel.py", "maps/_kernel_jit.py", "maps/_kernel_build.py", "codes.py",
+           "model/generated_scalar.py", "model/generated_scalar_free.py")
+
+
+def sources_digest() -> str:
+    """A digest of the kernel's sources: its numba cache folder's name
+    (numba checks only the file of each function it loads, not the
+    generated model the integrator inlines)."""
+    import hashlib
+
+    from importlib.metadata import version
+
+    h = hashlib.sha256()
+    # (numba and llvmlite make the code: another version, another folder)
+    h.update(f"{version('numba')} {version('llvmlite')}\0".encode())
+    here = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    for name in SOURCES:
+        with open(os.path.join(here, name), "rb") as f:
+            h.update(f.read())
+    return h.hexdigest()[:16]
+
+
+@contextlib.contextmanager
+def compile_lock(cache, name="kernel", on_wait=None):
+    """Hold the lock file of entry `name` in the private cache folder `cache`
+    (None: no lock) while numba compiles or loads that entry.
+
+    Two processes that compile the same function at once race on numba's
+    cache files (numba issues 4807 and 10128: numba writes an entry's index
+    before its data), as the pool workers of a sweep on a fresh install or
+    the workers of a parallel test run would: the first process compiles the
+    entry; the others wait, then load it from the cache. One lock per entry,
+    so that a process that needs the map's entries does not wait for another
+    that compiles the law's. The lock lives in the cache folder, which is
+    private (:mod:`spiralctl.cache_dir`), so no other user can hold it.
+    Within a process the lock is re-entrant. `on_wait` is called if another
+    process holds the lock, before waiting for it."""
+    with _LOCK_HELD:
+        if name in _HELD or cache is None:
+            yield
+            return
+        _HELD.add(name)
+        try:
+            import fcntl
+        except ImportError:  # pragma: no cover - not on POSIX: no lock
+            fcntl = None
+        try:
+            with open(os.path.join(cache, f"spiralctl-compile-{name}.lock"), "a") as f:
+                if fcntl is not None:
+                    try:
+                        fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        if on_wait is not None:
+                            on_wait()
+                        fcntl.flock(f, fcntl.LOCK_EX)
+                yield
+        finally:
+            _HELD.discard(name)
+
+
+#: A lock of this process's threads, and the entries whose file lock this process holds.
+_LOCK_HELD = threading.RLock()
+_HELD = set()
+
+
+#: Shape of a thread's work array (the kernel allocates nothing itself; see
+#: spiralctl.maps._kernel_jit.classify_one for its rows).
+WORK = (16, 17)
+#: Shape of a thread's scalars of the lane search (see
+#: spiralctl.maps._kernel_jit._classify_lanes): per lane, rows of 17.
+LANE_WORK = (4, 16, 17)
+
+
+_VECTOR_MATH = []
+
+
+def vector_math() -> str:
+    """The C library's vector mathematics (glibc's libmvec) where the lane search
+    calls it for its sines and cosines, four lanes a call (loaded into the
+    process, its symbols global, on the first call): its name, or "" where it
+    is not used (not Linux on x86-64, a processor without AVX2 and FMA, no
+    libmvec, or ``SPIRALCTL_NO_LIBMVEC`` set). Its results are within a few
+    units in the last place of the scalar functions'."""
+    if not _VECTOR_MATH:
+        _VECTOR_MATH.append(_find_vector_math())
+    return _VECTOR_MATH[0]
+
+
+def _find_vector_math() -> str:
+    import ctypes
+    import platform
+    import sys
+
+    if (os.environ.get("SPIRALCTL_NO_LIBMVEC", "") or sys.platform != "linux"
+            or platform.machine() != "x86_64"):
+        return ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            flags = next((ln.split(":", 1)[1].split() for ln in f if ln.startswith("flags")),
+                         [])
+    except OSError:
+        return ""
+    if not {"avx2", "fma"} <= set(flags):
+        return ""
+    try:
+        lib = ctypes.CDLL("libmvec.so.1", mode=ctypes.RTLD_GLOBAL)
+        lib._ZGVdN4v_sin, lib._ZGVdN4v_cos  # noqa: B018 - present, or AttributeError
+    except (OSError, AttributeError):
+        return ""
+    return "libmvec.so.1 (" + (os.confstr("CS_GNU_LIBC_VERSION") or "glibc") + ")"
+
+
+def lane_layout():
+    """Offsets in the lanes' flat work array (see spiralctl.maps._kernel_jit): the
+    state at the step's start (9 rows), the stages (63), the step (9: each
+    lane's repeated per state), the error terms (9), the error norm and its
+    power (3); and its length."""
+    from ..model import generated_scalar as gs
+
+    L = gs.LANES
+    if L != LANE_WORK[0]:  # pragma: no cover - a regenerated model of other lanes
+        raise RuntimeError("spiralctl.maps._kernel_build.LANE_WORK does not match the generated lanes")
+    y = gs.LANE_ROWS * L
+    if gs.LANE_K * L != y + 9 * L:  # pragma: no cover - (rhs_lanes_k<s> write the stages)
+        raise RuntimeError("spiralctl.maps._kernel_build.lane_layout does not match the generated lanes")
+    return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L, y + 93 * L
