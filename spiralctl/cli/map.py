@@ -90,7 +90,7 @@ def run(args):
     import numpy as np
 
     from ..errors import InputError
-    from ..maps.recovery import grid, recovery_map
+    from ..maps.recovery import grid, map_boundary, recovery_map
     from ..validate import limit
 
     Vs = speeds_of(args, "map")
@@ -182,7 +182,10 @@ def run(args):
                "counts_by_criterion": {c: tab.counts(c) for c in
                                        (("eq21", "sustained") if both else ("eq21",))},
                "law_counts": lm.counts() if lm is not None else None,
-               "boundary": _map_boundary(tab, Vs, gam)}
+               "boundary": [{"V": V, "gamma0_deg": [float(g) for g in gam],
+                             "phi_b_deg": [None if math.isnan(b) else float(math.degrees(b))
+                                           for b in map_boundary(tab, V)[1]]}
+                            for V in Vs]}
         print_json("map", res, {"csv": args.out, "law_csv": law_out,
                                 "plot": written[-1] if args.plot else None})
         return 0
@@ -203,21 +206,3 @@ def run(args):
         print("with the recovery law: " + ", ".join(f"{k} {v}" for k, v in lm.counts().items()))
     print_written(written)
     return 0
-
-
-def _map_boundary(tab, Vs, gam_deg):
-    """Per speed: for each gamma0, the smallest |phi0| not recovered (as the maps draw it)."""
-    import numpy as np
-
-    from ..maps.recovery import NON_RECOVERY
-
-    nonrec = np.isin(tab.classification, NON_RECOVERY)
-    out = []
-    g_tab = np.round(np.degrees(tab.gamma), 9)
-    for V in Vs:
-        phib = []
-        for g in np.round(gam_deg, 9):
-            m = nonrec & (tab.V == V) & (g_tab == g)
-            phib.append(float(np.degrees(np.min(np.abs(tab.phi[m])))) if m.any() else None)
-        out.append({"V": V, "gamma0_deg": [float(g) for g in gam_deg], "phi_b_deg": phib})
-    return out

@@ -47,19 +47,6 @@ _DELAY_LABELS = {"law": "recovery law", "elevator": "elevator-only pull",
                  "pilot": "sequenced pilot"}
 
 
-def _recover_delay(args, law, turn):
-    """The --delay comparison: {recoverer: (summary without, summary with the delay)}."""
-    from ..law import law as lawmod
-
-    de = math.radians(args.de)
-    out = {}
-    for rec in lawmod.DELAY_RECOVERERS:
-        r0 = lawmod.fly_delayed(law, turn, 0.0, de, args.T, recoverer=rec)
-        r1 = lawmod.fly_delayed(law, turn, args.delay, de, args.T, recoverer=rec)
-        out[rec] = (lawmod.summary(r0), lawmod.summary(r1))
-    return out
-
-
 def _print_delay(args, res):
     def f(v, spec="{:.1f}"):
         return "never" if v is None else spec.format(v)
@@ -84,10 +71,7 @@ def _print_delay(args, res):
 
 
 def run(args):
-    from ..analysis.simulate import simulate
-    from ..errors import TrimError
-    from ..law import law as lawmod
-    from ..model.trim import trim
+    from ..law.case import recovery_case
 
     check_horizon_arg(args)
     if args.plot:
@@ -98,76 +82,45 @@ def run(args):
     if args.delay is not None and args.model != "constant-speed":
         raise UsageError("recover --delay is not yet supported with --model speed-free")
     start = trim_from(args)  # a SpeedFreeTurn with --model speed-free
-    turn = getattr(start, "turn", start)
-    ac = turn.aircraft
-    note = None
-    try:
-        law = lawmod.design(ac)
-    except TrimError:
-        law = lawmod.design(ac, turn)
-        note = ("the law's design point (the Fig. 4 case) does not trim for this aircraft; "
-                "designed at the requested turn instead")
-    mkw = {"model": args.model, "thrust": start.thrust_law.kind} \
-        if args.model != "constant-speed" else {}
-    elev = simulate(turn, math.radians(args.de), args.T, **mkw)
-    # the law sees the GlidingTurn; speed free, it flies the law's thrust (LAW_THRUST)
-    flown = lawmod.fly(law, turn, args.T, **(dict(mkw, thrust=lawmod.LAW_THRUST) if mkw
-                                             else {}))
-    eig = lawmod.closed_loop_eigenvalues(law)
-    end = trim(ac, turn.V, 0.0, law.params.gamma_ref, climb=True)
-    eig_end = lawmod.closed_loop_eigenvalues(law, end)
-    wl = lawmod.WINGS_LEVEL
-    out = {"V": args.V, "phi0_deg": args.phi, "gamma0_deg": args.gamma, "T": args.T,
-           "alpha_stall_deg": math.degrees(ac.alpha_stall),
-           "elevator_only": dict(lawmod.summary(elev, wl), d_delta_e_deg=args.de),
-           "law": lawmod.summary(flown, wl),
-           "design_point": {"V": law.design_turn.V,
-                            "phi_deg": math.degrees(law.design_turn.phi),
-                            "gamma_deg": math.degrees(law.design_turn.gamma)},
-           "K_lateral": law.K.tolist(), "K_elevator": law.K_lon.tolist(),
-           "eigenvalues": {k: [[float(z.real), float(z.imag)] for z in v]
-                           for k, v in eig.items()},
-           "eigenvalues_wings_level": {k: [[float(z.real), float(z.imag)] for z in v]
-                                       for k, v in eig_end.items()}}
-    if note:
-        out["note"] = note
-    if mkw:
-        out["model"] = args.model
-        for key, r in (("elevator_only", elev), ("law", flown)):
-            out[key].update(V_min=float(r.V.min()), V_max=float(r.V.max()),
-                            overspeed=r.overspeed, overstress=r.overstress)
-        out["trim_thrust_N"] = start.thrust
-        out["law"]["thrust"] = lawmod.LAW_THRUST
-    delay = None
-    if args.delay is not None:
-        delay = _recover_delay(args, law, turn)
-        out["delay"] = {"tau_s": args.delay, "d_delta_e_deg": args.de,
-                        **{rec: {"no_delay": a, "delayed": b} for rec, (a, b) in delay.items()}}
+    case = recovery_case(start, math.radians(args.de), args.T, model=args.model,
+                         tau=args.delay)
+    out = case.to_dict()
+    # (the inputs echoed as given, not as radians turned back into degrees)
+    out.update(V=args.V, phi0_deg=args.phi, gamma0_deg=args.gamma, T=args.T)
+    out["elevator_only"]["d_delta_e_deg"] = args.de
+    if "delay" in out:
+        out["delay"].update(tau_s=args.delay, d_delta_e_deg=args.de)
     written = []
     if args.plot:
         from ..plotting.plotting import plot_recovery
 
         written.append(plot_recovery(
-            [elev, flown], [f"elevator only ({args.de:+g} deg step)", "recovery law"],
-            args.plot, alpha_stall=ac.alpha_stall,
+            [case.elevator_only, case.flown],
+            [f"elevator only ({args.de:+g} deg step)", "recovery law"],
+            args.plot, alpha_stall=case.turn.aircraft.alpha_stall,
             title=f"Spiral-dive recovery: V = {args.V:g} m/s, phi0 = {args.phi:g} deg, "
                   f"gamma0 = {args.gamma:g} deg"))
     if args.json:
-        out["aircraft"] = ac.name
+        out["aircraft"] = case.turn.aircraft.name
         print_json("recover", out, {"plot": args.plot})
         return 0
 
-    _print_recovery(args, out, elev, flown, ac, start, law, eig, eig_end, note, mkw)
-    if delay is not None:
-        _print_delay(args, delay)
+    _print_recovery(args, out, case)
+    if case.delayed is not None:
+        _print_delay(args, case.delayed)
     print_written(written)
     return 0
 
 
-def _print_recovery(args, out, elev, flown, ac, start, law, eig, eig_end, note, mkw):
+def _print_recovery(args, out, case):
     """The text of ``spiralctl recover``: the two recoveries side by side, the
     notes, the closed-loop eigenvalues."""
     from ..law import law as lawmod
+
+    elev, flown, ac, start, law = (case.elevator_only, case.flown, case.turn.aircraft,
+                                   case.start, case.law)
+    eig, eig_end, note = case.eigenvalues, case.eigenvalues_wings_level, case.note
+    mkw = case.model != "constant-speed"
 
     def fmt(v, spec="{:.2f}"):
         return "never" if v is None else (spec.format(v) if isinstance(v, float) else str(v))

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-import warnings
 
 from .common import (aircraft_arg, aircraft_from, batch_model_kw, check_writable, esc,
                      finite_float, grid_args, grid_cells, int_at_least_1, json_arg, print_json,
@@ -157,7 +156,9 @@ def run(args):
     res = load(args.out)
     where = (f"Dask cluster {args.scheduler}" if args.scheduler is not None else
              f"{args.workers} local worker processes" if args.workers else "this process")
-    summary = _sweep_summary(res, spec, args)
+    from ..sweep.summary import sweep_summary
+
+    summary = sweep_summary(res, spec, [name for name, _rg in args.vary or ()])
     if args.plot:
         from ..plotting.plotting import plot_sweep
 
@@ -194,53 +195,6 @@ SWEEP_MAX_COLUMNS = 26
 def _cols9(values, spec=".4g"):
     return "".join(f"{v:>9{spec}}" if v is not None and math.isfinite(v) else f"{'-':>9}"
                    for v in values)
-
-
-def _sweep_summary(res, spec, args) -> dict:
-    """Boundary per variant at every gamma0 of the grid, slopes, fractions (degrees)."""
-    import warnings
-
-    import numpy as np
-
-    from ..sweep.store import NON_RECOVERY, boundary
-
-    deg = 180 / math.pi
-    nv = len(spec.variants)
-    verdict = np.isin(res.classification, ("recovered",) + NON_RECOVERY)
-    rec = res.classification == "recovered"
-    per_speed = []
-    for V in spec.V:
-        bnd = np.array([boundary(res, i, V)[1] for i in range(nv)]) * deg
-        d = {"V": float(V), "gamma0_deg": [float(g * deg) for g in spec.gamma],
-             "phi_b_deg": {spec.variants[i].label: bnd[i] for i in range(nv)}}
-        if args.vary:
-            d["slope_deg_per_unit"] = {}
-            for name, _rg in args.vary:
-                idx = [i for i, v in enumerate(spec.variants)
-                       if len(v.overrides) == 1 and v.overrides[0][0] == name]
-                x = np.array([spec.variants[i].overrides[0][1][0] for i in idx])
-                slopes = []
-                for c in range(spec.gamma.size):
-                    # Only where every member has a boundary in the grid: where one
-                    # has none ('-'), the boundary leaves the grid there, and a fit
-                    # over the others (often all at the grid's edge) would read 0.
-                    y = bnd[idx, c]
-                    slopes.append(float(np.polyfit(x, y, 1)[0]) if len(idx) >= 2
-                                  and np.all(np.isfinite(y)) and np.ptp(x) > 0 else math.nan)
-                d["slope_deg_per_unit"][name] = slopes
-        elif nv > 1:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore", RuntimeWarning)
-                d["percentiles"] = {str(q): np.nanpercentile(bnd, q, axis=0)
-                                    for q in (0, 10, 50, 90, 100)}
-        sel = res.V == V
-        per_var = np.array([rec[sel & (res.variant == i)].sum() /
-                            max(1, verdict[sel & (res.variant == i)].sum()) for i in range(nv)])
-        d["fraction_recovered"] = {
-            "all": rec[sel].sum() / max(1, verdict[sel].sum()),
-            "min": per_var.min(), "median": float(np.median(per_var)), "max": per_var.max()}
-        per_speed.append(d)
-    return {"boundary": per_speed}
 
 
 def _every_kth(m: int, most: int) -> list[int]:

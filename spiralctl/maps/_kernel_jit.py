@@ -98,7 +98,6 @@ def _address_intrinsic(n_ptr, n_vec, ret, body):
     (builder, [pointer to element i_k]) emits the code and returns a value of
     numba type `ret`. Only numba's public extension API and llvmlite's IR."""
     from llvmlite import ir
-    from numba import types
     from numba.extending import intrinsic
 
     ptr = ir.VectorType(ir.DoubleType(), n_vec).as_pointer() if n_vec else \

@@ -83,7 +83,7 @@ from ..analysis import criteria
 from ..analysis import simulate as _sim
 from ..codes import (CLASSES, COMPLETED, DECIDED, FAILED, NON_RECOVERY, NOT_RECOVERED,
                      NUMERICAL_FAULT, OUT_CLASS_EQ21, OUT_STALL_STEP, OVERSPEED, OVERSTRESS,
-                     RECOVERED, STALL_LIMITED, STALLED, TRIM_INFEASIBLE, VERDICT_FIELDS,
+                     RECOVERED, STALL_LIMITED, TRIM_INFEASIBLE, VERDICT_FIELDS,
                      verdict_column)
 from ..errors import InputError, StallError, TrimError
 from ..model.trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim,
@@ -1212,3 +1212,40 @@ def grid_chunks(cell_fn: Callable, V, phi, gamma, chunk_size: int = 4096,
         if progress is not None:
             progress(sl.stop - sl.start)
     return parts
+
+
+def boundary_bank(V, phi, gamma, classification, at_V: float):
+    """The boundary of the non-recovery domain as the maps draw it (Figs. 6-7):
+    for each flight-path angle of the cells at speed `at_V`, the smallest
+    |phi0| of a cell whose class is in :data:`NON_RECOVERY`.
+
+    Parameters
+    ----------
+    V, phi, gamma : ndarray, shape (n,)
+        The cells' speed [m/s], bank and flight-path angle [rad].
+    classification : ndarray, shape (n,)
+        Their classes (names of :data:`CLASSES`).
+    at_V : float
+        The speed [m/s].
+
+    Returns
+    -------
+    gamma : ndarray, shape (m,)
+        The flight-path angles of the cells at `at_V`, ascending [rad].
+    phi_b : ndarray, shape (m,)
+        The boundary bank [rad]; NaN where no cell is in the domain.
+    """
+    sel = np.asarray(V) == at_V
+    g = np.unique(np.asarray(gamma)[sel])
+    out = np.full(g.size, np.nan)
+    bad = sel & np.isin(classification, NON_RECOVERY)
+    for j, gj in enumerate(g):
+        m = bad & (gamma == gj)
+        if m.any():
+            out[j] = np.min(np.abs(np.asarray(phi)[m]))
+    return g, out
+
+
+def map_boundary(table: CellTable, V: float):
+    """:func:`boundary_bank` of a map's cells at speed `V`: (gamma, phi_b) [rad]."""
+    return boundary_bank(table.V, table.phi, table.gamma, table.classification, V)

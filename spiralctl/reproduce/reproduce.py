@@ -466,12 +466,11 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
 def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:
     """The Fig. 4 case flown by elevator only and by the recovery law."""
     from ..law import law as lawmod
+    from ..law.case import recovery_case
     from ..plotting.plotting import plot_recovery
 
-    turn = _turn(aircraft, FIG4)
-    law = lawmod.design(aircraft)
-    elev = _response(aircraft, FIG4)
-    flown = lawmod.fly(law, turn, T_RESPONSE)
+    case = recovery_case(_turn(aircraft, FIG4), math.radians(FIG4["de_deg"]), T_RESPONSE)
+    elev, flown = case.elevator_only, case.flown
     png = outdir / "recovery_law.png"
     plot_recovery([elev, flown], [f"elevator only ({FIG4['de_deg']:+g} deg step)",
                                   "recovery law"], png, alpha_stall=aircraft.alpha_stall,
@@ -487,7 +486,7 @@ def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:
         ("peak alpha", "alpha_max_deg", "deg"))]
     table = _write_csv(outdir / "recovery_law.csv",
                        ["quantity", "elevator only", "recovery law", "unit"], rows)
-    eig = lawmod.closed_loop_eigenvalues(law)
+    eig = case.eigenvalues
     eigs = _write_csv(outdir / "recovery_law_eigenvalues.csv",
                       ["system", "eigenvalues [1/s]"],
                       [(k, "; ".join(f"{z.real:.4g}{z.imag:+.4g}j" if z.imag else f"{z.real:.4g}"

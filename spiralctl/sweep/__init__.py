@@ -68,4 +68,5 @@ The modules:
 - :mod:`.store`     the parts, the journal and the manifest, verified; reading back
 - :mod:`.executors` :func:`~spiralctl.sweep.executors.run_sweep` in-process, on a pool, on Dask
 - :mod:`.cluster`   the Dask cluster: connect, close, lost-cluster errors
+- :mod:`.summary`   what a sweep found: boundaries, sensitivities, fractions recovered
 """

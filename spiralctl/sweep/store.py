@@ -516,18 +516,11 @@ def boundary(res: SweepResult, variant: int, V: float | None = None):
     phi_b : ndarray, shape (m,)
         Boundary bank [rad]; NaN where no cell is in the non-recovery domain.
     """
+    from ..maps.recovery import boundary_bank
+
     sel = res.variant == variant
-    Vs = np.unique(res.V[sel])
-    V = Vs[0] if V is None else V
-    sel &= res.V == V
-    g = np.unique(res.gamma[sel])
-    out = np.full(g.size, np.nan)
-    bad = sel & np.isin(res.classification, NON_RECOVERY)
-    for j, gj in enumerate(g):
-        m = bad & (res.gamma == gj)
-        if m.any():
-            out[j] = np.min(np.abs(res.phi[m]))
-    return g, out
+    V = np.unique(res.V[sel])[0] if V is None else V
+    return boundary_bank(res.V[sel], res.phi[sel], res.gamma[sel], res.classification[sel], V)
 
 
 def fraction_recovered(res: SweepResult, V: float | None = None):

@@ -1,0 +1,158 @@
+"""One recovery case: the law designed for the aircraft, flown beside the elevator-only pull.
+
+:func:`recovery_case` is what ``spiralctl recover`` computes, and what the
+paper's reproduction flies for the Fig. 4 case: the recovery law of
+:mod:`spiralctl.law.law` designed at its design point (or, where that point
+does not trim for the aircraft, at the requested turn: :func:`design_for`),
+the elevator-only step and the law flown from the same gliding turn, the
+closed loop's eigenvalues at the design turn and wings level, and, with a
+reaction time, each recoverer flown with and without it. The command line
+only renders the :class:`RecoveryCase` it returns (:meth:`RecoveryCase.to_dict`
+is its ``--json``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import TrimError
+from . import law as lawmod
+
+__all__ = ["RecoveryCase", "design_for", "recovery_case"]
+
+#: The note of a law designed at the requested turn (its design point does not trim).
+FALLBACK_NOTE = ("the law's design point (the Fig. 4 case) does not trim for this aircraft; "
+                 "designed at the requested turn instead")
+
+
+def design_for(aircraft, turn):
+    """The recovery law for `aircraft`: designed at its design point, or at
+    `turn` where that point does not trim; (law, note), the note None or
+    :data:`FALLBACK_NOTE`."""
+    try:
+        return lawmod.design(aircraft), None
+    except TrimError:
+        return lawmod.design(aircraft, turn), FALLBACK_NOTE
+
+
+@dataclass
+class RecoveryCase:
+    """The elevator-only step and the recovery law from one gliding turn.
+
+    Attributes
+    ----------
+    start : GlidingTurn or SpeedFreeTurn
+        The turn flown (a SpeedFreeTurn on the speed-free model).
+    law : RecoveryLaw
+    note : str or None
+        Why the law was designed elsewhere than its design point.
+    d_delta_e, T : float
+        The elevator-only step [rad] and the horizon [s].
+    model : str
+        The flight model (``constant-speed`` or ``speed-free``).
+    elevator_only, flown : Response
+        The two responses.
+    eigenvalues, eigenvalues_wings_level : dict
+        :func:`spiralctl.law.law.closed_loop_eigenvalues` at the design turn and
+        wings level at the law's gamma_ref (where the recovery ends).
+    tau : float or None
+        The reaction time [s] of the delayed flights.
+    delayed : dict or None
+        {recoverer: (summary without delay, summary with it)}, recoverers of
+        :data:`spiralctl.law.law.DELAY_RECOVERERS`.
+    """
+
+    start: object
+    law: object
+    note: str | None
+    d_delta_e: float
+    T: float
+    model: str
+    elevator_only: object
+    flown: object
+    eigenvalues: dict
+    eigenvalues_wings_level: dict
+    tau: float | None = None
+    delayed: dict | None = None
+
+    @property
+    def turn(self):
+        """The GlidingTurn of the start (the law's view of it)."""
+        return getattr(self.start, "turn", self.start)
+
+    def to_dict(self) -> dict:
+        """The case as plain numbers (degrees where the key says so): the JSON
+        of ``spiralctl recover``."""
+        turn = self.turn
+        ac = turn.aircraft
+        wl = lawmod.WINGS_LEVEL
+        law = self.law
+
+        def eig(d):
+            return {k: [[float(z.real), float(z.imag)] for z in v] for k, v in d.items()}
+
+        out = {"V": turn.V, "phi0_deg": math.degrees(turn.phi),
+               "gamma0_deg": math.degrees(turn.gamma), "T": self.T,
+               "alpha_stall_deg": math.degrees(ac.alpha_stall),
+               "elevator_only": dict(lawmod.summary(self.elevator_only, wl),
+                                     d_delta_e_deg=math.degrees(self.d_delta_e)),
+               "law": lawmod.summary(self.flown, wl),
+               "design_point": {"V": law.design_turn.V,
+                                "phi_deg": math.degrees(law.design_turn.phi),
+                                "gamma_deg": math.degrees(law.design_turn.gamma)},
+               "K_lateral": law.K.tolist(), "K_elevator": law.K_lon.tolist(),
+               "eigenvalues": eig(self.eigenvalues),
+               "eigenvalues_wings_level": eig(self.eigenvalues_wings_level)}
+        if self.note:
+            out["note"] = self.note
+        if self.model != "constant-speed":
+            out["model"] = self.model
+            for key, r in (("elevator_only", self.elevator_only), ("law", self.flown)):
+                out[key].update(V_min=float(r.V.min()), V_max=float(r.V.max()),
+                                overspeed=r.overspeed, overstress=r.overstress)
+            out["trim_thrust_N"] = self.start.thrust
+            out["law"]["thrust"] = lawmod.LAW_THRUST
+        if self.delayed is not None:
+            out["delay"] = {"tau_s": self.tau, "d_delta_e_deg": math.degrees(self.d_delta_e),
+                            **{rec: {"no_delay": a, "delayed": b}
+                               for rec, (a, b) in self.delayed.items()}}
+        return out
+
+
+def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-speed",
+                  tau: float | None = None) -> RecoveryCase:
+    """Fly the elevator-only step `d_delta_e` [rad] and the recovery law from
+    `start` for `T` s (speed free: `start` a SpeedFreeTurn, the elevator-only
+    pull on its thrust law, the law on :data:`spiralctl.law.law.LAW_THRUST`),
+    with the law's closed-loop eigenvalues; with `tau` [s], also each
+    recoverer engaged after that reaction time (constant speed only)."""
+    from ..analysis.simulate import simulate
+    from ..errors import InputError
+    from ..model.trim import trim
+
+    if tau is not None and model != "constant-speed":
+        raise InputError("a reaction time is not yet supported with the speed-free model")
+    if tau is not None and tau >= T:
+        raise InputError(f"the reaction time {tau:g} s must be shorter than the horizon "
+                         f"{T:g} s")
+    turn = getattr(start, "turn", start)
+    ac = turn.aircraft
+    law, note = design_for(ac, turn)
+    mkw = {"model": model, "thrust": start.thrust_law.kind} if model != "constant-speed" else {}
+    elev = simulate(turn, d_delta_e, T, **mkw)
+    # the law sees the GlidingTurn; speed free, it flies the law's thrust (LAW_THRUST)
+    flown = lawmod.fly(law, turn, T, **(dict(mkw, thrust=lawmod.LAW_THRUST) if mkw else {}))
+    eig = lawmod.closed_loop_eigenvalues(law)
+    end = trim(ac, turn.V, 0.0, law.params.gamma_ref, climb=True)
+    eig_end = lawmod.closed_loop_eigenvalues(law, end)
+    delayed = None
+    if tau is not None:
+        delayed = {}
+        for rec in lawmod.DELAY_RECOVERERS:
+            r0 = lawmod.fly_delayed(law, turn, 0.0, d_delta_e, T, recoverer=rec)
+            r1 = lawmod.fly_delayed(law, turn, tau, d_delta_e, T, recoverer=rec)
+            delayed[rec] = (lawmod.summary(r0), lawmod.summary(r1))
+    return RecoveryCase(start=start, law=law, note=note, d_delta_e=d_delta_e, T=T, model=model,
+                        elevator_only=elev, flown=flown, eigenvalues=eig,
+                        eigenvalues_wings_level=eig_end, tau=tau, delayed=delayed)
