@@ -1620,7 +1620,7 @@ _ENTRIES = {
     "_classify_range": (_classify_range, CLASSIFY_SIG, ("integrate",), 40),
     "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 15),
     "_trim_range": (_trim_range, TRIM_SIG, (), 5),
-    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 35),
+    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 25),
 }
 _ENTRY_LOCK = threading.RLock()
 #: Seconds a load from numba's cache may take before the compilation is announced.
