@@ -48,11 +48,12 @@ def _preimport(kernel_too=False):
     aircraft._ureg()
     aircraft.default_aircraft()
     if kernel_too:
-        # The map kernel loaded (compiled, on a fresh install) before the
-        # child is forked, not by the child against its deadline.
+        # The map kernel's entries of a constant-speed map loaded (compiled, on a
+        # fresh install) before the child is forked, not by the child against
+        # its deadline (the rows fly no speed-free map and no law).
         from spiralctl.maps import kernel
 
-        kernel.prepare(kernel.ALL_ENTRIES)
+        kernel.prepare(kernel.MAP_ENTRIES)
 
 
 def run_forked(argv):

@@ -21,9 +21,9 @@ def fig4():
 
 def test_the_command_line_renders_the_case(fig4):
     """``recover --json`` is the case's to_dict (the inputs echoed as given)."""
-    case = recovery_case(fig4, math.radians(-5.0), 20.0, tau=1.0)
+    case = recovery_case(fig4, math.radians(-5.0), 20.0)
     r = subprocess.run([sys.executable, "-m", "spiralctl", "recover", "--V", "35", "--phi", "40",
-                        "--gamma", "-11.5", "--de", "-5", "--delay", "1", "--json"],
+                        "--gamma", "-11.5", "--de", "-5", "--json"],
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     got = json.loads(r.stdout)
@@ -32,7 +32,7 @@ def test_the_command_line_renders_the_case(fig4):
     for key in ("elevator_only", "law", "design_point", "K_lateral", "K_elevator",
                 "eigenvalues", "eigenvalues_wings_level"):
         assert got[key] == want[key], key
-    assert got["delay"]["law"] == want["delay"]["law"]
+    assert "delay" not in got and "delay" not in want
 
 
 def test_the_pull_alone_dives_and_the_law_recovers(fig4):
