@@ -20,6 +20,8 @@ The package in subpackages, one per concept (each lists its modules):
 - :mod:`spiralctl.cli`       the ``spiralctl`` command, one module per subcommand
 - :mod:`spiralctl.errors`    the exception hierarchy
 - :mod:`spiralctl.validate`  size limits and checks shared by the CLI and the API
+- :mod:`spiralctl.codes`     status codes, class codes and result columns, defined once
+- :mod:`spiralctl.cache_dir` the user's private cache folder (the kernel's, the aircraft files')
 
 The model as implemented, with every choice made in reading the paper, is
 the documentation's model reference (``docs/model.rst``).

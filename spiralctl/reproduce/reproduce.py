@@ -1238,6 +1238,12 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
     aircraft = default_aircraft() if aircraft is None else aircraft
     producers = list(REGISTRY if producers is None else producers)
     t0 = time.perf_counter()
+    from ..maps import kernel
+
+    if kernel.available() and producers:
+        # every entry the figures fly, compiled (or loaded) at once: on a first
+        # run one compilation, announced by one line, instead of one per entry
+        kernel.prepare(kernel.ALL_ENTRIES)
     outcomes = []
     bar = tqdm(producers, desc="reproduce", unit="fig", disable=not progress)
     for p in bar:
