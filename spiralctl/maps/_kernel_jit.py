@@ -1661,43 +1661,53 @@ def _compile(name):
             open(marker, "a").close()
 
 
-#: Entries that a second process compiles into the cache while this one compiles
-#: the others, on a first compilation of more than one (numba compiles on one
-#: core; the trims share no code with the searches).
+#: Entries compiled in a process of their own on a first compilation, beside the
+#: others' (numba compiles on one core; the trims share no code with the searches).
 _HELPER_ENTRIES = ("_trim_range",)
 
 
-def _helper(todo):
-    """On a first compilation of `todo` (a cache, and no entry's marker), a
-    second process that compiles _HELPER_ENTRIES meanwhile; else None."""
+def _compilers(todo):
+    """On a first compilation of entries of `todo` (a cache folder, no marker):
+    the processes that compile them into the cache, the trims in one of their
+    own; [] otherwise. This process then loads every entry from the cache, so
+    that a first run runs the same machine code as every later one (code
+    numba runs as it compiles it can differ from the same code loaded from
+    its cache in the last bits of a few results)."""
     import subprocess
     import sys
 
-    mine = [n for n in todo if n in _HELPER_ENTRIES]
-    if (not mine or len(todo) == len(mine) or CACHE_FOLDER is None
-            or any(os.path.exists(_marker(n)) for n in todo)):
-        return None
-    code = f"from spiralctl.maps import kernel; kernel.prepare({mine!r})"
-    try:
-        return subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
-                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    except OSError:  # (no second process: this one compiles them all)
-        return None
+    if CACHE_FOLDER is None:
+        return []
+    new = [n for n in todo if not os.path.exists(_marker(n))]
+    groups = [[n for n in new if n not in _HELPER_ENTRIES],
+              [n for n in new if n in _HELPER_ENTRIES]]
+    procs = []
+    for g in (g for g in groups if g):
+        code = f"from spiralctl.maps import _kernel_jit as k; k.compile_entries({g!r}, here=True)"
+        try:
+            procs.append(subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
+                                          stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        except OSError:  # (no process to be had: this one compiles them)
+            break
+    return procs
 
 
-def compile_entries(names):
+def compile_entries(names, here=False):
     """Compile (or load from numba's cache) the entries `names`, each under
     its compile lock.
 
     Each entry gets its one signature, and no other: the literal constants
     of the integrator's call sites (``False``, ``20000``) would otherwise each
-    compile a variant. A compilation that outlasts a load from the cache
-    (NOTICE_AFTER) is announced by one line on standard error."""
+    compile a variant. On a first compilation the entries are compiled by
+    processes of their own (:func:`_compilers`; `here`: in this one) and
+    then loaded from the cache. A compilation that outlasts a load from the
+    cache (NOTICE_AFTER) is announced by one line on standard error."""
     with _ENTRY_LOCK:
         todo = [n for n in dict.fromkeys(names) if not _ENTRIES[n][0].signatures]
         if not todo:
             return
-        secs = sum(_ENTRIES[n][3] for n in todo)
+        secs = sum(_ENTRIES[n][3] for n in todo if n not in _HELPER_ENTRIES) or \
+            sum(_ENTRIES[n][3] for n in todo)
         where = (f"kept in {CACHE_FOLDER}" if CACHE_FOLDER
                  else "not cached: compiled again in each process")
         said = []
@@ -1707,30 +1717,21 @@ def compile_entries(names):
                 said.append(text)
                 _cache_dir.note(text)
 
-        helper = _helper(todo)
-        if helper is not None:  # (its entry last: by then in the cache)
-            todo = [n for n in todo if n not in _HELPER_ENTRIES] + \
-                [n for n in todo if n in _HELPER_ENTRIES]
-            secs -= sum(_ENTRIES[n][3] for n in todo if n in _HELPER_ENTRIES)
+        timer = threading.Timer(NOTICE_AFTER, say, (
+            f"compiling the map kernel once, about {secs} s ({where})",))
+        timer.daemon = True
+        timer.start()
         try:
+            for proc in ([] if here else _compilers(todo)):
+                proc.wait()  # (one that failed leaves its entries to this process)
             for n in todo:
-                f, sig = _ENTRIES[n][:2]
+                f = _ENTRIES[n][0]
                 with compile_lock(CACHE_FOLDER, n, on_wait=partial(
                         say, "waiting for another process that compiles the map kernel")):
-                    if f.signatures:
-                        continue
-                    timer = threading.Timer(NOTICE_AFTER, say, (
-                        f"compiling the map kernel once, about {secs} s ({where})",))
-                    timer.daemon = True
-                    timer.start()
-                    try:
+                    if not f.signatures:
                         _compile(n)
-                    finally:
-                        timer.cancel()
-                secs -= _ENTRIES[n][3]
         finally:
-            if helper is not None:
-                helper.wait()
+            timer.cancel()
 
 
 def compile_kernel():

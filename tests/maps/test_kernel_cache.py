@@ -221,3 +221,21 @@ print(len(kj._classify_range.signatures), len(kj.integrate.signatures))
 """
     r = _run(code)
     assert r.returncode == 0 and r.stdout.split() == ["1", "0"], r.stderr
+
+
+@pytest.mark.slow  # (a first compilation of the map's entries, about half a minute)
+@pytest.mark.skipif(not kernel.available(), reason="numba not installed")
+def test_a_first_run_writes_what_every_later_run_writes(tmp_path):
+    """The first map from an empty cache (compiled by processes of their own, then
+    loaded from the cache) and a later one (loaded) write the same file byte for byte."""
+    env = dict(os.environ, SPIRALCTL_CACHE_DIR=str(tmp_path / "cache"))
+    outs = []
+    for k in range(2):
+        out = tmp_path / f"m{k}.csv"
+        r = subprocess.run([sys.executable, "-m", "spiralctl", "map", "--V", "35", "--phi",
+                            "20:60:2", "--gamma", "-15:0:1", "--out", str(out), "--no-progress"],
+                           capture_output=True, text=True, timeout=600, env=env)
+        assert r.returncode == 0, r.stderr
+        assert ("compiling the map kernel once" in r.stderr) == (k == 0), r.stderr
+        outs.append(out.read_bytes())
+    assert outs[0] == outs[1]
