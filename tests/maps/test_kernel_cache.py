@@ -228,7 +228,8 @@ print(len(kj._classify_range.signatures), len(kj.integrate.signatures))
 def test_a_first_run_writes_what_every_later_run_writes(tmp_path):
     """The first map from an empty cache (compiled by processes of their own, then
     loaded from the cache) and a later one (loaded) write the same file byte for byte."""
-    env = dict(os.environ, SPIRALCTL_CACHE_DIR=str(tmp_path / "cache"))
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["SPIRALCTL_CACHE_DIR"] = str(tmp_path / "cache")  # (empty: a first compilation)
     outs = []
     for k in range(2):
         out = tmp_path / f"m{k}.csv"
