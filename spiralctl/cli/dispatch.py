@@ -10,8 +10,8 @@ import sys
 import warnings
 
 from ..errors import SpiralctlError
-from . import (compare_linear, crosscheck, eig, hq, import_jsbsim, recover, reproduce, simulate,
-               sweep, trim)
+from . import (compare_linear, crosscheck, eig, fleet, hq, import_jsbsim, recover, reproduce,
+               simulate, sweep, trim)
 from . import map as map_command
 from .common import package_version, positive_float, UsageError
 
@@ -42,6 +42,7 @@ COMMANDS = {
     "hq": (hq.add_parser, hq.run),
     "import-jsbsim": (import_jsbsim.add_parser, import_jsbsim.run),
     "crosscheck": (crosscheck.add_parser, crosscheck.run),
+    "fleet": (fleet.add_parser, fleet.run),
 }
 
 

@@ -19,7 +19,7 @@ __all__ = ["plot_response", "response_figure", "verdict_text", "save",
            "linear_comparison_figure", "plot_linear_comparison", "map_figure", "plot_map",
            "flight_path_figure", "events_figure", "spiral_coefficient_figure",
            "eigenvalue_figure", "crosscheck_figure", "plot_crosscheck",
-           "model_comparison_figure"]
+           "model_comparison_figure", "fleet_figure", "plot_fleet"]
 
 DEG = 180 / math.pi
 
@@ -1542,3 +1542,59 @@ def model_maps_figure(cs_table, sf_table, title=None):
 
 
 __all__ += ["model_maps_figure"]
+
+
+# -- the JSBSim fleet ranked -----------------------------------------------------
+
+def fleet_figure(result, title=None):
+    """Boundary bank of the elevator-only map per aircraft and speed (a dot chart).
+
+    One line per aircraft and speed factor of a :class:`spiralctl.jsbsim.fleet.FleetResult`
+    (in its ranking, most susceptible at the top), a marker per flight-path
+    angle of the maps (constant-speed model); a row without a boundary on the
+    map is drawn as an open marker at the map's largest bank.
+    """
+    from ..jsbsim.fleet import boundary_at
+
+    rows = [r for r in result.rows if r["refused"] is None]
+    gammas = result.settings["gammas"]
+    top = max(result.settings["phi_grid"]) * DEG
+    fig, ax = plt.subplots(figsize=(8.0, 1.2 + 0.32 * max(len(rows), 1)))
+    marks = ("o", "s", "^", "D", "v")
+    for j, g in enumerate(gammas):
+        xs, ys, xo, yo = [], [], [], []
+        for i, r in enumerate(rows):
+            b = boundary_at(r, g)
+            if b is None:
+                if "boundary" in r["models"].get("constant-speed", {}):
+                    xo.append(top)
+                    yo.append(i)
+            else:
+                xs.append(b * DEG)
+                ys.append(i)
+        c = f"C{j}"
+        ax.plot(xs, ys, marks[j % len(marks)], color=c, ms=7,
+                label=f"gamma0 = {g * DEG:g} deg")
+        if xo:
+            ax.plot(xo, yo, marks[j % len(marks)], mfc="none", color=c, ms=7)
+    ax.set_yticks(range(len(rows)))
+    ax.set_yticklabels([f"{r['aircraft']}  {r['speed_factor']:g} V_s ({r['V']:.1f} m/s)"
+                        for r in rows])
+    ax.invert_yaxis()
+    ax.set_xlim(-2, top + 4)
+    ax.set_xlabel("bank of non-recovery by elevator only, phi0 [deg]")
+    ax.set_ylabel("aircraft, speed [m/s]")
+    ax.grid(True, axis="x", alpha=0.4)
+    ax.legend(loc="lower right", fontsize=8)
+    n_ref = sum(1 for r in result.rows if r["refused"] is not None)
+    ax.set_title(title or ("JSBSim aircraft ranked by the spiral dive (constant-speed model)"
+                           + (f"; {n_ref} refused, not shown" if n_ref else "")
+                           + "\nopen marker: no non-recovery up to the map's largest bank"),
+                 fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_fleet(result, path, **kw):
+    """Write :func:`fleet_figure` of `result` to `path`; the path written."""
+    return save(fleet_figure(result, **kw), path)
