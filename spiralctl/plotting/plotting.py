@@ -1559,7 +1559,7 @@ def fleet_figure(result, title=None):
     rows = [r for r in result.rows if r["refused"] is None]
     gammas = result.settings["gammas"]
     top = max(result.settings["phi_grid"]) * DEG
-    fig, ax = plt.subplots(figsize=(8.0, 1.2 + 0.32 * max(len(rows), 1)))
+    fig, ax = plt.subplots(figsize=(9.5, 2.4 + 0.32 * max(len(rows), 1)))
     marks = ("o", "s", "^", "D", "v")
     for j, g in enumerate(gammas):
         xs, ys, xo, yo = [], [], [], []
@@ -1580,16 +1580,17 @@ def fleet_figure(result, title=None):
     ax.set_yticks(range(len(rows)))
     ax.set_yticklabels([f"{r['aircraft']}  {r['speed_factor']:g} V_s ({r['V']:.1f} m/s)"
                         for r in rows])
-    ax.invert_yaxis()
+    ax.set_ylim(len(rows) - 0.5, -0.5)  # the first (most susceptible) at the top
     ax.set_xlim(-2, top + 4)
     ax.set_xlabel("bank of non-recovery by elevator only, phi0 [deg]")
     ax.set_ylabel("aircraft, speed [m/s]")
     ax.grid(True, axis="x", alpha=0.4)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     n_ref = sum(1 for r in result.rows if r["refused"] is not None)
-    ax.set_title(title or ("JSBSim aircraft ranked by the spiral dive (constant-speed model)"
-                           + (f"; {n_ref} refused, not shown" if n_ref else "")
-                           + "\nopen marker: no non-recovery up to the map's largest bank"),
+    ax.set_title(title or ("JSBSim aircraft ranked by the spiral dive, most susceptible at "
+                           "the top\n(constant-speed model; open marker: no non-recovery up "
+                           f"to {top:.0f} deg"
+                           + (f"; {n_ref} refused aircraft not shown" if n_ref else "") + ")"),
                  fontsize=10)
     fig.tight_layout()
     return fig
