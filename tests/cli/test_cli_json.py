@@ -28,9 +28,10 @@ ARGS = {
     "hq": ["--V", "35", "--phi", "0"],
     "import-jsbsim": ["c172p"],
     "crosscheck": ["--jsbsim", "c172p", "--T", "3"],
+    "fleet": ["--jsbsim", "blank", "--no-progress"],
 }
 #: Commands that need the optional JSBSim extra.
-_JSBSIM = ("import-jsbsim", "crosscheck")
+_JSBSIM = ("import-jsbsim", "crosscheck", "fleet")
 
 
 def _json(capsys, argv):
