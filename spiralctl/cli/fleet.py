@@ -76,7 +76,8 @@ def _flat(r):
     out.update({"speed_factor": r.get("speed_factor"), "V": r.get("V"),
                 "V_stall": r.get("V_stall"),
                 "hq_roll_level": hq.get("roll_level"), "hq_spiral_level": hq.get("spiral_level"),
-                "hq_dutch_roll_level": hq.get("dutch_roll_level")})
+                "hq_dutch_roll_level": hq.get("dutch_roll_level"),
+                "hq_error": hq.get("error") or ""})
     for tag, m in (("cs", cs), ("sf", sf)):
         bd = m.get("boundary_deg", {})
         for g in ("-5", "-10", "-20"):
@@ -92,8 +93,8 @@ def _flat(r):
     xc = r.get("crosscheck") or {}
     out["crosscheck_worst_gap_pct"] = (None if xc.get("worst_gap") is None
                                        else 100 * xc["worst_gap"])
-    out["crosscheck_worst_mode"] = xc.get("worst_mode") or xc.get("error") \
-        or xc.get("not_run") or ""
+    out["crosscheck_worst_mode"] = xc.get("worst_mode") or ""
+    out["crosscheck_error"] = xc.get("error") or xc.get("not_run") or ""
     return out
 
 
@@ -148,7 +149,7 @@ def _print_table(res, flat):
             sfl, sfh = _yn(f["sf_law_recovers_all"]), _m(f["sf_law_worst_height_lost_m"])
         xg = f["crosscheck_worst_gap_pct"]
         xc = (f"{xg:.1f} % ({f['crosscheck_worst_mode']})" if xg is not None
-              else f["crosscheck_worst_mode"][:60])
+              else "not run" if f["crosscheck_error"] == "crosscheck off" else "failed (note)")
         print(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V']:5.1f}  {hq:<8} "
               f"{b:>16} {_yn(f['cs_law_recovers_all']):>7} "
               f"{_m(f['cs_law_worst_height_lost_m']):>6} {_m(f['cs_delay_height_lost_m']):>8}  "
@@ -158,10 +159,16 @@ def _print_table(res, flat):
           "map's edge; law all: the law recovers every trimmable cell; dh: its worst height "
           "lost [m]; delay dh: height lost [m] with the delay from that cell; SF: speed-free "
           "model; xcheck gap: largest relative mode gap against JSBSim (constant speed)")
-    notes = [(f["aircraft"], f["speed_factor"], n) for f in flat if not f["refused"]
-             for n in (f["cs_note"], f["sf_note"]) if n]
-    for name, k, n in notes:
-        print(f"  note {name} {k:g} V_s: {n}")
+    for f in flat:
+        if f["refused"]:
+            continue
+        seen = []
+        for what, n in (("HQ", f["hq_error"]), ("law", f["cs_note"]),
+                        ("speed-free", f["sf_note"]), ("xcheck", "" if f["crosscheck_error"] == "crosscheck off"
+                                                    else f["crosscheck_error"])):
+            if n and n not in seen:
+                seen.append(n)
+                print(f"  note {f['aircraft']} {f['speed_factor']:g} V_s, {what}: {n}")
 
 
 def run(args):

@@ -9,7 +9,8 @@
    elevator that trims Cm = 0, as :func:`spiralctl.jsbsim.importer.one_g_alpha`
    forms it), gives V_s = sqrt(2 m g / (rho S CL_max)). Where the probe
    speed is below the stall, the importer's refusal names the stall speed
-   and the probe is taken again above it.
+   and the probe is taken again above it; where it is too fast for the
+   probe (a light glider), it is taken again at :data:`SLOW_PROBES`.
 2. At each speed factor (default 1.3 and 1.6 times V_s) the aircraft is
    imported again, its fits through JSBSim's values and alpha-slopes at
    JSBSim's free gliding turn at that speed and :data:`HQ_PHI` of bank
@@ -68,6 +69,8 @@ __all__ = ["FleetResult", "fleet", "stall_speed", "aircraft_rows", "ROW_KEYS", "
 
 #: Speed of the first probe, the one the stall speed is computed from [m/s].
 PROBE_V = 35.0
+#: Slower probes [m/s] of an aircraft too light for the first (its 1-g lift below the probe).
+SLOW_PROBES = (20.0, 12.0, 8.0)
 #: Bank [rad] and flight-path angle [rad] of the turn of the handling qualities,
 #: of the import's match and of the cross-check (its glide angle is JSBSim's own).
 HQ_PHI = math.radians(30.0)
@@ -204,14 +207,32 @@ _BELOW = re.compile(r"1-g stall speed about (\d+(?:\.\d+)?) m/s")
 
 
 def _probe_stall(name, altitude):
-    """(V_s [m/s], the probe's speed [m/s]); raises the importer's refusal."""
+    """(V_s [m/s], the probe's speed [m/s]); raises the importer's refusal.
+
+    Probed at :data:`PROBE_V`; below the stall, again at 1.3 times the stall
+    speed the refusal names; too fast for the probe (a light glider), again
+    at each of :data:`SLOW_PROBES` until one imports (the first refusal is
+    raised if none does)."""
     try:
         r, _n = _quiet_import(name, PROBE_V, altitude)
     except InputError as e:
         m = _BELOW.search(str(e))
-        if not m:
+        if m:
+            r, _n = _quiet_import(name, 1.3 * float(m.group(1)), altitude)
+        elif "too fast for the probe" in str(e):
+            for v in SLOW_PROBES:
+                try:
+                    r, _n = _quiet_import(name, v, altitude)
+                    break
+                except InputError as e2:
+                    m = _BELOW.search(str(e2))
+                    if m:
+                        r, _n = _quiet_import(name, 1.3 * float(m.group(1)), altitude)
+                        break
+            else:
+                raise e from None
+        else:
             raise
-        r, _n = _quiet_import(name, 1.3 * float(m.group(1)), altitude)
     return stall_speed(r.probe), r.probe.V
 
 
