@@ -163,9 +163,9 @@ def _print_table(res, flat):
         if f["refused"]:
             continue
         seen = []
+        xc_err = "" if f["crosscheck_error"] == "crosscheck off" else f["crosscheck_error"]
         for what, n in (("HQ", f["hq_error"]), ("law", f["cs_note"]),
-                        ("speed-free", f["sf_note"]), ("xcheck", "" if f["crosscheck_error"] == "crosscheck off"
-                                                    else f["crosscheck_error"])):
+                        ("speed-free", f["sf_note"]), ("xcheck", xc_err)):
             if n and n not in seen:
                 seen.append(n)
                 print(f"  note {f['aircraft']} {f['speed_factor']:g} V_s, {what}: {n}")
