@@ -63,8 +63,12 @@ def _lvl(hq, key):
     return str(hq[key])
 
 
-def _deg(b):
-    return "none" if b is None else f"{b:.0f}"
+def _deg(f, tag, g):
+    """The boundary [deg], or '>R' (none up to the largest bank flown, R), or '-'."""
+    b, r = f[f"{tag}_boundary_{g}_deg"], f[f"{tag}_reach_{g}_deg"]
+    if b is not None:
+        return f"{b:.0f}"
+    return "-" if r is None else f">{r:.0f}"
 
 
 def _flat(r):
@@ -79,9 +83,11 @@ def _flat(r):
                 "hq_dutch_roll_level": hq.get("dutch_roll_level"),
                 "hq_error": hq.get("error") or ""})
     for tag, m in (("cs", cs), ("sf", sf)):
-        bd = m.get("boundary_deg", {})
+        bd, rd = m.get("boundary_deg", {}), m.get("reach_deg", {})
         for g in ("-5", "-10", "-20"):
             out[f"{tag}_boundary_{g}_deg"] = bd.get(g)
+        for g in ("-5", "-10", "-20"):
+            out[f"{tag}_reach_{g}_deg"] = rd.get(g)
         law = m.get("law", {}) if isinstance(m.get("law"), dict) else {}
         out[f"{tag}_law_recovers_all"] = law.get("recovers_all")
         out[f"{tag}_law_worst_height_lost_m"] = law.get("worst_height_lost_m")
@@ -141,11 +147,11 @@ def _print_table(res, flat):
             continue
         hq = f"{_m(f['hq_roll_level'], 'd')}/{_m(f['hq_spiral_level'], 'd')}/" \
              f"{_m(f['hq_dutch_roll_level'], 'd')}"
-        b = "/".join(_deg(f[f"cs_boundary_{g}_deg"]) for g in ("-5", "-10", "-20"))
+        b = "/".join(_deg(f, "cs", g) for g in ("-5", "-10", "-20"))
         if not f["sf_run"]:
             sfb, sfl, sfh = "not run", "-", "-"
         else:
-            sfb = "/".join(_deg(f[f"sf_boundary_{g}_deg"]) for g in ("-5", "-10", "-20"))
+            sfb = "/".join(_deg(f, "sf", g) for g in ("-5", "-10", "-20"))
             sfl, sfh = _yn(f["sf_law_recovers_all"]), _m(f["sf_law_worst_height_lost_m"])
         xg = f["crosscheck_worst_gap_pct"]
         xc = (f"{xg:.1f} % ({f['crosscheck_worst_mode']})" if xg is not None
@@ -155,8 +161,8 @@ def _print_table(res, flat):
               f"{_m(f['cs_law_worst_height_lost_m']):>6} {_m(f['cs_delay_height_lost_m']):>8}  "
               f"{sfb:>13} {sfl:>6} {sfh:>5}  {xc}")
     print("  HQ R/S/D: MIL-F-8785C levels of the roll mode, spiral and Dutch roll (Class I, "
-          "category B); bound: bank [deg] of the first non-recovery cell, 'none' up to the "
-          "map's edge; law all: the law recovers every trimmable cell; dh: its worst height "
+          "category B); bound: bank [deg] of the first non-recovery cell, '>R': none up to "
+          "R, the largest bank that trims and flies; law all: the law recovers every trimmable cell; dh: its worst height "
           "lost [m]; delay dh: height lost [m] with the delay from that cell; SF: speed-free "
           "model; xcheck gap: largest relative mode gap against JSBSim (constant speed)")
     for f in flat:

@@ -38,7 +38,9 @@
 The rows are ranked by the boundary bank at gamma0 = -10 deg (constant
 speed), smallest first: the aircraft whose elevator-only pull fails from
 the shallowest bank is the most susceptible. Rows without a boundary on
-the map (every cell recovered by the pull) follow, then the refused.
+the map follow: every cell flown was recovered by the pull, up to the
+largest bank that trims (its ``reach``; beyond it no cell trims or the
+flight failed numerically), the largest reach first; then the refused.
 
 Everything runs in process (no Dask scheduler). With ``out_dir`` each
 aircraft's rows are written to ``<out_dir>/<name>.json`` atomically
@@ -65,7 +67,7 @@ import numpy as np
 from ..errors import InputError, SpiralctlError
 
 __all__ = ["FleetResult", "fleet", "stall_speed", "aircraft_rows", "ROW_KEYS", "rank_key",
-           "load_done"]
+           "boundary_at", "reach_at", "load_done"]
 
 #: Speed of the first probe, the one the stall speed is computed from [m/s].
 PROBE_V = 35.0
@@ -91,6 +93,10 @@ CROSSCHECK_T = 10.0
 ROW_KEYS = ("aircraft", "refused", "speed_factor", "V", "V_stall", "import_note", "hq",
             "models", "crosscheck")
 MODELS = ("constant-speed", "speed-free")
+#: Classes of a map cell that was not flown to a verdict.
+UNFLOWN = ("trim_infeasible", "numerical_fault")
+#: Version of the per-aircraft files' layout (a file of another is recomputed).
+FILE_FORMAT = 2
 
 
 @dataclass
@@ -154,6 +160,8 @@ def row_to_deg(r: dict) -> dict:
             continue
         mm = {"boundary_deg": {f"{d(g):g}": (None if b is None else d(b))
                                for g, b in zip(m["gammas"], m["boundary"])},
+              "reach_deg": {f"{d(g):g}": (None if b is None else d(b))
+                            for g, b in zip(m["gammas"], m["reach"])},
               "map_cells": m["map_cells"], "map_counts": m["map_counts"], "law": m["law"]}
         if isinstance(m["law"], dict) and "worst_cell" in m["law"]:
             law = dict(m["law"])
@@ -281,6 +289,14 @@ def _model_block(ac, V, phi, gammas, model, tau, T):
     bmap = {float(x): (None if math.isnan(y) else float(y)) for x, y in zip(g, b)}
     out["gammas"] = [float(x) for x in gammas]
     out["boundary"] = [bmap.get(float(x)) for x in gammas]
+    # The largest bank classified at each gamma (trimmed and flown): where the boundary
+    # is None, the map holds no non-recovery cell up to that bank (beyond it, none trims).
+    flown = ~np.isin(tab.classification, UNFLOWN)
+    reach = []
+    for x in gammas:
+        sel = flown & (np.abs(tab.gamma - x) < 1e-12)
+        reach.append(float(np.max(np.abs(tab.phi[sel]))) if sel.any() else None)
+    out["reach"] = reach
     out["map_cells"] = len(tab)
     out["map_counts"] = {k: v for k, v in tab.counts().items() if v}
     try:
@@ -413,20 +429,36 @@ def boundary_at(row: dict, gamma: float = RANK_GAMMA, model: str = "constant-spe
     return None
 
 
+def reach_at(row: dict, gamma: float = RANK_GAMMA, model: str = "constant-speed"):
+    """The largest bank [rad] of a cell flown to a verdict at `gamma` (None: none)."""
+    m = (row.get("models") or {}).get(model) or {}
+    for g, b in zip(m.get("gammas", ()), m.get("reach", ())):
+        if abs(g - gamma) < 1e-9:
+            return b
+    return None
+
+
 def rank_key(row: dict):
-    """Smallest boundary bank at gamma0 = -10 deg first; then rows without a boundary
-    on the map (the pull recovers every cell), then rows whose map failed, then the refused."""
+    """Smallest boundary bank at gamma0 = -10 deg first; then the rows without a
+    boundary on the map (no non-recovery cell up to the largest bank flown, beyond
+    which no cell trims), the largest such bank first; then rows whose map failed;
+    then the refused."""
     if row["refused"] is not None:
         return (3, 0.0, row["aircraft"], 0.0)
     m = row["models"].get("constant-speed", {})
     b = boundary_at(row)
     if b is not None:
         return (0, b, row["aircraft"], row["speed_factor"])
-    return (1 if "boundary" in m else 2, 0.0, row["aircraft"], row["speed_factor"])
+    if "boundary" in m:
+        r = reach_at(row)
+        return (1, -(r if r is not None else -1.0), row["aircraft"], row["speed_factor"])
+    return (2, 0.0, row["aircraft"], row["speed_factor"])
 
 
 def _valid(doc, name, settings) -> bool:
     if not isinstance(doc, dict) or doc.get("aircraft") != name:
+        return False
+    if doc.get("format") != FILE_FORMAT:
         return False
     if doc.get("settings") != json.loads(json.dumps(settings)):
         return False
@@ -560,7 +592,8 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
             continue
         got = _json_safe(aircraft_rows(name, settings))
         if path is not None:
-            _write_atomic(path, {"aircraft": name, "settings": _json_safe(settings),
+            _write_atomic(path, {"aircraft": name, "format": FILE_FORMAT,
+                                 "settings": _json_safe(settings),
                                  "rows": got})
         rows.extend(got)
         if progress is not None:

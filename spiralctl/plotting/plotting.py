@@ -1552,9 +1552,10 @@ def fleet_figure(result, title=None):
     One line per aircraft and speed factor of a :class:`spiralctl.jsbsim.fleet.FleetResult`
     (in its ranking, most susceptible at the top), a marker per flight-path
     angle of the maps (constant-speed model); a row without a boundary on the
-    map is drawn as an open marker at the map's largest bank.
+    map is drawn as an open marker at the largest bank it trims and flies
+    (no non-recovery up to there).
     """
-    from ..jsbsim.fleet import boundary_at
+    from ..jsbsim.fleet import boundary_at, reach_at
 
     rows = [r for r in result.rows if r["refused"] is None]
     gammas = result.settings["gammas"]
@@ -1566,8 +1567,9 @@ def fleet_figure(result, title=None):
         for i, r in enumerate(rows):
             b = boundary_at(r, g)
             if b is None:
-                if "boundary" in r["models"].get("constant-speed", {}):
-                    xo.append(top)
+                reach = reach_at(r, g)
+                if reach is not None:
+                    xo.append(reach * DEG)
                     yo.append(i)
             else:
                 xs.append(b * DEG)
@@ -1589,7 +1591,7 @@ def fleet_figure(result, title=None):
     n_ref = sum(1 for r in result.rows if r["refused"] is not None)
     ax.set_title(title or ("JSBSim aircraft ranked by the spiral dive, most susceptible at "
                            "the top\n(constant-speed model; open marker: no non-recovery up "
-                           f"to {top:.0f} deg"
+                           "to the largest bank that trims, drawn there"
                            + (f"; {n_ref} refused aircraft not shown" if n_ref else "") + ")"),
                  fontsize=10)
     fig.tight_layout()

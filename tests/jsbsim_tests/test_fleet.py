@@ -53,7 +53,9 @@ def test_one_importable_one_refused(first_run):
         for k in ("roll_level", "spiral_level", "dutch_roll_level"):
             assert r["hq"][k] in (1, 2, 3, 4)
         cs = r["models"]["constant-speed"]
-        assert set(cs["boundary_deg"]) == {"-5", "-10", "-20"}
+        assert set(cs["boundary_deg"]) == set(cs["reach_deg"]) == {"-5", "-10", "-20"}
+        for k, b in cs["boundary_deg"].items():
+            assert b is None or b <= cs["reach_deg"][k]
         assert cs["map_cells"] == 36 * 3
         assert isinstance(cs["law"]["recovers_all"], bool)
         assert cs["law"]["worst_height_lost_m"] > 0
@@ -107,12 +109,14 @@ def doc_phi(doc):
 def test_load_done_rejects_what_it_cannot_trust(tmp_path):
     s = F._settings(F.SPEED_FACTORS, [0.0, 0.1], F.GAMMAS, F.TAU, True, 1000.0, 20.0)
     p = tmp_path / "x.json"
-    good = {"aircraft": "x", "settings": s, "rows": [{"aircraft": "x", "refused": "no"}]}
+    good = {"aircraft": "x", "format": F.FILE_FORMAT, "settings": s, "rows": [{"aircraft": "x", "refused": "no"}]}
     p.write_text(json.dumps(good))
     assert F.load_done(p, "x", s) == good["rows"]
     assert F.load_done(p, "y", s) is None  # another aircraft's file
     s2 = dict(s, tau=3.0)
     assert F.load_done(p, "x", s2) is None  # other settings
+    p.write_text(json.dumps(dict(good, format=F.FILE_FORMAT - 1)))
+    assert F.load_done(p, "x", s) is None  # another layout
     p.write_text(json.dumps(dict(good, rows=[{"aircraft": "x", "refused": None}])))
     assert F.load_done(p, "x", s) is None  # a row without its keys
     p.write_text("{not json")
@@ -123,11 +127,16 @@ def test_load_done_rejects_what_it_cannot_trust(tmp_path):
 def test_rank_key_orders_by_the_boundary():
     g = F.RANK_GAMMA
 
-    def row(name, b):
+    def row(name, b, reach=None):
         return {"aircraft": name, "refused": None, "speed_factor": 1.3,
-                "models": {"constant-speed": {"gammas": [g], "boundary": [b]}}}
-    rows = [{"aircraft": "r", "refused": "no"}, row("a", None), row("b", 0.9), row("c", 0.3)]
-    assert [r["aircraft"] for r in sorted(rows, key=F.rank_key)] == ["c", "b", "a", "r"]
+                "models": {"constant-speed": {"gammas": [g], "boundary": [b],
+                                              "reach": [reach]}}}
+    rows = [{"aircraft": "r", "refused": "no"}, row("a", None, 0.2), row("b", 0.9),
+            row("c", 0.3), row("d", None, 1.2),
+            {"aircraft": "e", "refused": None, "speed_factor": 1.3,
+             "models": {"constant-speed": {"not_run": "failed"}}}]
+    assert [r["aircraft"] for r in sorted(rows, key=F.rank_key)] == ["c", "b", "d", "a", "e",
+                                                                     "r"]
 
 
 @pytest.mark.parametrize("argv", [
