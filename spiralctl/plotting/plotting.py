@@ -1590,9 +1590,9 @@ def fleet_figure(result, title=None):
     ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
     n_ref = sum(1 for r in result.rows if r["refused"] is not None)
     ax.set_title(title or ("JSBSim aircraft ranked by the spiral dive, most susceptible at "
-                           "the top\n(constant-speed model; open marker: no non-recovery up "
-                           "to the largest bank that trims, drawn there"
-                           + (f"; {n_ref} refused aircraft not shown" if n_ref else "") + ")"),
+                           "the top\nconstant-speed model; open marker: no non-recovery up "
+                           "to the largest bank that trims\n"
+                           + (f"({n_ref} refused rows not shown)" if n_ref else "")),
                  fontsize=10)
     fig.tight_layout()
     return fig
