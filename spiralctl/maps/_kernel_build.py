@@ -37,7 +37,7 @@ def sources_digest() -> str:
 
 
 @contextlib.contextmanager
-def compile_lock(cache, name="kernel", on_wait=None):
+def compile_lock(cache, name="kernel", on_wait=None, wait_notice=2.0):
     """Hold the lock file of entry `name` in the private cache folder `cache`
     (None: no lock) while numba compiles or loads that entry.
 
@@ -50,7 +50,7 @@ def compile_lock(cache, name="kernel", on_wait=None):
     that compiles the law's. The lock lives in the cache folder, which is
     private (:mod:`spiralctl.cache_dir`), so no other user can hold it.
     Within a process the lock is re-entrant. `on_wait` is called if another
-    process holds the lock, before waiting for it."""
+    process holds the lock and this one has waited `wait_notice` s for it."""
     with _LOCK_HELD:
         if name in _HELD or cache is None:
             yield
@@ -66,9 +66,17 @@ def compile_lock(cache, name="kernel", on_wait=None):
                     try:
                         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
                     except BlockingIOError:
-                        if on_wait is not None:
-                            on_wait()
-                        fcntl.flock(f, fcntl.LOCK_EX)
+                        # (said only if the wait is long: a load from the cache
+                        # holds the lock for well under a second)
+                        timer = threading.Timer(wait_notice, on_wait) if on_wait else None
+                        if timer is not None:
+                            timer.daemon = True
+                            timer.start()
+                        try:
+                            fcntl.flock(f, fcntl.LOCK_EX)
+                        finally:
+                            if timer is not None:
+                                timer.cancel()
                 yield
         finally:
             _HELD.discard(name)

@@ -5,6 +5,7 @@ a Dask cluster, each finished chunk written to the store as it arrives.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 from typing import Callable, Iterator
 
@@ -90,12 +91,48 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int = 0,
 _WORKER_SPEC = None
 
 
-def _pool_init(spec):
+def _pool_init(spec, owner=None):
     global _WORKER_SPEC
     _WORKER_SPEC = spec
     from ..maps import kernel
 
     kernel.set_threads(1)  # one process per core: no threads on top
+    if owner is not None:
+        _end_with(owner)
+
+
+def _end_with(pid: int) -> None:
+    """End this process when process `pid` (the sweep's) ends, however it ends
+    (``kill -9`` included): a daemon thread waits on the process (a pidfd where
+    the platform has one, else a poll of its pid every half second) and then
+    exits at once. The pool's workers are children of its fork server, not of
+    the sweep, so the sweep's end alone would leave them running."""
+    import threading
+
+    def wait_pidfd(fd):
+        import select
+
+        select.select([fd], [], [])
+        os._exit(1)
+
+    def poll():
+        import time
+
+        while True:
+            time.sleep(0.5)
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                os._exit(1)
+            except PermissionError:  # (alive, another user's: cannot be ours)
+                continue
+
+    try:
+        target, args = wait_pidfd, (os.pidfd_open(pid),)
+    except (AttributeError, OSError):  # (no pidfd here, or the process already gone)
+        target, args = poll, ()
+    threading.Thread(target=target, args=args, name="spiralctl-owner-watch",
+                     daemon=True).start()
 
 
 def _pool_chunk(k):
@@ -110,7 +147,9 @@ def _run_pool(spec, todo, workers) -> Iterator:
     # The spec goes to each worker once (initializer), not with every chunk. The
     # workers are started by a fork server: forking a process whose compiled map
     # kernel already runs OpenMP threads is unsafe.
-    pool = ProcessPoolExecutor(max_workers=workers, initializer=_pool_init, initargs=(spec,),
+    # Each worker ends when this process ends (_end_with), even killed.
+    pool = ProcessPoolExecutor(max_workers=workers, initializer=_pool_init,
+                               initargs=(spec, os.getpid()),
                                mp_context=multiprocessing.get_context("forkserver"))
     try:
         futs = [pool.submit(_pool_chunk, k) for k in todo]
