@@ -1636,9 +1636,17 @@ def entry(name):
     return f
 
 
+#: numba keys its cache files on the path of the source file too: an installation
+#: elsewhere (another virtual environment) has its own entries in the same folder.
+_WHERE = __import__("hashlib").sha256(os.path.abspath(__file__).encode()).hexdigest()[:12]
+
+
 def _marker(name):
-    """The file that says entry `name` is in numba's cache (None: no cache)."""
-    return os.path.join(CACHE_FOLDER, f"spiralctl-cached-{name}") if CACHE_FOLDER else None
+    """The file that says entry `name` of this installation is in numba's cache
+    (None: no cache)."""
+    if not CACHE_FOLDER:
+        return None
+    return os.path.join(CACHE_FOLDER, f"spiralctl-cached-{name}-{_WHERE}")
 
 
 def _compile(name):
