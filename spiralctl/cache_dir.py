@@ -100,11 +100,18 @@ def cache_root() -> Path | None:
         return _ROOT[want]
 
 
+def _make_private(path) -> None:
+    """Create the folder `path` (mode 0700) if nothing is there, then
+    :func:`check_private` it; OSError (:class:`NotPrivate` among them) if it
+    cannot be made or is not private."""
+    if not os.path.lexists(path):
+        os.makedirs(path, mode=0o700)
+    check_private(path)
+
+
 def _choose(want: Path) -> Path:
     try:
-        if not os.path.lexists(want):
-            os.makedirs(want, mode=0o700)
-        check_private(want)
+        _make_private(want)
         return want
     except OSError as e:
         why = e.args[0] if isinstance(e, NotPrivate) else f"cannot create {want} ({e.strerror})"
@@ -139,9 +146,7 @@ def numba_cache(digest: str) -> bool:
     target = None
     if given:
         try:
-            if not os.path.lexists(given):
-                os.makedirs(given, mode=0o700)
-            check_private(given)
+            _make_private(given)
             target = given
         except OSError as e:
             why = e.args[0] if isinstance(e, NotPrivate) else f"cannot create it ({e.strerror})"
@@ -153,9 +158,7 @@ def numba_cache(digest: str) -> bool:
             return _numba_agrees(None)
         target = str(root / f"numba-{digest}")
         try:
-            if not os.path.lexists(target):
-                os.mkdir(target, mode=0o700)
-            check_private(target)
+            _make_private(target)
         except OSError as e:
             note(f"the map kernel compiles without a cache: {e}")
             return _numba_agrees(None)
