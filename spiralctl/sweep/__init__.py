@@ -21,7 +21,7 @@ dominated by a fixed Python overhead per integration step, so a chunk of 16
 cells costs about as much as one of 256 (``benchmarks/bench_sweep.py``
 prints the fixed cost per chunk). Batching 8 Monte Carlo variants of a
 165-cell grid into one call took 4.0 s against 22.6 s for one call per
-variant, with the same class in every cell (measured on the 2-core project
+variant, with the same class in every cell (measured on a 2-core virtual
 machine while choosing this design).
 
 Results are written chunk by chunk, in the client process, as they finish:
