@@ -544,7 +544,7 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
         Iterations after which the trajectories still running are ``failed``.
     controller : object, optional
         A vectorised dynamic controller integrated with the airframe (e.g.
-        :class:`spiralctl.law.law.LawBatchController`), the batch form of
+        the tests' ``tests/numpy_flights.py``, flying the law), the batch form of
         :func:`simulate`'s ``controller``. It has ``n_states`` (nc), ``x0``
         (shape (nc, n): the initial controller states), and
         ``derivative(x, xc, idx) -> xc_dot`` and ``output(x, xc, idx) -> u``

@@ -58,13 +58,16 @@ from ..codes import (COMPLETED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT, RECOVERE
 from ..errors import InputError
 from ..model import numeric as model
 from ..model.trim import GlidingTurn, check_condition, trim
+from . import rates
 from .design_point import DESIGN_POINT
 
 __all__ = [
     "LawParameters",
     "RecoveryLaw",
     "LawController",
-    "LawBatchController",
+    "law_vectors",
+    "kernel_flights",
+    "TAU_AW",
     "LAW_CLASSES",
     "LAW_THRUST",
     "LAW_THRUSTS",
@@ -85,7 +88,6 @@ __all__ = [
     "WINGS_LEVEL",
     "summary",
     "DelayedController",
-    "DelayedBatchController",
     "elevator_only",
     "held_controls",
     "fly_delayed",
@@ -104,6 +106,8 @@ LATERAL_INPUTS = ("delta_a", "delta_r")
 _LAT_U = [model.INPUT_NAMES.index(n) for n in LATERAL_INPUTS]
 #: |phi| below this is "wings level" in the reports [rad].
 WINGS_LEVEL = math.radians(5.0)
+#: Time constant of the elevator loop's back-calculation anti-windup [s].
+TAU_AW = 0.1
 
 
 @dataclass(frozen=True)
@@ -303,19 +307,30 @@ class RecoveryLaw:
         """Cap of the alpha command, alpha_stall - alpha_margin [rad]."""
         return self.aircraft.alpha_stall - self.params.alpha_margin
 
-    def pull_fraction(self, phi):
-        """Schedule of the pull on the bank `phi` [rad]: 1 (full) to 0 (none) [-]."""
-        a, b = self.params.phi_pull_full, self.params.phi_pull_none
-        s = np.clip((np.abs(phi) - a) / (b - a), 0.0, 1.0)
-        return 0.5 * (1.0 + np.cos(math.pi * s))
+    def numbers(self, engage: Engagement) -> dict:
+        """The law's numbers engaged at `engage`: the named parameters of
+        :func:`spiralctl.law.rates.law_rates` after the state (floats; arrays
+        of :class:`Engagement` fields give arrays)."""
+        p = self.params
+        lo, hi = self.limits()
+        K, k = np.asarray(self.K, float), np.asarray(self.K_lon, float)[0]
+        return {"alpha0": engage.alpha0, "q0": engage.q0, "delta_e0": engage.delta_e0,
+                "alpha_level": engage.alpha_level, "k_gamma": float(p.k_gamma),
+                "gamma_ref": float(p.gamma_ref), "alpha_pull": float(self.alpha_pull),
+                "phi_pull_full": float(p.phi_pull_full),
+                "phi_pull_none": float(p.phi_pull_none),
+                **{f"k_{s}_{x}": float(K[i, j]) for i, s in enumerate("ar")
+                   for j, x in enumerate(LATERAL_STATES)},
+                "k_alpha": float(k[0]), "k_q": float(k[1]), "k_z": float(k[2]),
+                "k_ff": float(self.k_ff),
+                **{f"{u}_min": float(v) for u, v in zip(("delta_e", "delta_a", "delta_r"), lo)},
+                **{f"{u}_max": float(v) for u, v in zip(("delta_e", "delta_a", "delta_r"), hi)},
+                "rate_max": float(self.rate_max), "tau": float(p.tau), "tau_aw": TAU_AW}
 
     def alpha_command(self, x, engage: Engagement) -> float:
-        """Alpha command [rad] at airframe state `x`: pull-up blended on |phi|, capped."""
-        p = self.params
-        gamma = flight_path_angle(x)
-        a_up = min(engage.alpha_level + p.k_gamma * (p.gamma_ref - gamma), self.alpha_pull)
-        a0 = engage.alpha0
-        return min(a0 + float(self.pull_fraction(x[5])) * (a_up - a0), self.alpha_pull)
+        """Alpha command [rad] at airframe state `x`: pull-up blended on |phi|, capped
+        (:func:`spiralctl.law.rates.law_rates`)."""
+        return _law_at(x, (0.0, 0.0, 0.0, 0.0), self.numbers(engage))[4]
 
     def raw_command(self, x, z: float, engage: Engagement) -> np.ndarray:
         """Surface commands [delta_e, delta_a, delta_r] [rad] before the travel limits.
@@ -329,12 +344,7 @@ class RecoveryLaw:
         engage : Engagement
             Where the law took over.
         """
-        da, dr = -self.K @ x[_LAT]
-        a_ref = self.alpha_command(x, engage)
-        k = self.K_lon[0]
-        de = (engage.delta_e0 + self.k_ff * (a_ref - engage.alpha0)
-              - k[0] * (x[0] - a_ref) - k[1] * (x[3] - engage.q0) - k[2] * z)
-        return np.array([de, da, dr])
+        return np.array(_law_at(x, (0.0, 0.0, 0.0, z), self.numbers(engage))[5:8])
 
     def limits(self):
         """(lower, upper) travel of [delta_e, delta_a, delta_r] [rad]."""
@@ -362,145 +372,78 @@ def flight_path_angle(x) -> float:
     return math.asin(max(-1.0, min(1.0, sg)))
 
 
+def _law_at(x, xc, numbers: dict):
+    """:func:`spiralctl.law.rates.law_rates` at airframe state `x` (Euler form) and
+    controller states `xc` (servo positions, alpha-error integral)."""
+    alpha, beta, p, q, r, phi, theta = (float(v) for v in x[:7])
+    de, da, dr, z = (float(v) for v in xc[:4])
+    return rates.law_rates(alpha, beta, p, q, r, phi, theta, de, da, dr, z, **numbers)
+
+
 class LawController:
     """The law flying three rate-limited servos: the ``controller`` of :func:`simulate`.
 
     States ``xc = [delta_e, delta_a, delta_r, z]``: the surface positions
     [rad], starting at the trim, and the integral of the alpha error
     [rad s], starting at 0. The output (what the airframe sees) is the
-    surface positions.
+    surface positions. The arithmetic is :func:`spiralctl.law.rates.law_rates`,
+    the function the compiled kernel flies the law's maps with.
     """
 
-    n_states = 4
+    n_states = rates.LAW_STATES
 
     def __init__(self, law: RecoveryLaw, turn: GlidingTurn):
         self.law = law
         self.turn = turn
         self.x0 = np.concatenate([np.array(turn.u, float), [0.0]])
         self.engagement = law.engage(turn)
-        self._lo, self._hi = law.limits()
-        self._rate, self._tau = law.rate_max, law.params.tau
-        self._tau_aw = 0.1  # anti-windup time constant [s]
+        self.numbers = law.numbers(self.engagement)
 
     def derivative(self, t, x, xc):
         """Servo rates clip((cmd - delta)/tau, -rate, rate) [rad/s] and z' [rad]."""
-        law = self.law
-        raw = law.raw_command(x, xc[3], self.engagement)
-        cmd = np.clip(raw, self._lo, self._hi)
-        servo = np.clip((cmd - xc[:3]) / self._tau, -self._rate, self._rate)
-        e = x[0] - law.alpha_command(x, self.engagement)
-        # Back-calculation anti-windup: while the elevator command is clipped, bleed
-        # the integral so the unclipped command returns to the limit in ~tau_aw.
-        # (Continuous in the state, unlike conditional integration, which makes
-        # an adaptive integrator chatter at the switch.)
-        e += (cmd[0] - raw[0]) / (-law.K_lon[0, 2] * self._tau_aw)
-        return np.concatenate([servo, [e]])
+        return np.array(_law_at(x, xc, self.numbers)[:4])
 
     def output(self, t, x, xc):
         """Surface positions [rad]."""
         return xc[:3]
 
 
-class LawBatchController:
-    """:class:`LawController` over a batch: the ``controller`` of
-    :func:`spiralctl.analysis.simulate.integrate_batch`.
+def _levels(ac: Aircraft, V, gamma_ref: float) -> np.ndarray:
+    """The wings-level alpha at `gamma_ref` of `ac` at each speed of `V` (one trim a speed)."""
+    lvl = {v: float(trim(ac, v, 0.0, gamma_ref, climb=True).alpha)
+           for v in np.unique(V).tolist()}
+    return np.array([lvl[v] for v in np.asarray(V, float).tolist()])
 
-    The same law, term by term (schedule on |phi|, alpha-command cap, LQR
-    gains, travel clipping, servo rate limits, back-calculation anti-windup),
-    in numpy over n trajectories, each engaged at its own trim. States
-    ``xc = [delta_e, delta_a, delta_r, z]`` of shape (4, n), starting at the
-    trim controls and z = 0; output the surface positions.
+
+def law_vectors(law: RecoveryLaw, x0, u0, V, tau=None) -> np.ndarray:
+    """The law engaged at each of n trims, as the kernel's law vectors.
 
     Parameters
     ----------
     law : RecoveryLaw
     x0 : ndarray, shape (7, n)
-        Trim states [rad, rad/s] (where the law engages).
+        Trim states [rad, rad/s] (where the law engages, :meth:`RecoveryLaw.engage`).
     u0 : ndarray, shape (3, n)
-        Trim controls [rad] (where the servos start).
+        Trim controls [rad].
     V : float or ndarray, shape (n,)
         Speed [m/s].
+    tau : float or ndarray, shape (n,), optional
+        Engage at t = tau, the surfaces held before (a clock state follows
+        the law's); None: at once, no clock.
+
+    Returns
+    -------
+    ndarray, shape (N_LAW, n)
+        Slots named in :mod:`spiralctl.law.rates` (:func:`spiralctl.maps.kernel.fly_chunk`).
     """
-
-    n_states = 4
-
-    def __init__(self, law: RecoveryLaw, x0, u0, V):
-        x0 = np.asarray(x0, float).reshape(7, -1)
-        u0 = np.asarray(u0, float).reshape(3, -1)
-        n = x0.shape[1]
-        V = np.broadcast_to(np.asarray(V, float), (n,))
-        self.law = law
-        self.alpha0, self.q0, self.delta_e0 = x0[0].copy(), x0[3].copy(), u0[0].copy()
-        self.phi0 = x0[5].copy()  # (the trim's bank: where t_level starts)
-        # As RecoveryLaw.engage: the nominal aircraft's wings-level alpha at gamma_ref,
-        # one trim per distinct speed.
-        lvl = {v: float(trim(law.aircraft, v, 0.0, law.params.gamma_ref,
-                             climb=True).alpha) for v in np.unique(V).tolist()}
-        self.alpha_level = np.array([lvl[v] for v in V.tolist()])
-        self.x0 = np.concatenate([u0, np.zeros((1, n))])
-        lo, hi = law.limits()
-        self._lo, self._hi = lo[:, None], hi[:, None]
-        self._rate, self._tau = law.rate_max, law.params.tau
-        self._tau_aw = 0.1  # anti-windup time constant [s], as LawController
-
-    @classmethod
-    def from_turns(cls, law: RecoveryLaw, turns) -> "LawBatchController":
-        """The law engaged at each of the trims `turns` (a sequence of GlidingTurn)."""
-        return cls(law, np.stack([t.x for t in turns], axis=1),
-                   np.stack([np.asarray(t.u, float) for t in turns], axis=1),
-                   np.array([t.V for t in turns]))
-
-    def alpha_command(self, x, idx):
-        """Alpha command [rad], shape (m,), as :meth:`RecoveryLaw.alpha_command`."""
-        law, p = self.law, self.law.params
-        alpha, beta, phi, theta = x[0], x[1], x[5], x[6]
-        sg = (np.sin(theta) * np.cos(beta) * np.cos(alpha)  # [1] Eq. (8)
-              - np.sin(phi) * np.cos(theta) * np.sin(beta)
-              - np.cos(phi) * np.cos(theta) * np.cos(beta) * np.sin(alpha))
-        gamma = np.arcsin(np.clip(sg, -1.0, 1.0))
-        a_up = np.minimum(self.alpha_level[idx] + p.k_gamma * (p.gamma_ref - gamma),
-                          law.alpha_pull)
-        a0 = self.alpha0[idx]
-        return np.minimum(a0 + law.pull_fraction(phi) * (a_up - a0), law.alpha_pull)
-
-    def raw_command(self, x, z, idx):
-        """Surface commands (3, m) [rad] before the travel limits, as
-        :meth:`RecoveryLaw.raw_command`."""
-        law = self.law
-        dadr = -law.K @ x[_LAT]
-        a_ref = self.alpha_command(x, idx)
-        k = law.K_lon[0]
-        de = (self.delta_e0[idx] + law.k_ff * (a_ref - self.alpha0[idx])
-              - k[0] * (x[0] - a_ref) - k[1] * (x[3] - self.q0[idx]) - k[2] * z)
-        return np.concatenate([de[None], dadr]), a_ref
-
-    def derivative(self, x, xc, idx):
-        """Servo rates and z' (4, m), as :meth:`LawController.derivative`."""
-        raw, a_ref = self.raw_command(x, xc[3], idx)
-        cmd = np.clip(raw, self._lo, self._hi)
-        servo = np.clip((cmd - xc[:3]) / self._tau, -self._rate, self._rate)
-        e = x[0] - a_ref + (cmd[0] - raw[0]) / (-self.law.K_lon[0, 2] * self._tau_aw)
-        return np.concatenate([servo, e[None]])
-
-    def output(self, x, xc, idx):
-        """Surface positions (3, m) [rad]."""
-        return xc[:3]
-
-    def kernel_constants(self) -> np.ndarray:
-        """The law's numbers per trajectory, shape (N_LAW, n), in the order the
-        compiled kernel reads them (:func:`spiralctl.maps.kernel.fly_chunk`): after
-        the law's, the engagement time (-inf: at once), the controller's
-        number of states and the bank of the trim."""
-        law, p = self.law, self.law.params
-        n = self.alpha0.size
-        lo, hi = law.limits()
-        per = [self.alpha0, self.q0, self.delta_e0, self.alpha_level]
-        fixed = ([p.k_gamma, p.gamma_ref, law.alpha_pull, p.phi_pull_full, p.phi_pull_none]
-                 + list(np.asarray(law.K, float).ravel()) + list(law.K_lon[0]) + [law.k_ff]
-                 + list(lo) + list(hi) + [self._rate, self._tau, self._tau_aw])
-        return np.vstack([np.asarray(per, float)]
-                         + [np.full((1, n), float(v)) for v in fixed + [-math.inf, 4]]
-                         + [self.phi0[None]])
+    x0 = np.asarray(x0, float).reshape(7, -1)
+    u0 = np.asarray(u0, float).reshape(3, -1)
+    n = x0.shape[1]
+    V = np.broadcast_to(np.asarray(V, float), (n,))
+    eng = Engagement(alpha0=x0[0], q0=x0[3], delta_e0=u0[0],
+                     alpha_level=_levels(law.aircraft, V, law.params.gamma_ref))
+    return rates.vectors(law.numbers(eng), rates.LAW_NUMBERS, n, controller=rates.LAW,
+                    n_states=rates.LAW_STATES, phi0=x0[5], tau=tau)
 
 
 #: Classes of a cell of the law's map.
@@ -580,14 +523,15 @@ class LawMap:
 def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
               rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
               criterion: str = "eq21", model=None, thrust: str = LAW_THRUST,
-              engine: str = "auto") -> LawMap:
-    """Fly the law from n cells at once through the batch engine.
+              engine: str = "auto", flights=None) -> LawMap:
+    """Fly the law from n cells at once on the compiled kernel.
 
     Each cell is trimmed (:func:`spiralctl.maps.recovery.trim_cells`, the trims of
-    the elevator-only map), the law engages at its trim, and all flights are
-    integrated together by :func:`spiralctl.analysis.simulate.integrate_batch` with
-    :class:`LawBatchController` over [0, T], stopping only at the stall or
-    a failure. A cell is ``recovered`` by the verdict of `criterion`
+    the elevator-only map), the law engages at its trim (:func:`law_vectors`),
+    and all flights are integrated by :func:`kernel_flights` (the compiled
+    kernel, :func:`spiralctl.maps.kernel.fly_chunk`, flying
+    :func:`spiralctl.law.rates.law_rates`) over [0, T], stopping only at the
+    stall or a failure. A cell is ``recovered`` by the verdict of `criterion`
     (:mod:`spiralctl.analysis.criteria`, the verdicts of :func:`fly`): for ``eq21``,
     Eq. (21) of [1]_ met at some t* in [0, T] with alpha < alpha_stall over
     all of [0, T]; both verdicts are kept (``class_eq21``,
@@ -620,11 +564,12 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
         Speed free: the thrust of the flights, one of :data:`LAW_THRUSTS`
         (default :data:`LAW_THRUST`).
     engine : {"auto", "kernel", "numpy"}
-        Who integrates the flights: the compiled kernel
-        (:func:`spiralctl.maps.kernel.fly_chunk`, the same integrator and law in
-        machine code; ``auto`` where numba imports) or the numpy batch engine
-        (:func:`spiralctl.analysis.simulate.integrate_batch`). Both give the same
-        classes (tests/maps/test_kernel.py).
+        Who solves the trims (:func:`spiralctl.maps.recovery.trim_cells`).
+    flights : callable, optional
+        The integrator of the flights, called as :func:`kernel_flights` (the
+        default). The tests pass the numpy batch engine's
+        (:func:`spiralctl.analysis.simulate.integrate_batch`) as a cross-check:
+        the same classes (tests/maps/test_kernel.py).
 
     Returns
     -------
@@ -637,10 +582,13 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
     .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
     """
     ac = law.aircraft if aircraft is None else aircraft
-    return _controller_cells(
-        lambda x0, u0, v, ok: LawBatchController(law, x0, u0, v), ac, V, phi, gamma, T=T,
-        rtol=rtol, atol=atol, h_max=h_max, criterion=criterion, model=model,
-        thrust=thrust, engine=engine)
+
+    def make(x0, u0, v, ok):
+        return law_vectors(law, x0, u0, v), np.concatenate([u0, np.zeros((1, v.size))])
+
+    return _controller_cells(make, ac, V, phi, gamma, T=T, rtol=rtol, atol=atol, h_max=h_max,
+                             criterion=criterion, model=model, thrust=thrust, engine=engine,
+                             flights=flights)
 
 
 def law_thrust(ac: Aircraft, T_trim, thrust: str = LAW_THRUST):
@@ -668,23 +616,33 @@ def _flight_params(ac, mdl, x0, u0, V, thrust):
     return P
 
 
-def _kernel_available() -> bool:
-    from ..maps import kernel
+def kernel_flights(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level):
+    """Fly n cells with their controllers on the compiled kernel.
 
-    return kernel.available()
+    Parameters
+    ----------
+    y0 : ndarray, shape (9 or 10 + controller states, n)
+        Initial states, as :func:`spiralctl.maps.kernel.fly_chunk` takes them.
+    V, P, C
+        Speeds [m/s], model parameters, law vectors (:func:`law_vectors`).
+    T, alpha_stop, rtol, atol, h_max, phi_level : float
+        As :func:`spiralctl.maps.kernel.fly_chunk`.
 
-
-def _fly_kernel(ctl, mdl, xs, V, P, *, T, alpha_stop, rtol, atol, h_max):
-    """The law's flights through the compiled kernel, as the batch engine's result."""
+    Returns
+    -------
+    BatchResult
+        :class:`spiralctl.analysis.simulate.BatchResult` of the flights.
+    """
+    from .. import codes as k
     from ..analysis import simulate as sim
     from ..maps import kernel
 
-    y0 = np.concatenate([mdl.quaternion_state(xs), ctl.x0])
-    res = kernel.fly_chunk(y0, V, P, ctl.kernel_constants(), T=T, alpha_stop=alpha_stop,
-                           rtol=rtol, atol=atol, h_max=h_max, phi_level=WINGS_LEVEL)
+    if not kernel.available():
+        raise InputError("the law's maps fly on the compiled kernel: they need numba "
+                         "(and SPIRALCTL_NO_KERNEL unset)")
+    res = kernel.fly_chunk(y0, V, P, C, T=T, alpha_stop=alpha_stop, rtol=rtol, atol=atol,
+                           h_max=h_max, phi_level=phi_level)
     asin = lambda v: np.arcsin(np.clip(v, -1.0, 1.0))  # noqa: E731
-    from .. import codes as k
-
     return sim.BatchResult(status=res[:, k.RES_STATUS].astype(int), t_end=res[:, k.RES_T_END],
                            t_recovery=res[:, k.RES_T_STAR],
                            gamma_min=asin(res[:, k.RES_SIN_GAMMA_MIN]),
@@ -701,12 +659,12 @@ def _fly_kernel(ctl, mdl, xs, V, P, *, T, alpha_stop, rtol, atol, h_max):
 
 def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_max,
                       criterion="eq21", tau=0.0, model=None, thrust="trim",
-                      engine="auto") -> LawMap:
-    """Trim n cells and fly ``make_controller(x0, u0, V, ok)`` from each through the batch
-    engine (``ok``: the indices of the cells that trim): the body of :func:`law_cells`,
+                      engine="auto", flights=None) -> LawMap:
+    """Trim n cells and fly from each the controller of ``make_controller(x0, u0, V,
+    ok)`` (its law vectors and initial states; ``ok``: the indices of the cells that
+    trim) by `flights` (:func:`kernel_flights`): the body of :func:`law_cells`,
     shared with :func:`delayed_cells`, whose recovery engages at `tau` (scalar or (n,)):
     a stall before it is said to be one."""
-    from ..analysis import simulate as sim
     from ..maps import recovery as rec
     from ..model.flight import get_model
 
@@ -729,24 +687,13 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
         x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(ph) * np.cos(theta),
                        psid * np.cos(ph) * np.cos(theta), ph, theta])
         u0 = np.stack([de0, da0, dr0])
-        ctl = make_controller(x0, u0, V[ok], ok)
+        C, xc0 = make_controller(x0, u0, V[ok], ok)
         P = _flight_params(ac, mdl, x0, u0, V[ok], thrust)
         xs = np.concatenate([x0, V[ok][None]]) if mdl.speed_free else x0
-        inner = ctl.inner if type(ctl) is DelayedBatchController else ctl
-        compiled = type(inner) is LawBatchController and type(inner.law) is RecoveryLaw
-        available = engine != "numpy" and _kernel_available()
-        if engine == "kernel" and not compiled:
-            raise InputError("engine='kernel' flies the recovery law (and the elevator-only "
-                             "law) only; the sequenced pilot flies in the numpy engine")
-        if engine == "kernel" and not available:
-            raise InputError("engine='kernel' needs numba (and SPIRALCTL_NO_KERNEL unset)")
-        if engine == "kernel" or (engine == "auto" and compiled and available):
-            r = _fly_kernel(ctl, mdl, xs, V[ok], P, T=T, alpha_stop=ac.alpha_stall,
-                            rtol=rtol, atol=atol, h_max=h_max)
-        else:
-            r = sim.integrate_batch(xs, None, V[ok], P, T, alpha_stop=ac.alpha_stall,
-                                    controller=ctl, phi_level=WINGS_LEVEL, rtol=rtol,
-                                    atol=atol, h_max=h_max, model=mdl)
+        r = (flights or kernel_flights)(
+            np.concatenate([mdl.quaternion_state(xs), xc0]), V[ok], P, C, T=T,
+            alpha_stop=ac.alpha_stall, rtol=rtol, atol=atol, h_max=h_max,
+            phi_level=WINGS_LEVEL)
         st = r.status
         verdict = {"eq21": r.eq21(), "sustained": r.sustained(gamma[ok])}
         lr = np.full(ok.size, "", dtype=object)
@@ -1128,52 +1075,6 @@ class DelayedController:
         return self.inner.output(t, x, xc)
 
 
-class DelayedBatchController:
-    """A :func:`spiralctl.analysis.simulate.integrate_batch` controller engaged at t = tau.
-
-    The batch interface has no time argument, so the time is carried as one
-    more controller state, the clock c (c' = 1, c(0) = 0), the last of
-    ``xc``. While c < tau every other derivative is zero (the surfaces held
-    at `u_held`); from then on `inner` (a batch controller whose first three
-    states are the surface positions, e.g. :class:`LawBatchController`)
-    flies.
-
-    Parameters
-    ----------
-    inner : batch controller
-    tau : float or ndarray, shape (n,)
-        Engagement time [s].
-    u_held : ndarray, shape (3, n)
-        Surface positions before tau [rad].
-    """
-
-    def __init__(self, inner, tau, u_held):
-        u_held = np.asarray(u_held, float).reshape(3, -1)
-        n = u_held.shape[1]
-        self.inner = inner
-        self.tau = np.broadcast_to(np.asarray(tau, float), (n,)).copy()
-        self.n_states = int(inner.n_states) + 1
-        x0 = np.array(inner.x0, float).reshape(int(inner.n_states), n)
-        self.x0 = np.concatenate([u_held, x0[3:], np.zeros((1, n))])
-
-    def derivative(self, x, xc, idx):
-        """(n_states, m): zero before tau except the clock, the inner's from tau on."""
-        d = self.inner.derivative(x, xc[:-1], idx)
-        d = np.where(xc[-1] < self.tau[idx], 0.0, d)
-        return np.concatenate([d, np.ones((1, d.shape[1]))])
-
-    def output(self, x, xc, idx):
-        """The surface positions (3, m)."""
-        return self.inner.output(x, xc[:-1], idx)
-
-    def kernel_constants(self) -> np.ndarray:
-        """As :meth:`LawBatchController.kernel_constants` (the inner law's), with
-        the engagement times and five states."""
-        C = self.inner.kernel_constants()
-        C[30], C[31] = self.tau, 5
-        return C
-
-
 def _inner_per_case(recoverer, law, pilot, turn):
     if recoverer == "law":
         return LawController(law, turn)
@@ -1226,12 +1127,12 @@ def fly_delayed(law: RecoveryLaw, turn: GlidingTurn, tau: float, d_delta_e: floa
 def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: float,
                   d_delta_e: float, *, recoverer: str = "law", pilot=None, T: float = 20.0,
                   rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
-                  criterion: str = "eq21", engine: str = "auto") -> LawMap:
-    """:func:`fly_delayed` from n cells at once through the batch engine.
+                  criterion: str = "eq21", engine: str = "auto", flights=None) -> LawMap:
+    """:func:`fly_delayed` from n cells at once on the compiled kernel.
 
     As :func:`law_cells` (same trims, same verdict: Eq. (21) at some t* in
     [0, T] with alpha below alpha_stall throughout), with the recovery engaged
-    at tau through :class:`DelayedBatchController`.
+    at tau: its law vectors carry the time of engagement and a clock state.
 
     Parameters
     ----------
@@ -1251,9 +1152,8 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
         Horizon [s] and batch integrator settings (as :func:`law_cells`).
     criterion : {"eq21", "sustained"}
         The verdict reported as the class (both are kept, as :func:`law_cells`).
-    engine : {"auto", "kernel", "numpy"}
-        As :func:`law_cells`; the sequenced pilot flies in the numpy engine
-        only (``auto`` picks it there).
+    engine, flights
+        As :func:`law_cells`.
 
     Returns
     -------
@@ -1261,21 +1161,18 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
     """
     _check_delay(tau, d_delta_e)
     ac = law.aircraft if aircraft is None else aircraft
-    if recoverer == "law":
-        def inner(x0, u0, v):
-            return LawBatchController(law, x0, u0, v)
-    elif recoverer == "elevator":
-        eo = elevator_only(law)
+    if recoverer in ("law", "elevator"):
+        flown = law if recoverer == "law" else elevator_only(law)
 
-        def inner(x0, u0, v):
-            return LawBatchController(eo, x0, u0, v)
+        def vectors(x0, u0, v, t):
+            return law_vectors(flown, x0, u0, v, tau=t), 1
     elif recoverer == "pilot":
         from .pilot import SequencedPilot
 
         pl = pilot or SequencedPilot.design(law.aircraft)
 
-        def inner(x0, u0, v):
-            return pl.batch_controller(x0, u0, v)
+        def vectors(x0, u0, v, t):
+            return pl.vectors(x0, u0, v, tau=t), 0
     else:
         raise InputError(f"recoverer must be one of {', '.join(DELAY_RECOVERERS)}, "
                          f"got {recoverer!r}")
@@ -1284,11 +1181,14 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
         *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma, tau))))
 
     def make(x0, u0, v, ok):
+        # the surfaces start where they are held, the law's integral and the clock at 0
         t = tau_all[ok]
-        return DelayedBatchController(inner(x0, u0, v), t, held_controls(ac, u0, d_delta_e, t))
+        C, more = vectors(x0, u0, v, t)
+        return C, np.concatenate([held_controls(ac, u0, d_delta_e, t),
+                                  np.zeros((more + 1, v.size))])
 
     return _controller_cells(make, ac, V, phi, gamma, T=T, rtol=rtol, atol=atol, h_max=h_max,
-                             criterion=criterion, tau=tau_all, engine=engine)
+                             criterion=criterion, tau=tau_all, engine=engine, flights=flights)
 
 
 def delay_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: float,

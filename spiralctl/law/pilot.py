@@ -31,10 +31,11 @@ Neuromuscular lag and surface limits
     travel. The recognition delay before the pilot acts at all is the delay
     of :func:`spiralctl.law.law.delayed_cells` (a separate parameter).
 
-The controller interfaces are those of :func:`spiralctl.analysis.simulate.simulate`
-(:class:`PilotController`) and :func:`spiralctl.analysis.simulate.integrate_batch`
-(:class:`PilotBatchController`), states ``xc = [delta_e, delta_a, delta_r]``
-(the surface positions), output the surface positions.
+The arithmetic is :func:`spiralctl.law.rates.pilot_rates`, run as it is by
+:class:`PilotController` (the controller of
+:func:`spiralctl.analysis.simulate.simulate`, states ``xc = [delta_e, delta_a,
+delta_r]``, the surface positions, and output them) and compiled by the map
+kernel, which flies it from :meth:`SequencedPilot.vectors`.
 
 References
 ----------
@@ -54,9 +55,9 @@ from ..aircraft.aircraft_file import Aircraft
 from ..analysis import linear
 from ..errors import InputError
 from ..model.trim import GlidingTurn, trim
+from . import rates
 
-__all__ = ["PilotParameters", "SequencedPilot", "PilotController", "PilotBatchController",
-           "alpha_for_load_factor"]
+__all__ = ["PilotParameters", "SequencedPilot", "PilotController", "alpha_for_load_factor"]
 
 
 @dataclass(frozen=True)
@@ -189,105 +190,70 @@ class SequencedPilot:
         return cls(aircraft=aircraft, params=p, design_turn=turn, L_p=L_p, L_da=L_da,
                    N_dr=N_dr, K_sp=np.asarray(K, float)[0], k_ff=k_ff)
 
-    def pull_fraction(self, phi):
-        """1 (full pull) for |phi| <= phi_pull_full, 0 for |phi| >= phi_pull_none [-]."""
-        a, b = self.params.phi_pull_full, self.params.phi_pull_none
-        s = np.clip((np.abs(phi) - a) / (b - a), 0.0, 1.0)
-        return 0.5 * (1.0 + np.cos(math.pi * s))
+    def numbers(self, x0, u0, V) -> dict:
+        """The pilot taking over at states `x0` (7,) or (7, n) with trim controls
+        `u0` (3,) or (3, n) at speed `V`: the named parameters of
+        :func:`spiralctl.law.rates.pilot_rates` after the state (floats, or
+        arrays of n)."""
+        ac, p = self.aircraft, self.params
+        x0, u0 = np.asarray(x0, float), np.asarray(u0, float)
+        V = np.broadcast_to(np.asarray(V, float), np.shape(x0[0]))
+        cap = ac.alpha_stall - p.alpha_margin
+        per_v = {}
+        for v in np.unique(V).tolist():
+            lvl = float(trim(ac, v, 0.0, p.gamma_ref, climb=True).alpha)
+            per_v[v] = (lvl, min(cap, alpha_for_load_factor(ac, v, p.n_max)))
+        lvl = np.array([per_v[v][0] for v in V.ravel().tolist()]).reshape(V.shape)
+        amax = np.array([per_v[v][1] for v in V.ravel().tolist()]).reshape(V.shape)
+        return {"delta_e0": u0[0], "delta_a0": u0[1], "delta_r0": u0[2], "alpha0": x0[0],
+                "q0": x0[3], "alpha_level": lvl, "alpha_max": amax, "k_phi": p.k_phi,
+                "p_max": p.p_max, "L_p": self.L_p, "L_da": self.L_da, "k_p": p.k_p,
+                "N_dr": self.N_dr, "k_beta": p.k_beta, "k_gamma": p.k_gamma,
+                "gamma_ref": p.gamma_ref, "k_ff": self.k_ff, "k_alpha": float(self.K_sp[0]),
+                "k_q": float(self.K_sp[1]), "phi_pull_full": p.phi_pull_full,
+                "phi_pull_none": p.phi_pull_none, "tau_nm": p.tau_nm,
+                "delta_e_min": ac.delta_e_min, "delta_a_min": -ac.delta_a_max,
+                "delta_r_min": -ac.delta_r_max, "delta_e_max": ac.delta_e_max,
+                "delta_a_max": ac.delta_a_max, "delta_r_max": ac.delta_r_max,
+                "rate_max": ac.surface_rate_max}
 
-    def batch_controller(self, x0, u0, V) -> "PilotBatchController":
-        """The pilot taking over at states `x0` (7, n) with trim controls `u0` (3, n)."""
-        return PilotBatchController(self, x0, u0, V)
+    def vectors(self, x0, u0, V, tau=None) -> np.ndarray:
+        """The pilot taking over at each of n trims (`x0` (7, n), `u0` (3, n), `V`), as
+        the kernel's law vectors (N_LAW, n) (:func:`spiralctl.law.law.law_vectors`;
+        `tau`: engaged then, with a clock)."""
+        x0 = np.asarray(x0, float).reshape(7, -1)
+        u0 = np.asarray(u0, float).reshape(3, -1)
+        n = x0.shape[1]
+        return rates.vectors(self.numbers(x0, u0, np.broadcast_to(np.asarray(V, float), (n,))),
+                        rates.PILOT_NUMBERS, n, controller=rates.PILOT,
+                        n_states=rates.PILOT_STATES, phi0=x0[5], tau=tau)
 
     def controller(self, turn: GlidingTurn) -> "PilotController":
         """The pilot taking over at trim `turn`, for :func:`spiralctl.analysis.simulate.simulate`."""
         return PilotController(self, turn)
 
 
-class PilotBatchController:
-    """:class:`SequencedPilot` over n trajectories, for :func:`spiralctl.analysis.simulate.integrate_batch`.
-
-    Parameters
-    ----------
-    pilot : SequencedPilot
-    x0 : ndarray, shape (7, n)
-        The trims the flights start from (the pilot's reference alpha0, q0).
-    u0 : ndarray, shape (3, n)
-        Their trim controls (the surfaces start there; delta_e0 is the
-        elevator the pilot relaxes to).
-    V : float or ndarray, shape (n,)
-        Speed [m/s].
-    """
-
-    n_states = 3
-
-    def __init__(self, pilot: SequencedPilot, x0, u0, V):
-        x0 = np.asarray(x0, float).reshape(7, -1)
-        u0 = np.asarray(u0, float).reshape(3, -1)
-        n = x0.shape[1]
-        V = np.broadcast_to(np.asarray(V, float), (n,))
-        ac, p = pilot.aircraft, pilot.params
-        self.pilot = pilot
-        self.alpha0, self.q0 = x0[0].copy(), x0[3].copy()
-        self.u0 = u0.copy()
-        cap = ac.alpha_stall - p.alpha_margin
-        per_v = {}
-        for v in np.unique(V).tolist():
-            lvl = float(trim(ac, v, 0.0, p.gamma_ref, climb=True).alpha)
-            per_v[v] = (lvl, min(cap, alpha_for_load_factor(ac, v, p.n_max)))
-        self.alpha_level = np.array([per_v[v][0] for v in V.tolist()])
-        self.alpha_max = np.array([per_v[v][1] for v in V.tolist()])
-        self.x0 = u0.copy()
-        self._lo = np.array([ac.delta_e_min, -ac.delta_a_max, -ac.delta_r_max])[:, None]
-        self._hi = np.array([ac.delta_e_max, ac.delta_a_max, ac.delta_r_max])[:, None]
-        self._rate = ac.surface_rate_max
-
-    def command(self, x, idx):
-        """The pilot's surface commands (3, m) [rad] at airframe states `x` (7, m)."""
-        pl, p = self.pilot, self.pilot.params
-        alpha, beta, pr, q, phi, theta = x[0], x[1], x[2], x[3], x[5], x[6]
-        u0 = self.u0[:, idx]
-        p_cmd = -np.clip(p.k_phi * phi, -p.p_max, p.p_max)
-        da = u0[1] + (-pl.L_p * p_cmd + p.k_p * abs(pl.L_p) * (p_cmd - pr)) / pl.L_da
-        dr = u0[2] + p.k_beta * beta / pl.N_dr
-        sg = (np.sin(theta) * np.cos(beta) * np.cos(alpha)  # [1] Eq. (8)
-              - np.sin(phi) * np.cos(theta) * np.sin(beta)
-              - np.cos(phi) * np.cos(theta) * np.cos(beta) * np.sin(alpha))
-        gamma = np.arcsin(np.clip(sg, -1.0, 1.0))
-        a_cmd = np.minimum(self.alpha_level[idx] + p.k_gamma * (p.gamma_ref - gamma),
-                           self.alpha_max[idx])
-        a0 = self.alpha0[idx]
-        de_pull = (u0[0] + pl.k_ff * (a_cmd - a0) - pl.K_sp[0] * (alpha - a_cmd)
-                   - pl.K_sp[1] * (q - self.q0[idx]))
-        de = u0[0] + pl.pull_fraction(phi) * (de_pull - u0[0])
-        return np.stack([de, da, dr])
-
-    def derivative(self, x, xc, idx):
-        """Surface rates (3, m): lag ``tau_nm`` towards the clipped command, rate-limited."""
-        cmd = np.clip(self.command(x, idx), self._lo, self._hi)
-        return np.clip((cmd - xc) / self.pilot.params.tau_nm, -self._rate, self._rate)
-
-    def output(self, x, xc, idx):
-        """Surface positions (3, m) [rad]."""
-        return xc[:3]
-
-
 class PilotController:
-    """:class:`PilotBatchController` for one flight: the ``controller`` of
-    :func:`spiralctl.analysis.simulate.simulate` (``derivative(t, x, xc)``, ``output(t, x, xc)``)."""
+    """The pilot flying one flight: the ``controller`` of
+    :func:`spiralctl.analysis.simulate.simulate` (``derivative(t, x, xc)``,
+    ``output(t, x, xc)``), states the surface positions, starting at the trim.
+    The arithmetic is :func:`spiralctl.law.rates.pilot_rates`."""
 
-    n_states = 3
+    n_states = rates.PILOT_STATES
 
     def __init__(self, pilot: SequencedPilot, turn: GlidingTurn):
         u0 = np.asarray(turn.u, float)
-        self._b = PilotBatchController(pilot, turn.x[:, None], u0[:, None], turn.V)
+        self.numbers = {k: float(v) for k, v in
+                        pilot.numbers(np.asarray(turn.x, float), u0, float(turn.V)).items()}
         self.x0 = u0.copy()
-        self._i = np.array([0])
 
     def derivative(self, t, x, xc):
-        """Surface rates (3,) [rad/s]."""
-        return self._b.derivative(np.asarray(x, float)[:, None],
-                                  np.asarray(xc, float)[:, None], self._i)[:, 0]
+        """Surface rates (3,) [rad/s]: lag ``tau_nm`` towards the clipped command,
+        rate-limited."""
+        alpha, beta, p, q, r, phi, theta = (float(v) for v in x[:7])
+        de, da, dr = (float(v) for v in xc[:3])
+        return np.array(rates.pilot_rates(alpha, beta, p, q, r, phi, theta, de, da, dr,
+                                          **self.numbers)[:3])
 
     def output(self, t, x, xc):
         """Surface positions (3,) [rad]."""

@@ -15,7 +15,7 @@ import threading
 #: The files whose code the kernel compiles (the key of its cache folder), from
 #: the package's folder.
 SOURCES = ("maps/kernel.py", "maps/_kernel_jit.py", "maps/_kernel_build.py", "codes.py",
-           "model/generated_scalar.py", "model/generated_scalar_free.py")
+           "model/generated_scalar.py", "model/generated_scalar_free.py", "law/rates.py")
 
 
 def sources_digest() -> str:

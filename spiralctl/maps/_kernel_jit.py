@@ -26,6 +26,9 @@ from ..codes import (COMPLETED, DECIDED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT,
                     RES_V_MAX_TO_T_STAR, RUNNING, STALL_LIMITED, STALLED, V_ALPHA_MAX,
                     V_GAMMA_MIN, V_HEIGHT, V_HEIGHT_TOTAL, V_N_MAX, V_STEP, V_T_STAR, V_V_MAX,
                     VERDICT_WIDTH)
+from ..law import rates as _rates
+from ..law.rates import (CLOCK as _CLOCK, CONTROLLER as _CONTROLLER, N_STATES as _N_STATES,
+                         PHI0 as _PHI0, PILOT as _PILOT, T_ENGAGE as _T_ENGAGE)
 from ._kernel_build import compile_lock, lane_layout, sources_digest, vector_math
 
 # A profile build (benchmarks/bench_parts.py sets SPIRALCTL_KERNEL_PROFILE=1 in
@@ -273,43 +276,64 @@ def _bank(z):
     e0, e1, e2, e3 = z[5], z[6], z[7], z[8]
     return math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
 
+# The recovery law's and the sequenced pilot's arithmetic (spiralctl.law.rates, one
+# definition each, which the one-flight controllers run as plain Python).
+_law = _jit()(_rates.law_rates)
+_pilot = _jit()(_rates.pilot_rates)
+
+
 @_jit()
 def _law_rates(k, s, z, nq, C):
-    """k[s, nq:nq + 4] = the recovery law's servo rates and alpha-error integral
-    rate at the state z (airframe, then the servo positions and the integral),
-    as spiralctl.law.LawBatchController.derivative; C: the law's numbers for
-    this cell (LawBatchController.kernel_constants). With C[31] = 5 states
-    the law engages at t = C[30], as spiralctl.law.DelayedBatchController:
-    before, the surfaces are held, and the fifth state is the clock."""
+    """k[s, nq:] = the rates of the controller's states at the state z (airframe,
+    then the controller's): the recovery law (servo positions, alpha-error
+    integral) or the sequenced pilot (surface positions), as C[CONTROLLER]
+    says; C: its law vector (spiralctl.law.rates names the slots). With a clock
+    (C[CLOCK] = 1, the last state, running at 1) the controller engages at
+    t = C[T_ENGAGE]: before, the surfaces are held."""
     alpha, beta, p, q, r = z[0], z[1], z[2], z[3], z[4]
     e0, e1, e2, e3 = z[5], z[6], z[7], z[8]
     n2 = e0**2 + e1**2 + e2**2 + e3**2
     phi = _bank(z)
     theta = math.asin(min(max(-2 * (e1 * e3 - e0 * e2) / n2, -1.0), 1.0))
-    sg = (math.sin(theta) * math.cos(beta) * math.cos(alpha)  # Eq. (8)
-          - math.sin(phi) * math.cos(theta) * math.sin(beta)
-          - math.cos(phi) * math.cos(theta) * math.cos(beta) * math.sin(alpha))
-    gamma = math.asin(min(max(sg, -1.0), 1.0))
-    a_up = min(C[3] + C[4] * (C[5] - gamma), C[6])
-    a0 = C[0]
-    sp = min(max((abs(phi) - C[7]) / (C[8] - C[7]), 0.0), 1.0)
-    pull = 0.5 * (1.0 + math.cos(math.pi * sp))
-    a_ref = min(a0 + pull * (a_up - a0), C[6])
-    da = -(C[9] * beta + C[10] * p + C[11] * r + C[12] * phi)
-    dr = -(C[13] * beta + C[14] * p + C[15] * r + C[16] * phi)
-    de = (C[2] + C[20] * (a_ref - a0) - C[17] * (alpha - a_ref) - C[18] * (q - C[1])
-          - C[19] * z[nq + 3])
-    for i in range(3):
-        raw = de if i == 0 else (da if i == 1 else dr)
-        cmd = min(max(raw, C[21 + i]), C[24 + i])
-        k[s, nq + i] = min(max((cmd - z[nq + i]) / C[28], -C[27]), C[27])
-        if i == 0:
-            k[s, nq + 3] = alpha - a_ref + (cmd - raw) / (-C[19] * C[29])
-    if C[31] == 5:  # engaged at t = tau (C[30]): the clock z[nq + 4] runs at 1
-        if z[nq + 4] < C[30]:
-            for i in range(4):
+    nc = int(C[_N_STATES])
+    if C[_CONTROLLER] == _PILOT:
+        g = _pilot(alpha, beta, p, q, r, phi, theta, z[nq], z[nq + 1], z[nq + 2],
+                   delta_e0=C[_rates.P_DELTA_E0], delta_a0=C[_rates.P_DELTA_A0],
+                   delta_r0=C[_rates.P_DELTA_R0], alpha0=C[_rates.P_ALPHA0],
+                   q0=C[_rates.P_Q0], alpha_level=C[_rates.P_ALPHA_LEVEL],
+                   alpha_max=C[_rates.P_ALPHA_MAX], k_phi=C[_rates.P_K_PHI],
+                   p_max=C[_rates.P_P_MAX], L_p=C[_rates.P_L_P], L_da=C[_rates.P_L_DA],
+                   k_p=C[_rates.P_K_P], N_dr=C[_rates.P_N_DR], k_beta=C[_rates.P_K_BETA],
+                   k_gamma=C[_rates.P_K_GAMMA], gamma_ref=C[_rates.P_GAMMA_REF],
+                   k_ff=C[_rates.P_K_FF], k_alpha=C[_rates.P_K_ALPHA], k_q=C[_rates.P_K_Q],
+                   phi_pull_full=C[_rates.P_PHI_PULL_FULL],
+                   phi_pull_none=C[_rates.P_PHI_PULL_NONE], tau_nm=C[_rates.P_TAU_NM],
+                   delta_e_min=C[_rates.P_DELTA_E_MIN], delta_a_min=C[_rates.P_DELTA_A_MIN],
+                   delta_r_min=C[_rates.P_DELTA_R_MIN], delta_e_max=C[_rates.P_DELTA_E_MAX],
+                   delta_a_max=C[_rates.P_DELTA_A_MAX], delta_r_max=C[_rates.P_DELTA_R_MAX],
+                   rate_max=C[_rates.P_RATE_MAX])
+        k[s, nq], k[s, nq + 1], k[s, nq + 2] = g[0], g[1], g[2]
+    else:
+        f = _law(alpha, beta, p, q, r, phi, theta, z[nq], z[nq + 1], z[nq + 2], z[nq + 3],
+                 alpha0=C[_rates.ALPHA0], q0=C[_rates.Q0], delta_e0=C[_rates.DELTA_E0],
+                 alpha_level=C[_rates.ALPHA_LEVEL], k_gamma=C[_rates.K_GAMMA],
+                 gamma_ref=C[_rates.GAMMA_REF], alpha_pull=C[_rates.ALPHA_PULL],
+                 phi_pull_full=C[_rates.PHI_PULL_FULL],
+                 phi_pull_none=C[_rates.PHI_PULL_NONE], k_a_beta=C[_rates.K_A_BETA],
+                 k_a_p=C[_rates.K_A_P], k_a_r=C[_rates.K_A_R], k_a_phi=C[_rates.K_A_PHI],
+                 k_r_beta=C[_rates.K_R_BETA], k_r_p=C[_rates.K_R_P], k_r_r=C[_rates.K_R_R],
+                 k_r_phi=C[_rates.K_R_PHI], k_alpha=C[_rates.K_ALPHA], k_q=C[_rates.K_Q],
+                 k_z=C[_rates.K_Z], k_ff=C[_rates.K_FF], delta_e_min=C[_rates.DELTA_E_MIN],
+                 delta_a_min=C[_rates.DELTA_A_MIN], delta_r_min=C[_rates.DELTA_R_MIN],
+                 delta_e_max=C[_rates.DELTA_E_MAX], delta_a_max=C[_rates.DELTA_A_MAX],
+                 delta_r_max=C[_rates.DELTA_R_MAX], rate_max=C[_rates.RATE_MAX],
+                 tau=C[_rates.TAU], tau_aw=C[_rates.TAU_AW])
+        k[s, nq], k[s, nq + 1], k[s, nq + 2], k[s, nq + 3] = f[0], f[1], f[2], f[3]
+    if C[_CLOCK] == 1.0:  # engaged at t = C[T_ENGAGE]: the clock z[nq + nc] runs at 1
+        if z[nq + nc] < C[_T_ENGAGE]:
+            for i in range(nc):
                 k[s, nq + i] = 0.0
-        k[s, nq + 4] = 1.0
+        k[s, nq + nc] = 1.0
 
 
 # (a call, not inlined by numba: inlined at each of its two call sites, it was typed
@@ -355,10 +379,11 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     met and sin(gamma) fallen below ``sg0`` = sin(gamma0) after it (the
     ``stop_when_decided`` of :func:`spiralctl.simulate.integrate_batch`).
 
-    ``C``: the recovery law's numbers (see _law_rates; empty: none, the
-    controls are `u`). With a law, the state carries its 4 (or 5) states
-    after the airframe's, the controls are its servo positions, and the
-    error norm runs over all of it, as integrate_batch with a controller.
+    ``C``: the law vector of the controller flying (the recovery law or the
+    pilot, see _law_rates; empty: none, the controls are `u`). With a
+    controller, the state carries its states (and its clock) after the
+    airframe's, the controls are its surface positions, and the error norm
+    runs over all of it, as integrate_batch with a controller.
     ``phi_level`` >= 0: record the first time |phi| < phi_level. ``W``: the work
     array, shape (9, >= the state's length): rows 0-6 the stages, 7 the state,
     8 the stage argument.
@@ -374,7 +399,8 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     """
     nan = math.nan
     ns = y0.shape[0]
-    nc = int(C[31]) if C.shape[0] else 0  # the law's 4 (or 5) states follow
+    # the controller's states (and its clock) follow the airframe's
+    nc = int(C[_N_STATES] + C[_CLOCK]) if C.shape[0] else 0
     nq = ns - nc
     free = nq == 10  # the speed-free model: V is the last airframe state
     k = W  # rows 0-6
@@ -382,7 +408,7 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     acc = W[8]
     for i in range(ns):
         y[i] = y0[i]
-    if nc:  # the law flies: the controls are its servo positions
+    if nc:  # a controller flies: the controls are its surface positions
         for i in range(3):
             u[i] = y[nq + i]
         _law_rates(k, 0, y, nq, C)
@@ -403,9 +429,9 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     nmax = n0
     t_rec = nan
     # first |phi| < phi_level (linear inside the step; phi_level < 0: not asked),
-    # at t = 0 on the bank of the trim as given, C[32], as integrate_batch does
+    # at t = 0 on the bank of the trim as given, C[PHI0], as integrate_batch does
     t_lvl = nan
-    if phi_level >= 0 and (abs(C[32]) if nc else abs(_bank(y))) < phi_level:
+    if phi_level >= 0 and (abs(C[_PHI0]) if nc else abs(_bank(y))) < phi_level:
         t_lvl = 0.0
     s_at = nan
     h_at = nan

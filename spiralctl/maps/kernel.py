@@ -57,8 +57,9 @@ from ..codes import N_OUT, N_RES  # noqa: E402 - (the columns of the rows return
 from ._kernel_build import (LANE_WORK, WORK, compile_lock, lane_layout,  # noqa: E402, F401
                             sources_digest, vector_math)
 
-#: Numbers of the recovery law per cell (see :func:`fly_chunk`).
-N_LAW = 33
+#: Numbers of the law vector per cell (see :func:`fly_chunk`; the slots are
+#: named in :mod:`spiralctl.law.rates`).
+from ..law.rates import N_LAW  # noqa: E402
 #: Cells of one block, a thread's unit of work, and the longest chain of the
 #: neighbour seeding of the stall-limit search (see :func:`classify_chunk`).
 BLOCK = 32
@@ -312,25 +313,28 @@ def _run_lanes(args, seed, bank):
 
 
 def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
-    """Fly the recovery law from n trims with the compiled integrator.
+    """Fly a controller (the recovery law, or the sequenced pilot) from n trims
+    with the compiled integrator.
 
-    The closed loop of :class:`spiralctl.law.LawBatchController` (schedule on
+    The closed loop of :func:`spiralctl.law.rates.law_rates` (schedule on
     |phi|, alpha command, LQR gains, travel clipping, servo rate limits,
-    anti-windup), one response per cell to T or the stall, as
-    :func:`spiralctl.simulate.integrate_batch` with that controller.
+    anti-windup) or of :func:`spiralctl.law.rates.pilot_rates`, one response
+    per cell to T or the stall, engaged at t = 0 or, with a clock, at the
+    law vector's ``T_ENGAGE`` (the surfaces held until then).
 
     Parameters
     ----------
-    y0 : ndarray, shape (9 or 10 + 4 or 5, n)
-        Initial states: quaternion form (V last if speed free), then the servo
-        positions, the alpha-error integral (and the clock of a law engaged
-        late).
+    y0 : ndarray, shape (9 or 10 + N_STATES + CLOCK, n)
+        Initial states: quaternion form (V last if speed free), then the
+        controller's (the surface positions, the law's alpha-error integral),
+        then the clock (0) if it has one.
     V : ndarray, shape (n,)
         Speed [m/s] (unused speed free).
     P : ndarray, shape (P,) or (P, n)
         Parameter vector(s) of the model flown.
     C : ndarray, shape (N_LAW, n)
-        The law's numbers per cell (:func:`spiralctl.law.kernel_constants`).
+        The law vector of each cell (:mod:`spiralctl.law.rates`;
+        :func:`spiralctl.law.law.law_vectors`), one controller for all.
     T, alpha_stop, rtol, atol, h_max : float
         Horizon [s], stall [rad], tolerances, largest step [s].
     phi_level : float, optional
@@ -342,23 +346,29 @@ def fly_chunk(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level=None):
         The summary of each response (see ``integrate``).
     """
     from ..errors import InputError
+    from ..law import rates
 
     _check_numbers(rtol, T=T, atol=atol, h_max=h_max)
     y0 = np.asarray(y0, float)
     C = np.asarray(C, float)
     P = np.asarray(P, float)
     n = y0.shape[1] if y0.ndim == 2 else 0
-    nc = C[31, 0] if C.shape == (N_LAW, n) and n else 4
-    if y0.ndim != 2 or C.shape != (N_LAW, n) or (n and (
-            nc not in (4, 5) or np.any(C[31] != nc) or y0.shape[0] - nc not in (9, 10))):
-        raise InputError(f"fly_chunk: states of shape (9 or 10 + 4 or 5, n) and law numbers "
-                         f"of shape ({N_LAW}, n), one controller for all, expected; got "
-                         f"{y0.shape} and {C.shape}")
+    ok = y0.ndim == 2 and C.shape == (N_LAW, n)
+    if ok and n:
+        kind, ns, clock = C[rates.CONTROLLER], C[rates.N_STATES], C[rates.CLOCK]
+        own = rates.PILOT_STATES if kind[0] == rates.PILOT else rates.LAW_STATES
+        ok = (kind[0] in (rates.LAW, rates.PILOT) and clock[0] in (0, 1) and ns[0] == own
+              and all(np.all(a == a[0]) for a in (kind, ns, clock))
+              and y0.shape[0] - ns[0] - clock[0] in (9, 10))
+    if not ok:
+        raise InputError(f"fly_chunk: states of shape (9 or 10 + the controller's, n) and law "
+                         f"vectors of shape ({N_LAW}, n), one controller for all, expected; "
+                         f"got {y0.shape} and {C.shape}")
     if n:
         from ..model import generated_scalar as _generated_scalar, generated_scalar_free as _generated_scalar_free
 
-        need = (_generated_scalar_free if y0.shape[0] - nc == 10
-                else _generated_scalar).N_PARAMS
+        free = y0.shape[0] - C[rates.N_STATES, 0] - C[rates.CLOCK, 0] == 10
+        need = (_generated_scalar_free if free else _generated_scalar).N_PARAMS
         if P.ndim not in (1, 2) or P.shape[0] != need or (P.ndim == 2 and P.shape[1] != n):
             raise InputError(f"fly_chunk: {need} parameters per cell for this model, got an "
                              f"array of shape {P.shape}")

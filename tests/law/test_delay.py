@@ -34,19 +34,13 @@ def test_tau_zero_is_the_undelayed_law_exactly(law, fig4):
     a, b = L.fly(law, fig4, 20.0), L.fly_delayed(law, fig4, 0.0, DE, 20.0)
     assert np.array_equal(a.t, b.t) and np.array_equal(a.x, b.x)
     assert a.height_lost == b.height_lost and a.t_recovery == b.t_recovery
-    # batch: the delayed controller's law part is the law, bit for bit, at any state
-    rng = np.random.default_rng(1)
+    # the maps: the law vectors of the delayed law are the law's, with the engagement
+    from spiralctl.law import rates
+
     x0, u0 = fig4.x[:, None], np.asarray(fig4.u, float)[:, None]
-    inner = L.LawBatchController(law, x0, u0, fig4.V)
-    d = L.DelayedBatchController(L.LawBatchController(law, x0, u0, fig4.V), 0.0,
-                                 L.held_controls(fig4.aircraft, u0, DE, 0.0))
-    assert np.array_equal(d.x0[:4], inner.x0) and d.x0[4, 0] == 0.0
-    idx = np.zeros(5, int)
-    x = fig4.x[:, None] + 0.1 * rng.standard_normal((7, 5))
-    xc = np.vstack([inner.x0 + 0.05 * rng.standard_normal((4, 5)), rng.uniform(0, 5, (1, 5))])
-    assert np.array_equal(d.derivative(x, xc, idx)[:4], inner.derivative(x, xc[:4], idx))
-    assert np.array_equal(d.derivative(x, xc, idx)[4], np.ones(5))
-    assert np.array_equal(d.output(x, xc, idx), inner.output(x, xc[:4], idx))
+    c0, c1 = L.law_vectors(law, x0, u0, fig4.V), L.law_vectors(law, x0, u0, fig4.V, tau=0.0)
+    assert np.array_equal(c0[:rates.N_NUMBERS], c1[:rates.N_NUMBERS])
+    assert (c0[rates.CLOCK, 0], c1[rates.CLOCK, 0], c1[rates.T_ENGAGE, 0]) == (0.0, 1.0, 0.0)
     # batch flights: the clock state only changes the error norm -> agree to tolerance
     m0 = L.law_cells(law, None, 35.0, fig4.phi, fig4.gamma)
     m1 = L.delayed_cells(law, None, 35.0, fig4.phi, fig4.gamma, 0.0, DE)

@@ -94,10 +94,13 @@ def test_fig4_recovers_with_the_law_within_limits(law, fig4):
     assert np.all(r.alpha < ac.alpha_stall)
     e = simulate(fig4, DE)
     assert not e.recovered and r.height_lost < e.height_lost / 5
-    # travel and rate limits of every surface
+    # travel and rate limits of every surface (the travel to 1e-6 rad: the servo
+    # position is sampled from DOP853's dense output, whose polynomial across the kink
+    # where the aileron reaches its limit and leaves it overshoots the limit by an
+    # amount that depends on where the steps fall, measured from 5e-13 to 1.1e-7 rad)
     lo = np.array([ac.delta_e_min, -ac.delta_a_max, -ac.delta_r_max])
     hi = np.array([ac.delta_e_max, ac.delta_a_max, ac.delta_r_max])
-    assert np.all(r.u >= lo[:, None] - 1e-9) and np.all(r.u <= hi[:, None] + 1e-9)
+    assert np.all(r.u >= lo[:, None] - 1e-6) and np.all(r.u <= hi[:, None] + 1e-6)
     rate = np.abs(np.diff(r.u, axis=1)) / np.diff(r.t)
     assert rate.max() <= ac.surface_rate_max * (1 + 1e-6)
     assert rate.max() > 0.9 * ac.surface_rate_max  # the limit is met, so it is what binds
@@ -224,7 +227,7 @@ def test_cli_recover_table_json_plot_and_errors(tmp_path, capsys):
         assert err.startswith("spiralctl: error:") and pat in err and err.count("\n") == 1
 
 
-# -- the law through the batch engine (integrate_batch + LawBatchController) -------
+# -- the law's maps (the compiled kernel flying spiralctl.law.rates.law_rates) -------
 
 #: Sample cells for batch == fly: (V [m/s], phi0 [deg], gamma0 [deg]); Fig. 4, its mirror,
 #: both speeds, shallow to steep glides, wings level.
@@ -241,29 +244,54 @@ def _batch_vs_fly(law, ac, cells):
     return m, flights
 
 
-def test_batch_controller_is_the_scalar_law(law, ac):
-    """LawBatchController.derivative/output == LawController's, state by state, in every
-    regime (random states and servo positions that saturate the commands)."""
-    from spiralctl.law.law import LawBatchController, LawController
+def _documented_law(law, turn, x, xc):
+    """The law as the module's text states it, in numpy: the reference of the tests."""
+    p, eng = law.params, law.engage(turn)
+    alpha, beta, pr, q, r, phi, theta = x
+    sg = (np.sin(theta) * np.cos(beta) * np.cos(alpha) - np.sin(phi) * np.cos(theta)
+          * np.sin(beta) - np.cos(phi) * np.cos(theta) * np.cos(beta) * np.sin(alpha))
+    a_up = min(eng.alpha_level + p.k_gamma * (p.gamma_ref - np.arcsin(sg)), law.alpha_pull)
+    s = np.clip((abs(phi) - p.phi_pull_full) / (p.phi_pull_none - p.phi_pull_full), 0, 1)
+    a_ref = min(eng.alpha0 + 0.5 * (1 + np.cos(np.pi * s)) * (a_up - eng.alpha0),
+                law.alpha_pull)
+    k = law.K_lon[0]
+    raw = np.concatenate([[eng.delta_e0 + law.k_ff * (a_ref - eng.alpha0)
+                           - k @ [alpha - a_ref, q - eng.q0, xc[3]]],
+                          -law.K @ np.array([beta, pr, r, phi])])
+    lo, hi = law.limits()
+    cmd = np.clip(raw, lo, hi)
+    servo = np.clip((cmd - xc[:3]) / p.tau, -law.rate_max, law.rate_max)
+    # (back-calculation anti-windup, time constant 0.1 s)
+    return np.append(servo, alpha - a_ref + (cmd[0] - raw[0]) / (-k[2] * 0.1))
+
+
+def test_the_law_is_the_documented_law(law, ac):
+    """LawController's rates (spiralctl.law.rates.law_rates, the function the kernel
+    compiles) are the law of the module's text computed in numpy, in every regime
+    (random states and servo positions that saturate the commands); the law vectors
+    the kernel flies carry the numbers the controller uses, trim by trim."""
+    from spiralctl.law import rates
+    from spiralctl.law.law import LawController, law_vectors
 
     turns = [trim(ac, v, math.radians(p), math.radians(q)) for v, p, q in SAMPLE]
-    bc = LawBatchController.from_turns(law, turns)
     rng = np.random.default_rng(5)
-    n = len(turns)
-    x = np.stack([t.x for t in turns], axis=1) + rng.normal(0, 0.2, (7, n))
-    xc = bc.x0 + rng.normal(0, 0.3, (4, n))
-    idx = np.arange(n)[::-1]  # a subset in another order: per-trajectory data follow idx
-    got_d = bc.derivative(x[:, idx], xc[:, idx], idx)
-    got_u = bc.output(x[:, idx], xc[:, idx], idx)
     saturated = 0
-    for j, i in enumerate(idx):
-        sc = LawController(law, turns[i])
-        np.testing.assert_allclose(got_d[:, j], sc.derivative(0.0, x[:, i], xc[:, i]),
-                                   rtol=1e-12, atol=1e-12)
-        np.testing.assert_array_equal(got_u[:, j], sc.output(0.0, x[:, i], xc[:, i]))
-        saturated += np.any(np.abs(got_d[:3, j]) == law.rate_max)
+    for t in turns:
+        sc = LawController(law, t)
+        x = t.x + rng.normal(0, 0.2, 7)
+        xc = sc.x0 + rng.normal(0, 0.3, 4)
+        got = sc.derivative(0.0, x, xc)
+        np.testing.assert_allclose(got, _documented_law(law, t, x, xc), rtol=1e-12,
+                                   atol=1e-12)
+        np.testing.assert_array_equal(sc.output(0.0, x, xc), xc[:3])
+        saturated += np.any(np.abs(got[:3]) == law.rate_max)
     assert saturated >= 2  # the rate limit was exercised
-    np.testing.assert_array_equal(bc.x0, np.stack([LawController(law, t).x0 for t in turns], 1))
+    C = law_vectors(law, np.stack([t.x for t in turns], 1),
+                    np.stack([t.u for t in turns], 1), [t.V for t in turns])
+    for j, t in enumerate(turns):
+        numbers = LawController(law, t).numbers
+        assert [numbers[nm] for nm in rates.LAW_NUMBERS] == list(C[:rates.N_NUMBERS, j])
+        assert C[rates.PHI0, j] == t.phi and C[rates.CLOCK, j] == 0.0
 
 
 @pytest.mark.slow  # (a per-case reference: solve_ivp flights of sample cells)

@@ -10,6 +10,7 @@ from spiralctl.maps import kernel
 from spiralctl.maps.recovery import CLASSES, classify_cells
 
 from boundaries import covering_cells
+from numpy_flights import numpy_flights
 
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba not installed")
 
@@ -354,9 +355,10 @@ def test_speed_free_map_needs_the_kernel(ac):
         classify_cells(ac, 35.0, 0.5, -0.2, model="speed-free", engine="numpy")
 
 
-def _law_states(ac, law_, n, seed):
-    """Random airframe and servo states near a trim, and the controller there."""
-    from spiralctl.law import law as lawmod
+def _law_states(ac, law_, n, seed, pilot=None, tau=None):
+    """Random airframe and controller states near a trim, and the law vector there
+    (the law's, or the pilot's; engaged at `tau` with a clock)."""
+    from spiralctl.law import law as lawmod, rates
     from spiralctl.maps.recovery import trim_cells
 
     V, phi, gam = np.array([35.0]), np.radians([40.0]), np.radians([-10.0])
@@ -364,19 +366,47 @@ def _law_states(ac, law_, n, seed):
     alpha, beta, theta, psid, de0, da0, dr0 = z
     x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(phi) * np.cos(theta),
                    psid * np.cos(phi) * np.cos(theta), phi, theta])
-    ctl = lawmod.LawBatchController(law_, x0, np.stack([de0, da0, dr0]), V)
+    u0 = np.stack([de0, da0, dr0])
+    C = (lawmod.law_vectors(law_, x0, u0, V, tau=tau) if pilot is None
+         else pilot.vectors(x0, u0, V, tau=tau))
+    own = int(C[rates.N_STATES, 0])
     rng = np.random.default_rng(seed)
+    xq = model_quaternion(x0 + rng.normal(size=(7, n)) * 0.05)
+    # (the pilot's lag is five times the law's servo's: its surfaces further off to
+    # meet the rate limit)
+    spread = np.array([[0.05], [0.05], [0.05], [0.02]])[:own] * (1 if pilot is None else 5)
+    xc = np.concatenate([u0, np.zeros((own - 3, 1))]) + rng.normal(size=(own, n)) * spread
+    # half the servos close to what the controller commands there (rates inside the limits)
+    x = _euler(xq)
+    for j in range(0, n, 2):
+        raw = _python_rates(C[:, 0], x[:, j], xc[:, j])[-3:]
+        lo = C[[rates.DELTA_E_MIN, rates.DELTA_A_MIN, rates.DELTA_R_MIN], 0]
+        hi = C[[rates.DELTA_E_MAX, rates.DELTA_A_MAX, rates.DELTA_R_MAX], 0]
+        if pilot is not None:
+            lo = C[[rates.P_DELTA_E_MIN, rates.P_DELTA_A_MIN, rates.P_DELTA_R_MIN], 0]
+            hi = C[[rates.P_DELTA_E_MAX, rates.P_DELTA_A_MAX, rates.P_DELTA_R_MAX], 0]
+        xc[:3, j] = np.clip(raw, lo, hi) + rng.normal(size=3) * 1e-3
+    if tau is not None:  # the clock, before and after the engagement
+        xc = np.concatenate([xc, rng.uniform(0.0, 2.0 * tau, (1, n))])
+    return C[:, 0].copy(), xq, xc
+
+
+def _euler(xq):
     from spiralctl.model import numeric as model
 
-    xq = model_quaternion(x0 + rng.normal(size=(7, n)) * 0.05)
-    xc = ctl.x0 + rng.normal(size=(4, n)) * np.array([[0.05], [0.05], [0.05], [0.02]])
-    # half the servos close to what the law commands there (rates inside the limits)
-    idx = np.zeros(n, int)
-    raw, _a = ctl.raw_command(model.euler_state(xq)[0][:7], xc[3], idx)
-    near = np.arange(n) % 2 == 0
-    xc[:3, near] = (np.clip(raw, ctl._lo, ctl._hi)[:, near]
-                    + rng.normal(size=(3, near.sum())) * 1e-3)
-    return ctl, xq, xc
+    return model.euler_state(xq)[0][:7]
+
+
+def _python_rates(c, x, xc):
+    """The plain-Python law (or pilot) of the law vector `c` at Euler state `x`."""
+    from spiralctl.law import rates
+
+    law = c[rates.CONTROLLER] == rates.LAW
+    names = rates.LAW_NUMBERS if law else rates.PILOT_NUMBERS
+    own = int(c[rates.N_STATES])
+    f = rates.law_rates if law else rates.pilot_rates
+    return np.array(f(*map(float, x), *map(float, xc[:own]),
+                      **dict(zip(names, map(float, c[:len(names)])))))
 
 
 def model_quaternion(x):
@@ -386,29 +416,55 @@ def model_quaternion(x):
 
 
 @_NUMBA_PATH
-def test_law_rates_in_the_kernel_equal_the_controllers(ac):
-    """The compiled law (servo rates, anti-windup) is the batch controller's, to
-    1e-12 (the batch controller sums K x by BLAS, in another order; a rate inside
-    its limit is a small difference over tau), at servos close to the command
-    (rates inside the limits) and far from it (the rate limits active)."""
-    from spiralctl.law import law as lawmod
-    from spiralctl.model import numeric as model
+@pytest.mark.parametrize("who, tau", [("law", None), ("law", 1.0), ("pilot", None),
+                                      ("pilot", 1.0)])
+def test_law_rates_in_the_kernel_equal_the_python_ones(ac, who, tau):
+    """The compiled controller (the law's servo rates and anti-windup, or the pilot's
+    surface rates) at a quaternion state is the plain-Python function at its Euler
+    form, to 1e-12 (the Euler angles of the quaternion, computed twice), at servos
+    close to the command (rates inside the limits) and far from it (the rate limits
+    active); with a clock, zero before the engagement and the clock's rate 1."""
+    from spiralctl.law import law as lawmod, rates
+    from spiralctl.law.pilot import SequencedPilot
 
     kj = _jit()
     law_ = lawmod.design(ac)
-    ctl, xq, xc = _law_states(ac, law_, 300, 3)
-    n = xq.shape[1]
-    want = ctl.derivative(model.euler_state(xq)[0][:7], xc, np.zeros(n, int))
-    C = ctl.kernel_constants()[:, 0].copy()
-    got = np.empty((4, n))
-    k = np.zeros((1, 13))
+    pilot = SequencedPilot.design(ac) if who == "pilot" else None
+    C, xq, xc = _law_states(ac, law_, 300, 3, pilot=pilot, tau=tau)
+    n, m = xq.shape[1], xc.shape[0]
+    own = int(C[rates.N_STATES])
+    x = _euler(xq)
+    want = np.array([_python_rates(C, x[:, j], xc[:, j])[:own] for j in range(n)]).T
+    rate = C[rates.RATE_MAX if pilot is None else rates.P_RATE_MAX]
+    for axis in range(3):  # each surface both inside and at its rate limit
+        at = np.abs(want[axis]) == rate
+        assert at.any() and (~at).any()
+    if tau is not None:
+        before = xc[-1] < tau
+        assert before.any() and (~before).any()
+        want = np.concatenate([np.where(before, 0.0, want), np.ones((1, n))])
+    got = np.empty((m, n))
+    k = np.zeros((1, 9 + m))
     for j in range(n):
         kj._law_rates(k, 0, np.concatenate([xq[:, j], xc[:, j]]), 9, C)
         got[:, j] = k[0, 9:]
-    for axis in range(3):  # each surface both inside and at its rate limit
-        at = np.abs(want[axis]) == ctl._rate
-        assert at.any() and (~at).any()
     np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+
+
+def test_law_vector_slots_are_the_parameters():
+    """The law vector's slots name the parameters of law_rates and pilot_rates, in
+    order, and nothing else: one layout, read by name by the kernel and the law."""
+    import inspect
+
+    from spiralctl.law import rates
+
+    for f, names, prefix, state in ((rates.law_rates, rates.LAW_NUMBERS, "", 11),
+                                    (rates.pilot_rates, rates.PILOT_NUMBERS, "P_", 10)):
+        assert tuple(inspect.signature(f).parameters)[state:] == names
+        assert [getattr(rates, prefix + nm.upper()) for nm in names] == list(range(len(names)))
+        assert len(names) <= rates.N_NUMBERS
+    tail = (rates.T_ENGAGE, rates.N_STATES, rates.PHI0, rates.CLOCK, rates.CONTROLLER)
+    assert sorted(tail) == list(range(rates.N_NUMBERS, rates.N_LAW)) and kernel.N_LAW == rates.N_LAW
 
 
 @pytest.mark.parametrize("model_, changes, seen", [
@@ -416,7 +472,8 @@ def test_law_rates_in_the_kernel_equal_the_controllers(ac):
     (None, {"alpha_stall_factor": 0.75}, {"recovered", "not_recovered"}),
     ("speed-free", {"V_NE": 45.0, "n_limit": 2.0}, {"recovered", "overspeed", "overstress"})])
 def test_law_map_in_the_kernel_equals_the_numpy_engine(ac, model_, changes, seen):
-    """The law's map flown by the kernel and by the numpy batch engine: the same
+    """The law's map flown by the kernel and by the numpy batch engine (the tests'
+    cross-check, tests/numpy_flights.py): the same
     classes (recovered, stalled, over V_NE or the load limit); the numbers within
     the integrator's tolerance (the servo rate limits make the step sequences of
     the two differ in the last bits, not their answers)."""
@@ -429,8 +486,8 @@ def test_law_map_in_the_kernel_equals_the_numpy_engine(ac, model_, changes, seen
     fac = changes.pop("alpha_stall_factor", 1.0)
     flown = dataclasses.replace(ac, alpha_stall=ac.alpha_stall * fac, **changes)
     V, phi, gam = [30.0, 44.0], np.radians(np.arange(0, 71, 17.5)), np.radians([-20, -10, -2.5])
-    k = lawmod.law_map(law_, flown, V, phi, gam, engine="kernel", model=model_)
-    n = lawmod.law_map(law_, flown, V, phi, gam, engine="numpy", model=model_)
+    k = lawmod.law_map(law_, flown, V, phi, gam, model=model_)
+    n = lawmod.law_map(law_, flown, V, phi, gam, model=model_, flights=numpy_flights)
     assert seen <= set(n.cells.classification)  # the sample crosses these classes
     np.testing.assert_array_equal(k.cells.class_eq21, n.cells.class_eq21)
     np.testing.assert_array_equal(k.cells.class_sustained, n.cells.class_sustained)
@@ -444,13 +501,12 @@ def test_law_map_in_the_kernel_equals_the_numpy_engine(ac, model_, changes, seen
     np.testing.assert_allclose(k.t_wings_level, n.t_wings_level, atol=2e-3, equal_nan=True)
 
 
-@pytest.mark.parametrize("recoverer", ["law", pytest.param("elevator", marks=pytest.mark.slow)])
+@pytest.mark.parametrize("recoverer", ["law", "pilot",
+                                       pytest.param("elevator", marks=pytest.mark.slow)])
 def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
     """A recovery engaged after a reaction time (the surfaces held at the pilot's
     pull until then), flown by the kernel and by the numpy engine: the same
-    classes, numbers within the integrator's tolerance; the sequenced pilot is
-    refused by the kernel (it flies in the numpy engine)."""
-    from spiralctl.errors import InputError
+    classes, numbers within the integrator's tolerance."""
     from spiralctl.law import law as lawmod
 
     law_ = lawmod.design(ac)
@@ -458,8 +514,9 @@ def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
     V, phi = [30.0, 35.0], np.radians(np.r_[5.0, np.arange(0, 71, 17.5)])
     gam = np.radians([-20, -10, -2.5])
     kw = dict(recoverer=recoverer)
-    k = lawmod.delay_map(law_, ac, V, phi, gam, 1.0, math.radians(-5), engine="kernel", **kw)
-    n = lawmod.delay_map(law_, ac, V, phi, gam, 1.0, math.radians(-5), engine="numpy", **kw)
+    k = lawmod.delay_map(law_, ac, V, phi, gam, 1.0, math.radians(-5), **kw)
+    n = lawmod.delay_map(law_, ac, V, phi, gam, 1.0, math.radians(-5), flights=numpy_flights,
+                         **kw)
     assert {"recovered", "not_recovered"} <= set(n.cells.classification)
     np.testing.assert_array_equal(k.cells.class_eq21, n.cells.class_eq21)
     np.testing.assert_array_equal(k.cells.class_sustained, n.cells.class_sustained)
@@ -468,9 +525,6 @@ def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
         np.testing.assert_allclose(getattr(k.cells, f)[rec], getattr(n.cells, f)[rec],
                                    rtol=1e-4, atol=2e-3, err_msg=f)
     np.testing.assert_allclose(k.t_wings_level, n.t_wings_level, atol=2e-3, equal_nan=True)
-    with pytest.raises(InputError, match="pilot"):
-        lawmod.delay_map(law_, ac, [35.0], phi[:1], gam[:1], 1.0, math.radians(-5),
-                         engine="kernel", recoverer="pilot")
 
 
 def test_fly_chunk_checks_its_input(ac):
@@ -480,16 +534,22 @@ def test_fly_chunk_checks_its_input(ac):
     from spiralctl.law import law as lawmod
 
     law_ = lawmod.design(ac)
-    ctl, xq, xc = _law_states(ac, law_, 2, 5)
+    c, xq, xc = _law_states(ac, law_, 2, 5)
     y0, P = np.concatenate([xq, xc]), ac.param_vector()
-    C = np.repeat(ctl.kernel_constants(), 2, axis=1)  # (the controller of one trim)
+    C = np.repeat(c[:, None], 2, axis=1)  # (the controller of one trim)
     kw = dict(T=1.0, alpha_stop=0.3, rtol=1e-8, atol=1e-10, h_max=0.5)
     assert kernel.fly_chunk(y0, np.full(2, 35.0), P, C, **kw).shape == (2, kernel.N_RES)
     bad = [(y0[:, 0], P, C), (np.concatenate([y0, np.zeros((1, 2))]), P, C),  # 14 rows: free
            (y0, P[:-1], C), (y0, P, C[:, :1])]
-    C2 = C.copy()
-    C2[31, 1] = 5
-    bad.append((y0, P, C2))
+    from spiralctl.law import rates
+
+    for slot, v in ((rates.N_STATES, 5), (rates.CLOCK, 1), (rates.CONTROLLER, rates.PILOT)):
+        C2 = C.copy()
+        C2[slot, 1] = v  # two controllers in one chunk
+        bad.append((y0, P, C2))
+        C2 = C.copy()
+        C2[slot] = v  # a controller whose states are not those of y0
+        bad.append((y0, P, C2))
     for y, p, c in bad:
         with pytest.raises(InputError, match="fly_chunk"):
             kernel.fly_chunk(y, np.full(2, 35.0), p, c, **kw)
