@@ -1,9 +1,10 @@
 """The recovery law on the full maps : V = 30 and 35 m/s,
-phi0 0..70 deg step 1, gamma0 -25..0 deg step 0.5, through the batch engine.
+phi0 0..70 deg step 1, gamma0 -25..0 deg step 0.5, on the compiled kernel.
 
 The law (designed once, at the Fig. 4 case) flies every trimmable cell
-through :func:`spiralctl.law.law.law_map` (:func:`spiralctl.analysis.simulate.integrate_batch`
-with :class:`spiralctl.law.law.LawBatchController`); "recovers" is the criterion
+through :func:`spiralctl.law.law.law_map` (the kernel's
+:func:`spiralctl.maps.kernel.fly_chunk` flying :func:`spiralctl.law.rates.law_rates`);
+"recovers" is the criterion
 of the model reference, section Criterion (gamma > 0 and gamma_dot > 0 at some t* in [0, 20 s],
 alpha < alpha_stall throughout). Also reported: wings level (|phi| < 5 deg),
 the worst height loss and where, the peak alpha, the comparison of height

@@ -8,7 +8,8 @@ law's one-flight controllers (:class:`spiralctl.law.law.LawController`,
 compiled kernel (:mod:`spiralctl.maps._kernel_jit`) compiles the same
 functions with ``numba.njit`` and flies the maps with them. They use
 nothing but :mod:`math` and the builtins ``min``, ``max`` and ``abs``, so
-that both can.
+that both can; both read the flight-path angle of Eq. (8) of [1]_ from the
+state.
 
 The kernel takes a flight's numbers as one vector, the *law vector* (one
 column per flight of :func:`spiralctl.maps.kernel.fly_chunk`). Its slots are
