@@ -17,11 +17,15 @@ differenced or re-derived at run time:
 
    .. math:: \\dot x = f(x_1, u_1) + A_1 (x - x_1) + B_1 (u - u_1) .
 
-Each is a :class:`LinearModel`: a ``control.StateSpace`` in deviation
-variables with named states (alpha, beta, p, q, r, phi, theta), inputs
+Each is a :class:`LinearModel`, itself a ``control.StateSpace`` (a subclass) in
+deviation variables with named states (alpha, beta, p, q, r, phi, theta), inputs
 (delta_e, delta_a, delta_r) and outputs (the seven states and gamma, the
-linearised Eq. 8 from :func:`spiralctl.model.numeric.gamma_gradient`), plus the
-operating point and the constant forcing f(x1, u1).
+linearised Eq. 8 from :func:`spiralctl.model.numeric.gamma_gradient`), that
+carries the operating point and the constant forcing f(x1, u1) beside its
+matrices: python-control's functions take it as it is
+(``control.step_response(about_turn(turn))``, ``control.bode_plot``,
+``control.lqr``, ``control.feedback``). The signal names are the symbols
+of the paper, in the SI units of :data:`SIGNAL_UNITS` (rad, rad/s, m/s).
 
 :func:`nonlinear_system` is the nonlinear model as a ``control.nlsys``
 (update function ``(t, x, u, params)`` from :func:`spiralctl.model.numeric.rhs`, the
@@ -54,6 +58,7 @@ __all__ = [
     "OUTPUT_NAMES",
     "NONLINEAR_OUTPUT_NAMES",
     "LinearModel",
+    "SIGNAL_UNITS",
     "LinearResponse",
     "LinearComparison",
     "linearize",
@@ -87,21 +92,56 @@ RMS_WINDOWS = (5.0, 10.0, 20.0)
 RMS_WINDOW = 10.0
 
 
-@dataclass(frozen=True)
-class LinearModel:
-    """A linear model about an operating point (SI, radians).
+#: Units of every signal name of this module's systems (SI, radians), the
+#: convention of their python-control names: the states, inputs and outputs of
+#: :class:`LinearModel` and of :func:`nonlinear_system` are named by these
+#: symbols and measured in these units (so ``control.step_response`` of
+#: phi to delta_a is in rad per rad, which is deg per deg too).
+SIGNAL_UNITS = {
+    "alpha": "rad", "beta": "rad", "p": "rad/s", "q": "rad/s", "r": "rad/s",
+    "phi": "rad", "theta": "rad", "V": "m/s",
+    "delta_e": "rad", "delta_a": "rad", "delta_r": "rad",
+    "gamma": "rad", "gamma_dot": "rad/s", "load_factor": "-", "Cy": "-",
+    "thrust": "N", "drag": "N",
+}
+
+
+class LinearModel(control.StateSpace):
+    """A linear model about an operating point (SI, radians): a ``control.StateSpace``.
 
     .. math:: \\dot x = f_0 + A (x - x_0) + B (u - u_0), \\quad
               \\gamma \\approx \\gamma(x_0) + \\nabla\\gamma(x_0) (x - x_0)
 
-    Attributes
+    The object is the system (A, B, C, D) in deviation variables ``x - x0``,
+    ``u - u0``, so python-control takes it as it is:
+    ``control.step_response``, ``control.bode_plot``,
+    ``control.frequency_response``, ``control.lqr``, ``control.feedback``,
+    ``control.series``, ``control.ss2tf``, ``control.damp``,
+    ``control.poles``. Its named signals are the states alpha, beta, p, q, r,
+    phi, theta (and V, speed free), the inputs delta_e, delta_a, delta_r and
+    the outputs :data:`OUTPUT_NAMES` (the states, then gamma; ``C = [I; d
+    gamma/dx]``, ``D = 0``), each in the unit of :data:`SIGNAL_UNITS` (rad,
+    rad/s, m/s; :attr:`units`). The operating point is kept beside the
+    matrices.
+
+    The results of python-control's operations (``feedback``, ``series``,
+    ``*``, ``+``, indexing a subsystem, ``sample``) are plain
+    ``control.StateSpace``: the operating point belongs to this model, not
+    to a loop built from it. ``copy()`` keeps the class and the point.
+
+    Parameters
     ----------
     sys : control.StateSpace
-        (A, B, C, D) in deviation variables ``x - x0``, ``u - u0``; states
-        alpha ... theta, inputs delta_e, delta_a, delta_r, outputs
-        :data:`OUTPUT_NAMES` (``C = [I; d gamma/dx]``, ``D = 0``).
+        (A, B, C, D) with the named signals above; its name is kept.
+    x0, u0, f0, gamma0, V, kind, model
+        The attributes below.
+    turn : GlidingTurn, optional
+        The trim, for a model about a gliding turn.
+
+    Attributes
+    ----------
     x0 : ndarray, shape (7,)
-        Operating point [rad, rad/s].
+        Operating point [rad, rad/s] (speed free: shape (8,), V [m/s] last).
     u0 : ndarray, shape (3,)
         Controls at the operating point [rad].
     f0 : ndarray, shape (7,)
@@ -113,29 +153,50 @@ class LinearModel:
     V : float
         Speed [m/s].
     kind : str
-        ``"gliding turn"`` or ``"quasi-equilibrium"``.
+        ``"gliding turn"``, ``"quasi-equilibrium"`` or ``"operating point"``.
+    model : str
+        The flight model linearised (:mod:`spiralctl.model.flight`):
+        ``"constant-speed"`` (7 states) or ``"speed-free"`` (8, V last).
+    turn : GlidingTurn or None
+        The trim about which :func:`about_turn` linearised, else None.
     """
 
-    sys: control.StateSpace = field(repr=False)
-    x0: np.ndarray = field(repr=False)
-    u0: np.ndarray = field(repr=False)
-    f0: np.ndarray = field(repr=False)
-    gamma0: float
-    V: float
-    kind: str
-    #: The flight model linearised (:mod:`spiralctl.model.flight`): 7 states, or 8
-    #: (V last) for ``"speed-free"``.
-    model: str = "constant-speed"
+    def __init__(self, sys, *, x0, u0, f0, gamma0, V, kind, model="constant-speed",
+                 turn=None):
+        if not isinstance(sys, control.StateSpace):
+            raise TypeError(f"LinearModel needs a control.StateSpace, got {type(sys).__name__}")
+        super().__init__(sys.A, sys.B, sys.C, sys.D, name=sys.name,
+                         states=list(sys.state_labels), inputs=list(sys.input_labels),
+                         outputs=list(sys.output_labels))
+        self.x0 = np.asarray(x0, float)
+        self.u0 = np.asarray(u0, float)
+        self.f0 = np.asarray(f0, float)
+        self.gamma0 = float(gamma0)
+        self.V = float(V)
+        self.kind = str(kind)
+        self.model = str(model)
+        self.turn = turn
 
     @property
-    def A(self) -> np.ndarray:
-        """df/dx at the operating point, shape (7, 7) (speed free: (8, 8))."""
-        return np.asarray(self.sys.A)
+    def sys(self) -> "LinearModel":
+        """The model itself (it is the ``control.StateSpace``; kept for code that
+        wrote ``lm.sys``)."""
+        return self
 
     @property
-    def B(self) -> np.ndarray:
-        """df/du at the operating point, shape (7, 3)."""
-        return np.asarray(self.sys.B)
+    def units(self) -> dict:
+        """Signal name -> unit of every state, input and output (:data:`SIGNAL_UNITS`)."""
+        names = list(self.state_labels) + list(self.input_labels) + list(self.output_labels)
+        return {n: SIGNAL_UNITS[n] for n in names}
+
+    @property
+    def operating_point(self) -> tuple:
+        """``(x0, u0)``: the absolute state and controls the deviations are taken from."""
+        return self.x0, self.u0
+
+    def __str__(self):
+        return (super().__str__() + f"\nOperating point: {self.kind}, {self.model}, "
+                f"V = {self.V:g} m/s, gamma0 = {math.degrees(self.gamma0):.4g} deg")
 
     def response(self, x_init, u, T, dt=0.02) -> "LinearResponse":
         """Response of the linear model to constant controls from `x_init`.
@@ -172,8 +233,8 @@ class LinearModel:
         check_horizon(T, dt)
         t = np.arange(0.0, T + 0.5 * dt, dt)
         t = t[t <= T + 1e-12]
-        aug = control.ss(self.A, np.column_stack([self.B, self.f0]), self.sys.C,
-                         np.column_stack([self.sys.D, np.zeros(n + 1)]))
+        aug = control.ss(self.A, np.column_stack([self.B, self.f0]), self.C,
+                         np.column_stack([self.D, np.zeros(n + 1)]))
         w = np.concatenate([u - self.u0, [1.0]])
         res = control.forced_response(aug, t, np.repeat(w[:, None], t.size, axis=1),
                                       initial_state=x_init - self.x0)
@@ -282,7 +343,7 @@ def linearize(aircraft: Aircraft, x0, u0, V: float, *, kind: str = "operating po
     f0 = mdl.rhs(x0, u0, V, P)
     gamma0 = float(mdl.outputs(x0, u0, V, P)[0])
     sys = _statespace(A, B, x0, name or f"linear about the {kind}", mdl)
-    return LinearModel(sys=sys, x0=x0, u0=u0, f0=f0, gamma0=gamma0, V=float(V), kind=kind,
+    return LinearModel(sys, x0=x0, u0=u0, f0=f0, gamma0=gamma0, V=float(V), kind=kind,
                        model=mdl.name)
 
 
@@ -311,19 +372,26 @@ def about_turn(turn: GlidingTurn, model=None) -> LinearModel:
     >>> import math
     >>> from spiralctl.aircraft.aircraft_file import default_aircraft
     >>> from spiralctl.model.trim import trim
+    >>> import control
     >>> lm = about_turn(trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5)))
-    >>> lm.sys.nstates, lm.sys.ninputs, lm.sys.output_labels[-1]
-    (7, 3, 'gamma')
+    >>> isinstance(lm, control.StateSpace), lm.nstates, lm.ninputs, lm.output_labels[-1]
+    (True, 7, 3, 'gamma')
+    >>> resp = control.step_response(lm, 5.0, input=lm.input_index["delta_a"],
+    ...                              output=lm.output_index["phi"])
+    >>> round(float(resp.outputs[-1]), 2)  # phi per rad of aileron after 5 s [rad/rad]
+    3.14
     """
     from ..model.flight import get_model
 
     mdl = get_model(model)
     law = getattr(turn, "thrust_law", None) if mdl.speed_free else None
+    trim_point = turn
     turn = getattr(turn, "turn", turn)
     lm = linearize(turn.aircraft, mdl.state(turn), turn.u, turn.V, kind="gliding turn",
                    model=mdl, thrust_law=law)
-    return LinearModel(sys=lm.sys, x0=lm.x0, u0=lm.u0, f0=np.zeros(mdl.n_states),
-                       gamma0=lm.gamma0, V=lm.V, kind=lm.kind, model=mdl.name)
+    return LinearModel(lm, x0=lm.x0, u0=lm.u0, f0=np.zeros(mdl.n_states),
+                       gamma0=lm.gamma0, V=lm.V, kind=lm.kind, model=mdl.name,
+                       turn=trim_point)
 
 
 def about_quasi_equilibrium(turn: GlidingTurn, d_delta_e: float, model=None) -> LinearModel:
@@ -356,6 +424,7 @@ def about_quasi_equilibrium(turn: GlidingTurn, d_delta_e: float, model=None) -> 
 
     mdl = get_model(model)
     law = getattr(turn, "thrust_law", None) if mdl.speed_free else None
+    trim_point = turn
     turn = getattr(turn, "turn", turn)
     from ..validate import check_angle
 
@@ -372,8 +441,10 @@ def about_quasi_equilibrium(turn: GlidingTurn, d_delta_e: float, model=None) -> 
             law = ThrustLaw("trim", float(trim_thrust(turn.x, turn.u, turn.V,
                                                       free_params(turn.aircraft))))
         x1 = np.append(x1, turn.V)
-    return linearize(turn.aircraft, x1, u1, turn.V, kind="quasi-equilibrium", model=mdl,
-                     thrust_law=law)
+    lm = linearize(turn.aircraft, x1, u1, turn.V, kind="quasi-equilibrium", model=mdl,
+                   thrust_law=law)
+    lm.turn = trim_point
+    return lm
 
 
 def nonlinear_system(aircraft: Aircraft, V: float, *, name: str = "spiralctl", model=None,
