@@ -194,6 +194,15 @@ class LinearModel(control.StateSpace):
         """``(x0, u0)``: the absolute state and controls the deviations are taken from."""
         return self.x0, self.u0
 
+    def __reduce__(self):
+        # python-control's StateSpace keeps lambdas and does not pickle; the model is
+        # rebuilt from its matrices, names and operating point (for process pools).
+        return (_rebuild_linear_model,
+                (self.A, self.B, self.C, self.D, self.name, list(self.state_labels),
+                 list(self.input_labels), list(self.output_labels),
+                 {"x0": self.x0, "u0": self.u0, "f0": self.f0, "gamma0": self.gamma0,
+                  "V": self.V, "kind": self.kind, "model": self.model, "turn": self.turn}))
+
     def __str__(self):
         return (super().__str__() + f"\nOperating point: {self.kind}, {self.model}, "
                 f"V = {self.V:g} m/s, gamma0 = {math.degrees(self.gamma0):.4g} deg")
@@ -242,6 +251,12 @@ class LinearModel(control.StateSpace):
         x = y[:n] + self.x0[:, None]
         gamma = y[n] + self.gamma0
         return LinearResponse(model=self, t=np.asarray(res.time), x=x, gamma=gamma)
+
+
+def _rebuild_linear_model(A, B, C, D, name, states, inputs, outputs, fields):
+    """A :class:`LinearModel` from what ``LinearModel.__reduce__`` keeps."""
+    sys = control.ss(A, B, C, D, name=name, states=states, inputs=inputs, outputs=outputs)
+    return LinearModel(sys, **fields)
 
 
 @dataclass(frozen=True)
