@@ -94,6 +94,8 @@ GALLERY_ORDER = [
     "plot_fig6_7_nonrecovery_maps.py",
     "plot_fig8_9_linear_models.py",
     "plot_python_control.py",
+    "plot_control_linear_model.py",
+    "plot_control_nlsys.py",
     "plot_fig_eq17_cs_speed_bank.py",
     "plot_law_recovery.py",
     "plot_cnb_sensitivity.py",

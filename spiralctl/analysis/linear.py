@@ -487,8 +487,13 @@ def nonlinear_system(aircraft: Aircraft, V: float, *, name: str = "spiralctl", m
     -------
     control.NonlinearIOSystem
         States alpha ... theta [rad, rad/s], inputs delta_e, delta_a,
-        delta_r [rad], outputs :data:`NONLINEAR_OUTPUT_NAMES` (the states,
-        gamma [rad], gamma_dot [rad/s], load_factor [-], Cy [-]).
+        delta_r [rad] (absolute deflections, not deviations), outputs
+        :data:`NONLINEAR_OUTPUT_NAMES` (the states, gamma [rad], gamma_dot
+        [rad/s], load_factor [-], Cy [-]); the units of every name are
+        :data:`SIGNAL_UNITS`. ``control.input_output_response`` integrates
+        it for any input signal, and ``control.linearize`` at a trim gives
+        the model of :func:`about_turn` to within its finite-difference
+        error (its outputs after gamma left out).
 
     Notes
     -----
