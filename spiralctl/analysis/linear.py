@@ -127,7 +127,10 @@ class LinearModel(control.StateSpace):
     The results of python-control's operations (``feedback``, ``series``,
     ``*``, ``+``, indexing a subsystem, ``sample``) are plain
     ``control.StateSpace``: the operating point belongs to this model, not
-    to a loop built from it. ``copy()`` keeps the class and the point.
+    to a loop built from it (python-control names a loop's signals
+    ``u[i]``, ``y[i]``, ``x[i]`` unless given ``inputs=lm.input_labels``,
+    ``outputs=lm.output_labels``, ``states=lm.state_labels``). ``copy()``
+    and pickling keep the class and the point.
 
     Parameters
     ----------
@@ -158,7 +161,8 @@ class LinearModel(control.StateSpace):
         The flight model linearised (:mod:`spiralctl.model.flight`):
         ``"constant-speed"`` (7 states) or ``"speed-free"`` (8, V last).
     turn : GlidingTurn or None
-        The trim about which :func:`about_turn` linearised, else None.
+        The trim the model was derived from (:func:`about_turn`,
+        :func:`about_quasi_equilibrium`); None from :func:`linearize`.
     """
 
     def __init__(self, sys, *, x0, u0, f0, gamma0, V, kind, model="constant-speed",

@@ -221,3 +221,13 @@ def test_input_output_response_of_the_nlsys_matches_simulate_for_an_elevator_ste
     lin = control.forced_response(about_turn(fig4), r.t, U - fig4.u[:, None])
     early = r.t <= 0.5
     np.testing.assert_allclose(lin.states[:, early] + fig4.x[:, None], r.x[:, early], atol=2e-3)
+
+
+def test_named_modes_take_the_model_as_it_is(lm, fig4):
+    from spiralctl.analysis.modes import mode_table, modes
+
+    by_model = {m.name: m.eigenvalue for m in modes(lm)}
+    by_table = {m.name: m.eigenvalue for m in mode_table(fig4).modes}
+    assert by_model.keys() == by_table.keys()
+    for name, ev in by_model.items():
+        assert ev == pytest.approx(by_table[name], rel=1e-12)
