@@ -19,8 +19,13 @@ class SpiralctlError(Exception):
     """Base class of every error spiralctl raises on purpose."""
 
 
-class InputError(SpiralctlError, ValueError):
-    """A condition or option out of range (speed, bank, glide angle, ...)."""
+class InputError(SpiralctlError, ValueError, TypeError):
+    """A bad argument: a wrong type, or a value out of range (speed, bank, tolerance, ...).
+
+    Both a :class:`ValueError` and a :class:`TypeError`, so that
+    ``except ValueError`` and ``except TypeError`` catch it as they would
+    the built-in errors.
+    """
 
 
 class AircraftFileError(SpiralctlError):

@@ -19,6 +19,7 @@ from __future__ import annotations
 import contextlib
 import contextvars
 import math
+import numbers
 from typing import Iterator
 
 import numpy as np
@@ -37,6 +38,14 @@ __all__ = [
     "check_angle",
     "check_tolerance",
     "TOL_MAX",
+    "real",
+    "positive",
+    "tolerance",
+    "integer",
+    "flag",
+    "choice",
+    "instance",
+    "reals",
 ]
 
 #: Default limits. Raise one with ``raised(NAME=value)`` or ``--limit NAME=VALUE``.
@@ -162,6 +171,9 @@ def check_horizon(T: float, dt: float | None = None) -> int:
         Not finite, not 0 < dt <= T, T above the limit ``horizon``, or more
         output samples than the limit ``samples``.
     """
+    for nm, v in (("horizon T", T), ("output interval dt", dt)):
+        if isinstance(v, (bool, np.bool_)):  # not a number here (True is not 1 s)
+            raise InputError(f"{nm} must be a finite number > 0 s, got {v!r} (bool)")
     if not (isinstance(T, (int, float, np.floating, np.integer)) and math.isfinite(T) and T > 0):
         raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
     if dt is not None and not (isinstance(dt, (int, float, np.floating, np.integer))
@@ -180,7 +192,7 @@ def check_horizon(T: float, dt: float | None = None) -> int:
 
 def check_finite(value, name: str) -> float:
     """A finite real number (not bool, NaN or inf), as float."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
         raise InputError(f"{name} must be a number, got {type(value).__name__}")
     try:
         v = float(value)
@@ -214,3 +226,167 @@ def check_tolerance(tol, name: str = "tol", hi: float = TOL_MAX) -> float:
     if not 0 < v <= hi:
         raise InputError(f"{name} must be in (0, {hi:g}], got {v:g}")
     return v
+
+
+# -- The checks at the top of each public function --------------------------------------
+#
+# One mechanism for the Python API: each public function checks its arguments
+# with these, first thing, so that a wrong type or a bad value is refused with an
+# InputError naming the argument and the value ("rtol must be a finite number in
+# (0, 1), got nan"), before any work. bool is not a number here (True for a
+# horizon is a mistake, not 1 s), nor is a complex, a string or None.
+
+
+def _shown(value) -> str:
+    """The bad value for a message: short, with its type when it is not a number."""
+    if isinstance(value, numbers.Real) and not isinstance(value, (bool, np.bool_)):
+        try:
+            v = float(value)
+            return repr(v) if v == 0 else f"{v:g}"  # -0.0 shown as such
+        except OverflowError:
+            return "a number too large for a float"
+    text = repr(value)
+    if len(text) > 40:
+        text = text[:37] + "..."
+    return f"{text} ({type(value).__name__})"
+
+
+def _interval(lo, hi, lo_open: bool, hi_open: bool) -> str:
+    if lo is None and hi is None:
+        return ""
+    if hi is None:
+        return f" {'>' if lo_open else '>='} {lo:g}"
+    if lo is None:
+        return f" {'<' if hi_open else '<='} {hi:g}"
+    return f" in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
+
+
+def _as_real(value):
+    """`value` as a float, or None if it is not a real number (bool, str, complex, ...)."""
+    if isinstance(value, np.ndarray) and value.ndim == 0 and value.dtype.kind in "fiu":
+        value = value.item()
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, numbers.Real):
+        return None
+    try:
+        return float(value)
+    except (OverflowError, ValueError, TypeError):
+        return math.inf if value > 0 else -math.inf
+
+
+def real(value, name: str, *, lo: float | None = None, hi: float | None = None,
+         lo_open: bool = False, hi_open: bool = False, finite: bool = True,
+         nan: bool = False, unit: str = "") -> float:
+    """`value` as a float: a real number (not bool, str, complex, None, a list...),
+    finite unless ``finite=False`` (then +-inf pass; NaN only with ``nan=True``), within
+    [lo, hi] (open ends by `lo_open`, `hi_open`).
+
+    Raises
+    ------
+    InputError
+        Naming the argument, what it must be and the value, e.g. ``rtol must be
+        a finite number in (0, 1), got nan``.
+    """
+    v = _as_real(value)
+    if nan and v is not None and math.isnan(v):
+        return v
+    ok = v is not None and not (finite and not math.isfinite(v)) and not math.isnan(v)
+    if ok and lo is not None:
+        ok = v > lo if lo_open else v >= lo
+    if ok and hi is not None:
+        ok = v < hi if hi_open else v <= hi
+    if not ok:
+        u = f" {unit}" if unit else ""
+        raise InputError(f"{name} must be a {'finite ' if finite else ''}number"
+                         f"{_interval(lo, hi, lo_open, hi_open)}{u}, got {_shown(value)}")
+    return v
+
+
+def positive(value, name: str, *, hi: float | None = None, unit: str = "") -> float:
+    """A finite real number > 0 (and <= `hi`), as float."""
+    return real(value, name, lo=0.0, lo_open=True, hi=hi, unit=unit)
+
+
+def tolerance(value, name: str, hi: float = 1.0) -> float:
+    """An integration tolerance (rtol, atol): a finite number in (0, hi).
+
+    NaN, inf, 0 and -0.0 are refused: with them an adaptive step size never
+    satisfies its error test, or always does, and the integration hangs.
+    """
+    return real(value, name, lo=0.0, lo_open=True, hi=hi, hi_open=True)
+
+
+def integer(value, name: str, *, lo: int | None = None, hi: int | None = None) -> int:
+    """An integer (int or numpy integer, not bool nor a float), within [lo, hi]."""
+    ok = isinstance(value, (numbers.Integral, np.integer)) and not isinstance(value, (bool,
+                                                                                     np.bool_))
+    if ok:
+        value = int(value)
+        ok = (lo is None or value >= lo) and (hi is None or value <= hi)
+    if not ok:
+        raise InputError(f"{name} must be an integer{_interval(lo, hi, False, False)}, "
+                         f"got {_shown(value)}")
+    return value
+
+
+def flag(value, name: str) -> bool:
+    """A bool (or numpy bool): a flag is not a number nor a string ("no" is true)."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise InputError(f"{name} must be True or False, got {_shown(value)}")
+    return bool(value)
+
+
+def choice(value, name: str, options) -> str:
+    """One of the strings `options`."""
+    options = tuple(options)
+    if not isinstance(value, str) or value not in options:
+        raise InputError(f"{name} must be one of {', '.join(map(repr, options))}, "
+                         f"got {_shown(value)}")
+    return value
+
+
+def instance(value, name: str, cls, what: str | None = None):
+    """`value` itself if it is an instance of `cls` (a class or a tuple of them)."""
+    if not isinstance(value, cls):
+        if what is None:
+            classes = cls if isinstance(cls, tuple) else (cls,)
+            what = " or ".join(("an " if c.__name__[0] in "AEIOU" else "a ") + c.__name__
+                               for c in classes)
+        raise InputError(f"{name} must be {what}, got {_shown(value)}")
+    return value
+
+
+def reals(value, name: str, *, lo: float | None = None, hi: float | None = None,
+          lo_open: bool = False, hi_open: bool = False, ndim: int | None = None,
+          size: int | None = None, empty: bool = False, unit: str = "") -> np.ndarray:
+    """`value` as a float array: real numbers (a number, a list or an array of them;
+    no bool, complex, str or object element), finite, within [lo, hi], of `ndim`
+    dimensions and `size` elements if given, not empty unless `empty`.
+    """
+    u = f" {unit}" if unit else ""
+    what = (f"{name} must be a finite number or an array of them"
+            f"{_interval(lo, hi, lo_open, hi_open)}{u}")
+    if isinstance(value, (str, bytes, dict, set)) or value is None:
+        raise InputError(f"{what}, got {_shown(value)}")
+    try:
+        arr = np.asarray(value)
+    except (ValueError, TypeError, OverflowError):  # ragged nesting, ...
+        raise InputError(f"{what}, got {_shown(value)}") from None
+    if arr.dtype.kind not in "fiu":  # bool, complex, str, object
+        shown = _shown(value) if arr.ndim == 0 else f"an array of {arr.dtype} {_shown(value)}"
+        raise InputError(f"{what}, got {shown}")
+    if ndim is not None and arr.ndim != ndim:
+        raise InputError(f"{name} must have {ndim} dimension(s), got shape {arr.shape}")
+    if size is not None and arr.size != size:
+        raise InputError(f"{name} must have {size} element(s), got {arr.size}")
+    if arr.size == 0 and not empty:
+        raise InputError(f"{name} must not be empty")
+    with np.errstate(over="ignore"):
+        arr = arr.astype(float)
+    bad = ~np.isfinite(arr)
+    if lo is not None:
+        bad |= ~(arr > lo) if lo_open else ~(arr >= lo)
+    if hi is not None:
+        bad |= ~(arr < hi) if hi_open else ~(arr <= hi)
+    if bad.any():
+        raise InputError(f"{what}, got {arr[bad].flat[0]:g}")
+    return arr

@@ -256,12 +256,19 @@ class Aircraft:
     # -- derivatives as functions of alpha ---------------------------------
     def deriv(self, name: str, alpha=0.0):
         """Value of derivative `name` at angle of attack `alpha` [rad]."""
-        c = self.aero[name]
-        return np.polynomial.polynomial.polyval(alpha, c)
+        c = self.aero[self._aero_name(name)]
+        return np.polynomial.polynomial.polyval(_alpha(alpha), c)
+
+    def _aero_name(self, name) -> str:
+        """`name` if it names a derivative of the aircraft, else an InputError."""
+        if not isinstance(name, str) or name not in self.aero:
+            raise InputError(f"unknown derivative {name!r} (one of {', '.join(self.aero)})")
+        return name
 
     def deriv_dalpha(self, name: str, alpha=0.0):
         """d(derivative)/d(alpha) at `alpha` [rad] [1/rad]."""
-        c = np.polynomial.polynomial.polyder(np.asarray(self.aero[name], float))
+        c = np.polynomial.polynomial.polyder(np.asarray(self.aero[self._aero_name(name)], float))
+        alpha = _alpha(alpha)
         return np.polynomial.polynomial.polyval(alpha, c) if c.size else 0.0 * alpha
 
     def spiral_coefficient(self, alpha=0.0):
@@ -270,6 +277,7 @@ class Aircraft:
         Negative means a divergent spiral. Evaluated at `alpha` [rad] since
         the derivatives may depend on it.
         """
+        alpha = _alpha(alpha)
         d = lambda n: self.deriv(n, alpha)  # noqa: E731
         return d("Clb") * d("Cnr") - d("Cnb") * d("Clr")  # [1] Eq. (17)
 
@@ -290,6 +298,10 @@ class Aircraft:
         float
             Cl_alpha [1/rad].
         """
+        r = _alpha(r, "r")
+        V = _alpha(V, "V")
+        if np.any(np.asarray(V) <= 0):
+            raise InputError(f"V must be > 0 m/s, got {np.min(V):g}")
         return self.deriv_dalpha("Clr", alpha) * r * self.b / (2 * V)  # [1] Eq. (13)
 
     def param_vector(self) -> np.ndarray:
@@ -305,7 +317,7 @@ class Aircraft:
         aero = dict(self.aero)
         for k, v in derivs.items():
             if k not in aero:
-                raise KeyError(f"unknown derivative {k!r}")
+                raise InputError(f"unknown derivative {k!r} (one of {', '.join(aero)})")
             aero[k] = parse_coefficients(v, f"aero.{k}")
         return dataclasses.replace(self, aero=aero)
 
@@ -316,6 +328,7 @@ class Aircraft:
         (Cm = 0), and its lift (CLde delta_e) counted; else the elevator at 0
         (the untrimmed CLmax of the wing-body, CL0 + CLa alpha_stall).
         """
+        validate.flag(trimmed, "trimmed")
         a_s = self.alpha_stall
         d = lambda n: float(self.deriv(n, a_s))  # noqa: E731
         de = -(d("Cm0") + d("Cma") * a_s) / d("Cmde") if trimmed else 0.0
@@ -339,6 +352,8 @@ class Aircraft:
             For the shipped aircraft: 26.8 m/s trimmed, 25.3 m/s untrimmed
             (wings level, gamma = 0).
         """
+        n = validate.positive(n, "load factor n")
+        gamma = validate.check_angle(gamma, "flight-path angle gamma")
         _de, CL = self.stall_lift(trimmed)
         return math.sqrt(2 * n * math.cos(gamma) * self.m * self.g / (self.rho * self.S * CL))
 
@@ -467,6 +482,18 @@ def default_aircraft() -> Aircraft:
     return _DEFAULT
 
 
+def _alpha(x, name: str = "alpha"):
+    """A real argument of the derivative functions: a float array passes as it is
+    (the batch callers' NaN of a failed trim gives NaN), anything else is checked."""
+    if type(x) is np.ndarray and x.dtype.kind == "f":
+        return x
+    if type(x) is float:
+        if not math.isfinite(x):
+            raise InputError(f"{name} must be a finite number, got {x}")
+        return x
+    return validate.reals(x, name, empty=True) if np.ndim(x) else validate.real(x, name)
+
+
 def load_aircraft(path: str | Path | None = None) -> Aircraft:
     """Load an aircraft from a TOML data file (the model reference, section Data file).
 
@@ -488,6 +515,9 @@ def load_aircraft(path: str | Path | None = None) -> Aircraft:
     """
     if path is None:
         return default_aircraft()
+    if not isinstance(path, (str, os.PathLike)) or isinstance(path, bytes):
+        raise InputError(f"path must be a str or a Path (or None: the shipped aircraft), got "
+                         f"{type(path).__name__}")
     where = str(path)
     data = read_limited(path, "aircraft file")
     try:

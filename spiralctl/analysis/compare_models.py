@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.flight import CONSTANT_SPEED, SPEED_FREE
-from ..model.trim import GlidingTurn, SpeedFreeTurn, speed_free_turn
+from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, speed_free_turn
 from .simulate import Response, simulate
 
 __all__ = ["ModelComparison", "compare_models", "derivatives_at_trim", "GAMMA_TOL"]
@@ -45,6 +45,10 @@ def derivatives_at_trim(turn: SpeedFreeTurn, d_delta_e: float = 0.0):
         Speed-free derivatives, quaternion form (V' last), thrust of
         ``turn.thrust_law``.
     """
+    from ..validate import instance
+
+    instance(turn, "turn", SpeedFreeTurn, "a SpeedFreeTurn (from speed_free_turn())")
+    check_elevator_step(turn.turn, d_delta_e)
     t = turn.turn
     u = t.u + np.array([d_delta_e, 0.0, 0.0])
     xq = CONSTANT_SPEED.quaternion_state(t.x)
@@ -131,6 +135,12 @@ def compare_models(turn: GlidingTurn | SpeedFreeTurn, d_delta_e: float, T: float
     -------
     ModelComparison
     """
+    from ..validate import instance, positive
+
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
+    if constant is not None:
+        instance(constant, "constant", Response, "a Response (from simulate()) or None")
+    positive(gamma_tol, "gamma_tol", unit="rad")
     if not (math.isfinite(gamma_tol) and gamma_tol > 0):
         raise InputError(f"gamma tolerance must be a finite number > 0, got {gamma_tol}")
     if isinstance(turn, SpeedFreeTurn) and thrust is None:

@@ -150,6 +150,9 @@ def normalise_class(cls: str) -> str:
     InputError
         Any other text.
     """
+    if isinstance(cls, bool) or not isinstance(cls, (str, int)):
+        raise InputError(f"aircraft class must be one of I, II, II-L, II-C, III, IV, got "
+                         f"{type(cls).__name__}")
     t = str(cls).strip().upper().replace("_", "-")
     t = {"1": "I", "2": "II-L", "3": "III", "4": "IV", "II": "II-L"}.get(t, t)
     if t not in CLASSES:
@@ -158,7 +161,7 @@ def normalise_class(cls: str) -> str:
 
 
 def _category(cat: str) -> str:
-    t = str(cat).strip().upper()
+    t = str(cat).strip().upper() if isinstance(cat, str) else None
     if t not in CATEGORIES:
         raise InputError(f"flight-phase category must be A, B or C, got {cat!r}")
     return t
@@ -200,6 +203,10 @@ def phi_beta_increment(wn: float, phi_beta: float) -> tuple:
     tuple of float
         The increments of Levels 1, 2, 3 (zeros below 20 (rad/s)^2).
     """
+    from ..validate import real
+
+    wn = real(wn, "wn", lo=0.0, unit="rad/s")
+    phi_beta = real(phi_beta, "phi_beta", lo=0.0, finite=False)  # inf: beta = 0
     x = wn * wn * phi_beta - 20.0
     if not (x > 0):
         return (0.0, 0.0, 0.0)
@@ -260,7 +267,13 @@ def level_of(value: float, limit: Limit) -> int:
     A value exactly at a limit meets it. NaN is level 4. A level without a
     limit (``None``) is met by any value that meets no better level.
     """
-    if value is None or math.isnan(value):
+    from ..validate import instance, real
+
+    instance(limit, "limit", Limit)
+    if value is None:
+        return 4
+    value = real(value, "value", finite=False, nan=True)
+    if math.isnan(value):
         return 4
     if math.isinf(value) and not (limit.bound == "min" and value > 0):
         return 4  # only +inf (a stable spiral) meets a minimum
@@ -398,6 +411,12 @@ def assess_modes(mt, cls: str = "I", category: str = "B", *,
     -------
     Assessment
     """
+    from ..validate import instance, real
+
+    from .modes import ModeTable
+
+    instance(mt, "mt", ModeTable, "a ModeTable (from mode_table())")
+    wings_level_tol = real(wings_level_tol, "wings_level_tol", lo=0.0)
     cls, category = normalise_class(cls), _category(category)
     level_flight = mt.phi is None or abs(mt.phi) <= wings_level_tol
     out = []
@@ -473,6 +492,7 @@ def assess(turn, cls: str = "I", category: str = "B") -> Assessment:
     """
     from .modes import mode_table
 
+    cls, category = normalise_class(cls), _category(category)
     return assess_modes(mode_table(turn), cls, category)
 
 
@@ -538,11 +558,20 @@ def assess_grid(aircraft, V, phi, gamma: float = 0.0, cls: str = "I",
     HQGrid
         Cells whose turn does not trim have level 0 and value nan.
     """
-    from ..model.trim import trim
+    from ..aircraft.aircraft_file import Aircraft
+    from ..model.trim import check_condition, trim
+    from ..validate import instance, reals
 
+    instance(aircraft, "aircraft", Aircraft)
     cls, category = normalise_class(cls), _category(category)
-    V = np.atleast_1d(np.asarray(V, float))
-    phi = np.atleast_1d(np.asarray(phi, float))
+    V = np.atleast_1d(reals(V, "V"))
+    phi = np.atleast_1d(reals(phi, "phi"))
+    check_condition(V, phi, gamma)
+    if np.ndim(gamma):
+        raise InputError(f"gamma must be one number, got shape {np.shape(gamma)}")
+    from ..validate import check_size
+
+    check_size(V.size * phi.size, "hq_cells")
     vals = {q: np.full((V.size, phi.size), np.nan) for q in QUANTITIES}
     lev = {q: np.zeros((V.size, phi.size), int) for q in QUANTITIES}
     lims = {}

@@ -162,9 +162,16 @@ class LinearModel:
         integrates it exactly for inputs constant over each sample
         (zero-order hold), so the only error is that of the linear model.
         """
+        from ..validate import reals
+
         n = self.A.shape[0]
-        x_init = np.asarray(x_init, float).reshape(n)
-        u = np.asarray(u, float).reshape(3)
+        x_init = reals(x_init, "x_init", size=n).reshape(n)
+        u = reals(u, "u", size=3).reshape(3)
+        if isinstance(T, (bool, np.bool_)) or isinstance(dt, (bool, np.bool_)):
+            raise InputError(f"T and dt must be numbers, got T = {T!r}, dt = {dt!r}")
+        from ..validate import real
+
+        T, dt = real(T, "horizon T", unit="s"), real(dt, "output interval dt", unit="s")
         if not (math.isfinite(T) and T > 0 and math.isfinite(dt) and 0 < dt <= T):
             raise InputError(f"need 0 < dt <= T finite, got T = {T}, dt = {dt}")
         from ..validate import check_horizon
@@ -269,10 +276,16 @@ def linearize(aircraft: Aircraft, x0, u0, V: float, *, kind: str = "operating po
     LinearModel
     """
     from ..model.flight import get_model
+    from ..validate import instance, positive, reals
 
+    instance(aircraft, "aircraft", Aircraft)
     mdl = get_model(model)
-    x0 = np.asarray(x0, float).reshape(mdl.n_states)
-    u0 = np.asarray(u0, float).reshape(3)
+    x0 = reals(x0, "x0", size=mdl.n_states).reshape(mdl.n_states)
+    u0 = reals(u0, "u0", size=3).reshape(3)
+    V = positive(V, "V", unit="m/s")
+    for nm, v in (("kind", kind), ("name", name)):
+        if not (isinstance(v, str) or (nm == "name" and v is None)):
+            raise InputError(f"{nm} must be a str, got {type(v).__name__}")
     if mdl.speed_free:
         V = float(x0[7])
         P = mdl.params(aircraft, _free_law(aircraft, x0, u0, thrust_law))
@@ -316,7 +329,10 @@ def about_turn(turn: GlidingTurn, model=None) -> LinearModel:
     (7, 3, 'gamma')
     """
     from ..model.flight import get_model
+    from ..model.trim import SpeedFreeTurn
+    from ..validate import instance
 
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
     mdl = get_model(model)
     law = getattr(turn, "thrust_law", None) if mdl.speed_free else None
     turn = getattr(turn, "turn", turn)
@@ -353,7 +369,10 @@ def about_quasi_equilibrium(turn: GlidingTurn, d_delta_e: float, model=None) -> 
         Step (a) did not converge.
     """
     from ..model.flight import ThrustLaw, free_params, get_model, trim_thrust
+    from ..model.trim import SpeedFreeTurn
+    from ..validate import instance
 
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
     mdl = get_model(model)
     law = getattr(turn, "thrust_law", None) if mdl.speed_free else None
     turn = getattr(turn, "turn", turn)
@@ -429,7 +448,12 @@ def nonlinear_system(aircraft: Aircraft, V: float, *, name: str = "spiralctl", m
     ((7, 7), ['gamma_dot', 'load_factor', 'Cy'])
     """
     from ..model.flight import get_model, thrust_law as _law
+    from ..validate import instance, positive
 
+    instance(aircraft, "aircraft", Aircraft)
+    V = positive(V, "V", unit="m/s")
+    if not isinstance(name, str):
+        raise InputError(f"name must be a str, got {type(name).__name__}")
     mdl = get_model(model)
     if mdl.speed_free:
         if thrust_law is None:
@@ -587,12 +611,20 @@ def compare_linear(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *, dt: 
     -------
     LinearComparison
     """
+    from ..model.trim import SpeedFreeTurn
+    from ..validate import instance, positive
+
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
+    if tolerances is not None:
+        instance(tolerances, "tolerances", dict, "a dict (signal -> tolerance) or None")
     tol = dict(COMPARE_TOLERANCES if tolerances is None else tolerances)
     for s, v in tol.items():
         if s not in ("phi", "gamma", "p"):
             raise InputError(f"tolerance for unknown signal {s!r} (phi, gamma or p)")
+        positive(v, f"tolerance for {s}")
         if not (math.isfinite(v) and v > 0):
             raise InputError(f"tolerance for {s} must be a finite number > 0, got {v}")
+    positive(rms_window, "rms_window", unit="s")
     if not (math.isfinite(rms_window) and rms_window > 0):
         raise InputError(f"RMS window must be a finite number > 0 s, got {rms_window}")
     from ..model.flight import get_model

@@ -228,7 +228,10 @@ class ModeTable:
 
 def spiral_coefficient(aircraft: Aircraft, alpha: float = 0.0) -> float:
     """Cs = Clb Cnr - Cnb Clr, Eq. (17) in [1]_, at angle of attack `alpha` [rad]."""
-    return float(aircraft.spiral_coefficient(alpha))  # [1] Eq. (17)
+    from ..validate import check_angle, instance
+
+    instance(aircraft, "aircraft", Aircraft)
+    return float(aircraft.spiral_coefficient(check_angle(alpha, "alpha")))  # [1] Eq. (17)
 
 
 def cross_coupling(aircraft: Aircraft, alpha: float, r: float, V: float) -> float:
@@ -236,7 +239,11 @@ def cross_coupling(aircraft: Aircraft, alpha: float, r: float, V: float) -> floa
 
     alpha [rad], r [rad/s] and V [m/s] of the reference condition.
     """
-    return float(aircraft.cross_coupling(alpha, r, V))  # [1] Eq. (13)
+    from ..validate import check_angle, instance, positive, real
+
+    instance(aircraft, "aircraft", Aircraft)
+    alpha, r = check_angle(alpha, "alpha"), real(r, "yaw rate r", unit="rad/s")
+    return float(aircraft.cross_coupling(alpha, r, positive(V, "V", unit="m/s")))  # Eq. (13)
 
 
 def _state_names(n):
@@ -247,7 +254,17 @@ def _state_names(n):
 
 
 def _matrix(A_or_sys) -> np.ndarray:
-    A = np.asarray(getattr(A_or_sys, "A", A_or_sys), dtype=float)
+    A = getattr(A_or_sys, "A", A_or_sys)
+    if not (isinstance(A, np.ndarray) and A.dtype.kind in "fiu"):  # a list, or a wrong type
+        if isinstance(A, (str, bytes, dict)) or A is None:
+            raise InputError(f"need a state matrix, got {type(A).__name__}")
+        try:
+            A = np.asarray(A)
+        except (TypeError, ValueError):  # ragged
+            raise InputError("need a state matrix: a square array of real numbers") from None
+        if A.dtype.kind not in "fiu":
+            raise InputError(f"need a state matrix of real numbers, got an array of {A.dtype}")
+    A = np.asarray(A, dtype=float)
     if A.shape not in ((model.N_STATES, model.N_STATES), (8, 8)):
         raise InputError(f"need the 7x7 state matrix of Eqs. (1)-(7) (or 8x8 of the speed-free "
                          f"model), got shape {A.shape}")
@@ -411,6 +428,10 @@ def separation_ratio(mode_list) -> float:
     roll) divided by max |lambda| over the slow modes (spiral, path,
     spiral-path); nan if either class is empty.
     """
+    if not isinstance(mode_list, (list, tuple)) or not all(isinstance(m, Mode)
+                                                           for m in mode_list):
+        raise InputError(f"mode_list must be a list of Mode (from modes()), got "
+                         f"{type(mode_list).__name__}")
     base = [(m.name.rsplit(" ", 1)[0] if m.name[-1].isdigit() else m.name, m.rate)
             for m in mode_list]
     fast = [r for n, r in base if n in FAST_MODES]
@@ -448,7 +469,10 @@ def mode_table(turn, model=None) -> ModeTable:
     ['Dutch roll', 'roll subsidence', 'short period', 'spiral-path']
     """
     from ..model import flight as _models
+    from ..model.trim import GlidingTurn, SpeedFreeTurn
+    from ..validate import instance
 
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
     mdl = _models.get_model(model)
     ac = turn.aircraft
     if mdl.speed_free:
@@ -491,7 +515,10 @@ def phugoid_periods(turn) -> tuple:
     (float, float)
         Lanchester's period and the pitch-rate-corrected one [s].
     """
-    turn = getattr(turn, "turn", turn)
+    from ..model.trim import GlidingTurn, SpeedFreeTurn
+    from ..validate import instance
+
+    turn = getattr(instance(turn, "turn", (GlidingTurn, SpeedFreeTurn)), "turn", turn)
     ac, V = turn.aircraft, turn.V
     d = lambda n: float(ac.deriv(n, turn.alpha))  # noqa: E731
     CL = turn.load_factor * ac.m * ac.g / (0.5 * ac.rho * V**2 * ac.S)
@@ -551,6 +578,12 @@ def phases(resp, settle: float = 0.05) -> Phases:
     -------
     Phases
     """
+    from ..validate import instance, real
+
+    from .simulate import Response
+
+    instance(resp, "resp", Response, "a Response (from simulate())")
+    real(settle, "settle fraction", lo=0.0, hi=1.0, lo_open=True, hi_open=True)
     if not 0 < settle < 1:
         raise InputError(f"settle fraction must be in (0, 1), got {settle}")
     t = np.asarray(resp.t)

@@ -64,6 +64,18 @@ solve_ivp = None
 MAX_SAMPLES = 2_000_000
 
 
+#: The methods of :func:`scipy.integrate.solve_ivp` (a class of its own may be given too).
+METHODS = ("RK45", "RK23", "DOP853", "Radau", "BDF", "LSODA")
+
+
+def _check_method(method) -> None:
+    if isinstance(method, type):  # an OdeSolver subclass: solve_ivp checks it
+        return
+    from ..validate import choice
+
+    choice(method, "method", METHODS)
+
+
 @dataclass(frozen=True)
 class Response:
     """A nonlinear response (SI, radians).
@@ -255,11 +267,21 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         output samples than :data:`MAX_SAMPLES`.
     """
     global solve_ivp
-    if solve_ivp is None:  # scipy.integrate costs 0.4 s to import: only when needed
-        from scipy.integrate import solve_ivp
     from ..model.flight import get_model
     from ..model.trim import SpeedFreeTurn, check_elevator_step, speed_free_turn
+    from ..validate import instance, positive, tolerance
 
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
+    rtol, atol = tolerance(rtol, "rtol"), tolerance(atol, "atol")
+    max_step = positive(max_step, "max_step", unit="s")
+    _check_method(method)
+    for nm, fn in (("control", control), ("controller", controller)):
+        if fn is not None and not (callable(fn) if nm == "control" else
+                                   hasattr(fn, "derivative") and hasattr(fn, "output")):
+            raise InputError(f"{nm} must be {'a function' if nm == 'control' else 'a controller'}"
+                             f" or None, got {type(fn).__name__}")
+    if solve_ivp is None:  # scipy.integrate costs 0.4 s to import: only when needed
+        from scipy.integrate import solve_ivp
     mdl = get_model(model)
     law = None
     if mdl.speed_free:
@@ -586,7 +608,19 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     values of sin(gamma) and its rate.
     """
     from ..model.flight import get_model
+    from ..validate import integer, limit, positive, reals, tolerance
 
+    T = positive(T, "horizon T", hi=limit("horizon"), unit="s")
+    rtol, atol = tolerance(rtol, "rtol"), tolerance(atol, "atol")
+    h0, h_max = positive(h0, "h0", unit="s"), positive(h_max, "h_max", unit="s")
+    max_steps = integer(max_steps, "max_steps", lo=1, hi=100_000_000)
+    x0 = reals(x0, "x0")
+    V = reals(V, "V", lo=0.0, lo_open=True, unit="m/s")
+    if u is not None:
+        u = reals(u, "u")
+    P = reals(P, "P")
+    if phi_level is not None:
+        phi_level = positive(phi_level, "phi_level", unit="rad")
     mdl = get_model(model)
     free = mdl.speed_free
     x0 = np.array(x0, float, ndmin=2)

@@ -72,6 +72,10 @@ def draw_readings(n: int, seed: int = 0) -> list[Reading]:
     """`n` readings by Latin-hypercube sampling of :data:`UNKNOWNS` (uniform)."""
     from scipy.stats import qmc
 
+    from ..validate import check_size, integer
+
+    check_size(integer(n, "n", lo=1), "variants", f"{n} readings drawn")
+    seed = integer(seed, "seed", lo=0)
     u = qmc.LatinHypercube(d=len(UNKNOWNS), seed=seed).random(n)
     lo = np.array([v[0] for v in UNKNOWNS.values()])
     hi = np.array([v[1] for v in UNKNOWNS.values()])

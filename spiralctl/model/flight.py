@@ -360,6 +360,9 @@ def get_model(model=None) -> FlightModel:
         return CONSTANT_SPEED
     if isinstance(model, FlightModel):
         return model
+    if not isinstance(model, str):
+        raise InputError(f"model must be a name (one of {', '.join(MODEL_NAMES)}) or a "
+                         f"FlightModel, got {type(model).__name__}")
     key = str(model).replace("_", "-").lower()
     if key not in MODELS:
         raise InputError(f"unknown model {model!r} (one of {', '.join(MODEL_NAMES)})")

@@ -147,7 +147,10 @@ def check_condition(V, phi, gamma):
     InputError
         V not finite or <= 0, |phi| >= 90 deg, |gamma| >= 90 deg, or NaN.
     """
+    from ..validate import reals
+
     for name, v in (("V", V), ("phi", phi), ("gamma", gamma)):
+        reals(v, name, empty=True)  # real numbers: not a str, a bool, a complex, None
         if not np.all(np.isfinite(v)):
             raise InputError(f"{name} must be a finite number, got {v}")
     if np.any(np.asarray(V) <= 0):
@@ -374,6 +377,10 @@ def trim(aircraft: Aircraft, V: float, phi: float, gamma: float, *, tol: float =
     >>> t.residual < 1e-10
     True
     """
+    from ..validate import flag, instance
+
+    instance(aircraft, "aircraft", Aircraft)
+    flag(climb, "climb")
     turn = trim_quiet(aircraft, V, phi, gamma, tol=tol, climb=climb)
     _warn_outside_data(turn)
     return turn
@@ -464,6 +471,12 @@ def stall_bank(aircraft: Aircraft, V: float, gamma: float, *, tol=TRIM_TOL, max_
     as the unknown. Returns 0.0 if even wings level needs alpha_stall, or
     None if no such turn is found.
     """
+    from ..validate import check_tolerance, instance, integer
+
+    instance(aircraft, "aircraft", Aircraft)
+    check_condition(V, 0.0, gamma)
+    tol = check_tolerance(tol)
+    max_iter = integer(max_iter, "max_iter", lo=1, hi=10_000)
     ac = aircraft
     P = ac.param_vector()
     a_s = ac.alpha_stall
@@ -696,8 +709,10 @@ def _steady_newton(P, V, u, z, tol, max_iter):
 def check_elevator_step(turn: GlidingTurn, d_delta_e: float) -> None:
     """Refuse an elevator step [rad] that is not finite or puts the elevator beyond
     its travel from `turn` (an InputError naming both, in degrees)."""
-    if not math.isfinite(d_delta_e):
-        raise InputError(f"elevator step must be a finite number, got {d_delta_e}")
+    from ..validate import instance, real
+
+    instance(turn, "turn", GlidingTurn)
+    d_delta_e = real(d_delta_e, "elevator step d_delta_e", unit="rad")
     ac = turn.aircraft
     de = turn.delta_e + d_delta_e
     if not ac.delta_e_min <= de <= ac.delta_e_max:
@@ -737,7 +752,11 @@ def steady_state(turn: GlidingTurn, d_delta_e: float, *, tol: float = 1e-11,
     TrimError
         The continuation lost the branch (no steady turn near it).
     """
+    from ..validate import integer, positive
+
     check_elevator_step(turn, d_delta_e)
+    tol = positive(tol, "tol", hi=1e-6)
+    n_steps = integer(n_steps, "n_steps", lo=1, hi=10_000)
     ac = turn.aircraft
     P = ac.param_vector()
     V = turn.V
@@ -837,8 +856,14 @@ def speed_free_turn(turn: GlidingTurn, thrust: str | None = None, *,
         Thrust law flown from it (``"trim"``, ``"idle"``, ``"max"``); default
         the aircraft's ``[propulsion] thrust``.
     """
+    from ..aircraft.aircraft_file import THRUST_MODELS
+    from ..validate import choice, flag, instance
     from . import flight as models
 
+    instance(turn, "turn", GlidingTurn)
+    if thrust is not None:
+        choice(thrust, "thrust", THRUST_MODELS)
+    flag(power_off, "power_off")
     ac = turn.aircraft
     P = models.free_params(ac)
     T_req = float(models.trim_thrust(turn.x, turn.u, turn.V, P))
@@ -874,8 +899,13 @@ def trim_speed_free(aircraft: Aircraft, V: float, phi: float, gamma: float, *,
     InputError, StallError, TrimError
         As :func:`trim`; InputError also if the aircraft has no drag model.
     """
+    from ..aircraft.aircraft_file import THRUST_MODELS
+    from ..validate import choice, instance
     from . import flight as models
 
+    instance(aircraft, "aircraft", Aircraft)
+    if thrust is not None:
+        choice(thrust, "thrust", THRUST_MODELS)
     models.free_params(aircraft)  # a drag model, or a clear error
     return speed_free_turn(trim(aircraft, V, phi, gamma, tol=tol), thrust)
 
@@ -908,9 +938,13 @@ def trim_power_off(aircraft: Aircraft, V: float, phi: float, *, tol: float = TRI
     """
     from scipy.optimize import brentq
 
+    from ..validate import check_tolerance, instance, positive
     from . import flight as models
 
+    instance(aircraft, "aircraft", Aircraft)
     check_condition(V, phi, 0.0)
+    tol = check_tolerance(tol)
+    gamma_tol = positive(gamma_tol, "gamma_tol", hi=0.1)
     T_idle = float(aircraft.idle_thrust)
     P = models.free_params(aircraft)
     where = f"V = {V:g} m/s, phi = {math.degrees(phi):g} deg"
