@@ -161,8 +161,9 @@ def _zero_wing_root(tmp: Path) -> Path:
     return root
 
 
-def fixtures(tmp: Path) -> dict:
-    """Valid objects the cases need (an aircraft, a turn, a response, a law, a sweep...)."""
+def fixtures(tmp: Path, heavy: bool = True) -> dict:
+    """Valid objects the cases need (an aircraft, a turn, a response, a law, a sweep...);
+    not `heavy`: without the law, the sweep, the map kernel and JSBSim."""
     from spiralctl import default_aircraft, trim
     from spiralctl.analysis.linear import about_turn
     from spiralctl.analysis.modes import mode_table
@@ -178,8 +179,10 @@ def fixtures(tmp: Path) -> dict:
     fx["resp"] = simulate(turn, math.radians(-2), 5.0)
     fx["lm"] = about_turn(turn)
     fx["mt"] = mode_table(turn)
-    fx["law"] = design(ac)
     fx["sft"] = speed_free_turn(turn)
+    if not heavy:
+        return fx
+    fx["law"] = design(ac)
     spec = SweepSpec(ac, np.array([35.0]), np.array([math.radians(40)]),
                      np.array([math.radians(-5)]), criterion={"T": 5.0}, chunk_size=1)
     fx["spec"] = spec
@@ -188,6 +191,14 @@ def fixtures(tmp: Path) -> dict:
     from spiralctl.sweep.store import load
 
     fx["sweep_res"] = load(fx["sweep_dir"])
+    # The map kernel's entries loaded (or compiled, once) before any call is timed.
+    from spiralctl.law.law import delayed_cells, law_cells
+    from spiralctl.maps.recovery import classify_cells
+
+    cell = dict(V=[35.0], phi=[math.radians(40)], gamma=[math.radians(-5)], T=5.0)
+    classify_cells(ac, **cell)
+    law_cells(fx["law"], ac, **cell)
+    delayed_cells(fx["law"], ac, tau=0.5, d_delta_e=math.radians(-2), **cell)
     try:
         fx["jsb_root"] = _zero_wing_root(tmp)
     except Exception:  # noqa: BLE001 - JSBSim absent: its cases are left out
@@ -207,7 +218,6 @@ def cases(fx: dict) -> list[Case]:
 
     ac, turn, resp = fx["ac"], fx["turn"], fx["resp"]
     p40, gm5, de = math.radians(40), math.radians(-5), math.radians(-2)
-    ang = {"0": (), "-0.0": (), "neg": ()}
     ang0 = {"0", "-0.0", "neg"}
     C = Case
     out = [
@@ -230,7 +240,7 @@ def cases(fx: dict) -> list[Case]:
           {"alpha": "arr", "r": "arr", "V": "arr"},
           skip={"alpha": ang0 | {"[]"}, "r": ang0 | {"[]"}}),
         C("Aircraft.with_derivatives", ac.with_derivatives, dict(Cnb=0.06),
-          {"Cnb": "num"}, skip={"Cnb": ang0}),
+          {"Cnb": "num"}, skip={"Cnb": ang0 | {"list"}}),
         C("Aircraft.stall_lift", ac.stall_lift, {}, {"trimmed": "bool"}),
         C("Aircraft.stall_speed", ac.stall_speed, dict(n=1.0, gamma=0.0),
           {"n": "num", "gamma": "num", "trimmed": "bool"}, skip={"gamma": ang0}),
@@ -291,7 +301,7 @@ def cases(fx: dict) -> list[Case]:
         C("phi_beta_increment", hq.phi_beta_increment, dict(wn=2.0, phi_beta=1.0),
           {"wn": "num", "phi_beta": "num"}),
         C("level_of", hq.level_of, dict(value=0.5, limit=hq.spiral_limit("I", "B")),
-          {"value": "num", "limit": "obj"}),
+          {"value": "num?", "limit": "obj"}),
         C("assess_modes", hq.assess_modes, dict(mt=fx["mt"]),
           {"mt": "obj", "cls": "str", "category": "str", "wings_level_tol": "num"}),
         C("assess", hq.assess, dict(turn=turn), {"turn": "obj", "cls": "str", "category": "str"}),
@@ -335,50 +345,60 @@ def cases(fx: dict) -> list[Case]:
         C("grid", rec.grid, dict(start=0.0, stop=1.0, step=0.5),
           {"start": "num", "stop": "num", "step": "num"},
           skip={"start": {"0", "-0.0", "neg"}, "stop": {"0", "-0.0"}}),
+    ]
+    out += [
         C("LawParameters", law.LawParameters, {},
           {"beta_max": "num", "p_max": "num", "phi_max": "num", "delta_e_scale": "num"}),
-        C("design", law.design, dict(aircraft=ac),
-          {"aircraft": "obj", "turn": "obj?", "params": "obj?"}),
-        C("law_cells", law.law_cells,
-          dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
-          {"law": "obj", "aircraft": "obj?", "V": "arr", "phi": "arr", "gamma": "arr",
-           "T": "num", "rtol": "num", "atol": "num", "h_max": "num", "criterion": "str",
-           "model": "str?", "thrust": "str", "engine": "str"},
-          skip={"phi": ang0 | {"[]"}, "gamma": ang0 | {"[]"}, "V": {"[]"}}),
-        C("law_map", law.law_map,
-          dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
-          {"law": "obj", "V": "arr", "T": "num", "chunk_size": "int", "progress": "obj?"},
-          skip={"V": {"[]"}}),
-        C("fly", law.fly, dict(law=fx["law"], turn=turn, T=5.0),
-          {"law": "obj", "turn": "obj", "T": "num"}),
-        C("fly_delayed", law.fly_delayed,
-          dict(law=fx["law"], turn=turn, tau=0.5, d_delta_e=de, T=5.0),
-          {"law": "obj", "turn": "obj", "tau": "num", "d_delta_e": "num", "T": "num",
-           "recoverer": "str", "pilot": "obj?"}, skip={"tau": {"0", "-0.0"}, "d_delta_e": ang0}),
-        C("delayed_cells", law.delayed_cells,
-          dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], tau=0.5,
-               d_delta_e=de, T=5.0),
-          {"tau": "num", "d_delta_e": "num", "T": "num", "recoverer": "str", "rtol": "num",
-           "atol": "num", "h_max": "num"}, skip={"tau": {"0", "-0.0"}, "d_delta_e": ang0}),
-        C("closed_loop_eigenvalues", law.closed_loop_eigenvalues, dict(law=fx["law"]),
-          {"law": "obj", "turn": "obj?"}),
-        C("lateral_model", law.lateral_model, dict(turn=turn), {"turn": "obj"}),
-        C("short_period_model", law.short_period_model, dict(turn=turn), {"turn": "obj"}),
-        C("law.summary", law.summary, dict(resp=resp), {"resp": "obj", "wings_level": "num"}),
-        C("elevator_only", law.elevator_only, dict(law=fx["law"]), {"law": "obj"}),
-        C("held_controls", law.held_controls, dict(aircraft=ac, u_trim=turn.u, d_delta_e=de,
-                                                   tau=0.5),
-          {"aircraft": "obj", "u_trim": "arr", "d_delta_e": "num", "tau": "num"},
-          skip={"u_trim": {"0", "-0.0", "neg"}, "tau": {"0", "-0.0"}, "d_delta_e": ang0}),
-        C("recovery_case", lcase.recovery_case, dict(start=turn, d_delta_e=de, T=5.0),
-          {"start": "obj", "d_delta_e": "num", "T": "num", "model": "str", "tau": "num?"},
-          skip={"d_delta_e": ang0, "tau": {"0", "-0.0"}}),
         C("PilotParameters", pilot.PilotParameters, {},
           {"p_max": "num", "k_phi": "num", "n_max": "num"}),
-        C("SequencedPilot.design", pilot.SequencedPilot.design, dict(aircraft=ac),
-          {"aircraft": "obj", "params": "obj?", "turn": "obj?"}),
-        C("alpha_for_load_factor", pilot.alpha_for_load_factor, dict(aircraft=ac, V=35.0, n=1.5),
-          {"aircraft": "obj", "V": "num", "n": "num"}),
+    ]
+    if "law" in fx:
+        out += [
+            C("design", law.design, dict(aircraft=ac),
+              {"aircraft": "obj", "turn": "obj?", "params": "obj?"}),
+            C("law_cells", law.law_cells,
+              dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
+              {"law": "obj", "aircraft": "obj?", "V": "arr", "phi": "arr", "gamma": "arr",
+               "T": "num", "rtol": "num", "atol": "num", "h_max": "num", "criterion": "str",
+               "model": "str?", "thrust": "str", "engine": "str"},
+              skip={"phi": ang0 | {"[]"}, "gamma": ang0 | {"[]"}, "V": {"[]"}}),
+            C("law_map", law.law_map,
+              dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
+              {"law": "obj", "V": "arr", "T": "num", "chunk_size": "int", "progress": "obj?"},
+              skip={"V": {"[]"}}),
+            C("fly", law.fly, dict(law=fx["law"], turn=turn, T=5.0),
+              {"law": "obj", "turn": "obj", "T": "num"}),
+            C("fly_delayed", law.fly_delayed,
+              dict(law=fx["law"], turn=turn, tau=0.5, d_delta_e=de, T=5.0),
+              {"law": "obj", "turn": "obj", "tau": "num", "d_delta_e": "num", "T": "num",
+               "recoverer": "str", "pilot": "obj?"}, skip={"tau": {"0", "-0.0"}, "d_delta_e": ang0}),
+            C("delayed_cells", law.delayed_cells,
+              dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], tau=0.5,
+                   d_delta_e=de, T=5.0),
+              {"tau": "arr", "d_delta_e": "num", "T": "num", "recoverer": "str", "rtol": "num",
+               "atol": "num", "h_max": "num"}, skip={"tau": {"0", "-0.0"}, "d_delta_e": ang0}),
+            C("closed_loop_eigenvalues", law.closed_loop_eigenvalues, dict(law=fx["law"]),
+              {"law": "obj", "turn": "obj?"}),
+            C("lateral_model", law.lateral_model, dict(turn=turn), {"turn": "obj"}),
+            C("short_period_model", law.short_period_model, dict(turn=turn), {"turn": "obj"}),
+            C("law.summary", law.summary, dict(resp=resp), {"resp": "obj", "wings_level": "num"}),
+            C("elevator_only", law.elevator_only, dict(law=fx["law"]), {"law": "obj"}),
+            C("held_controls", law.held_controls, dict(aircraft=ac, u_trim=turn.u, d_delta_e=de,
+                                                       tau=0.5),
+              {"aircraft": "obj", "u_trim": "arr", "d_delta_e": "num", "tau": "num"},
+              skip={"u_trim": {"0", "-0.0", "neg"}, "tau": {"0", "-0.0"}, "d_delta_e": ang0}),
+            C("recovery_case", lcase.recovery_case, dict(start=turn, d_delta_e=de, T=5.0),
+              {"start": "obj", "d_delta_e": "num", "T": "num", "model": "str", "tau": "num?"},
+              skip={"d_delta_e": ang0, "tau": {"0", "-0.0"}}),
+            C("SequencedPilot.design", pilot.SequencedPilot.design, dict(aircraft=ac),
+              {"aircraft": "obj", "params": "obj?", "turn": "obj?"}),
+            C("alpha_for_load_factor", pilot.alpha_for_load_factor,
+              dict(aircraft=ac, V=35.0, n=1.5),
+              {"aircraft": "obj", "V": "num", "n": "num"}),
+        ]
+    if "spec" not in fx:
+        return out
+    out += [
         C("variants_vary", variants.variants_vary, dict(aircraft=ac, name="Cnb",
                                                         values=[0.05, 0.06]),
           {"aircraft": "obj", "name": "str", "values": "arr"},

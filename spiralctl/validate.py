@@ -46,6 +46,7 @@ __all__ = [
     "choice",
     "instance",
     "reals",
+    "cells",
 ]
 
 #: Default limits. Raise one with ``raised(NAME=value)`` or ``--limit NAME=VALUE``.
@@ -390,3 +391,17 @@ def reals(value, name: str, *, lo: float | None = None, hi: float | None = None,
     if bad.any():
         raise InputError(f"{what}, got {arr[bad].flat[0]:g}")
     return arr
+
+
+def cells(V, phi, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The conditions of n cells as flat float arrays of one size (broadcast), checked:
+    real numbers (a wrong type, a ragged list or arrays that do not broadcast are an
+    InputError naming the argument; the ranges are the trim's to check)."""
+    arrs = [np.atleast_1d(reals(a, nm, empty=True)) for nm, a in
+            (("V", V), ("phi", phi), ("gamma", gamma))]
+    try:
+        arrs = np.broadcast_arrays(*arrs)
+    except ValueError:
+        raise InputError(f"V, phi, gamma must broadcast to one shape, got shapes "
+                         f"{', '.join(str(a.shape) for a in arrs)}") from None
+    return tuple(np.array(a, float).ravel() for a in arrs)

@@ -491,7 +491,9 @@ def _alpha(x, name: str = "alpha"):
         if not math.isfinite(x):
             raise InputError(f"{name} must be a finite number, got {x}")
         return x
-    return validate.reals(x, name, empty=True) if np.ndim(x) else validate.real(x, name)
+    if isinstance(x, (list, tuple, np.ndarray)):
+        return validate.reals(x, name, empty=True)
+    return validate.real(x, name)
 
 
 def load_aircraft(path: str | Path | None = None) -> Aircraft:

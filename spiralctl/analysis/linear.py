@@ -47,7 +47,7 @@ from ..aircraft.aircraft_file import Aircraft
 from ..errors import InputError
 from ..model import numeric as _cs  # the module, where a `model=` argument shadows it
 from ..model import numeric as model
-from ..model.trim import GlidingTurn, longitudinal_quasi_equilibrium
+from ..model.trim import V_MAX, GlidingTurn, longitudinal_quasi_equilibrium
 from .simulate import Response, simulate
 
 __all__ = [
@@ -282,7 +282,7 @@ def linearize(aircraft: Aircraft, x0, u0, V: float, *, kind: str = "operating po
     mdl = get_model(model)
     x0 = reals(x0, "x0", size=mdl.n_states).reshape(mdl.n_states)
     u0 = reals(u0, "u0", size=3).reshape(3)
-    V = positive(V, "V", unit="m/s")
+    V = positive(V, "V", hi=V_MAX, unit="m/s")
     for nm, v in (("kind", kind), ("name", name)):
         if not (isinstance(v, str) or (nm == "name" and v is None)):
             raise InputError(f"{nm} must be a str, got {type(v).__name__}")
@@ -451,7 +451,7 @@ def nonlinear_system(aircraft: Aircraft, V: float, *, name: str = "spiralctl", m
     from ..validate import instance, positive
 
     instance(aircraft, "aircraft", Aircraft)
-    V = positive(V, "V", unit="m/s")
+    V = positive(V, "V", hi=V_MAX, unit="m/s")
     if not isinstance(name, str):
         raise InputError(f"name must be a str, got {type(name).__name__}")
     mdl = get_model(model)

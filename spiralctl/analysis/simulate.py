@@ -274,6 +274,12 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
     rtol, atol = tolerance(rtol, "rtol"), tolerance(atol, "atol")
     max_step = positive(max_step, "max_step", unit="s")
+    dt = positive(dt, "output interval dt", unit="s")
+    if thrust is not None:
+        from ..aircraft.aircraft_file import THRUST_MODELS
+        from ..validate import choice
+
+        choice(thrust, "thrust", THRUST_MODELS)
     _check_method(method)
     for nm, fn in (("control", control), ("controller", controller)):
         if fn is not None and not (callable(fn) if nm == "control" else
@@ -622,6 +628,9 @@ def integrate_batch(x0, u, V, P, T: float = 20.0, *, alpha_stop=None,
     if phi_level is not None:
         phi_level = positive(phi_level, "phi_level", unit="rad")
     mdl = get_model(model)
+    if x0.ndim != 2 or x0.shape[0] != mdl.n_states:
+        raise InputError(f"x0 must have shape ({mdl.n_states}, n) (the {mdl.name} model's "
+                         f"states of n cases), got {x0.shape}")
     free = mdl.speed_free
     x0 = np.array(x0, float, ndmin=2)
     n = x0.shape[1]

@@ -229,9 +229,24 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     """
     from ..analysis.modes import modes, mode_table
     from ..analysis.simulate import simulate
+    from ..aircraft.aircraft_file import Aircraft
     from ..model.trim import check_condition, trim
+    from ..validate import instance, real
 
+    instance(aircraft, "aircraft", Aircraft)
+    if not isinstance(jsbsim_aircraft, str):
+        raise InputError(f"jsbsim_aircraft must be a JSBSim aircraft name (a str), got "
+                         f"{type(jsbsim_aircraft).__name__}")
+    for nm, v in (("V", V), ("phi", phi), ("gamma", gamma)):
+        if np.ndim(v) and v is not None:
+            raise InputError(f"{nm} must be one number, got an array")
     check_condition(V, phi, 0.0 if gamma is None else gamma)
+    d_delta_e = real(d_delta_e, "elevator step d_delta_e", unit="rad")
+    T = real(T, "horizon T", unit="s")
+    altitude, flaps_deg = real(altitude, "altitude", unit="m"), real(flaps_deg, "flaps_deg")
+    if loading is not None and not isinstance(loading, dict):
+        raise InputError(f"loading must be a dict (point mass -> kg) or None, got "
+                         f"{type(loading).__name__}")
     if not (math.isfinite(d_delta_e) and abs(d_delta_e) < math.radians(40)):
         raise InputError(f"elevator step must be within +-40 deg, got {math.degrees(d_delta_e):g}")
     if not (math.isfinite(T) and 0 < T <= 120):

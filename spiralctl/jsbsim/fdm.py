@@ -170,6 +170,11 @@ class FDM:
         self.S = self.get("metrics/Sw-sqft") * FT**2
         self.b = self.get("metrics/bw-ft") * FT
         self.cbar = self.get("metrics/cbarw-ft") * FT
+        for key, what, v in (("wingarea", "wing area", self.S), ("wingspan", "wing span", self.b),
+                             ("chord", "mean chord", self.cbar)):
+            if not (math.isfinite(v) and v > 0):  # the coefficients divide by them
+                raise JSBSimError(f"{aircraft}: the {what} (<{key}> of <metrics>) is {v:g}; "
+                                  "it must be > 0")
         if self.altitude < 1.1 * self.b:
             raise JSBSimError(f"probe altitude {self.altitude:g} m is within 1.1 spans "
                               f"({1.1 * self.b:.1f} m) of the ground: ground effect")

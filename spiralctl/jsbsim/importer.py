@@ -50,6 +50,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
 import time
 import warnings
@@ -693,6 +694,35 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         Warnings (also issued as :class:`JSBSimImportWarning`) name the key.
     """
     t0 = time.perf_counter()
+    from ..validate import flag, positive, real, reals
+
+    if not isinstance(aircraft, str):
+        raise InputError(f"aircraft must be a JSBSim aircraft name (a str), got "
+                         f"{type(aircraft).__name__}")
+    V = positive(V, "V", unit="m/s")
+    altitude, flaps_deg = real(altitude, "altitude", unit="m"), real(flaps_deg, "flaps_deg")
+    if alpha_range_deg is not None:
+        alpha_range_deg = tuple(reals(alpha_range_deg, "alpha_range_deg", size=2, ndim=1))
+    if match_alpha_deg is not None:
+        match_alpha_deg = real(match_alpha_deg, "match_alpha_deg", unit="deg")
+    if match_turn is not None:
+        if not (isinstance(match_turn, (tuple, list)) and len(match_turn) == 2):
+            raise InputError(f"match_turn must be (phi, gamma or None) [rad], got {match_turn!r}")
+        match_turn = (real(match_turn[0], "match_turn phi", unit="rad"),
+                      None if match_turn[1] is None else real(match_turn[1], "match_turn gamma",
+                                                              unit="rad"))
+    if loading is not None:
+        if not isinstance(loading, dict):
+            raise InputError(f"loading must be a dict (point mass -> kg), got "
+                             f"{type(loading).__name__}")
+        for k, w in loading.items():
+            if isinstance(k, bool) or not isinstance(k, (str, int)):
+                raise InputError(f"loading: a point mass is a name or an index, got {k!r}")
+            real(w, f"loading {k}", lo=0.0, unit="kg")
+    flag(new_terms, "new_terms")
+    for nm, p in (("root", root), ("out", out)):
+        if p is not None and (not isinstance(p, (str, os.PathLike)) or "\0" in str(p)):
+            raise InputError(f"{nm} must be a path (a str or a Path) or None, got {p!r}"[:200])
     for name, v in (("V", V), ("altitude", altitude), ("flaps", flaps_deg)):
         if not math.isfinite(v):
             raise InputError(f"{name} must be a finite number, got {v}")

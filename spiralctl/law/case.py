@@ -129,8 +129,18 @@ def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-s
     recoverer engaged after that reaction time (constant speed only)."""
     from ..analysis.simulate import simulate
     from ..errors import InputError
-    from ..model.trim import trim
+    from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, trim
+    from ..validate import choice, instance, positive, real
 
+    choice(model, "model", ("constant-speed", "speed-free"))
+    if model == "speed-free":
+        instance(start, "start", SpeedFreeTurn, "a SpeedFreeTurn (the speed-free model)")
+    else:
+        instance(start, "start", (GlidingTurn, SpeedFreeTurn))
+    check_elevator_step(getattr(start, "turn", start), d_delta_e)
+    T = positive(T, "horizon T", unit="s")
+    if tau is not None:
+        real(tau, "reaction time tau", lo=0.0, unit="s")
     if tau is not None and model != "constant-speed":
         raise InputError("a reaction time is not yet supported with the speed-free model")
     if tau is not None and tau >= T:

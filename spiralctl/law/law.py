@@ -163,8 +163,15 @@ class LawParameters:
         for name in ("beta_max", "p_max", "r_max", "phi_max", "alpha_err_max", "q_max",
                      "z_max", "delta_e_scale", "tau"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InputError(f"law parameter {name} must be a finite number > 0, got {v}")
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)
+                                           and v > 0):
+                raise InputError(f"law parameter {name} must be a finite number > 0, got {v!r}")
+        from ..validate import real
+
+        for name in ("delta_a_max", "delta_r_max", "rate_max", "alpha_margin", "k_gamma"):
+            v = getattr(self, name)
+            if v is not None or name in ("alpha_margin", "k_gamma"):
+                real(v, f"law parameter {name}")
         for name in ("delta_a_max", "delta_r_max", "rate_max"):
             v = getattr(self, name)
             if v is not None and not (math.isfinite(v) and v > 0):
@@ -208,7 +215,9 @@ def lateral_model(turn: GlidingTurn) -> control.StateSpace:
     control.StateSpace
         4 states, 2 inputs, 4 outputs.
     """
-    A, B = _jacobians(turn)
+    from ..validate import instance
+
+    A, B = _jacobians(instance(turn, "turn", GlidingTurn))
     return control.ss(A[np.ix_(_LAT, _LAT)], B[np.ix_(_LAT, _LAT_U)], np.eye(4),
                       np.zeros((4, 2)), states=list(LATERAL_STATES),
                       inputs=list(LATERAL_INPUTS), outputs=list(LATERAL_STATES),
@@ -229,7 +238,9 @@ def short_period_model(turn: GlidingTurn) -> control.StateSpace:
     control.StateSpace
         States alpha, q, z; input delta_e; outputs the states.
     """
-    A, B = _jacobians(turn)
+    from ..validate import instance
+
+    A, B = _jacobians(instance(turn, "turn", GlidingTurn))
     i = [0, 3]
     Aa = np.zeros((3, 3))
     Aa[:2, :2] = A[np.ix_(i, i)]
@@ -636,6 +647,21 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
 
     .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
     """
+    from ..analysis.criteria import CRITERIA
+    from ..maps.recovery import check_engine
+    from ..validate import cells, choice, instance, positive, tolerance
+
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    if aircraft is not None:
+        instance(aircraft, "aircraft", Aircraft)
+    positive(T, "horizon T", unit="s")
+    tolerance(rtol, "rtol"), tolerance(atol, "atol"), positive(h_max, "h_max", unit="s")
+    choice(criterion, "criterion", CRITERIA)
+    check_engine(engine)
+    V, phi, gamma = cells(V, phi, gamma)
+    if not isinstance(thrust, str) or thrust not in LAW_THRUSTS:
+        raise InputError(f"unknown thrust of the law's flights {thrust!r} (one of "
+                         f"{', '.join(LAW_THRUSTS)})")
     ac = law.aircraft if aircraft is None else aircraft
     return _controller_cells(
         lambda x0, u0, v, ok: LawBatchController(law, x0, u0, v), ac, V, phi, gamma, T=T,
@@ -646,6 +672,10 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
 def law_thrust(ac: Aircraft, T_trim, thrust: str = LAW_THRUST):
     """The thrust [N] of the law's flights (one of :data:`LAW_THRUSTS`) from the
     trim thrust `T_trim` [N] (float or array), for the aircraft `ac`."""
+    from ..validate import instance, reals
+
+    instance(ac, "ac", Aircraft)
+    T_trim = reals(T_trim, "T_trim", empty=True)
     if thrust == "idle":
         return np.full_like(np.asarray(T_trim, float), float(ac.idle_thrust))
     if thrust == "clean":
@@ -822,7 +852,10 @@ def law_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: fl
     LawMap
     """
     from ..maps.recovery import grid_chunks
+    from ..validate import instance, positive
 
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    positive(T, "horizon T", unit="s")
     return LawMap.concatenate(grid_chunks(
         lambda v, p, g: law_cells(law, aircraft, v, p, g, T=T, **kw), V, phi, gamma,
         chunk_size, progress))
@@ -871,6 +904,13 @@ def design(aircraft: Aircraft, turn: GlidingTurn | None = None,
         \\min_u \\int_0^\\infty (x^T Q x + u^T R u)\\, dt, \\quad
         \\dot x = A_0 x + B_0 u, \\quad u = -K x
     """
+    from ..validate import instance
+
+    instance(aircraft, "aircraft", Aircraft)
+    if turn is not None:
+        instance(turn, "turn", GlidingTurn)
+    if params is not None:
+        instance(params, "params", LawParameters)
     p = params or LawParameters()
     if turn is None:
         turn = trim(aircraft, *DESIGN_POINT)
@@ -924,6 +964,11 @@ def closed_loop_eigenvalues(law: RecoveryLaw, turn: GlidingTurn | None = None) -
         the alpha command's dependence on phi and gamma, linearised at
         `turn`. Each sorted by real part.
     """
+    from ..validate import instance
+
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    if turn is not None:
+        instance(turn, "turn", GlidingTurn)
     turn = law.design_turn if turn is None else turn
     A, B = _jacobians(turn)
     lat = lateral_model(turn)
@@ -977,6 +1022,11 @@ def summary(resp, wings_level: float = WINGS_LEVEL) -> dict:
         height_lost_total_m (whole run), load_factor_max, alpha_max_deg, phi_final_deg,
         gamma_final_deg, message.
     """
+    from ..analysis.simulate import Response
+    from ..validate import instance, positive
+
+    instance(resp, "resp", Response, "a Response (from simulate() or fly())")
+    wings_level = positive(wings_level, "wings_level", unit="rad")
     lvl = np.flatnonzero(np.abs(resp.phi) < wings_level)
     return {"status": resp.status, "recovered": bool(resp.recovered),
             "sustained": bool(resp.sustained), "verdicts": resp.verdicts,
@@ -1010,7 +1060,11 @@ def fly(law: RecoveryLaw, turn: GlidingTurn, T: float = 20.0, **kw):
         With ``xc`` the servo positions and the alpha-error integral.
     """
     from ..analysis.simulate import simulate
+    from ..model.trim import SpeedFreeTurn
+    from ..validate import instance
 
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
     if kw.get("thrust") == "clean":  # (the law's thrust of law_cells; see LAW_THRUSTS)
         import dataclasses
 
@@ -1052,6 +1106,9 @@ def elevator_only(law: RecoveryLaw) -> RecoveryLaw:
     servos and alpha protection as the law, so that the difference to the
     law is the roll-out alone.
     """
+    from ..validate import instance
+
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
     p = replace(law.params, phi_pull_full=math.radians(89.0), phi_pull_none=math.pi / 2)
     return replace(law, params=p, K=np.zeros_like(law.K))
 
@@ -1075,13 +1132,28 @@ def held_controls(aircraft: Aircraft, u_trim, d_delta_e: float, tau: float) -> n
     ndarray
         Same shape as `u_trim`; the elevator clipped to its travel.
     """
-    u = np.array(u_trim, float, copy=True)
+    from ..validate import instance, real, reals
+
+    instance(aircraft, "aircraft", Aircraft)
+    u = reals(u_trim, "u_trim").copy()  # (3,) or (3, n)
+    if u.shape[:1] != (3,):
+        raise InputError(f"u_trim must have 3 rows (delta_e, delta_a, delta_r), got shape "
+                         f"{u.shape}")
+    d_delta_e = real(d_delta_e, "d_delta_e", unit="rad")
+    tau = reals(tau, "tau", lo=0.0, unit="s")
+    if tau.shape not in ((), u.shape[1:]):
+        raise InputError(f"tau must be one delay or one per case (shape {u.shape[1:]}), got "
+                         f"shape {tau.shape}")
     u[0] = np.where(np.asarray(tau) > 0,
                     np.clip(u[0] + d_delta_e, aircraft.delta_e_min, aircraft.delta_e_max), u[0])
     return u
 
 
 def _check_delay(tau, d_delta_e):
+    from ..validate import real, reals
+
+    reals(tau, "delay tau", lo=0.0, unit="s")
+    real(d_delta_e, "elevator step d_delta_e", unit="rad")
     try:
         t = np.asarray(tau, float)
     except (TypeError, ValueError):
@@ -1175,6 +1247,15 @@ class DelayedBatchController:
 
 
 def _inner_per_case(recoverer, law, pilot, turn):
+    from ..validate import choice, instance
+
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    instance(turn, "turn", GlidingTurn)
+    choice(recoverer, "recoverer", DELAY_RECOVERERS)
+    if pilot is not None:
+        from .pilot import SequencedPilot
+
+        instance(pilot, "pilot", SequencedPilot, "a SequencedPilot or None")
     if recoverer == "law":
         return LawController(law, turn)
     if recoverer == "elevator":
@@ -1216,7 +1297,9 @@ def fly_delayed(law: RecoveryLaw, turn: GlidingTurn, tau: float, d_delta_e: floa
         Eq. (21) and the height lost over the whole flight from t = 0.
     """
     from ..analysis.simulate import simulate
+    from ..validate import real
 
+    real(tau, "delay tau", lo=0.0, unit="s")  # one response: one delay
     _check_delay(tau, d_delta_e)
     inner = _inner_per_case(recoverer, law, pilot, turn)
     ctl = DelayedController(inner, tau, held_controls(turn.aircraft, turn.u, d_delta_e, tau))
@@ -1259,6 +1342,23 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
     -------
     LawMap
     """
+    from ..analysis.criteria import CRITERIA
+    from ..maps.recovery import check_engine
+    from ..validate import cells, choice, instance, positive, tolerance
+
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    if aircraft is not None:
+        instance(aircraft, "aircraft", Aircraft)
+    positive(T, "horizon T", unit="s")
+    tolerance(rtol, "rtol"), tolerance(atol, "atol"), positive(h_max, "h_max", unit="s")
+    choice(criterion, "criterion", CRITERIA)
+    check_engine(engine)
+    V, phi, gamma = cells(V, phi, gamma)
+    choice(recoverer, "recoverer", DELAY_RECOVERERS)
+    if pilot is not None:
+        from .pilot import SequencedPilot
+
+        instance(pilot, "pilot", SequencedPilot, "a SequencedPilot or None")
     _check_delay(tau, d_delta_e)
     ac = law.aircraft if aircraft is None else aircraft
     if recoverer == "law":
@@ -1314,7 +1414,9 @@ def delay_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: f
     LawMap
     """
     from ..maps.recovery import grid_chunks
+    from ..validate import instance
 
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
     _check_delay(tau, d_delta_e)
     return LawMap.concatenate(grid_chunks(
         lambda v, p, g: delayed_cells(law, aircraft, v, p, g, tau, d_delta_e, **kw), V, phi,

@@ -108,8 +108,14 @@ class PilotParameters:
         for name in ("p_max", "k_phi", "n_max", "tau_nm", "q_max", "alpha_err_max",
                      "delta_e_scale"):
             v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
-                raise InputError(f"pilot parameter {name} must be a finite number > 0, got {v}")
+            if isinstance(v, bool) or not (isinstance(v, (int, float)) and math.isfinite(v)
+                                           and v > 0):
+                raise InputError(f"pilot parameter {name} must be a finite number > 0, got {v!r}")
+        from ..validate import real
+
+        for name in ("k_p", "k_beta", "alpha_margin", "k_gamma", "phi_pull_full",
+                     "phi_pull_none", "gamma_ref"):
+            real(getattr(self, name), f"pilot parameter {name}")
         for name in ("k_p", "k_beta", "alpha_margin", "k_gamma"):
             v = getattr(self, name)
             if not (math.isfinite(v) and v >= 0):
@@ -124,6 +130,10 @@ def alpha_for_load_factor(aircraft: Aircraft, V: float, n: float) -> float:
     The pilot's feel for "how far to pull for n g" (pitch rate and elevator
     lift neglected). Returns alpha_stall if even the stall gives less.
     """
+    from ..validate import instance, positive
+
+    instance(aircraft, "aircraft", Aircraft)
+    V, n = positive(V, "V", unit="m/s"), positive(n, "load factor n")
     need = n * aircraft.m * aircraft.g / (0.5 * aircraft.rho * V * V * aircraft.S)
 
     def f(a):
@@ -173,6 +183,13 @@ class SequencedPilot:
         """Read the pilot's gains off the linear model about `turn` (default: the Fig. 4 case)."""
         from .design_point import DESIGN_POINT
 
+        from ..validate import instance
+
+        instance(aircraft, "aircraft", Aircraft)
+        if params is not None:
+            instance(params, "params", PilotParameters)
+        if turn is not None:
+            instance(turn, "turn", GlidingTurn)
         p = params or PilotParameters()
         turn = trim(aircraft, *DESIGN_POINT) if turn is None else turn
         lm = linear.about_turn(turn)

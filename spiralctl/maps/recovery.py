@@ -88,6 +88,7 @@ from ..codes import (CLASSES, COMPLETED, DECIDED, FAILED, NON_RECOVERY, NOT_RECO
 from ..errors import InputError, StallError, TrimError
 from ..model.trim import (GlidingTurn, TRIM_TOL, check_condition, initial_guess, solve_trim,
                           stall_bank, trim, unphysical)
+from ..validate import cells
 
 __all__ = [
     "CLASSES",
@@ -278,6 +279,11 @@ class CellTable:
 # -- the per-case reference (scipy solve_ivp through simulate) ------------------
 
 def _with_stall(aircraft: Aircraft, alpha_stall):
+    from ..validate import instance, real
+
+    instance(aircraft, "aircraft", Aircraft)
+    if alpha_stall is not None:
+        real(alpha_stall, "alpha_stall", unit="rad")
     if alpha_stall is None or alpha_stall == aircraft.alpha_stall:
         return aircraft
     if not (math.isfinite(alpha_stall) and 0 < alpha_stall < math.pi / 2):
@@ -286,6 +292,13 @@ def _with_stall(aircraft: Aircraft, alpha_stall):
 
 
 def _check_search(T, step_tol, step_spacing, rtol=1e-6, atol=1e-8):
+    from ..validate import positive, tolerance
+
+    tolerance(rtol, "rtol")
+    tolerance(atol, "atol")
+    positive(T, "horizon T", unit="s")
+    positive(step_tol, "step_tol", unit="rad")
+    positive(step_spacing, "step_spacing", unit="rad")
     if not (math.isfinite(rtol) and rtol >= 0):
         raise InputError(f"rtol must be a finite number >= 0, got {rtol}")
     if not (math.isfinite(atol) and atol > 0):
@@ -327,6 +340,9 @@ def recovery_at(aircraft: Aircraft, V: float, phi: float, gamma: float, **kw) ->
     """
     ac = _with_stall(aircraft, kw.pop("alpha_stall", None))
     check_condition(V, phi, gamma)
+    if np.ndim(V) or np.ndim(phi) or np.ndim(gamma):
+        raise InputError("recovery_at takes one condition (numbers V, phi, gamma); "
+                         "classify_cells takes arrays")
     try:
         turn = trim(ac, V, phi, gamma)
     except TrimError as e:
@@ -345,14 +361,14 @@ def _trim_infeasible(e: TrimError) -> bool:
 
 
 def _check_criterion(criterion):
-    if criterion not in criteria.CRITERIA:
+    if not isinstance(criterion, str) or criterion not in criteria.CRITERIA:
         raise InputError(f"criterion must be one of {', '.join(criteria.CRITERIA)}, "
                          f"got {criterion!r}")
 
 
 def _check_model(model):
     """The flight model of a search: the names of :mod:`spiralctl.model.flight`, as written."""
-    if model not in ("constant-speed", "speed-free"):
+    if not isinstance(model, str) or model not in ("constant-speed", "speed-free"):
         raise InputError(f"model must be constant-speed or speed-free, got {model!r}")
 
 
@@ -404,6 +420,9 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     >>> r.classification, r.class_sustained
     ('recovered', 'not_recovered')
     """
+    from ..validate import instance
+
+    instance(turn, "turn", GlidingTurn)
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
     _check_model(model)
@@ -546,7 +565,7 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 
 def check_engine(engine):
     """The engine of a batch search or of its trims (see :func:`classify_cells`)."""
-    if engine not in ("auto", "kernel", "numpy"):
+    if not isinstance(engine, str) or engine not in ("auto", "kernel", "numpy"):
         raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
 
 
@@ -615,6 +634,8 @@ def trim_cells(aircraft: Aircraft, V, phi, gamma, *, params=None, P=None, engine
     from ..model.trim import trim_quiet
 
     check_engine(engine)
+    _with_stall(aircraft, None)  # an Aircraft
+    V, phi, gamma = cells(V, phi, gamma)
     ac = aircraft
     a_s = ac.alpha_stall
     n = V.size
@@ -814,9 +835,7 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
         criterion == "sustained")
     ac = _with_stall(aircraft, alpha_stall)
     a_s = ac.alpha_stall
-    V, phi, gamma = (np.array(a, float) for a in np.broadcast_arrays(
-        *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
-    V, phi, gamma = V.ravel(), phi.ravel(), gamma.ravel()
+    V, phi, gamma = cells(V, phi, gamma)
     n = V.size
     check_condition(V, phi, gamma)
     Pfull = ac.param_vector() if params is None else np.asarray(params, float)
@@ -1089,7 +1108,10 @@ def grid(start: float, stop: float, step: float) -> np.ndarray:
     InputError
         step <= 0 or not finite, stop < start, or a non-finite bound.
     """
+    from ..validate import real
+
     for nm, v in (("start", start), ("stop", stop), ("step", step)):
+        v = real(v, f"range {nm}")
         if not math.isfinite(v):
             raise InputError(f"range {nm} must be a finite number, got {v}")
     if not step > 0:
@@ -1133,6 +1155,13 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
     CellTable
         Cells ordered by V, then phi, then gamma.
     """
+    from ..validate import positive
+
+    _with_stall(aircraft, None)  # an Aircraft
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise InputError(f"scheduler must be an address such as 'tcp://host:8786' or None, "
+                         f"got {type(scheduler).__name__}")
+    positive(connect_timeout, "connect_timeout", unit="s")
     if scheduler is None:
         return CellTable.concatenate(grid_chunks(
             lambda v, p, g: classify_cells(aircraft, v, p, g, **kw), V, phi, gamma,
@@ -1199,9 +1228,16 @@ def grid_chunks(cell_fn: Callable, V, phi, gamma, chunk_size: int = 4096,
     progress : callable, optional
         Called with the number of cells finished after each chunk.
     """
-    Vg, Pg, Gg = (a.ravel() for a in np.meshgrid(np.atleast_1d(np.asarray(V, float)),
-                                                 np.atleast_1d(np.asarray(phi, float)),
-                                                 np.atleast_1d(np.asarray(gamma, float)),
+    from ..validate import integer, reals
+
+    chunk_size = integer(chunk_size, "chunk_size", lo=1)
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress must be a function (called with the cells done) or None, "
+                         f"got {type(progress).__name__}")
+    Vg, Pg, Gg = (a.ravel() for a in np.meshgrid(np.atleast_1d(reals(V, "V", empty=True)),
+                                                 np.atleast_1d(reals(phi, "phi", empty=True)),
+                                                 np.atleast_1d(reals(gamma, "gamma",
+                                                                     empty=True)),
                                                  indexing="ij"))
     parts = []
     row = max(1, np.atleast_1d(gamma).size)

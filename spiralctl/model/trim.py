@@ -165,6 +165,14 @@ def check_condition(V, phi, gamma):
                              f"{math.degrees(np.atleast_1d(v)[bad][0]):g} deg")
 
 
+def _scalars(**values) -> None:
+    """Refuse an array (or a list) where one condition is expected."""
+    for name, v in values.items():
+        if isinstance(v, (list, tuple, dict, set)) or np.ndim(v):
+            raise InputError(f"{name} must be one number (classify_cells trims many), got "
+                             f"{type(v).__name__}")
+
+
 def unphysical(z, V, phi, gamma, P, *, climb=False):
     """Why each solution `z` of the trim equations is not a gliding turn ("" if it is).
 
@@ -418,6 +426,7 @@ def trim_quiet(aircraft: Aircraft, V: float, phi: float, gamma: float, *,
                tol: float = TRIM_TOL, climb: bool = False) -> GlidingTurn:
     """:func:`trim` without its warning of a trim outside the data range (the batch
     trims count such trims and warn once)."""
+    _scalars(V=V, phi=phi, gamma=gamma)
     check_condition(V, phi, gamma)
     from ..validate import check_tolerance
 
@@ -474,6 +483,7 @@ def stall_bank(aircraft: Aircraft, V: float, gamma: float, *, tol=TRIM_TOL, max_
     from ..validate import check_tolerance, instance, integer
 
     instance(aircraft, "aircraft", Aircraft)
+    _scalars(V=V, gamma=gamma)
     check_condition(V, 0.0, gamma)
     tol = check_tolerance(tol)
     max_iter = integer(max_iter, "max_iter", lo=1, hi=10_000)
@@ -942,6 +952,7 @@ def trim_power_off(aircraft: Aircraft, V: float, phi: float, *, tol: float = TRI
     from . import flight as models
 
     instance(aircraft, "aircraft", Aircraft)
+    _scalars(V=V, phi=phi)
     check_condition(V, phi, 0.0)
     tol = check_tolerance(tol)
     gamma_tol = positive(gamma_tol, "gamma_tol", hi=0.1)

@@ -5,6 +5,7 @@ a Dask cluster, each finished chunk written to the store as it arrives.
 from __future__ import annotations
 
 import json
+import numbers
 import os
 from pathlib import Path
 from typing import Callable, Iterator
@@ -49,8 +50,23 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int = 0,
     dict
         ``chunks_total``, ``chunks_run``, ``chunks_skipped``, ``n_cells``, ``out``.
     """
+    from ..validate import instance, positive
+
+    instance(spec, "spec", SweepSpec)
+    if not isinstance(out, (str, os.PathLike)):
+        raise InputError(f"out must be a folder (a str or a Path), got {type(out).__name__}")
+    if "\0" in str(out):
+        raise InputError("out must not contain a NUL character")
+    if scheduler is not None and not isinstance(scheduler, str):
+        raise InputError(f"scheduler must be an address such as 'tcp://host:8786' or None, "
+                         f"got {type(scheduler).__name__}")
+    if not isinstance(resume, bool):
+        raise InputError(f"resume must be True or False, got {resume!r}")
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress must be a function or None, got {type(progress).__name__}")
+    positive(connect_timeout, "connect_timeout", unit="s")
     out = Path(out)
-    if isinstance(workers, bool) or int(workers) != workers or workers < 0:
+    if isinstance(workers, bool) or not isinstance(workers, numbers.Integral) or workers < 0:
         raise InputError(f"--workers must be an integer >= 1, got {workers}")
     from ..validate import check_size
 

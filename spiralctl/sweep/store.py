@@ -363,6 +363,13 @@ def write_manifest(out: Path, man: dict, parts: dict):
             from None
 
 
+def _folder(out):
+    """`out` if it can name a folder (a str or a Path, no NUL), else an InputError."""
+    if not isinstance(out, (str, os.PathLike)) or "\0" in str(out):
+        raise InputError(f"out must be a sweep folder (a str or a Path), got {out!r}"[:200])
+    return out
+
+
 def verify(out: str | Path) -> list[tuple[str, str]]:
     """The damaged parts of the sweep in `out`: [(part file name, reason)].
 
@@ -373,7 +380,7 @@ def verify(out: str | Path) -> list[tuple[str, str]]:
     InputError
         No sweep in `out`, or a damaged manifest.
     """
-    out = Path(out)
+    out = Path(_folder(out))
     man = _read_manifest(out)
     lay = _layout(man)
     entries = read_entries(out, man)
@@ -456,7 +463,7 @@ def load(out: str | Path) -> SweepResult:
         No sweep in `out`, a damaged manifest, or a damaged part (named, with
         the reason; ``run_sweep(..., resume=True)`` recomputes it).
     """
-    out = Path(out)
+    out = Path(_folder(out))
     man = _read_manifest(out)
     lay = _layout(man)
     entries = read_entries(out, man)
@@ -517,7 +524,11 @@ def boundary(res: SweepResult, variant: int, V: float | None = None):
         Boundary bank [rad]; NaN where no cell is in the non-recovery domain.
     """
     from ..maps.recovery import boundary_bank
+    from ..validate import instance, integer, real
 
+    instance(res, "res", SweepResult, "a SweepResult (from load())")
+    variant = integer(variant, "variant", lo=0, hi=max(0, len(res.labels) - 1))
+    V = None if V is None else real(V, "V", unit="m/s")
     sel = res.variant == variant
     V = np.unique(res.V[sel])[0] if V is None else V
     return boundary_bank(res.V[sel], res.phi[sel], res.gamma[sel], res.classification[sel], V)
@@ -541,6 +552,10 @@ def fraction_recovered(res: SweepResult, V: float | None = None):
     n : ndarray of int, shape (p, q)
         Variants with a verdict.
     """
+    from ..validate import instance, real
+
+    instance(res, "res", SweepResult, "a SweepResult (from load())")
+    V = None if V is None else real(V, "V", unit="m/s")
     Vs = np.unique(res.V)
     V = Vs[0] if V is None else V
     sel = res.V == V

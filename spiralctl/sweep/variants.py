@@ -88,11 +88,14 @@ def variants_vary(aircraft: Aircraft, name: str, values: Iterable[float]) -> lis
     InputError
         Unknown derivative, or no value.
     """
-    if name not in AERO_NAMES:
+    from ..validate import instance, reals
+
+    instance(aircraft, "aircraft", Aircraft)
+    if not isinstance(name, str) or name not in AERO_NAMES:
         raise InputError(f"--vary: unknown derivative {name!r} (one of {', '.join(AERO_NAMES)})")
     from ..validate import check_size
 
-    values = np.asarray(values, dtype=float).ravel()
+    values = reals(values, f"--vary {name}: values", empty=True).ravel()
     if not values.size:
         raise InputError(f"--vary {name}: no values")
     check_size(values.size, "variants", f"--vary {name}: variants")
@@ -123,15 +126,22 @@ def variants_monte_carlo(aircraft: Aircraft, n: int, perturb: float, seed: int,
     names : sequence of str, optional
         Derivatives perturbed (default: all of :data:`spiralctl.aircraft.aircraft_file.AERO_NAMES`).
     """
+    from ..validate import instance, real
+
+    instance(aircraft, "aircraft", Aircraft)
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise InputError(f"--monte-carlo must be an integer >= 1, got {n}")
+        raise InputError(f"--monte-carlo must be an integer >= 1, got {n!r}")
+    real(perturb, "--perturb", finite=False, nan=True)  # a number (its range below)
+    if names is not None and (not isinstance(names, (list, tuple))
+                              or not all(isinstance(k, str) for k in names)):
+        raise InputError(f"names must be a list of derivative names or None, got {names!r}")
     from ..validate import check_size
 
     check_size(n, "variants", "--monte-carlo: variants")
     if not (math.isfinite(perturb) and 0 <= perturb < 1):
         raise InputError(f"--perturb must be in [0, 1), got {perturb:g}")
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise InputError(f"--seed must be an integer >= 0, got {seed}")
+        raise InputError(f"--seed must be an integer >= 0, got {seed!r}")
     names = list(names or AERO_NAMES)
     for k in names:
         if k not in AERO_NAMES:
@@ -172,15 +182,27 @@ class SweepSpec:
     chunk_size: int = 1024
 
     def __post_init__(self):
+        from ..validate import instance, reals
+
+        instance(self.aircraft, "aircraft", Aircraft)
+        if isinstance(self.variants, (str, bytes, dict)) or not hasattr(self.variants,
+                                                                        "__iter__"):
+            raise InputError(f"variants must be a list of Variant, got "
+                             f"{type(self.variants).__name__}")
+        if not all(isinstance(v, Variant) for v in self.variants):
+            raise InputError("variants must be a list of Variant (variants_vary(), "
+                             "variants_monte_carlo())")
+        instance(self.criterion, "criterion", dict,
+                 "a dict of keyword arguments of classify_cells (T, alpha_stall, ...)")
         for k in ("V", "phi", "gamma"):
-            a = np.atleast_1d(np.asarray(getattr(self, k), float)).ravel()
+            a = np.atleast_1d(reals(getattr(self, k), k, empty=True)).ravel()
             if a.size == 0:
                 raise InputError(f"sweep grid: no {k} values")
             object.__setattr__(self, k, a)
         object.__setattr__(self, "variants", tuple(self.variants))
         if not self.variants:
             raise InputError("sweep: no variants")
-        if isinstance(self.chunk_size, bool) or int(self.chunk_size) != self.chunk_size \
+        if isinstance(self.chunk_size, bool) or not isinstance(self.chunk_size, (int, np.integer)) \
                 or self.chunk_size < 1:
             raise InputError(f"--chunk-size must be an integer >= 1, got {self.chunk_size}")
         object.__setattr__(self, "chunk_size", int(self.chunk_size))
@@ -188,6 +210,7 @@ class SweepSpec:
 
         if "T" in self.criterion:  # the horizon within its limit, before the store is made
             check_horizon(self.criterion["T"])
+        self._check_criterion()
         check_size(len(self.variants), "variants", "sweep variants")
         for v in self.variants:  # each variant is a physical aircraft, checked before any work
             try:
@@ -198,6 +221,20 @@ class SweepSpec:
                                                 f"{self.n_grid} cells")
         check_size(self.n_chunks, "chunks", f"sweep in chunks of {self.chunk_size} cells: "
                                             "chunks")
+
+    def _check_criterion(self) -> None:
+        """The criterion's options, checked as classify_cells checks them (on no cells)."""
+        import inspect
+
+        from ..maps.recovery import classify_cells
+
+        known = [k for k, p in inspect.signature(classify_cells).parameters.items()
+                 if p.kind is p.KEYWORD_ONLY and k != "params"]
+        for k in self.criterion:
+            if k not in known:
+                raise InputError(f"criterion: unknown option {k!r} (one of {', '.join(known)})")
+        empty = np.zeros(0)
+        classify_cells(self.aircraft, empty, empty, empty, **self.criterion)
 
     @property
     def n_grid(self) -> int:
