@@ -358,10 +358,12 @@ def instance(value, name: str, cls, what: str | None = None):
 
 def reals(value, name: str, *, lo: float | None = None, hi: float | None = None,
           lo_open: bool = False, hi_open: bool = False, ndim: int | None = None,
-          size: int | None = None, empty: bool = False, unit: str = "") -> np.ndarray:
+          size: int | None = None, empty: bool = False, finite: bool = True,
+          unit: str = "") -> np.ndarray:
     """`value` as a float array: real numbers (a number, a list or an array of them;
-    no bool, complex, str or object element), finite, within [lo, hi], of `ndim`
-    dimensions and `size` elements if given, not empty unless `empty`.
+    no bool, complex, str or object element), finite (unless ``finite=False``: then
+    the caller checks the values), within [lo, hi], of `ndim` dimensions and `size`
+    elements if given, not empty unless `empty`.
     """
     u = f" {unit}" if unit else ""
     what = (f"{name} must be a finite number or an array of them"
@@ -383,6 +385,8 @@ def reals(value, name: str, *, lo: float | None = None, hi: float | None = None,
         raise InputError(f"{name} must not be empty")
     with np.errstate(over="ignore"):
         arr = arr.astype(float)
+    if not finite:
+        return arr
     bad = ~np.isfinite(arr)
     if lo is not None:
         bad |= ~(arr > lo) if lo_open else ~(arr >= lo)

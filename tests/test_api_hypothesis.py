@@ -194,14 +194,18 @@ def turn(ac):
 
 
 def _run_cases(fx, labels=None):
-    bad = []
-    for case in bench.cases(fx):
+    bad, n = [], 0
+    cases = bench.cases(fx)
+    assert labels is None or labels <= {c.label for c in cases}
+    for case in cases:
         if labels is not None and case.label not in labels:
             continue
         for label, _name, hname, kw in case.calls():
+            n += 1
             o, dt, e = bench.run_call(case.fn, case.args, kw, 10.0)
             if o in ("raw", "hang") or (o == "ok" and bench.expected_refusal(hname)):
                 bad.append(f"{label}: {o} {type(e).__name__ if e else ''} {e or ''}")
+    assert n > 10 * (len(labels) if labels else len(cases))  # every argument attacked
     return bad
 
 

@@ -369,9 +369,13 @@ def parse_coefficients(v, key: str) -> tuple:
         raise InputError(f"{key}: must be a number or a list of numbers, not "
                          f"{type(v).__name__}")
     try:
-        c = np.atleast_1d(np.asarray(v, dtype=float))
+        kind = np.asarray(v).dtype.kind
+        c = None if kind in "bcSUV" else np.atleast_1d(np.asarray(v, dtype=float))
     except (TypeError, ValueError, OverflowError):
         raise InputError(f"{key}: must be a number or a list of numbers") from None
+    if c is None:  # a bool, a complex (its imaginary part would be dropped), text
+        raise InputError(f"{key}: must be a number or a list of numbers (real), got "
+                         f"{escape(repr(v))[:60]}")
     if c.ndim != 1:
         raise InputError(f"{key}: must be a number or a flat list of numbers")
     if c.size == 0:

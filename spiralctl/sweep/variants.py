@@ -95,7 +95,7 @@ def variants_vary(aircraft: Aircraft, name: str, values: Iterable[float]) -> lis
         raise InputError(f"--vary: unknown derivative {name!r} (one of {', '.join(AERO_NAMES)})")
     from ..validate import check_size
 
-    values = reals(values, f"--vary {name}: values", empty=True).ravel()
+    values = reals(values, f"--vary {name}: values", empty=True, finite=False).ravel()
     if not values.size:
         raise InputError(f"--vary {name}: no values")
     check_size(values.size, "variants", f"--vary {name}: variants")
