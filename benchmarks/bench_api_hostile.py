@@ -213,7 +213,8 @@ def cases(fx: dict) -> list[Case]:
     from spiralctl.analysis import study
     from spiralctl.law import case as lcase, law, pilot
     from spiralctl.maps import recovery as rec
-    from spiralctl.model import trim as tr
+    from spiralctl.model import flight, trim as tr
+    from spiralctl.reproduce import reproduce as rp
     from spiralctl.sweep import executors, store, variants
 
     ac, turn, resp = fx["ac"], fx["turn"], fx["resp"]
@@ -342,6 +343,22 @@ def cases(fx: dict) -> list[Case]:
            "T": "num", "rtol": "num", "atol": "num", "criterion": "str",
            "connect_timeout": "num", "progress": "obj?"},
           skip={"phi": ang0 | {"[]"}, "gamma": ang0 | {"[]"}, "V": {"[]"}}),
+        C("thrust_law", flight.thrust_law, dict(aircraft=ac, turn=turn),
+          {"aircraft": "obj", "kind": "str?"}),
+        C("free_params", flight.free_params, dict(aircraft=ac), {"aircraft": "obj", "law": "arr"}),
+        C("get_model", flight.get_model, {}, {"model": "str?"}),
+        C("spiral_coefficient_grid", rp.spiral_coefficient_grid,
+          dict(aircraft=ac, V=[35.0], phi=[p40], gamma=gm5),
+          {"aircraft": "obj", "V": "arr", "phi": "arr", "gamma": "num"},
+          skip={"phi": ang0, "gamma": ang0}),
+        C("event_phases", rp.event_phases, dict(resp=resp),
+          {"resp": "obj", "band": "num", "hold": "num"}),
+        C("reproduce", rp.reproduce, dict(outdir=fx["tmp"] / "rp", producers=[], progress=False),
+          {"outdir": "path", "aircraft": "obj?", "producers": "obj?", "progress": "bool"},
+          skip={"producers": {"list"}}),
+        C("study", study.study, dict(aircraft=ac, readings=study.draw_readings(1),
+                                     phi_deg=(30.0, 40.0, 10.0), gamma_deg=(-5.0, 0.0, 5.0)),
+          {"aircraft": "obj", "readings": "obj", "phi_deg": "obj", "gamma_deg": "obj"}),
         C("grid", rec.grid, dict(start=0.0, stop=1.0, step=0.5),
           {"start": "num", "stop": "num", "step": "num"},
           skip={"start": {"0", "-0.0", "neg"}, "stop": {"0", "-0.0"}}),
@@ -424,7 +441,7 @@ def cases(fx: dict) -> list[Case]:
           {"res": "obj", "V": "num?"}),
     ]
     if fx.get("jsb_root") is not None:
-        from spiralctl.jsbsim import crosscheck as xc, importer
+        from spiralctl.jsbsim import crosscheck as xc, fleet as jfleet, importer
 
         out += [
             C("import_jsbsim", importer.import_jsbsim, dict(aircraft="c172p",
@@ -433,6 +450,11 @@ def cases(fx: dict) -> list[Case]:
                "alpha_range_deg": "obj?", "loading": "obj?", "new_terms": "bool",
                "match_alpha_deg": "num?", "root": "path"},
               skip={"flaps_deg": {"0", "-0.0"}, "altitude": {"0", "-0.0"}}),
+            C("fleet", jfleet.fleet, dict(names=[]),
+              {"names": "obj?", "speed_factors": "arr", "phi": "arr", "gammas": "arr",
+               "tau": "num", "crosscheck": "bool", "altitude": "num", "T": "num",
+               "out_dir": "path", "resume": "bool", "progress": "obj?"},
+              skip={"names": {"list"}}),
             C("crosscheck", xc.crosscheck,
               dict(aircraft=ac, jsbsim_aircraft="c172p", V=35.0, phi=p40, gamma=gm5,
                    d_delta_e=de, T=5.0),

@@ -47,6 +47,7 @@ __all__ = [
     "instance",
     "reals",
     "cells",
+    "triple",
 ]
 
 #: Default limits. Raise one with ``raised(NAME=value)`` or ``--limit NAME=VALUE``.
@@ -409,3 +410,11 @@ def cells(V, phi, gamma) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         raise InputError(f"V, phi, gamma must broadcast to one shape, got shapes "
                          f"{', '.join(str(a.shape) for a in arrs)}") from None
     return tuple(np.array(a, float).ravel() for a in arrs)
+
+
+def triple(value, name: str) -> tuple[float, float, float]:
+    """A range (start, stop, step) of three finite numbers, as floats (its points are
+    :func:`range_count`'s to check)."""
+    if not (isinstance(value, (tuple, list)) and len(value) == 3):
+        raise InputError(f"{name} must be (start, stop, step), got {_shown(value)}")
+    return tuple(real(v, f"{name} {k}") for v, k in zip(value, ("start", "stop", "step")))

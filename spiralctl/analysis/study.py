@@ -167,6 +167,14 @@ def study(aircraft: Aircraft, readings, *, phi_deg=(0.0, 70.0, 5.0),
     from .modes import mode_table
     from .simulate import simulate
 
+    from ..errors import InputError
+    from ..validate import instance, triple
+
+    instance(aircraft, "aircraft", Aircraft)
+    if isinstance(readings, (str, bytes, dict)) or not hasattr(readings, "__len__") or \
+            not all(isinstance(r, Reading) for r in readings):
+        raise InputError("readings must be a list of Reading (from draw_readings())")
+    phi_deg, gamma_deg = triple(phi_deg, "phi_deg"), triple(gamma_deg, "gamma_deg")
     phi, gam = np.radians(grid(*phi_deg)), np.radians(grid(*gamma_deg))
     n = len(readings)
     holds = np.zeros((n, len(STATEMENTS)), bool)

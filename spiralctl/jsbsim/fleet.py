@@ -556,6 +556,27 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
     from ..maps.recovery import grid
     from .importer import bundled_aircraft
 
+    from ..validate import flag, positive, real, reals
+
+    if names is not None and (not isinstance(names, (list, tuple))
+                              or not all(isinstance(n, str) for n in names)):
+        raise InputError(f"names must be a list of JSBSim aircraft names or None, got "
+                         f"{names!r}"[:200])
+    reals(speed_factors, "speed_factors", lo=0.0, lo_open=True, ndim=1)
+    reals(gammas, "gammas", lo=-math.pi / 2, hi=0.0, lo_open=True, ndim=1, unit="rad")
+    if phi is not None:
+        reals(phi, "phi", lo=-math.pi / 2, hi=math.pi / 2, lo_open=True, hi_open=True,
+                    ndim=1, unit="rad")
+    tau = real(tau, "tau", lo=0.0, unit="s")
+    altitude = real(altitude, "altitude", unit="m")
+    T = positive(T, "horizon T", unit="s")
+    flag(crosscheck, "crosscheck"), flag(resume, "resume")
+    if out_dir is not None and (not isinstance(out_dir, (str, os.PathLike))
+                                or "\0" in str(out_dir)):
+        raise InputError(f"out_dir must be a folder (a str or a Path) or None, got "
+                         f"{out_dir!r}"[:200])
+    if progress is not None and not callable(progress):
+        raise InputError(f"progress must be a function or None, got {type(progress).__name__}")
     t0 = time.perf_counter()
     known = bundled_aircraft()
     names = list(known) if names is None else list(names)

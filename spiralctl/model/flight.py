@@ -120,6 +120,13 @@ def free_params(aircraft: Aircraft, law: ThrustLaw | tuple = (0.0, 0.0)) -> np.n
     InputError
         The aircraft has no drag model.
     """
+    from ..validate import instance
+
+    instance(aircraft, "aircraft", Aircraft)
+    if not isinstance(law, ThrustLaw):
+        from ..validate import reals
+
+        reals(law, "law (T_0, T_1)", size=2)
     if aircraft.drag is None:
         raise InputError(f"the speed-free model needs a drag model: aircraft "
                          f"{aircraft.name!r} has none (give [aero] CD, or CD0 with "
@@ -191,6 +198,11 @@ def thrust_law(aircraft: Aircraft, turn=None, kind: str | None = None) -> Thrust
     kind : str, optional
         ``"trim"``, ``"idle"`` or ``"max"``; default ``aircraft.thrust_model``.
     """
+    from ..validate import instance
+
+    instance(aircraft, "aircraft", Aircraft)
+    if kind is not None and not isinstance(kind, str):
+        raise InputError(f"unknown thrust model {kind!r} (trim, idle or max)")
     kind = aircraft.thrust_model if kind is None else kind
     if kind == "trim":
         if turn is None:

@@ -36,7 +36,7 @@ from typing import Callable, Sequence
 import numpy as np
 
 from ..aircraft.aircraft_file import Aircraft, default_aircraft
-from ..errors import SpiralctlError
+from ..errors import InputError, SpiralctlError
 
 __all__ = [
     "Producer",
@@ -191,10 +191,15 @@ def spiral_coefficient_grid(aircraft: Aircraft, V, phi, gamma: float) -> CsGrid:
     >>> bool(g.Cs[0, 0] < g.Cs[0, 1] < 0)   # negative, more negative at lower speed
     True
     """
-    from ..model.trim import TRIM_TOL, solve_trim
+    from ..model.trim import TRIM_TOL, check_condition, solve_trim
+    from ..validate import instance, reals
 
-    V = np.asarray(V, float).ravel()
-    phi = np.asarray(phi, float).ravel()
+    instance(aircraft, "aircraft", Aircraft)
+    V = reals(V, "V").ravel()
+    phi = reals(phi, "phi").ravel()
+    check_condition(V, phi, gamma)
+    if np.ndim(gamma):
+        raise InputError(f"gamma must be one number, got shape {np.shape(gamma)}")
     VV, PP = np.meshgrid(V, phi)
     z, res, _its = solve_trim(aircraft, VV.ravel(), PP.ravel(), gamma)
     alpha = z[0].reshape(VV.shape)
@@ -231,8 +236,12 @@ def event_phases(resp, band: float = 0.1, hold: float = 1.0) -> tuple[float, flo
     t_a, t_c : float
         End of phase A and start of phase C [s] (t_c >= t_a).
     """
+    from ..analysis.simulate import Response
     from ..model.trim import longitudinal_quasi_equilibrium
+    from ..validate import instance, positive
 
+    instance(resp, "resp", Response, "a Response (from simulate())")
+    band, hold = positive(band, "band"), positive(hold, "hold", unit="s")
     turn = resp.turn
     u = turn.u.copy()
     u[0] += resp.d_delta_e
@@ -789,7 +798,12 @@ def horizon_boundaries(aircraft: Aircraft, V: float = HORIZON_V, horizons=HORIZO
         where every trimmable bank recovers.
     """
     from ..maps.recovery import NON_RECOVERY, grid, recovery_map
+    from ..validate import instance, positive, reals, triple
 
+    instance(aircraft, "aircraft", Aircraft)
+    V = positive(V, "V", unit="m/s")
+    reals(horizons, "horizons", lo=0.0, lo_open=True, ndim=1, unit="s")
+    phi_deg, gamma_deg = triple(phi_deg, "phi_deg"), triple(gamma_deg, "gamma_deg")
     ph, gm = grid(*np.radians(phi_deg)), grid(*np.radians(gamma_deg))
     out = {}
     for T in horizons:
@@ -1226,6 +1240,16 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
     """
     from tqdm import tqdm
 
+    from ..validate import flag, instance
+
+    if not isinstance(outdir, (str, Path)) or "\0" in str(outdir):
+        raise InputError(f"outdir must be a folder (a str or a Path), got {outdir!r}"[:200])
+    if aircraft is not None:
+        instance(aircraft, "aircraft", Aircraft)
+    if producers is not None and (isinstance(producers, (str, bytes, dict)) or not all(
+            isinstance(p, Producer) for p in producers)):
+        raise InputError("producers must be a list of Producer (from REGISTRY) or None")
+    flag(progress, "progress")
     outdir = Path(outdir)
     if outdir.exists() and not outdir.is_dir():
         raise ReproduceError(f"--out {outdir}: exists and is not a directory")
