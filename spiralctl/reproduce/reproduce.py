@@ -1246,7 +1246,7 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
         raise InputError(f"outdir must be a folder (a str or a Path), got {outdir!r}"[:200])
     if aircraft is not None:
         instance(aircraft, "aircraft", Aircraft)
-    if producers is not None and (isinstance(producers, (str, bytes, dict)) or not all(
+    if producers is not None and (not isinstance(producers, (list, tuple)) or not all(
             isinstance(p, Producer) for p in producers)):
         raise InputError("producers must be a list of Producer (from REGISTRY) or None")
     flag(progress, "progress")
