@@ -15,6 +15,13 @@ cases whose label contains it. Exit code 1 if any raw exception, hang or
 accepted wrong type.
 
 The cases (:func:`cases`) are also run by ``tests/test_api_hypothesis.py``.
+
+Measured on a 2-core virtual machine (3276 calls, watchdog 5 s): before the
+argument checks 1433 raw exceptions, 16 hangs (``simulate`` with rtol NaN or
+inf, atol NaN, 0 or -0.0; ``integrate_batch`` with T, h0 or h_max NaN, inf, 0
+or -0.0; ``steady_state`` with n_steps = 10**30; ``recovery_case`` with
+tau = True), 3 refusals slower than 1 s and 237 wrong types accepted; after,
+none of each (3184 refusals, 92 results, the run in about 2 min).
 """
 
 from __future__ import annotations
@@ -94,6 +101,10 @@ class Case:
     kinds: dict
     args: tuple = ()
     skip: dict = field(default_factory=dict)  # arg -> hostile names that are valid there
+    #: What the valid call gives: "ok", or "refused" where the case's object is broken on
+    #: purpose (a JSBSim folder with a wing area of 0) or empty (no aircraft to rank), so
+    #: that an accepted bad argument cannot start a long computation.
+    baseline: str = "ok"
 
     def calls(self):
         for name, kind in self.kinds.items():
@@ -449,12 +460,13 @@ def cases(fx: dict) -> list[Case]:
               {"aircraft": "str", "V": "num", "altitude": "num", "flaps_deg": "num",
                "alpha_range_deg": "obj?", "loading": "obj?", "new_terms": "bool",
                "match_alpha_deg": "num?", "root": "path"},
-              skip={"flaps_deg": {"0", "-0.0"}, "altitude": {"0", "-0.0"}}),
+              skip={"flaps_deg": {"0", "-0.0"}, "altitude": {"0", "-0.0"}},
+              baseline="refused"),
             C("fleet", jfleet.fleet, dict(names=[]),
               {"names": "obj?", "speed_factors": "arr", "phi": "arr", "gammas": "arr",
                "tau": "num", "crosscheck": "bool", "altitude": "num", "T": "num",
                "out_dir": "path", "resume": "bool", "progress": "obj?"},
-              skip={"names": {"list"}}),
+              skip={"names": {"list"}}, baseline="refused"),
             C("crosscheck", xc.crosscheck,
               dict(aircraft=ac, jsbsim_aircraft="c172p", V=35.0, phi=p40, gamma=gm5,
                    d_delta_e=de, T=5.0),
@@ -492,7 +504,7 @@ def main(argv=None) -> int:
                 continue
             # The valid call itself must work (else the case is wrong).
             o, dt, e = run_call(case.fn, case.args, case.kw, a.timeout)
-            if o != "ok":
+            if o != case.baseline:
                 print(f"BASELINE {case.label}: {o} {type(e).__name__}: {e}", flush=True)
             for label, _name, hname, kw in case.calls():
                 n += 1
