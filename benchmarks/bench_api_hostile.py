@@ -18,8 +18,8 @@ The cases (:func:`cases`) are also run by ``tests/test_api_hypothesis.py``.
 
 Measured on a 2-core virtual machine (3276 calls, watchdog 5 s): before the
 argument checks 1433 raw exceptions, 16 hangs (``simulate`` with rtol NaN or
-inf, atol NaN, 0 or -0.0; ``integrate_batch`` with T, h0 or h_max NaN, inf, 0
-or -0.0; ``steady_state`` with n_steps = 10**30; ``recovery_case`` with
+inf, atol NaN, 0 or -0.0; ``integrate_batch`` with T NaN, inf or 1e300, h0 or
+h_max NaN, 0 or -0.0; ``steady_state`` with n_steps = 10**30; ``recovery_case`` with
 tau = True), 3 refusals slower than 1 s and 237 wrong types accepted; after,
 none of each (3184 refusals, 92 results, the run in about 2 min).
 """
