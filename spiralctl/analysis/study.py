@@ -72,6 +72,10 @@ def draw_readings(n: int, seed: int = 0) -> list[Reading]:
     """`n` readings by Latin-hypercube sampling of :data:`UNKNOWNS` (uniform)."""
     from scipy.stats import qmc
 
+    from ..validate import check_size, integer
+
+    check_size(integer(n, "n", lo=1), "variants", f"{n} readings drawn")
+    seed = integer(seed, "seed", lo=0)
     u = qmc.LatinHypercube(d=len(UNKNOWNS), seed=seed).random(n)
     lo = np.array([v[0] for v in UNKNOWNS.values()])
     hi = np.array([v[1] for v in UNKNOWNS.values()])
@@ -163,6 +167,14 @@ def study(aircraft: Aircraft, readings, *, phi_deg=(0.0, 70.0, 5.0),
     from .modes import mode_table
     from .simulate import simulate
 
+    from ..errors import InputError
+    from ..validate import instance, triple
+
+    instance(aircraft, "aircraft", Aircraft)
+    if isinstance(readings, (str, bytes, dict)) or not hasattr(readings, "__len__") or \
+            not all(isinstance(r, Reading) for r in readings):
+        raise InputError("readings must be a list of Reading (from draw_readings())")
+    phi_deg, gamma_deg = triple(phi_deg, "phi_deg"), triple(gamma_deg, "gamma_deg")
     phi, gam = np.radians(grid(*phi_deg)), np.radians(grid(*gamma_deg))
     n = len(readings)
     holds = np.zeros((n, len(STATEMENTS)), bool)
