@@ -5,10 +5,10 @@ In one run, on this machine:
 1. the compiled kernel (:mod:`spiralctl.maps.kernel`, numba, every core): the
    first call's compile-or-cache-load time, then the whole map in-process
    (trims included) and through the command line (``spiralctl map``, a fresh
-   process: start-up, trims, kernel, CSV); the search with four cells in
-   lockstep (the default; the median of a few runs) and cell by cell;
-2. the numpy batch engine (``engine="numpy"``) on the same map, and the
-   cell-for-cell agreement of the two engines;
+   process: start-up, trims, kernel, CSV); the search alone, four cells in
+   lockstep (the median of a few runs);
+2. the tests' numpy batch search (``tests/reference_batch.py``) on the same
+   map, and the cell-for-cell agreement of the two;
 3. the per-case ``solve_ivp`` reference (:func:`spiralctl.maps.recovery.recovery_at`,
    DOP853, rtol 1e-8) on a sample, its time per cell and the ratio;
 4. the agreement of the classes with a tight reference (the same per-case
@@ -47,6 +47,7 @@ from spiralctl.maps.recovery import classify_cells, grid, recovery_at, trim_cell
 # The class boundaries of a map, as the tests find them.
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
 from boundaries import boundary_sides, near_boundary  # noqa: E402
+import reference_batch  # noqa: E402
 
 
 def flops_per_call():
@@ -128,7 +129,7 @@ def bound_flops():
                      f"in its machine code)")
 
 
-def map_search(ac, Vg, Pg, Gg, *, seeded=True, lanes=None):
+def map_search(ac, Vg, Pg, Gg, *, seeded=True):
     """The kernel's search of the map's trimmable cells, as classify_cells
     runs it (kernel.classify_chunk, Eq. 21): its rows, the cells', and its
     time [s] (the search's only: the trims are not timed)."""
@@ -148,16 +149,8 @@ def map_search(ac, Vg, Pg, Gg, *, seeded=True, lanes=None):
         step_tol=math.radians(0.05), step_spacing=math.radians(1), rtol=1e-6, atol=1e-8,
         phi_level=criteria.PHI_LEVEL, sustained=False,
         neighbours=_neighbours(Vg[ok], Pg[ok], Gg[ok], ac.param_vector()) if seeded
-        else None, lanes=lanes)
+        else None)
     return res, ok, time.perf_counter() - t0
-
-
-def same_search(a, b):
-    """Two searches' rows (map_search) compared: the same classes, stall-limit
-    steps, faults, calls and reported steps on every cell; the largest
-    difference of the other numbers (relative, absolute below 1)."""
-    same = all(np.array_equal(a[:, c], b[:, c], equal_nan=True) for c in (0, 1, 2, 3, 4, 5, 13))
-    return same, float(np.nanmax(np.abs(a - b) / np.maximum(np.abs(b), 1)))
 
 
 def steal_seconds():
@@ -214,17 +207,17 @@ def main():
           f"V = {V:g} m/s, T = 20 s, criterion Eq. (21)")
 
     t0 = time.perf_counter()
-    classify_cells(ac, Vg[:4], Pg[:4], Gg[:4], engine="kernel")
+    classify_cells(ac, Vg[:4], Pg[:4], Gg[:4])
     print(f"kernel first call (compile, or load its cache): "
           f"{time.perf_counter() - t0:.2f} s; numba's cache {kernel.cache_folder()}")
     t0 = time.perf_counter()
-    tab = classify_cells(ac, Vg, Pg, Gg, engine="kernel")
+    tab = classify_cells(ac, Vg, Pg, Gg)
     t_k = time.perf_counter() - t0
     print(f"kernel: {n} cells in {t_k:.3f} s wall ({t_k / n * 1e3:.3f} ms/cell)")
     print("  classes: " + ", ".join(f"{k} {v}" for k, v in tab.counts().items()))
 
     t0 = time.perf_counter()
-    tbis = classify_cells(ac, Vg, Pg, Gg, engine="kernel", seed=False)
+    tbis = classify_cells(ac, Vg, Pg, Gg, seed=False)
     t_bis = time.perf_counter() - t0
     cols = tab.columns(degrees=False)
     differ = [k for k, c in tbis.columns(degrees=False).items()
@@ -252,10 +245,10 @@ def main():
           f"(fastest {min(runs):.2f} s, slowest {max(runs):.2f} s){stolen(s0, w0)}")
 
     t0 = time.perf_counter()
-    tnp = classify_cells(ac, Vg, Pg, Gg, engine="numpy")
+    tnp = reference_batch.classify_cells(ac, Vg, Pg, Gg)
     t_np = time.perf_counter() - t0
     same = int(np.sum(tnp.classification == tab.classification))
-    print(f"numpy batch engine: {t_np:.2f} s ({t_np / t_k:.1f}x the kernel); classes equal on "
+    print(f"numpy batch search (the tests'): {t_np:.2f} s ({t_np / t_k:.1f}x the kernel); classes equal on "
           f"{same}/{n} cells; max |t* difference| "
           f"{np.nanmax(np.abs(tnp.t_recovery - tab.t_recovery)):.2g} s")
 
@@ -263,23 +256,18 @@ def main():
     # (the default search, seeded in four lanes, timed over a few runs: its median)
     searches = {}
     s0, w0 = steal_seconds(), time.perf_counter()
-    for seeded, lanes in ((False, True), (True, False)) + ((True, True),) * a.search_runs:
-        res, ok, t = map_search(ac, Vg, Pg, Gg, seeded=seeded, lanes=lanes)
-        searches.setdefault((seeded, lanes), []).append((t, float(res[:, 4].sum()), res))
+    for seeded in (False,) + (True,) * a.search_runs:
+        res, ok, t = map_search(ac, Vg, Pg, Gg, seeded=seeded)
+        searches.setdefault(seeded, []).append((t, float(res[:, 4].sum())))
     steal = stolen(s0, w0)
-    runs = [t for t, _, _ in searches[True, True]]
+    runs = [t for t, _ in searches[True]]
     t_search = float(np.median(runs))
-    _, calls, r_lanes = searches[True, True][0]
-    t_cells, _, r_cells = searches[True, False][0]
-    bis = searches[False, True][0][1]
+    calls = searches[True][0][1]
+    bis = searches[False][0][1]
     print(f"rhs calls of the search: {bis / 1e6:.2f} M with bisection, {calls / 1e6:.2f} M "
           f"seeded from the neighbours ({100 * (1 - calls / bis):.0f} % fewer)")
-    same, diff = same_search(r_lanes, r_cells)
     print(f"the search ({ok.size} trimmed cells): {t_search:.3f} s with four cells in lockstep "
-          f"(the default; median of {len(runs)} runs, {min(runs):.3f}-{max(runs):.3f} s), "
-          f"{t_cells:.3f} s cell by cell ({t_cells / t_search:.2f}x); the same "
-          f"classes, steps and calls on every cell: {'yes' if same else 'NO'}; other numbers "
-          f"within {diff:.1g}{steal}")
+          f"(median of {len(runs)} runs, {min(runs):.3f}-{max(runs):.3f} s){steal}")
     fl, ops, what = bound_flops()
     peak = machine_peak()
     bound = fl * calls / peak

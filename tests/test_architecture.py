@@ -55,11 +55,6 @@ KNOWN_LONG = {
     "spiralctl.jsbsim.importer:_file_text",
     "spiralctl.jsbsim.importer:import_jsbsim",
     "spiralctl.jsbsim.importer:probe",
-    "spiralctl.maps._kernel_jit:_classify_lanes",
-    "spiralctl.maps._kernel_jit:_lane_search",
-    "spiralctl.maps._kernel_jit:classify_one",
-    "spiralctl.maps._kernel_jit:integrate",
-    "spiralctl.maps.recovery:classify_cells",
     "spiralctl.maps.recovery:recovery",
 }
 

@@ -87,8 +87,9 @@ _LOCK_HELD = threading.RLock()
 _HELD = set()
 
 
-#: Shape of a thread's work array (the kernel allocates nothing itself; see
-#: spiralctl.maps._kernel_jit.classify_one for its rows).
+#: Shape of a thread's work array of the integrator and the trims (the kernel
+#: allocates nothing itself; see spiralctl.maps._kernel_jit.integrate and _trim_one
+#: for its rows).
 WORK = (16, 17)
 #: Shape of a thread's scalars of the lane search (see
 #: spiralctl.maps._kernel_jit._classify_lanes): per lane, rows of 17.
@@ -138,7 +139,7 @@ def lane_layout():
     """Offsets in the lanes' flat work array (see spiralctl.maps._kernel_jit): the
     state at the step's start (9 rows), the stages (63), the step (9: each
     lane's repeated per state), the error terms (9), the error norm and its
-    power (3); and its length."""
+    power (3, then the speed-free model's speed: 10); and its length."""
     from ..model import generated_scalar as gs
 
     L = gs.LANES
@@ -147,4 +148,4 @@ def lane_layout():
     y = gs.LANE_ROWS * L
     if gs.LANE_K * L != y + 9 * L:  # pragma: no cover - (rhs_lanes_k<s> write the stages)
         raise RuntimeError("spiralctl.maps._kernel_build.lane_layout does not match the generated lanes")
-    return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L, y + 93 * L
+    return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L, y + 103 * L

@@ -346,42 +346,133 @@ def _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had):
             frac = (_SIGN_TOL - sd0) / (sd1 - sd0)
     return am, sm, frac
 
+@_jit(inline="always")
+def _stage_arg(acc, y, k, hi, stage, ns):
+    """acc = the argument of Dormand-Prince stage `stage` (1-6) from y and the
+    stages before it (k)."""
+    if stage == 1:
+        for i in range(ns):
+            acc[i] = y[i] + hi * _A21 * k[0, i]
+    elif stage == 2:
+        for i in range(ns):
+            acc[i] = y[i] + hi * (_A31 * k[0, i] + _A32 * k[1, i])
+    elif stage == 3:
+        for i in range(ns):
+            acc[i] = y[i] + hi * (_A41 * k[0, i] + _A42 * k[1, i]
+                                  + _A43 * k[2, i])
+    elif stage == 4:
+        for i in range(ns):
+            acc[i] = y[i] + hi * (_A51 * k[0, i] + _A52 * k[1, i]
+                                  + _A53 * k[2, i] + _A54 * k[3, i])
+    elif stage == 5:
+        for i in range(ns):
+            acc[i] = y[i] + hi * (_A61 * k[0, i] + _A62 * k[1, i]
+                                  + _A63 * k[2, i] + _A64 * k[3, i]
+                                  + _A65 * k[4, i])
+    else:
+        for i in range(ns):
+            acc[i] = y[i] + hi * (_A71 * k[0, i] + _A73 * k[2, i]
+                                  + _A74 * k[3, i] + _A75 * k[4, i]
+                                  + _A76 * k[5, i])
+
+
+@_jit(inline="always")
+def _stage_rhs(k, stage, acc, u, V, P, free, s1, sd1, n1):
+    """k[stage] = the airframe's right-hand side at acc; at the last stage (the
+    new state) with its outputs, returned (else s1, sd1, n1 as given). Inlined
+    into the step loop, so that the model is called there (see _stage)."""
+    if stage == 6:
+        if free:
+            g13 = _rhs_out_f(acc, u, P)
+            for i in range(10):
+                k[stage, i] = g13[i]
+            return g13[10], g13[11], g13[12]
+        g12 = _rhs_out(acc, u, V, P)
+        for i in range(9):
+            k[stage, i] = g12[i]
+        return g12[9], g12[10], g12[11]
+    if free:
+        f10 = _rhs_f(acc, u, P)
+        for i in range(10):
+            k[stage, i] = f10[i]
+    else:
+        f9 = _rhs(acc, u, V, P)
+        for i in range(9):
+            k[stage, i] = f9[i]
+    return s1, sd1, n1
+
+
+@_jit(inline="always")
+def _error_norm(k, y, acc, hi, ns, rtol, atol):
+    """The step's error norm (RMS of the error over atol + rtol max(|y|, |y_new|)),
+    and whether the new stage's derivatives and the norm are finite."""
+    ssum = 0.0
+    finite = True
+    for i in range(ns):
+        e = hi * (_E1 * k[0, i] + _E3 * k[2, i] + _E4 * k[3, i] + _E5 * k[4, i]
+                  + _E6 * k[5, i] + _E7 * k[6, i])
+        sc = atol + rtol * max(abs(y[i]), abs(acc[i]))
+        ssum += (e / sc) ** 2
+        if not math.isfinite(k[6, i]):
+            finite = False
+    en = math.sqrt(ssum / ns)
+    return en, finite and math.isfinite(en)
+
+
+@_jit(inline="always")
+def _height_step(y, acc, k, s0, s1, sd0, sd1, hi, V, free):
+    """The height gained over the step: h' = V sin(gamma), by the Hermite rule on
+    sin(gamma) and its rate (with V varying, speed free, on V s and (V s)')."""
+    if free:
+        f0, f1 = y[9] * s0, acc[9] * s1
+        g0, g1 = k[0, 9] * s0 + y[9] * sd0, k[6, 9] * s1 + acc[9] * sd1
+        return 0.5 * hi * (f0 + f1) + hi * hi / 12 * (g0 - g1)
+    return V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
+
+
+@_jit(inline="always")
+def _step_status(t, T, t_rec, s_after, sg0, am, alpha_stop, stop_at_rec, decide, acc, ns):
+    """The run's status after an accepted step."""
+    st = RUNNING
+    if t >= T * (1 - 1e-12):
+        st = COMPLETED
+    if stop_at_rec and not math.isnan(t_rec):
+        st = DECIDED
+    if decide and not math.isnan(t_rec) and s_after < sg0:
+        st = DECIDED
+    if am >= alpha_stop:
+        st = STALLED
+    for i in range(ns):
+        if not math.isfinite(acc[i]):
+            st = FAILED
+    return st
+
+
 @_jit()
 def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
               max_steps, res, decide, sg0, C, phi_level, W):
     """One response; the summary into `res` (as BatchResult, one row).
 
     ``decide``: stop (status recovered) once both verdicts are known: t*
-    met and sin(gamma) fallen below ``sg0`` = sin(gamma0) after it (the
-    ``stop_when_decided`` of :func:`spiralctl.simulate.integrate_batch`).
-
+    met and sin(gamma) fallen below ``sg0`` = sin(gamma0) after it.
     ``C``: the recovery law's numbers (see _law_rates; empty: none, the
     controls are `u`). With a law, the state carries its 4 (or 5) states
     after the airframe's, the controls are its servo positions, and the
-    error norm runs over all of it, as integrate_batch with a controller.
-    ``phi_level`` >= 0: record the first time |phi| < phi_level. ``W``: the work
-    array, shape (9, >= the state's length): rows 0-6 the stages, 7 the state,
-    8 the stage argument.
+    error norm runs over all of it. ``phi_level`` >= 0: record the first
+    time |phi| < phi_level. ``W``: the work array, shape (9, >= the state's
+    length): rows 0-6 the stages, 7 the state, 8 the stage argument.
 
-    res: 0 status, 1 t_end, 2 t_recovery, 3 sin gamma min to t*, 4 height
-    at min to t* (<= 0), 5 height min over the run, 6 alpha max, 7 load
-    factor max, 8 sin gamma min after t*, 9 sin gamma at the end,
-    10 bank at the end, 11 steps, 12 rhs calls, 13 largest speed and 14 largest
-    load factor up to t* (or the end), 15 largest speed of the run, 16 the
-    first time |phi| < phi_level (NaN: never, or not asked). An airframe
-    state of 10 values is the speed-free model's (V last; `V` unused, `P`
-    its parameters).
+    res: the RES_* columns of spiralctl.codes (t_level NaN: never, or not
+    asked). An airframe state of 10 values is the speed-free model's (V
+    last; `V` unused, `P` its parameters).
     """
     nan = math.nan
     ns = y0.shape[0]
     nc = int(C[31]) if C.shape[0] else 0  # the law's 4 (or 5) states follow
     nq = ns - nc
     free = nq == 10  # the speed-free model: V is the last airframe state
-    k = W  # rows 0-6
-    y = W[7]
-    acc = W[8]
-    for i in range(ns):
-        y[i] = y0[i]
+    k, y, acc = W, W[7], W[8]  # (k: rows 0-6)
+    y[:ns] = y0
     if nc:  # the law flies: the controls are its servo positions
         for i in range(3):
             u[i] = y[nq + i]
@@ -390,27 +481,17 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     calls = 1
     s0, sd0, n0 = _outs(y, u, V, P, free)
     vmax = y[9] if free else V  # largest speed and load factor up to t*
-    vmax_all = vmax  # and the largest speed of the whole run
-    n_to = n0
-    n_y = n0  # the load factor at y (the outputs are computed at each new state)
-    t = 0.0
-    h = h0
-    status = RUNNING
-    hgt = 0.0
-    hmin = 0.0
-    smin = s0
-    amax = y[0]
-    nmax = n0
+    # the largest speed of the whole run; the load factor at y (the outputs are
+    # computed at each new state)
+    vmax_all, n_to, n_y = vmax, n0, n0
+    t, h, status, hgt, hmin, smin, amax, nmax = 0.0, h0, RUNNING, 0.0, 0.0, s0, y[0], n0
     t_rec = nan
     # first |phi| < phi_level (linear inside the step; phi_level < 0: not asked),
     # at t = 0 on the bank of the trim as given, C[32], as integrate_batch does
     t_lvl = nan
     if phi_level >= 0 and (abs(C[32]) if nc else abs(_bank(y))) < phi_level:
         t_lvl = 0.0
-    s_at = nan
-    h_at = nan
-    s_after = nan
-    steps = 0
+    s_at, h_at, s_after, steps = nan, nan, nan, 0
     if s0 > _SIGN_TOL and sd0 > _SIGN_TOL:
         t_rec, s_at, h_at, s_after = 0.0, s0, 0.0, s0
         if stop_at_rec:
@@ -418,98 +499,33 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     for i in range(ns):
         if not math.isfinite(k[0, i]):
             status = FAILED
-    it = 0
-    s1, sd1, n1 = s0, sd0, n0  # the outputs at the new state (of the last stage)
+    it, s1, sd1, n1 = 0, s0, sd0, n0  # (the outputs at the new state: of the last stage)
     while status == RUNNING and it < max_steps:
         it += 1
         hi = min(min(h, h_max), T - t)
         for stage in range(1, 7):
-            # the stage's argument (one loop over the stages, so that the model
-            # is called at one place)
-            if stage == 1:
-                for i in range(ns):
-                    acc[i] = y[i] + hi * _A21 * k[0, i]
-            elif stage == 2:
-                for i in range(ns):
-                    acc[i] = y[i] + hi * (_A31 * k[0, i] + _A32 * k[1, i])
-            elif stage == 3:
-                for i in range(ns):
-                    acc[i] = y[i] + hi * (_A41 * k[0, i] + _A42 * k[1, i]
-                                          + _A43 * k[2, i])
-            elif stage == 4:
-                for i in range(ns):
-                    acc[i] = y[i] + hi * (_A51 * k[0, i] + _A52 * k[1, i]
-                                          + _A53 * k[2, i] + _A54 * k[3, i])
-            elif stage == 5:
-                for i in range(ns):
-                    acc[i] = y[i] + hi * (_A61 * k[0, i] + _A62 * k[1, i]
-                                          + _A63 * k[2, i] + _A64 * k[3, i]
-                                          + _A65 * k[4, i])
-            else:
-                for i in range(ns):
-                    acc[i] = y[i] + hi * (_A71 * k[0, i] + _A73 * k[2, i]
-                                          + _A74 * k[3, i] + _A75 * k[4, i]
-                                          + _A76 * k[5, i])
+            # (one loop over the stages, so that the model is called at one place)
+            _stage_arg(acc, y, k, hi, stage, ns)
             if nc:
                 for i in range(3):
                     u[i] = acc[nq + i]
                 _law_rates(k, stage, acc, nq, C)
-            # (the model called here, not through _stage: see its docstring)
-            if stage == 6:  # the last stage at the new state: with its outputs
-                if free:
-                    g13 = _rhs_out_f(acc, u, P)
-                    for i in range(10):
-                        k[stage, i] = g13[i]
-                    s1, sd1, n1 = g13[10], g13[11], g13[12]
-                else:
-                    g12 = _rhs_out(acc, u, V, P)
-                    for i in range(9):
-                        k[stage, i] = g12[i]
-                    s1, sd1, n1 = g12[9], g12[10], g12[11]
-            elif free:
-                f10 = _rhs_f(acc, u, P)
-                for i in range(10):
-                    k[stage, i] = f10[i]
-            else:
-                f9 = _rhs(acc, u, V, P)
-                for i in range(9):
-                    k[stage, i] = f9[i]
+            s1, sd1, n1 = _stage_rhs(k, stage, acc, u, V, P, free, s1, sd1, n1)
         calls += 6
-        ssum = 0.0
-        finite = True
-        for i in range(ns):
-            e = hi * (_E1 * k[0, i] + _E3 * k[2, i] + _E4 * k[3, i] + _E5 * k[4, i]
-                      + _E6 * k[5, i] + _E7 * k[6, i])
-            sc = atol + rtol * max(abs(y[i]), abs(acc[i]))
-            ssum += (e / sc) ** 2
-            if not math.isfinite(k[6, i]):
-                finite = False
-        en = math.sqrt(ssum / ns)
-        finite = finite and math.isfinite(en)
+        en, finite = _error_norm(k, y, acc, hi, ns, rtol, atol)
         ok = finite and en <= 1.0
-        if finite:
-            fac = min(max(0.9 * max(en, 1e-10) ** -0.2, 0.2), 5.0)
-        else:
-            fac = 0.2
+        fac = min(max(0.9 * max(en, 1e-10) ** -0.2, 0.2), 5.0) if finite else 0.2
         if not ok:
             fac = min(fac, 1.0)
         h = hi * fac
         if not ok:
-            if hi * fac < 1e-9:
-                status = FAILED
+            status = FAILED if hi * fac < 1e-9 else status
             continue
         # accepted
-        if free:  # h' = V sin(gamma) with V varying: Hermite on V s and (V s)'
-            f0, f1 = y[9] * s0, acc[9] * s1
-            g0, g1 = k[0, 9] * s0 + y[9] * sd0, k[6, 9] * s1 + acc[9] * sd1
-            dh = 0.5 * hi * (f0 + f1) + hi * hi / 12 * (g0 - g1)
-        else:
-            dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
+        dh = _height_step(y, acc, k, s0, s1, sd0, sd1, hi, V, free)
         h1 = hgt + dh
-        a0, a1 = y[0], acc[0]
-        f0, f1 = k[0, 0], k[6, 0]
         had = not math.isnan(t_rec)
-        am, sm, frac = _events(a0, a1, f0, f1, s0, s1, sd0, sd1, hi, had)
+        am, sm, frac = _events(y[0], acc[0], k[0, 0], k[6, 0], s0, s1, sd0, sd1, hi, had)
         fr = 1.0  # the part of the step up to t* (all of it while t* is not met)
         if had:
             s_after = min(s_after, sm)
@@ -535,51 +551,22 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
         for i in range(ns):
             y[i] = acc[i]
             k[0, i] = k[6, i]
-        t = t + hi
-        s0, sd0 = s1, sd1
-        n_y = n1
-        hgt = h1
-        hmin = min(hmin, h1)
+        t, s0, sd0, n_y, hgt, hmin = t + hi, s1, sd1, n1, h1, min(hmin, h1)
         if not had:
             smin = min(smin, sm)
-        amax = max(amax, am)
-        nmax = max(nmax, n1)
-        steps += 1
-        st = RUNNING
-        if t >= T * (1 - 1e-12):
-            st = COMPLETED
-        if stop_at_rec and not math.isnan(t_rec):
-            st = DECIDED
-        if decide and not math.isnan(t_rec) and s_after < sg0:
-            st = DECIDED
-        if am >= alpha_stop:
-            st = STALLED
-        for i in range(ns):
-            if not math.isfinite(acc[i]):
-                st = FAILED
-        status = st
+        amax, nmax, steps = max(amax, am), max(nmax, n1), steps + 1
+        status = _step_status(t, T, t_rec, s_after, sg0, am, alpha_stop, stop_at_rec, decide,
+                              acc, ns)
     if status == RUNNING:
         status = FAILED
     if math.isnan(t_rec):
-        s_at = smin
-        h_at = hmin
-    e0, e1, e2, e3 = y[5], y[6], y[7], y[8]
-    res[RES_STATUS] = status
-    res[RES_T_END] = t
-    res[RES_T_STAR] = t_rec
-    res[RES_SIN_GAMMA_MIN] = s_at
-    res[RES_HEIGHT_AT_T_STAR] = h_at
-    res[RES_HEIGHT_MIN] = hmin
-    res[RES_ALPHA_MAX] = amax
-    res[RES_N_MAX] = nmax
-    res[RES_SIN_GAMMA_AFTER] = s_after
-    res[RES_SIN_GAMMA_END] = s0
-    res[RES_PHI_END] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
-    res[RES_STEPS] = steps
-    res[RES_CALLS] = calls
-    res[RES_V_MAX_TO_T_STAR] = vmax
-    res[RES_N_MAX_TO_T_STAR] = n_to
-    res[RES_V_MAX] = vmax_all
+        s_at, h_at = smin, hmin
+    res[RES_STATUS], res[RES_T_END], res[RES_T_STAR] = status, t, t_rec
+    res[RES_SIN_GAMMA_MIN], res[RES_HEIGHT_AT_T_STAR], res[RES_HEIGHT_MIN] = s_at, h_at, hmin
+    res[RES_ALPHA_MAX], res[RES_N_MAX], res[RES_SIN_GAMMA_AFTER] = amax, nmax, s_after
+    res[RES_SIN_GAMMA_END], res[RES_PHI_END] = s0, _bank(y)
+    res[RES_STEPS], res[RES_CALLS] = steps, calls
+    res[RES_V_MAX_TO_T_STAR], res[RES_N_MAX_TO_T_STAR], res[RES_V_MAX] = vmax, n_to, vmax_all
     res[RES_T_LEVEL] = t_lvl
 
 @_jit()
@@ -619,18 +606,6 @@ def _take(best, c, d, res):
         best[c, V_N_MAX] = res[RES_N_MAX]
         best[c, V_V_MAX] = res[RES_V_MAX]
 
-@_jit()
-def _probe(x9, u, de0, d, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
-    """One run of the stall-limit search at step `d`, to T or the stall (flags:
-    fault, rhs calls). True if it does not
-    stall; its summary is then kept in `safe` (the latest safe run: at the end
-    of either search, that of the stall-limit step). The verdicts of the
-    search's runs are not kept: the steps judged are the stall-limit step and
-    the admissible grid below it, the same whichever search found the limit."""
-    u[0] = de0 + d
-    integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
-              nolaw, -1.0, W)
-    return _probe_end(res, flags, safe)
 
 @_jit()
 def _probe_end(res, flags, safe):
@@ -645,211 +620,11 @@ def _probe_end(res, flags, safe):
         return True
     return False
 
-@_jit()
-def classify_one(x9, de0, da0, dr0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                 step_spacing, rtol, atol, phi_level, want_sus, v_ne, n_lim, guess, out,
-                 W):
-    """The search of spiralctl.recovery.classify_cells for one trimmed cell
-    (the sustained verdict only if `want_sus`; its class is then -1); `guess`
-    is a stall-limit step to start from [rad] (NaN: none). ``W``: the work
-    array, shape WORK (rows 0-8 integrate's, then the views below)."""
-    res = W[9]  # the summary of the last run
-    u = W[10]  # the controls (3)
-    flags = W[11, :2]  # the search's runs: a fault, their rhs calls
-    best = W[12:14]  # per criterion: the best step and its numbers (8)
-    cls = W[14, :2]  # per criterion: the class code (-1: not yet known)
-    limit = W[14, 2:4]  # per criterion: the stall-limited step
-    nolaw = W[15, :0]  # no controller: the controls are u
-    safe = W[15]  # the summary of the search's latest safe run (see _probe)
-    for i in range(2):
-        flags[i] = 0.0
-    u[1], u[2] = da0, dr0
-    over_v, over_n = False, False
-    for c in range(2):
-        for j in range(VERDICT_WIDTH):
-            best[c, j] = math.nan
-        cls[c] = -1
-        limit[c] = math.nan
-    early = False  # the best run of Eq. (21) stopped early (numbers over [0, t_end])
-    sg0 = math.sin(gamma0 - _SIGN_TOL)  # (a run below it has failed the sustained bound)
-    if not want_sus:
-        cls[1] = NOT_RECOVERED  # not asked: runs may stop at t*
-    stop_t = not want_sus
-    fault = False
-    calls = 0.0
-    ds = math.nan
-    stall_reachable = False
-    if not dT < 0:
-        cls[0] = NOT_RECOVERED
-        cls[1] = NOT_RECOVERED
-        ds = 0.0
-    else:
-        # the full travel, then the stall-limit search: runs to T or the stall
-        if _probe(x9, u, de0, dT, V, P, T, a_s, rtol, atol, res, flags, safe, nolaw, W):
-            ds = dT
-        else:
-            stall_reachable = True
-            # The stall limit on the grid dT j / N (N = 2^k, the grid of a
-            # bisection of [0, dT] to step_tol): the largest safe j, j = 0 safe
-            # and j = N not. From a guess (the neighbouring cell's limit), a
-            # search that widens 1, 2, 4, ... steps from it brackets the limit,
-            # then halving; without one, plain halving of [0, N]. Both end on
-            # the same j wherever safety is monotone in the pull.
-            N = 1
-            while abs(dT) / N > step_tol:
-                N *= 2
-            jl, jh = 0, N
-            if guess < 0 and guess > dT and N > 2:
-                j0 = min(max(int(round(guess / dT * N)), 1), N - 1)
-                if _probe(x9, u, de0, dT * (j0 / N), V, P, T, a_s, rtol, atol, res, flags,
-                          safe, nolaw, W):
-                    jl, w = j0, 1
-                    while jl + w < jh:
-                        j = jl + w
-                        if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
-                                  res, flags, safe, nolaw, W):
-                            jl, w = j, 2 * w
-                        else:
-                            jh = j
-                            break
-                else:
-                    jh, w = j0, 1
-                    while jh - w > jl:
-                        j = jh - w
-                        if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol,
-                                  res, flags, safe, nolaw, W):
-                            jl = j
-                            break
-                        jh, w = j, 2 * w
-            while jh - jl > 1:
-                j = (jl + jh) // 2
-                if _probe(x9, u, de0, dT * (j / N), V, P, T, a_s, rtol, atol, res, flags,
-                          safe, nolaw, W):
-                    jl = j
-                else:
-                    jh = j
-            ds = dT * (jl / N)
-        calls += flags[1]
-        fault = flags[0] > 0
-        if ds < 0:
-            # the stall-limit step, judged on its run of the search (the latest safe one)
-            eq, sus, over_v, over_n = _verdicts(safe, gamma0, phi_level, v_ne, n_lim)
-            if eq:
-                _take(best, 0, ds, safe)
-            if sus:
-                _take(best, 1, ds, safe)
-            # the admissible grid ds k / m, the largest pull first: the first that
-            # meets a criterion is its best among the grid (the stall-limit step may
-            # already be better); runs stop once both verdicts are known
-            m = _n_between(ds, step_spacing)
-            for kk in range(m - 1, 0, -1):
-                d = ds * kk / m
-                need0 = math.isnan(best[0, V_STEP]) or d < best[0, V_STEP]
-                need1 = want_sus and (math.isnan(best[1, V_STEP]) or d < best[1, V_STEP])
-                if not (need0 or need1):
-                    break
-                u[0] = de0 + d
-                integrate(x9, u, V, P, T, a_s, stop_t, rtol, atol, 0.01, 0.5, 20000, res,
-                          want_sus, sg0, nolaw, -1.0, W)
-                calls += res[RES_CALLS]
-                eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
-                over_v, over_n = over_v or ov, over_n or on
-                if eq and need0:
-                    _take(best, 0, d, res)
-                    early = res[RES_STATUS] == DECIDED
-                if sus and need1:
-                    _take(best, 1, d, res)
-                if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
-                    fault = True
-        for c in range(2):
-            if cls[c] >= 0:
-                continue
-            if not math.isnan(best[c, V_STEP]):
-                cls[c] = RECOVERED
-            elif over_v:
-                cls[c] = OVERSPEED
-            elif over_n:
-                cls[c] = OVERSTRESS
-            elif fault:
-                cls[c] = NUMERICAL_FAULT
-            elif not stall_reachable:
-                cls[c] = NOT_RECOVERED
-        if cls[0] < 0 or cls[1] < 0:
-            m = _n_between(dT - ds, step_spacing)
-            wfault = False
-            for kk in range(1, m + 1):
-                d = ds + (dT - ds) * kk / m
-                u[0] = de0 + d
-                integrate(x9, u, V, P, T, a_none, stop_t, rtol, atol, 0.01, 0.5, 20000,
-                          res, want_sus, sg0, nolaw, -1.0, W)
-                calls += res[RES_CALLS]
-                eq, sus, ov, on = _verdicts(res, gamma0, phi_level, v_ne, n_lim)
-                over_v, over_n = over_v or ov, over_n or on
-                if cls[0] < 0 and eq and math.isnan(limit[0]):
-                    limit[0] = d
-                if cls[1] < 0 and sus and math.isnan(limit[1]):
-                    limit[1] = d
-                if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
-                    wfault = True
-                if ((cls[0] >= 0 or not math.isnan(limit[0]))
-                        and (cls[1] >= 0 or not math.isnan(limit[1]))):
-                    break
-            for c in range(2):
-                if cls[c] < 0:
-                    if not math.isnan(limit[c]):
-                        cls[c] = STALL_LIMITED
-                    elif wfault:
-                        cls[c] = NUMERICAL_FAULT
-                    else:
-                        cls[c] = NOT_RECOVERED
-            if wfault:
-                fault = True
-    if cls[0] == RECOVERED and early:
-        # the whole run of the reported step: its height lost and peaks over [0, T]
-        u[0] = de0 + best[0, V_STEP]
-        integrate(x9, u, V, P, T, a_s, False, rtol, atol, 0.01, 0.5, 20000, res, False, 0.0,
-                  nolaw, -1.0, W)
-        calls += res[RES_CALLS]
-        best[0, V_HEIGHT_TOTAL] = max(0.0, -res[RES_HEIGHT_MIN])
-        best[0, V_ALPHA_MAX] = res[RES_ALPHA_MAX]
-        best[0, V_N_MAX] = res[RES_N_MAX]
-        best[0, V_V_MAX] = res[RES_V_MAX]
-    # 0-1 classes, 2 ds, 3 fault, 4 calls, then per criterion (5.., 13..):
-    # d (or the stall-limit step), t*, gamma min, height lost, height lost total,
-    # alpha max, load factor max, speed max
-    out[OUT_CLASS_EQ21] = cls[0]
-    out[OUT_CLASS_SUSTAINED] = cls[1] if want_sus else -1
-    out[OUT_STALL_STEP] = ds
-    out[OUT_FAULT] = 1.0 if fault else 0.0
-    out[OUT_CALLS] = calls
-    for c in range(2):
-        o = OUT_VERDICT + VERDICT_WIDTH * c
-        for j in range(VERDICT_WIDTH):
-            out[o + j] = best[c, j] if cls[c] == RECOVERED else math.nan
-        if cls[c] == STALL_LIMITED:
-            out[o] = limit[c]
-
-@_entry_jit(nogil=True)
-def _classify_range(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
-                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, lo, hi, W):
-    """Cells lo..hi-1 (without the GIL: the threads of classify_chunk run it).
-    A cell with `seed` set starts its stall-limit search from the limit of the
-    cell before it; a block never begins inside such a chain (see
-    _blocks), so the result does not depend on the blocks or the threads.
-    ``W``: a work array of shape WORK, the thread's own."""
-    for i in range(lo, hi):
-        guess = math.nan
-        if seed[i] > 0 and i > lo:
-            guess = out[i - 1, 2]
-        classify_one(X9[i], U0[i, 0], U0[i, 1], U0[i, 2], V[i], P[i], gamma0[i], T, a_s,
-                     a_none, dT[i], step_tol, step_spacing, rtol, atol, phi_level,
-                     want_sus, v_ne, n_lim, guess, out[i], W)
-
 
 @_entry_jit(nogil=True)
 def _fly_range(X, V, P, C, T, a_s, rtol, atol, h_max, phi_level, out, lo, hi, W):
-    """Responses lo..hi-1 of fly_chunk (without the GIL, as _classify_range;
-    ``W``: a work array of shape WORK)."""
+    """Responses lo..hi-1 of fly_chunk (without the GIL: the threads of
+    fly_chunk run it; ``W``: a work array of shape WORK)."""
     u = W[10]  # (integrate sets it to the servo positions at every stage)
     for i in range(lo, hi):
         integrate(X[i], u, V[i], P[i], T, a_s, False, rtol, atol, 0.01, h_max, 20000,
@@ -960,18 +735,21 @@ def _trim_range(Z, phi0, gamma0, V, P, tol, max_iter, res, lo, hi, W):
 
 
 # ---------------------------------------------------------------------------
-# The lane search: classify_one over LANES cells at once, in lockstep.
+# The lane search: the map's search over LANES cells at once, in lockstep.
 #
-# The same search and the same integrator as classify_one and integrate, for
-# the constant-speed model without a law; but LANES runs advance together,
-# step by step, so that their right-hand sides are computed together by
-# the vector units (the lane forms of _generated_scalar, rhs_lanes_k<s> and
-# rhs_outputs_lanes: the same arithmetic as rhs_q, lane by lane, so the same
-# numbers). Each lane flies its own cell's runs: when a run ends, the lane's
-# search (classify_one written as a state machine, _lane_search) picks its
-# next run, or the lane takes the next cell of its chain, or the next chain.
-# A chain's cells are searched in order by one lane, so that a cell's seed
-# (the limit of the cell before it) is the one classify_one would use.
+# The search of spiralctl.maps.recovery.recovery (the travel step, the
+# stall-limit search, the admissible grid, the beyond-stall what-if) with the
+# integrator of integrate, for either model without a law; LANES runs advance
+# together, step by step. For the constant-speed model their right-hand sides
+# are computed together by the vector units (the lane forms of
+# _generated_scalar, rhs_lanes_k<s> and rhs_outputs_lanes: the same arithmetic
+# as rhs_q, lane by lane, so the same numbers); for the speed-free model lane
+# by lane, by rhs_q of _generated_scalar_free (V, its tenth state, in rows of
+# its own). Each lane flies its own cell's runs: when a run ends, the lane's
+# search (a state machine, _lane_search) picks its next run, or the lane takes
+# the next cell of its chain, or the next chain. A chain's cells are searched
+# in order by one lane, so that a cell's seed (the limit of the cell before
+# it) does not depend on the threads or the lanes.
 
 _LANES = _gs.LANES
 _LX, _LU, _LV, _LP, _LOUT = _gs.LANE_X, _gs.LANE_U, _gs.LANE_V, _gs.LANE_P, _gs.LANE_OUT
@@ -981,29 +759,39 @@ _LX, _LU, _LV, _LP, _LOUT = _gs.LANE_X, _gs.LANE_U, _gs.LANE_V, _gs.LANE_P, _gs.
 # so that the stage sums run over 36 values at fixed offsets, which LLVM
 # vectorises without a run-time check of overlap), the error terms (9 rows,
 # from _LE), the error norm, max(norm, 1e-10)^-0.2 and -0.2 (3 rows, from
-# _LN); per lane, LW[l] (kernel.LANE_WORK, rows of 17): 0-1 the run's
-# scalars, 2-3 the search's, 9-15 as classify_one's work array (res, u,
-# flags, best, classes, safe).
+# _LN), then the speed-free model's V (10 rows, from _LFV: at the step's
+# start, its 7 stage derivatives, the stage's argument, the error term); per
+# lane, LW[l] (kernel.LANE_WORK, rows of 17): 0-1 the run's scalars, 2-3 the
+# search's, 4 the stage's argument of the speed-free model, 9 the summary of
+# the last run, 10 the controls, 11 the stall-limit runs' fault and calls,
+# 12-13 the best step of each criterion with its numbers, 14 the classes and
+# the stall-limited steps, 15 the summary of the latest safe run.
 _LY, _LK, _LH, _LE, _LN, _LANE_FLAT = lane_layout()
 _N36 = 9 * _LANES
 _ZX = _LX * _LANES  # (the stage's argument, in Z)
+_LFV = _LN + 3 * _LANES
+_FV_Y, _FV_K, _FV_X, _FV_E = (_LFV, _LFV + _LANES, _LFV + 8 * _LANES, _LFV + 9 * _LANES)
 # the run's scalars: LW[l, 0, .] and LW[l, 1, .]
 (_R_T, _R_H, _R_ST, _R_HGT, _R_HMIN, _R_SMIN, _R_AMAX, _R_NMAX, _R_TREC, _R_SAT, _R_HAT,
  _R_SAFT, _R_STEPS, _R_IT, _R_S0, _R_SD0, _R_NY) = range(17)
 (_R_NTO, _R_CALLS, _R_TEND, _R_ASTOP, _R_STOP, _R_DECIDE, _R_SG0, _R_ON, _R_CELL,
- _R_CHAIN_LO, _R_CHAIN_HI) = range(11)
+ _R_CHAIN_LO, _R_CHAIN_HI, _R_VMAX, _R_VMAX_ALL) = range(13)
 # the search's: LW[l, 2, .] and LW[l, 3, .]
 (_Q_PC, _Q_JL, _Q_JH, _Q_W, _Q_N, _Q_J, _Q_KK, _Q_M, _Q_DS, _Q_REACH, _Q_FAULT, _Q_CALLS,
  _Q_OV, _Q_ON, _Q_EARLY, _Q_WFAULT, _Q_GUESS) = range(17)
 _Q_NEED0, _Q_NEED1, _Q_D, _Q_J0, _Q_SG0 = range(5)
-# the search's states (where a run's result goes, or what comes next)
+# the search's states (where a run's result goes, or what comes next): those of
+# the stall-limit search (_lane_limit), then those that judge the steps (_lane_judge)
 (_P_START, _P_FULL, _P_SEED0, _P_UP_LOOP, _P_UP, _P_DOWN_LOOP, _P_DOWN, _P_BISECT, _P_BIS,
  _P_LIMIT, _P_GRID_LOOP, _P_GRID, _P_CLASSES, _P_BEYOND_LOOP, _P_BEYOND, _P_BEYOND_END,
  _P_EARLY, _P_EARLY_RUN, _P_FINISH) = range(19)
+# the kinds of run a state asks for: none; to T or the stall; below the stall
+# limit (stopped once the verdicts are known); beyond the stall (the what-if)
+_RUN_NONE, _RUN_FULL, _RUN_GRID, _RUN_BEYOND = range(4)
 
 
 @_jit()
-def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, F, LW):
+def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, F, LW, free):
     """Start lane l's run of cell i at step d (integrate's beginning); False
     if it ended at once (its summary is then in LW[l, 9])."""
     L = _LANES
@@ -1016,13 +804,24 @@ def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, 
         F[(_LU + j) * L + l] = u[j]
     for j in range(9):
         F[_LY + j * L + l] = y0[j]
-    k0 = _rhs(y0, u, V[i], P[i])
     fin = True
-    for j in range(9):
-        F[_LK + j * L + l] = k0[j]
-        fin = fin and math.isfinite(k0[j])
-    o = _outputs(y0, u, V[i], P[i])
-    s0, sd0, n0 = o[0], o[1], o[2]
+    if free:
+        kf = _rhs_f(y0, u, P[i])
+        for j in range(10):
+            F[_LK + j * L + l if j < 9 else _FV_K + l] = kf[j]
+            fin = fin and math.isfinite(kf[j])
+        F[_FV_Y + l] = y0[9]
+        of = _outputs_f(y0, u, P[i])
+        s0, sd0, n0 = of[0], of[1], of[2]
+        R1[_R_VMAX], R1[_R_VMAX_ALL] = y0[9], y0[9]
+    else:
+        k0 = _rhs(y0, u, V[i], P[i])
+        for j in range(9):
+            F[_LK + j * L + l] = k0[j]
+            fin = fin and math.isfinite(k0[j])
+        o = _outputs(y0, u, V[i], P[i])
+        s0, sd0, n0 = o[0], o[1], o[2]
+        R1[_R_VMAX], R1[_R_VMAX_ALL] = V[i], V[i]
     R1[_R_TEND], R1[_R_ASTOP] = T, alpha_stop
     R1[_R_STOP] = 1.0 if stop_at_rec else 0.0
     R1[_R_DECIDE] = 1.0 if decide else 0.0
@@ -1053,13 +852,13 @@ def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, 
         st = FAILED
     R0[_R_ST] = st
     if st != RUNNING:
-        _lane_end(l, i, V, F, LW)
+        _lane_end(l, F, LW)
         return False
     return True
 
 
 @_jit()
-def _lane_end(l, i, V, F, LW):
+def _lane_end(l, F, LW):
     """The summary of lane l's run into LW[l, 9] (integrate's end)."""
     L = _LANES
     R0, R1 = LW[l, 0], LW[l, 1]
@@ -1086,14 +885,14 @@ def _lane_end(l, i, V, F, LW):
     res[RES_PHI_END] = math.atan2(2 * (e2 * e3 + e0 * e1), e0**2 - e1**2 - e2**2 + e3**2)
     res[RES_STEPS] = R0[_R_STEPS]
     res[RES_CALLS] = R1[_R_CALLS]
-    res[RES_V_MAX_TO_T_STAR] = V[i]
+    res[RES_V_MAX_TO_T_STAR] = R1[_R_VMAX]
     res[RES_N_MAX_TO_T_STAR] = R1[_R_NTO]
-    res[RES_V_MAX] = V[i]
+    res[RES_V_MAX] = R1[_R_VMAX_ALL]
     res[RES_T_LEVEL] = math.nan
 
 
 @_jit(inline="always")
-def _lane_step_end(l, V, F, LW):
+def _lane_step_end(l, V, F, LW, free):
     """The end of lane l's step (integrate's loop after the stages: error
     norm, step control, events, commit); True if its run ended."""
     # (LW indexed in full, not through views such as LW[l, 0]: numba counts
@@ -1104,6 +903,8 @@ def _lane_step_end(l, V, F, LW):
     for j in range(9):
         if not math.isfinite(F[_LK + (54 + j) * L + l]):
             finite = False
+    if free and not math.isfinite(F[_FV_K + 6 * L + l]):
+        finite = False
     en = F[_LN + l]  # (the error norm and its power, every lane at once: the driver)
     finite = finite and math.isfinite(en)
     ok = finite and en <= 1.0
@@ -1126,7 +927,14 @@ def _lane_step_end(l, V, F, LW):
     n1 = F[(_LOUT + 11) * L + l]
     t = LW[l, 0, _R_T]
     hgt = LW[l, 0, _R_HGT]
-    dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
+    if free:  # h' = V sin(gamma) with V varying: Hermite on V s and (V s)'
+        v0, v1 = F[_FV_Y + l], F[_FV_X + l]
+        f0, f1 = v0 * s0, v1 * s1
+        g0 = F[_FV_K + l] * s0 + v0 * sd0
+        g1 = F[_FV_K + 6 * L + l] * s1 + v1 * sd1
+        dh = 0.5 * hi * (f0 + f1) + hi * hi / 12 * (g0 - g1)
+    else:
+        dh = V * (0.5 * hi * (s0 + s1) + hi * hi / 12 * (sd0 - sd1))
     h1 = hgt + dh
     a0, a1 = F[_LY + l], F[_LX * L + l]
     f0, f1 = F[_LK + l], F[_LK + 54 * L + l]
@@ -1142,6 +950,11 @@ def _lane_step_end(l, V, F, LW):
         LW[l, 0, _R_SAT] = min(LW[l, 0, _R_SMIN], s0 + fr * (s1 - s0))
         LW[l, 0, _R_HAT] = min(LW[l, 0, _R_HMIN], hgt + fr * dh)
         LW[l, 0, _R_SAFT] = s1
+    if free:
+        v0, v1 = F[_FV_Y + l], F[_FV_X + l]
+        LW[l, 1, _R_VMAX_ALL] = max(LW[l, 1, _R_VMAX_ALL], v1)
+        if not had:
+            LW[l, 1, _R_VMAX] = max(LW[l, 1, _R_VMAX], v0 + fr * (v1 - v0))
     if not had:
         n_y = LW[l, 0, _R_NY]
         LW[l, 1, _R_NTO] = max(LW[l, 1, _R_NTO], n_y + fr * (n1 - n_y))
@@ -1151,6 +964,10 @@ def _lane_step_end(l, V, F, LW):
         F[_LY + j * L + l] = F[(_LX + j) * L + l]
         F[_LK + j * L + l] = F[_LK + (54 + j) * L + l]
         fin = fin and math.isfinite(F[(_LX + j) * L + l])
+    if free:
+        F[_FV_Y + l] = F[_FV_X + l]
+        F[_FV_K + l] = F[_FV_K + 6 * L + l]
+        fin = fin and math.isfinite(F[_FV_X + l])
     t = t + hi
     LW[l, 0, _R_T] = t
     LW[l, 0, _R_S0], LW[l, 0, _R_SD0] = s1, sd1
@@ -1180,8 +997,8 @@ def _lane_step_end(l, V, F, LW):
 
 @_jit()
 def _lane_probe_end(l, LW):
-    """A stall-limit run of lane l has ended (classify_one's _probe): True if
-    it did not stall (its summary then kept as the latest safe run)."""
+    """A stall-limit run of lane l has ended: True if it did not stall (its
+    summary then kept as the latest safe run)."""
     return _probe_end(LW[l, 9], LW[l, 11], LW[l, 15])
 
 
@@ -1200,239 +1017,278 @@ def _lane_judged(Q, res, g0, phi_level, v_ne, n_lim):
 
 
 @_jit()
-def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
-                 phi_level, want_sus, v_ne, n_lim, out, F, LW):
-    """classify_one for lane l's cell as a state machine: from the state in
-    LW[l, 2, _Q_PC] (the start, or the step whose run has just ended), on to
-    the next run (started: True) or the end of the cell (its row of `out`
-    written: False). The decisions, and the order of the runs, are
-    classify_one's."""
+def _lane_reset(Q, Q3, flags, best, cls, limit, g0, dTi, want_sus):
+    """A cell's search begins: nothing found yet. Returns the travel step's
+    run (its kind, state), or no run where the trim is at the travel."""
+    flags[0], flags[1] = 0.0, 0.0
+    for c in range(2):
+        for j in range(VERDICT_WIDTH):
+            best[c, j] = math.nan
+        cls[c] = -1
+        limit[c] = math.nan
+    Q[_Q_OV], Q[_Q_ON], Q[_Q_EARLY], Q[_Q_FAULT] = 0.0, 0.0, 0.0, 0.0
+    Q[_Q_CALLS], Q[_Q_DS], Q[_Q_REACH] = 0.0, math.nan, 0.0
+    Q3[_Q_SG0] = math.sin(g0 - _SIGN_TOL)  # (a run below it has failed the sustained bound)
+    if not want_sus:
+        cls[1] = NOT_RECOVERED  # not asked: runs may stop at t*
+    if not dTi < 0:
+        cls[0] = NOT_RECOVERED
+        cls[1] = NOT_RECOVERED
+        Q[_Q_DS] = 0.0
+        return _RUN_NONE, _P_EARLY
+    return _RUN_FULL, _P_FULL
+
+
+@_jit()
+def _lane_limit(pc, l, LW, dTi, step_tol):
+    """The stall-limit search's state `pc` of lane l: the full travel, then
+    the stall limit on the grid dT j / N (N = 2^k, the grid of a bisection of
+    [0, dT] to step_tol), the largest safe j, j = 0 safe and j = N not. From a
+    guess (the neighbouring cell's limit), a search that widens 1, 2, 4, ...
+    steps from it brackets the limit, then halving; without one, plain halving
+    of [0, N]. Both end on the same j wherever safety is monotone in the pull.
+    Returns (the kind of run to start, its step, the next state)."""
     Q, Q3 = LW[l, 2], LW[l, 3]
-    i = int(LW[l, 1, _R_CELL])
+    if pc == _P_FULL:
+        if _lane_probe_end(l, LW):
+            Q[_Q_DS] = dTi
+            return _RUN_NONE, 0.0, _P_LIMIT
+        Q[_Q_REACH] = 1.0
+        N = 1
+        while abs(dTi) / N > step_tol:
+            N *= 2
+        Q[_Q_N], Q[_Q_JL], Q[_Q_JH] = N, 0, N
+        guess = Q[_Q_GUESS]
+        if guess < 0 and guess > dTi and N > 2:
+            j0 = min(max(int(round(guess / dTi * N)), 1), N - 1)
+            Q3[_Q_J0] = j0
+            return _RUN_FULL, dTi * (j0 / N), _P_SEED0
+        return _RUN_NONE, 0.0, _P_BISECT
+    if pc == _P_SEED0:
+        if _lane_probe_end(l, LW):
+            Q[_Q_JL], Q[_Q_W] = Q3[_Q_J0], 1
+            return _RUN_NONE, 0.0, _P_UP_LOOP
+        Q[_Q_JH], Q[_Q_W] = Q3[_Q_J0], 1
+        return _RUN_NONE, 0.0, _P_DOWN_LOOP
+    if pc == _P_UP_LOOP:
+        if Q[_Q_JL] + Q[_Q_W] < Q[_Q_JH]:
+            j = Q[_Q_JL] + Q[_Q_W]
+            Q[_Q_J] = j
+            return _RUN_FULL, dTi * (j / Q[_Q_N]), _P_UP
+        return _RUN_NONE, 0.0, _P_BISECT
+    if pc == _P_UP:
+        if _lane_probe_end(l, LW):
+            Q[_Q_JL], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
+            return _RUN_NONE, 0.0, _P_UP_LOOP
+        Q[_Q_JH] = Q[_Q_J]
+        return _RUN_NONE, 0.0, _P_BISECT
+    if pc == _P_DOWN_LOOP:
+        if Q[_Q_JH] - Q[_Q_W] > Q[_Q_JL]:
+            j = Q[_Q_JH] - Q[_Q_W]
+            Q[_Q_J] = j
+            return _RUN_FULL, dTi * (j / Q[_Q_N]), _P_DOWN
+        return _RUN_NONE, 0.0, _P_BISECT
+    if pc == _P_DOWN:
+        if _lane_probe_end(l, LW):
+            Q[_Q_JL] = Q[_Q_J]
+            return _RUN_NONE, 0.0, _P_BISECT
+        Q[_Q_JH], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
+        return _RUN_NONE, 0.0, _P_DOWN_LOOP
+    if pc == _P_BISECT:
+        jl, jh = int(Q[_Q_JL]), int(Q[_Q_JH])
+        if jh - jl > 1:
+            j = (jl + jh) // 2
+            Q[_Q_J] = j
+            return _RUN_FULL, dTi * (j / Q[_Q_N]), _P_BIS
+        Q[_Q_DS] = dTi * (jl / Q[_Q_N])
+        return _RUN_NONE, 0.0, _P_LIMIT
+    # _P_BIS
+    if _lane_probe_end(l, LW):
+        Q[_Q_JL] = Q[_Q_J]
+    else:
+        Q[_Q_JH] = Q[_Q_J]
+    return _RUN_NONE, 0.0, _P_BISECT
+
+
+@_jit()
+def _lane_classes(Q, cls, best):
+    """The classes known once the admissible steps are judged (-1: the
+    beyond-stall what-if decides)."""
+    for c in range(2):
+        if cls[c] >= 0:
+            continue
+        if not math.isnan(best[c, V_STEP]):
+            cls[c] = RECOVERED
+        elif Q[_Q_OV] > 0:
+            cls[c] = OVERSPEED
+        elif Q[_Q_ON] > 0:
+            cls[c] = OVERSTRESS
+        elif Q[_Q_FAULT] > 0:
+            cls[c] = NUMERICAL_FAULT
+        elif Q[_Q_REACH] == 0:
+            cls[c] = NOT_RECOVERED
+
+
+@_jit()
+def _lane_judge(pc, l, LW, dTi, g0, step_spacing, phi_level, want_sus, v_ne, n_lim):
+    """The search's state `pc` of lane l once the stall limit is known: the
+    stall-limit step judged on its run of the search (the latest safe one),
+    the admissible grid ds k / m, the largest pull first (the first that
+    meets a criterion is its best among the grid; runs stop once both
+    verdicts are known), the classes, the beyond-stall what-if, and the whole
+    run of a reported Eq. (21) step that stopped early. Returns (the kind of
+    run to start, its step, the next state)."""
+    Q, Q3 = LW[l, 2], LW[l, 3]
     res, flags = LW[l, 9], LW[l, 11]
     best, cls, limit = LW[l, 12:14], LW[l, 14, :2], LW[l, 14, 2:4]
+    if pc == _P_LIMIT:
+        Q[_Q_CALLS] += flags[1]
+        Q[_Q_FAULT] = 1.0 if flags[0] > 0 else 0.0
+        ds = Q[_Q_DS]
+        if not ds < 0:
+            return _RUN_NONE, 0.0, _P_CLASSES
+        safe = LW[l, 15]
+        eq, sus, ov, on = _verdicts(safe, g0, phi_level, v_ne, n_lim)
+        Q[_Q_OV], Q[_Q_ON] = 1.0 if ov else 0.0, 1.0 if on else 0.0
+        if eq:
+            _take(best, 0, ds, safe)
+        if sus:
+            _take(best, 1, ds, safe)
+        m = _n_between(ds, step_spacing)
+        Q[_Q_M], Q[_Q_KK] = m, m - 1
+        return _RUN_NONE, 0.0, _P_GRID_LOOP
+    if pc == _P_GRID_LOOP:
+        kk = Q[_Q_KK]
+        if kk >= 1:
+            d = Q[_Q_DS] * kk / Q[_Q_M]
+            need0 = math.isnan(best[0, V_STEP]) or d < best[0, V_STEP]
+            need1 = want_sus and (math.isnan(best[1, V_STEP]) or d < best[1, V_STEP])
+            if need0 or need1:
+                Q3[_Q_NEED0], Q3[_Q_NEED1], Q3[_Q_D] = need0, need1, d
+                return _RUN_GRID, d, _P_GRID
+        return _RUN_NONE, 0.0, _P_CLASSES
+    if pc == _P_GRID:
+        eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
+        if eq and Q3[_Q_NEED0] > 0:
+            _take(best, 0, Q3[_Q_D], res)
+            Q[_Q_EARLY] = 1.0 if res[RES_STATUS] == DECIDED else 0.0
+        if sus and Q3[_Q_NEED1] > 0:
+            _take(best, 1, Q3[_Q_D], res)
+        if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
+            Q[_Q_FAULT] = 1.0
+        Q[_Q_KK] -= 1
+        return _RUN_NONE, 0.0, _P_GRID_LOOP
+    if pc == _P_CLASSES:
+        _lane_classes(Q, cls, best)
+        if cls[0] < 0 or cls[1] < 0:
+            Q[_Q_M] = _n_between(dTi - Q[_Q_DS], step_spacing)
+            Q[_Q_KK], Q[_Q_WFAULT] = 1, 0.0
+            return _RUN_NONE, 0.0, _P_BEYOND_LOOP
+        return _RUN_NONE, 0.0, _P_EARLY
+    if pc == _P_BEYOND_LOOP:
+        kk = Q[_Q_KK]
+        if kk <= Q[_Q_M]:
+            ds = Q[_Q_DS]
+            d = ds + (dTi - ds) * kk / Q[_Q_M]
+            Q3[_Q_D] = d
+            return _RUN_BEYOND, d, _P_BEYOND
+        return _RUN_NONE, 0.0, _P_BEYOND_END
+    if pc == _P_BEYOND:
+        eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
+        if cls[0] < 0 and eq and math.isnan(limit[0]):
+            limit[0] = Q3[_Q_D]
+        if cls[1] < 0 and sus and math.isnan(limit[1]):
+            limit[1] = Q3[_Q_D]
+        if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
+            Q[_Q_WFAULT] = 1.0
+        if ((cls[0] >= 0 or not math.isnan(limit[0]))
+                and (cls[1] >= 0 or not math.isnan(limit[1]))):
+            return _RUN_NONE, 0.0, _P_BEYOND_END
+        Q[_Q_KK] += 1
+        return _RUN_NONE, 0.0, _P_BEYOND_LOOP
+    if pc == _P_BEYOND_END:
+        for c in range(2):
+            if cls[c] < 0:
+                if not math.isnan(limit[c]):
+                    cls[c] = STALL_LIMITED
+                elif Q[_Q_WFAULT] > 0:
+                    cls[c] = NUMERICAL_FAULT
+                else:
+                    cls[c] = NOT_RECOVERED
+        if Q[_Q_WFAULT] > 0:
+            Q[_Q_FAULT] = 1.0
+        return _RUN_NONE, 0.0, _P_EARLY
+    if pc == _P_EARLY:
+        if cls[0] == RECOVERED and Q[_Q_EARLY] > 0:
+            return _RUN_FULL, best[0, V_STEP], _P_EARLY_RUN
+        return _RUN_NONE, 0.0, _P_FINISH
+    # _P_EARLY_RUN: the whole run of the reported step, its height lost and peaks over [0, T]
+    Q[_Q_CALLS] += res[RES_CALLS]
+    best[0, V_HEIGHT_TOTAL] = max(0.0, -res[RES_HEIGHT_MIN])
+    best[0, V_ALPHA_MAX] = res[RES_ALPHA_MAX]
+    best[0, V_N_MAX] = res[RES_N_MAX]
+    best[0, V_V_MAX] = res[RES_V_MAX]
+    return _RUN_NONE, 0.0, _P_FINISH
+
+
+@_jit()
+def _lane_write(o, LW, l, want_sus):
+    """Lane l's cell found: its row `o` of the output (kernel.classify_chunk's)."""
+    Q = LW[l, 2]
+    best, cls, limit = LW[l, 12:14], LW[l, 14, :2], LW[l, 14, 2:4]
+    o[OUT_CLASS_EQ21] = cls[0]
+    o[OUT_CLASS_SUSTAINED] = cls[1] if want_sus else -1
+    o[OUT_STALL_STEP] = Q[_Q_DS]
+    o[OUT_FAULT] = Q[_Q_FAULT]
+    o[OUT_CALLS] = Q[_Q_CALLS]
+    for c in range(2):
+        b = OUT_VERDICT + VERDICT_WIDTH * c
+        for j in range(VERDICT_WIDTH):
+            o[b + j] = best[c, j] if cls[c] == RECOVERED else math.nan
+        if cls[c] == STALL_LIMITED:
+            o[b] = limit[c]
+
+
+@_jit()
+def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                 phi_level, want_sus, v_ne, n_lim, out, F, LW, free):
+    """The search of lane l's cell as a state machine: from the state in
+    LW[l, 2, _Q_PC] (the start, or the step whose run has just ended), on to
+    the next run (started: True) or the end of the cell (its row of `out`
+    written: False)."""
+    Q = LW[l, 2]
+    i = int(LW[l, 1, _R_CELL])
     dTi = dT[i]
     g0 = gamma0[i]
     stop_t = not want_sus
     pc = int(Q[_Q_PC])
     while True:
-        run = False  # a run to start: its step, stall, stop at t*, stop when decided
-        d, a_stop, s_rec, dec, sg0 = 0.0, a_s, False, False, 0.0
+        d = 0.0
         if pc == _P_START:
-            flags[0], flags[1] = 0.0, 0.0
-            for c in range(2):
-                for j in range(VERDICT_WIDTH):
-                    best[c, j] = math.nan
-                cls[c] = -1
-                limit[c] = math.nan
-            Q[_Q_OV], Q[_Q_ON], Q[_Q_EARLY], Q[_Q_FAULT] = 0.0, 0.0, 0.0, 0.0
-            Q[_Q_CALLS], Q[_Q_DS], Q[_Q_REACH] = 0.0, math.nan, 0.0
-            Q3[_Q_SG0] = math.sin(g0 - _SIGN_TOL)
-            if not want_sus:
-                cls[1] = NOT_RECOVERED
-            if not dTi < 0:
-                cls[0] = NOT_RECOVERED
-                cls[1] = NOT_RECOVERED
-                Q[_Q_DS] = 0.0
-                pc = _P_EARLY
-            else:
-                run, d, pc = True, dTi, _P_FULL
-        elif pc == _P_FULL:
-            if _lane_probe_end(l, LW):
-                Q[_Q_DS] = dTi
-                pc = _P_LIMIT
-            else:
-                Q[_Q_REACH] = 1.0
-                N = 1
-                while abs(dTi) / N > step_tol:
-                    N *= 2
-                Q[_Q_N], Q[_Q_JL], Q[_Q_JH] = N, 0, N
-                guess = Q[_Q_GUESS]
-                if guess < 0 and guess > dTi and N > 2:
-                    j0 = min(max(int(round(guess / dTi * N)), 1), N - 1)
-                    Q3[_Q_J0] = j0
-                    run, d, pc = True, dTi * (j0 / N), _P_SEED0
-                else:
-                    pc = _P_BISECT
-        elif pc == _P_SEED0:
-            if _lane_probe_end(l, LW):
-                Q[_Q_JL], Q[_Q_W] = Q3[_Q_J0], 1
-                pc = _P_UP_LOOP
-            else:
-                Q[_Q_JH], Q[_Q_W] = Q3[_Q_J0], 1
-                pc = _P_DOWN_LOOP
-        elif pc == _P_UP_LOOP:
-            if Q[_Q_JL] + Q[_Q_W] < Q[_Q_JH]:
-                j = Q[_Q_JL] + Q[_Q_W]
-                Q[_Q_J] = j
-                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_UP
-            else:
-                pc = _P_BISECT
-        elif pc == _P_UP:
-            if _lane_probe_end(l, LW):
-                Q[_Q_JL], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
-                pc = _P_UP_LOOP
-            else:
-                Q[_Q_JH] = Q[_Q_J]
-                pc = _P_BISECT
-        elif pc == _P_DOWN_LOOP:
-            if Q[_Q_JH] - Q[_Q_W] > Q[_Q_JL]:
-                j = Q[_Q_JH] - Q[_Q_W]
-                Q[_Q_J] = j
-                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_DOWN
-            else:
-                pc = _P_BISECT
-        elif pc == _P_DOWN:
-            if _lane_probe_end(l, LW):
-                Q[_Q_JL] = Q[_Q_J]
-                pc = _P_BISECT
-            else:
-                Q[_Q_JH], Q[_Q_W] = Q[_Q_J], 2 * Q[_Q_W]
-                pc = _P_DOWN_LOOP
-        elif pc == _P_BISECT:
-            jl, jh = int(Q[_Q_JL]), int(Q[_Q_JH])
-            if jh - jl > 1:
-                j = (jl + jh) // 2
-                Q[_Q_J] = j
-                run, d, pc = True, dTi * (j / Q[_Q_N]), _P_BIS
-            else:
-                Q[_Q_DS] = dTi * (jl / Q[_Q_N])
-                pc = _P_LIMIT
-        elif pc == _P_BIS:
-            if _lane_probe_end(l, LW):
-                Q[_Q_JL] = Q[_Q_J]
-            else:
-                Q[_Q_JH] = Q[_Q_J]
-            pc = _P_BISECT
-        elif pc == _P_LIMIT:
-            Q[_Q_CALLS] += flags[1]
-            Q[_Q_FAULT] = 1.0 if flags[0] > 0 else 0.0
-            ds = Q[_Q_DS]
-            if ds < 0:
-                safe = LW[l, 15]
-                eq, sus, ov, on = _verdicts(safe, g0, phi_level, v_ne, n_lim)
-                Q[_Q_OV], Q[_Q_ON] = 1.0 if ov else 0.0, 1.0 if on else 0.0
-                if eq:
-                    _take(best, 0, ds, safe)
-                if sus:
-                    _take(best, 1, ds, safe)
-                m = _n_between(ds, step_spacing)
-                Q[_Q_M], Q[_Q_KK] = m, m - 1
-                pc = _P_GRID_LOOP
-            else:
-                pc = _P_CLASSES
-        elif pc == _P_GRID_LOOP:
-            kk = Q[_Q_KK]
-            pc = _P_CLASSES
-            if kk >= 1:
-                d = Q[_Q_DS] * kk / Q[_Q_M]
-                need0 = math.isnan(best[0, V_STEP]) or d < best[0, V_STEP]
-                need1 = want_sus and (math.isnan(best[1, V_STEP]) or d < best[1, V_STEP])
-                if need0 or need1:
-                    Q3[_Q_NEED0], Q3[_Q_NEED1], Q3[_Q_D] = need0, need1, d
-                    run, s_rec, dec, sg0, pc = True, stop_t, want_sus, Q3[_Q_SG0], _P_GRID
-        elif pc == _P_GRID:
-            eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
-            if eq and Q3[_Q_NEED0] > 0:
-                _take(best, 0, Q3[_Q_D], res)
-                Q[_Q_EARLY] = 1.0 if res[RES_STATUS] == DECIDED else 0.0
-            if sus and Q3[_Q_NEED1] > 0:
-                _take(best, 1, Q3[_Q_D], res)
-            if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
-                Q[_Q_FAULT] = 1.0
-            Q[_Q_KK] -= 1
-            pc = _P_GRID_LOOP
-        elif pc == _P_CLASSES:
-            for c in range(2):
-                if cls[c] >= 0:
-                    continue
-                if not math.isnan(best[c, V_STEP]):
-                    cls[c] = RECOVERED
-                elif Q[_Q_OV] > 0:
-                    cls[c] = OVERSPEED
-                elif Q[_Q_ON] > 0:
-                    cls[c] = OVERSTRESS
-                elif Q[_Q_FAULT] > 0:
-                    cls[c] = NUMERICAL_FAULT
-                elif Q[_Q_REACH] == 0:
-                    cls[c] = NOT_RECOVERED
-            if cls[0] < 0 or cls[1] < 0:
-                Q[_Q_M] = _n_between(dTi - Q[_Q_DS], step_spacing)
-                Q[_Q_KK], Q[_Q_WFAULT] = 1, 0.0
-                pc = _P_BEYOND_LOOP
-            else:
-                pc = _P_EARLY
-        elif pc == _P_BEYOND_LOOP:
-            kk = Q[_Q_KK]
-            if kk <= Q[_Q_M]:
-                ds = Q[_Q_DS]
-                d = ds + (dTi - ds) * kk / Q[_Q_M]
-                Q3[_Q_D] = d
-                run, a_stop, s_rec, dec, sg0, pc = (True, a_none, stop_t, want_sus, Q3[_Q_SG0],
-                                                    _P_BEYOND)
-            else:
-                pc = _P_BEYOND_END
-        elif pc == _P_BEYOND:
-            eq, sus = _lane_judged(Q, res, g0, phi_level, v_ne, n_lim)
-            if cls[0] < 0 and eq and math.isnan(limit[0]):
-                limit[0] = Q3[_Q_D]
-            if cls[1] < 0 and sus and math.isnan(limit[1]):
-                limit[1] = Q3[_Q_D]
-            if math.isnan(res[RES_T_STAR]) and res[RES_STATUS] == FAILED:
-                Q[_Q_WFAULT] = 1.0
-            if ((cls[0] >= 0 or not math.isnan(limit[0]))
-                    and (cls[1] >= 0 or not math.isnan(limit[1]))):
-                pc = _P_BEYOND_END
-            else:
-                Q[_Q_KK] += 1
-                pc = _P_BEYOND_LOOP
-        elif pc == _P_BEYOND_END:
-            for c in range(2):
-                if cls[c] < 0:
-                    if not math.isnan(limit[c]):
-                        cls[c] = STALL_LIMITED
-                    elif Q[_Q_WFAULT] > 0:
-                        cls[c] = NUMERICAL_FAULT
-                    else:
-                        cls[c] = NOT_RECOVERED
-            if Q[_Q_WFAULT] > 0:
-                Q[_Q_FAULT] = 1.0
-            pc = _P_EARLY
-        elif pc == _P_EARLY:
-            pc = _P_FINISH
-            if cls[0] == RECOVERED and Q[_Q_EARLY] > 0:
-                run, d, pc = True, best[0, V_STEP], _P_EARLY_RUN
-        elif pc == _P_EARLY_RUN:
-            Q[_Q_CALLS] += res[RES_CALLS]
-            best[0, V_HEIGHT_TOTAL] = max(0.0, -res[RES_HEIGHT_MIN])
-            best[0, V_ALPHA_MAX] = res[RES_ALPHA_MAX]
-            best[0, V_N_MAX] = res[RES_N_MAX]
-            best[0, V_V_MAX] = res[RES_V_MAX]
-            pc = _P_FINISH
-        else:  # _P_FINISH
-            o = out[i]
-            o[OUT_CLASS_EQ21] = cls[0]
-            o[OUT_CLASS_SUSTAINED] = cls[1] if want_sus else -1
-            o[OUT_STALL_STEP] = Q[_Q_DS]
-            o[OUT_FAULT] = Q[_Q_FAULT]
-            o[OUT_CALLS] = Q[_Q_CALLS]
-            for c in range(2):
-                b = OUT_VERDICT + VERDICT_WIDTH * c
-                for j in range(VERDICT_WIDTH):
-                    o[b + j] = best[c, j] if cls[c] == RECOVERED else math.nan
-                if cls[c] == STALL_LIMITED:
-                    o[b] = limit[c]
+            kind, pc = _lane_reset(Q, LW[l, 3], LW[l, 11], LW[l, 12:14], LW[l, 14, :2],
+                                   LW[l, 14, 2:4], g0, dTi, want_sus)
+            d = dTi
+        elif pc <= _P_BIS:
+            kind, d, pc = _lane_limit(pc, l, LW, dTi, step_tol)
+        elif pc == _P_FINISH:
+            _lane_write(out[i], LW, l, want_sus)
             return False
-        if run:
+        else:
+            kind, d, pc = _lane_judge(pc, l, LW, dTi, g0, step_spacing, phi_level, want_sus,
+                                      v_ne, n_lim)
+        if kind != _RUN_NONE:
             Q[_Q_PC] = pc
-            if _lane_start(l, i, d, T, a_stop, s_rec, dec, sg0, X9, U0, V, P, F, LW):
+            if _lane_start(l, i, d, T, a_none if kind == _RUN_BEYOND else a_s,
+                           stop_t and kind != _RUN_FULL, want_sus and kind != _RUN_FULL,
+                           LW[l, 3, _Q_SG0] if kind != _RUN_FULL else 0.0, X9, U0, V, P, F,
+                           LW, free):
                 return True
             # (the run ended at once: its summary is in res; on to its state)
 
 
 @_jit()
 def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-               step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW):
+               step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW, free):
     """Give lane l its next cell (of its chain, else of the next chain to be
     handed out: nxt[0], which the lanes of every thread take from) and start
     its search, until a run is under way (the lane on) or no cell is left
@@ -1452,13 +1308,155 @@ def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_to
         R1[_R_ON] = 1.0
         LW[l, 2, _Q_GUESS] = (out[i - 1, 2] if seed[i] > 0 and i > R1[_R_CHAIN_LO]
                               else math.nan)
-        F[_LV * L + l] = V[i]
-        for j in range(P.shape[1]):
-            F[(_LP + j) * L + l] = P[i, j]
+        if not free:  # (the lane form reads them from Z; the speed-free model from P)
+            F[_LV * L + l] = V[i]
+            for j in range(P.shape[1]):
+                F[(_LP + j) * L + l] = P[i, j]
         LW[l, 2, _Q_PC] = _P_START
         if _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                        step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW):
+                        step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW, free):
             return
+
+
+@_jit(inline="always")
+def _lane_stage_args(F, stage, free):
+    """The stage's argument of every lane (the 9 states of every lane in one
+    loop; the speed-free model's V after them)."""
+    if stage == 1:
+        for i in range(_N36):
+            F[_ZX + i] = F[_LY + i] + F[_LH + i] * _A21 * F[_LK + i]
+    elif stage == 2:
+        for i in range(_N36):
+            F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A31 * F[_LK + i]
+                                              + _A32 * F[_LK + _N36 + i])
+    elif stage == 3:
+        for i in range(_N36):
+            F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A41 * F[_LK + i]
+                                              + _A42 * F[_LK + _N36 + i]
+                                              + _A43 * F[_LK + 2 * _N36 + i])
+    elif stage == 4:
+        for i in range(_N36):
+            F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A51 * F[_LK + i]
+                                              + _A52 * F[_LK + _N36 + i]
+                                              + _A53 * F[_LK + 2 * _N36 + i]
+                                              + _A54 * F[_LK + 3 * _N36 + i])
+    elif stage == 5:
+        for i in range(_N36):
+            F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A61 * F[_LK + i]
+                                              + _A62 * F[_LK + _N36 + i]
+                                              + _A63 * F[_LK + 2 * _N36 + i]
+                                              + _A64 * F[_LK + 3 * _N36 + i]
+                                              + _A65 * F[_LK + 4 * _N36 + i])
+    else:
+        for i in range(_N36):
+            F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A71 * F[_LK + i]
+                                              + _A73 * F[_LK + 2 * _N36 + i]
+                                              + _A74 * F[_LK + 3 * _N36 + i]
+                                              + _A75 * F[_LK + 4 * _N36 + i]
+                                              + _A76 * F[_LK + 5 * _N36 + i])
+    if free:
+        L = _LANES
+        for l in range(L):
+            h = F[_LH + l]
+            y = F[_FV_Y + l]
+            k0, k1, k2 = F[_FV_K + l], F[_FV_K + L + l], F[_FV_K + 2 * L + l]
+            k3, k4, k5 = F[_FV_K + 3 * L + l], F[_FV_K + 4 * L + l], F[_FV_K + 5 * L + l]
+            if stage == 1:
+                x = y + h * _A21 * k0
+            elif stage == 2:
+                x = y + h * (_A31 * k0 + _A32 * k1)
+            elif stage == 3:
+                x = y + h * (_A41 * k0 + _A42 * k1 + _A43 * k2)
+            elif stage == 4:
+                x = y + h * (_A51 * k0 + _A52 * k1 + _A53 * k2 + _A54 * k3)
+            elif stage == 5:
+                x = y + h * (_A61 * k0 + _A62 * k1 + _A63 * k2 + _A64 * k3 + _A65 * k4)
+            else:
+                x = y + h * (_A71 * k0 + _A73 * k2 + _A74 * k3 + _A75 * k4 + _A76 * k5)
+            F[_FV_X + l] = x
+
+
+@_jit()
+def _free_lanes_rhs(F, LW, P, stage):
+    """The speed-free model's right-hand side at every lane's stage argument, lane
+    by lane (rhs_q; at the last stage rhs_outputs_q): its derivatives to the
+    stage's rows (the last stage's to the lane form's output rows, with the
+    outputs, as rhs_outputs_lanes)."""
+    L = _LANES
+    for l in range(L):
+        if LW[l, 1, _R_ON] <= 0:
+            continue
+        i = int(LW[l, 1, _R_CELL])
+        x = LW[l, 4]
+        for j in range(9):
+            x[j] = F[_ZX + j * L + l]
+        x[9] = F[_FV_X + l]
+        if stage == 6:
+            g = _rhs_out_f(x, LW[l, 10], P[i])
+            for j in range(9):
+                F[(_LOUT + j) * L + l] = g[j]
+            F[_FV_K + 6 * L + l] = g[9]
+            for j in range(3):
+                F[(_LOUT + 9 + j) * L + l] = g[10 + j]
+        else:
+            f = _rhs_f(x, LW[l, 10], P[i])
+            for j in range(9):
+                F[_LK + (9 * stage + j) * L + l] = f[j]
+            F[_FV_K + stage * L + l] = f[9]
+
+
+@_jit(inline="always")
+def _lane_rhs(F, LW, P, stage, free):
+    """The right-hand side of every lane at the stage's argument: the lane
+    forms' derivatives (their sines and cosines filled first) written to the
+    stage's rows (the last stage's, with the outputs, to the output rows); the
+    speed-free model's lane by lane."""
+    if free:
+        _free_lanes_rhs(F, LW, P, stage)
+    elif stage == 1:
+        _rhs_k1(F)
+    elif stage == 2:
+        _rhs_k2(F)
+    elif stage == 3:
+        _rhs_k3(F)
+    elif stage == 4:
+        _rhs_k4(F)
+    elif stage == 5:
+        _rhs_k5(F)
+    else:
+        _rhs_out_lanes(F)
+
+
+@_jit(inline="always")
+def _lane_norms(F, rtol, atol, free):
+    """The error norms of every lane's step, and its step factor."""
+    L = _LANES
+    for i in range(_N36):  # the terms of the error norm, every lane at once
+        e = F[_LH + i] * (_E1 * F[_LK + i] + _E3 * F[_LK + 2 * _N36 + i]
+                          + _E4 * F[_LK + 3 * _N36 + i] + _E5 * F[_LK + 4 * _N36 + i]
+                          + _E6 * F[_LK + 5 * _N36 + i] + _E7 * F[_LK + 6 * _N36 + i])
+        sc = atol + rtol * max(abs(F[_LY + i]), abs(F[_ZX + i]))
+        F[_LE + i] = e / sc
+    if free:
+        for l in range(L):
+            e = F[_LH + l] * (_E1 * F[_FV_K + l] + _E3 * F[_FV_K + 2 * L + l]
+                              + _E4 * F[_FV_K + 3 * L + l] + _E5 * F[_FV_K + 4 * L + l]
+                              + _E6 * F[_FV_K + 5 * L + l] + _E7 * F[_FV_K + 6 * L + l])
+            sc = atol + rtol * max(abs(F[_FV_Y + l]), abs(F[_FV_X + l]))
+            F[_FV_E + l] = e / sc
+    for l in range(L):  # the error norms (the sum as integrate's: in its order,
+        F[_LN + l] = 0.0  # each square fused with its addition)
+    for j in range(9):
+        for l in range(L):
+            F[_LN + l] += F[_LE + j * L + l] ** 2
+    if free:
+        for l in range(L):
+            F[_LN + l] += F[_FV_E + l] ** 2
+            F[_LN + l] = math.sqrt(F[_LN + l] / 10)
+    else:
+        for l in range(L):
+            F[_LN + l] = math.sqrt(F[_LN + l] / 9)
+    _step_factors(F)
 
 
 @_entry_jit(nogil=True)
@@ -1466,13 +1464,13 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                     rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F,
                     LW):
     """The cells of `chains` (rows [lo, hi), each a seeding chain) with
-    _LANES lanes in lockstep (without the GIL, as _classify_range; the same
-    rows of `out` as it gives). ``nxt``: the next chain to hand out (one
-    value, 0 at the start, taken atomically: the threads that search the
-    same chains share it). ``F``: the lanes' flat array (of the length
-    kernel.lane_layout()[5]), ``LW``: their scalars (LANE_WORK); the
-    thread's own."""
+    _LANES lanes in lockstep (without the GIL). ``nxt``: the next chain to
+    hand out (one value, 0 at the start, taken atomically: the threads that
+    search the same chains share it). ``F``: the lanes' flat array (of the
+    length kernel.lane_layout()[5]), ``LW``: their scalars (LANE_WORK); the
+    thread's own. States of 10 values (X9) are the speed-free model's."""
     L = _LANES
+    free = X9.shape[1] == 10
     for j in range(F.shape[0]):
         F[j] = 0.0
     for l in range(L):
@@ -1482,7 +1480,7 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         LW[l, 1, _R_CELL] = -1.0
     for l in range(L):
         _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                   step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
+                   step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW, free)
     c = _cycles() if _PARTS else 0
     while True:
         on = False
@@ -1501,58 +1499,14 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         if _PARTS:
             c = _part(F, 0, c)
         for stage in range(1, 7):
-            # the stage's argument (the 9 states of every lane in one loop)
-            if stage == 1:
-                for i in range(_N36):
-                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * _A21 * F[_LK + i]
-            elif stage == 2:
-                for i in range(_N36):
-                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A31 * F[_LK + i]
-                                                      + _A32 * F[_LK + _N36 + i])
-            elif stage == 3:
-                for i in range(_N36):
-                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A41 * F[_LK + i]
-                                                      + _A42 * F[_LK + _N36 + i]
-                                                      + _A43 * F[_LK + 2 * _N36 + i])
-            elif stage == 4:
-                for i in range(_N36):
-                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A51 * F[_LK + i]
-                                                      + _A52 * F[_LK + _N36 + i]
-                                                      + _A53 * F[_LK + 2 * _N36 + i]
-                                                      + _A54 * F[_LK + 3 * _N36 + i])
-            elif stage == 5:
-                for i in range(_N36):
-                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A61 * F[_LK + i]
-                                                      + _A62 * F[_LK + _N36 + i]
-                                                      + _A63 * F[_LK + 2 * _N36 + i]
-                                                      + _A64 * F[_LK + 3 * _N36 + i]
-                                                      + _A65 * F[_LK + 4 * _N36 + i])
-            else:
-                for i in range(_N36):
-                    F[_ZX + i] = F[_LY + i] + F[_LH + i] * (_A71 * F[_LK + i]
-                                                      + _A73 * F[_LK + 2 * _N36 + i]
-                                                      + _A74 * F[_LK + 3 * _N36 + i]
-                                                      + _A75 * F[_LK + 4 * _N36 + i]
-                                                      + _A76 * F[_LK + 5 * _N36 + i])
+            _lane_stage_args(F, stage, free)
             if _PARTS:
                 c = _part(F, 1, c)
-            _trig_lanes(F)
+            if not free:
+                _trig_lanes(F)
             if _PARTS:
                 c = _part(F, 2, c)
-            # the right-hand side, its derivatives to the stage's rows (the last
-            # stage's, with the outputs, copied there)
-            if stage == 1:
-                _rhs_k1(F)
-            elif stage == 2:
-                _rhs_k2(F)
-            elif stage == 3:
-                _rhs_k3(F)
-            elif stage == 4:
-                _rhs_k4(F)
-            elif stage == 5:
-                _rhs_k5(F)
-            else:
-                _rhs_out_lanes(F)
+            _lane_rhs(F, LW, P, stage, free)
             if _PARTS:
                 c = _part(F, 3, c)
             if stage == 6:
@@ -1560,37 +1514,24 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                     F[_LK + 6 * _N36 + i] = F[_LOUT * L + i]
             if _PARTS:
                 c = _part(F, 4, c)
-        for i in range(_N36):  # the terms of the error norm, every lane at once
-            e = F[_LH + i] * (_E1 * F[_LK + i] + _E3 * F[_LK + 2 * _N36 + i]
-                              + _E4 * F[_LK + 3 * _N36 + i] + _E5 * F[_LK + 4 * _N36 + i]
-                              + _E6 * F[_LK + 5 * _N36 + i] + _E7 * F[_LK + 6 * _N36 + i])
-            sc = atol + rtol * max(abs(F[_LY + i]), abs(F[_ZX + i]))
-            F[_LE + i] = e / sc
-        for l in range(L):  # the error norms (the sum as integrate's: in its order,
-            F[_LN + l] = 0.0  # each square fused with its addition)
-        for j in range(9):
-            for l in range(L):
-                F[_LN + l] += F[_LE + j * L + l] ** 2
-        for l in range(L):
-            F[_LN + l] = math.sqrt(F[_LN + l] / 9)
-        _step_factors(F)
+        _lane_norms(F, rtol, atol, free)
         if _PARTS:
             c = _part(F, 5, c)
         for l in range(L):
             if LW[l, 1, _R_ON] > 0:
                 LW[l, 1, _R_CALLS] += 6
                 i = int(LW[l, 1, _R_CELL])
-                ended = _lane_step_end(l, V[i], F, LW)
+                ended = _lane_step_end(l, V[i], F, LW, free)
                 if _PARTS:
                     c = _part(F, 6, c)
                 if ended:
-                    _lane_end(l, i, V, F, LW)
+                    _lane_end(l, F, LW)
                     if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
                                         step_tol, step_spacing, phi_level, want_sus, v_ne,
-                                        n_lim, out, F, LW):
+                                        n_lim, out, F, LW, free):
                         _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none,
                                    dT, step_tol, step_spacing, phi_level, want_sus, v_ne,
-                                   n_lim, seed, out, F, LW)
+                                   n_lim, seed, out, F, LW, free)
                     if _PARTS:
                         c = _part(F, 7, c)
 
@@ -1600,9 +1541,6 @@ _A1, _A2 = "float64[::1]", "float64[:, ::1]"
 _INTEGRATE_SIG = (f"void({_A1}, {_A1}, float64, {_A1}, float64, float64, boolean, float64, "
                   f"float64, float64, float64, int64, {_A1}, boolean, float64, {_A1}, float64, "
                   f"{_A2})")
-CLASSIFY_SIG = (f"void({_A2}, {_A2}, {_A1}, {_A2}, {_A1}, float64, float64, float64, {_A1}, "
-                f"float64, float64, float64, float64, float64, boolean, float64, float64, "
-                f"{_A1}, {_A2}, int64, int64, {_A2})")
 FLY_SIG = (f"void({_A2}, {_A1}, {_A2}, {_A2}, float64, float64, float64, float64, float64, "
            f"float64, {_A2}, int64, int64, {_A2})")
 _A3 = "float64[:, :, ::1]"
@@ -1617,10 +1555,9 @@ TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int
 #: but the kernel's tests call it directly.)
 _ENTRIES = {
     "integrate": (integrate, _INTEGRATE_SIG, (), 15),
-    "_classify_range": (_classify_range, CLASSIFY_SIG, ("integrate",), 40),
     "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 15),
     "_trim_range": (_trim_range, TRIM_SIG, (), 5),
-    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 25),
+    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 30),
 }
 _ENTRY_LOCK = threading.RLock()
 #: Seconds a load from numba's cache may take before the compilation is announced.

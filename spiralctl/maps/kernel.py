@@ -1,32 +1,30 @@
 """The compiled map kernel: the per-cell elevator search of the maps in machine code.
 
-The recovery maps of Figs. 6-7 of [1]_ (:mod:`spiralctl.recovery`) integrate
-a few thousand responses per cell grid, each a few hundred steps. The numpy
-batch engine (:func:`spiralctl.simulate.integrate_batch`) pays numpy's
-per-call overhead on every step; the kernel compiles, with numba, the same
-computation scalar by scalar (the code: :mod:`spiralctl.maps._kernel_jit`; this
-module is its interface: inputs, threads, loading):
+The recovery maps of Figs. 6-7 of [1]_ (:mod:`spiralctl.maps.recovery`)
+integrate a few thousand responses per cell grid, each a few hundred steps.
+The kernel is their one engine: it compiles, with numba (a dependency of the
+package), the search of the per-case reference
+:func:`spiralctl.maps.recovery.recovery` scalar by scalar (the code:
+:mod:`spiralctl.maps._kernel_jit`; this module is its interface: inputs,
+threads, loading):
 
 * the right-hand side and the outputs of the quaternion model, generated
-  from the one sympy model (``spiralctl/model/generated_scalar.py``, written by
-  :mod:`spiralctl.symbolic`);
-* the per-trajectory adaptive Dormand-Prince 5(4) integrator with its
-  events, the same algorithm as :func:`~spiralctl.simulate.integrate_batch`
+  from the one sympy model (``spiralctl/model/generated_scalar.py`` and
+  ``generated_scalar_free.py``, written by :mod:`spiralctl.model.symbolic`);
+* a per-trajectory adaptive Dormand-Prince 5(4) integrator with its events
   (error norm, step control, stall check on the cubic interpolant of alpha,
   the Eq. (21) test on the interpolant of sin(gamma), the height quadrature,
   the sustained criterion's summary);
-* the whole per-cell search of :func:`spiralctl.recovery.classify_cells`
-  (travel step, stall-limit search, admissible steps, beyond-stall
-  what-if), both criteria at once;
+* the whole per-cell search (travel step, stall-limit search, admissible
+  steps, beyond-stall what-if), both criteria at once;
 
 so that one call classifies a chunk of cells, the cells spread over the
 machine's cores (threads that run the compiled code without the GIL), four
-cells at once on each core for the constant-speed model (the lane search:
-their responses in lockstep, their right-hand sides computed together by
-the vector units; ``docs/kernel.rst``). Both
-engines are kept and tested to give the same classes cell for cell
-(``tests/test_kernel.py``); the kernel is the default where numba imports,
-the numpy engine the fallback and the cross-check.
+cells at once on each core (the lane search: their responses in lockstep;
+for the constant-speed model their right-hand sides computed together by the
+vector units; ``docs/kernel.rst``). The tests cross-check it against the
+reference :func:`~spiralctl.maps.recovery.recovery` and against a numpy batch
+search of their own (``tests/reference_batch.py``).
 
 Each entry is compiled on its first use on a machine and kept in numba's
 own cache (``cache=True``), in a folder of the user's that no one else can
@@ -105,10 +103,10 @@ def _load():
     return _LOADED[0]
 
 
-#: The entries a map of the constant-speed model runs (the trims, the lane search).
+#: The entries a map runs (the trims, the lane search), of either model.
 MAP_ENTRIES = ("_trim_range", "_classify_lanes")
-#: Every entry: the map search cell by cell (the speed-free model) and the law's flights too.
-ALL_ENTRIES = MAP_ENTRIES + ("_classify_range", "_fly_range")
+#: Every entry: the law's flights too.
+ALL_ENTRIES = MAP_ENTRIES + ("_fly_range",)
 
 
 def prepare(entries=MAP_ENTRIES) -> None:
@@ -138,8 +136,8 @@ def cache_folder():
 
 
 def _run(name, *args):
-    """Run entry `name` of the kernel (``_classify_range``, ``_classify_lanes``,
-    ``_fly_range``, ``_trim_range``) on `args`, compiled (or loaded from
+    """Run entry `name` of the kernel (``_classify_lanes``, ``_fly_range``,
+    ``_trim_range``) on `args`, compiled (or loaded from
     numba's cache) on its first use in the process (:func:`prepare`)."""
     _load().entry(name)(*args)
 
@@ -188,7 +186,7 @@ def _check_numbers(rtol, **positive):
 
 def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step_tol,
                    step_spacing, rtol, atol, phi_level, sustained=True, speed_free=False,
-                   v_ne=math.inf, n_limit=math.inf, neighbours=None, lanes=None):
+                   v_ne=math.inf, n_limit=math.inf, neighbours=None):
     """Classify trimmed cells with the compiled search (both criteria).
 
     Parameters
@@ -218,16 +216,10 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
         bank, the next flight-path angle): its stall-limit search starts from
         that cell's limit, a few runs instead of a bisection's ten. The limit
         found is the bisection's wherever the stall is monotone in the pull
-        (see ``docs/kernel.rst`` for the cells where it is not). The threads
-        share the chunk's chains (the cell-by-cell search, in blocks that
-        never cut a chain), so the result depends on the chains only, not on
-        the number of threads.
-    lanes : bool, optional
-        Search four cells at once, their runs in lockstep, so that the vector
-        units compute their right-hand sides together (the default for the
-        constant-speed model; the speed-free model is searched cell by
-        cell). The same search: the same classes and steps, t* and the heights
-        within round-off (``docs/kernel.rst``).
+        (see ``docs/kernel.rst`` for the cells where it is not). The lanes and
+        threads share out the chunk's chains, each chain searched in its order
+        by one lane, so the result depends on the chains only, not on the
+        number of threads.
 
     Returns
     -------
@@ -250,10 +242,6 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
     from ..model import generated_scalar as _generated_scalar, generated_scalar_free as _generated_scalar_free
     from ..errors import InputError
 
-    if lanes is None:
-        lanes = not speed_free
-    if lanes and speed_free:
-        raise InputError("classify_chunk: the lane search flies the constant-speed model only")
     need = (_generated_scalar_free if speed_free else _generated_scalar).N_PARAMS
     if P.ndim not in (1, 2) or P.shape[0] != need or (P.ndim == 2 and P.shape[1] != n):
         raise InputError(f"classify_chunk: {need} parameters per cell for this model, got an "
@@ -280,14 +268,11 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
             float(T), float(alpha_stall), float(alpha_none), _arg(dT), float(step_tol),
             float(step_spacing), float(rtol), float(atol), float(phi_level), bool(sustained),
             float(v_ne), float(n_limit), seed, out)
-    if lanes:
-        out[:, 0] = np.nan
-        _run_lanes(args, seed, np.abs(x0[5]))
-        if np.isnan(out[:, 0]).any():  # (a run of the machine code that failed, run again
-            # by numba, finds the chains taken: its cells would be left unsearched)
-            raise RuntimeError("the kernel's lane search left cells unsearched")
-    else:
-        _run_blocks("_classify_range", args, _blocks(seed))
+    out[:, 0] = np.nan
+    _run_lanes(args, seed, np.abs(x0[5]))
+    if np.isnan(out[:, 0]).any():  # (a run of the machine code that failed, run again
+        # by numba, finds the chains taken: its cells would be left unsearched)
+        raise RuntimeError("the kernel's lane search left cells unsearched")
     return out
 
 
@@ -445,17 +430,3 @@ def _chain_starts(seed):
     if not starts.size or starts[0] != 0:
         starts = np.concatenate([[0], starts])
     return starts
-
-
-def _blocks(seed) -> list:
-    """(lo, hi) ranges of about BLOCK cells that begin where a seeding chain
-    begins (a cell without `seed`), so that no chain is cut."""
-    n = len(seed)
-    starts = _chain_starts(seed)
-    out, lo = [], 0
-    for s in starts[1:]:
-        if s - lo >= BLOCK:
-            out.append((lo, int(s)))
-            lo = int(s)
-    out.append((lo, n))
-    return out

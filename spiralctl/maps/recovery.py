@@ -12,9 +12,10 @@ and the turn is *recovered* if an admissible step gives some t* in [0, T] with
 .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1.
    \\qquad (21)
 
-The search, the same in the per-case reference (:func:`recovery`, with
-:func:`spiralctl.analysis.simulate.simulate`) and in the batch engine
-(:func:`classify_cells`, with :func:`spiralctl.analysis.simulate.integrate_batch`):
+The search, written once for each engine: the per-case reference
+(:func:`recovery`, each response by :func:`spiralctl.analysis.simulate.simulate`),
+its executable specification, and the map's compiled kernel
+(:func:`classify_cells`, by :func:`spiralctl.maps.kernel.classify_chunk`):
 
 1. Only nose-up pulls (d < 0) are searched, down to the elevator's travel:
    ``d_T = delta_e_min - delta_e0``.
@@ -81,7 +82,7 @@ import numpy as np
 from ..aircraft.aircraft_file import Aircraft
 from ..analysis import criteria
 from ..analysis import simulate as _sim
-from ..codes import (CLASSES, COMPLETED, DECIDED, FAILED, NON_RECOVERY, NOT_RECOVERED,
+from ..codes import (CLASSES, NON_RECOVERY, NOT_RECOVERED,
                      NUMERICAL_FAULT, OUT_CLASS_EQ21, OUT_STALL_STEP, OVERSPEED, OVERSTRESS,
                      RECOVERED, STALL_LIMITED, TRIM_INFEASIBLE, VERDICT_FIELDS,
                      verdict_column)
@@ -545,7 +546,7 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
 # -- the batch engine ------------------------------------------------------------
 
 def check_engine(engine):
-    """The engine of a batch search or of its trims (see :func:`classify_cells`)."""
+    """The engine of a batch of trims (see :func:`trim_cells`)."""
     if engine not in ("auto", "kernel", "numpy"):
         raise InputError(f"engine must be auto, kernel or numpy, got {engine!r}")
 
@@ -693,60 +694,18 @@ def _warn_cells_outside_data(ac: Aircraft, alpha, flyable):
                       AircraftWarning, stacklevel=2)  # (one location: the same text shows once)
 
 
-class _Best:
-    """Per cell, the largest pull meeting a criterion, with its run's numbers."""
-
-    KEYS = ("t", "g", "h", "ht", "a", "n")
-
-    def __init__(self, m):
-        self.d = np.full(m, np.nan)
-        self.v = {k: np.full(m, np.nan) for k in self.KEYS}
-        self.partial = np.zeros(m, bool)  # the best run stopped before T
-
-    def take(self, cell, d, r, ok):
-        """Runs i with ok[i] (cell[i], step d[i], BatchResult r): keep larger pulls."""
-        got = np.flatnonzero(ok)
-        # most negative steps last, so that they win where a cell repeats
-        for i in got[np.argsort(-d[got], kind="stable")]:
-            c = cell[i]
-            if not (self.d[c] <= d[i]):  # NaN: nothing yet
-                self.d[c] = d[i]
-                self.partial[c] = r.status[i] == DECIDED
-                for k, arr in zip(self.KEYS, (r.t_recovery, r.gamma_min, r.height_lost,
-                                              r.height_lost_total, r.alpha_max,
-                                              r.load_factor_max)):
-                    self.v[k][c] = arr[i]
-
-    def forget(self, cells):
-        """Nothing kept for `cells` (their latest run replaces what was kept)."""
-        self.d[cells] = np.nan
-        self.partial[cells] = False
-        for k in self.KEYS:
-            self.v[k][cells] = np.nan
-
-    def merge(self, other):
-        """Keep, per cell, the larger pull of this and `other`."""
-        for c in np.flatnonzero(~np.isnan(other.d)):
-            if not (self.d[c] <= other.d[c]):
-                self.d[c] = other.d[c]
-                self.partial[c] = other.partial[c]
-                for k in self.KEYS:
-                    self.v[k][c] = other.v[k][c]
-
-
 def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
                    alpha_stall: float | None = None, params=None,
                    step_tol: float = STEP_TOL, step_spacing: float = STEP_SPACING,
                    rtol: float = 1e-6, atol: float = 1e-8,
-                   criterion: str = "eq21", engine: str = "auto",
-                   both: bool | None = None, model: str = "constant-speed",
-                   seed: bool = True) -> CellTable:
-    """Classify n cells at once by the criteria of :mod:`spiralctl.analysis.criteria` (batch engine).
+                   criterion: str = "eq21", both: bool | None = None,
+                   model: str = "constant-speed", seed: bool = True) -> CellTable:
+    """Classify n cells at once by the criteria of :mod:`spiralctl.analysis.criteria` (the map's engine).
 
     The same search and classes as :func:`recovery` (module docstring), with
-    the trims solved together (:func:`spiralctl.model.trim.solve_trim`) and every
-    round of responses integrated together
-    (:func:`spiralctl.analysis.simulate.integrate_batch`). Both verdicts (Eq. 21 of
+    the trims solved together and the search compiled
+    (:func:`spiralctl.maps.kernel.classify_chunk`, on the threads of
+    :func:`spiralctl.maps.kernel.set_threads`). Both verdicts (Eq. 21 of
     [1]_ and ``sustained``) come from the one search. Deterministic, and each
     cell is independent of the others: a chunk of cells can be computed
     anywhere and the chunks joined with :meth:`CellTable.concatenate`.
@@ -768,32 +727,27 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     step_tol, step_spacing : float
         As in :func:`recovery` [rad].
     rtol, atol : float
-        Tolerances of the batch integrator.
+        Tolerances of the integrator (Dormand-Prince 5(4)).
     criterion : {"eq21", "sustained"}
         The criterion of ``classification`` and of the reported numbers.
     model : {"constant-speed", "speed-free"}
-        The flight model (:mod:`spiralctl.model.flight`). With ``speed-free`` (the
-        compiled kernel only) the thrust follows the aircraft's thrust model
-        (held at each cell's trim value by default) and a step that meets
-        Eq. (21) only by exceeding ``V_NE`` or the limit load factor
-        ``n_limit`` before t* is refused: such cells are ``overspeed`` or
-        ``overstress`` when no other step recovers.
+        The flight model (:mod:`spiralctl.model.flight`). With ``speed-free``
+        the thrust follows the aircraft's thrust model (held at each cell's
+        trim value by default) and a step that meets Eq. (21) only by
+        exceeding ``V_NE`` or the limit load factor ``n_limit`` before t* is
+        refused: such cells are ``overspeed`` or ``overstress`` when no other
+        step recovers.
     both : bool, optional
         Search for both verdicts (default: only with ``criterion =
         "sustained"``, which needs Eq. (21) anyway). Without it the
         ``class_sustained`` column is empty and the runs below the stall
         limit stop at t* (cheaper).
-    engine : {"auto", "kernel", "numpy"}
-        ``kernel``: the compiled search of :mod:`spiralctl.maps.kernel` (numba),
-        on all the threads numba was given; ``numpy``: the same search with
-        :func:`spiralctl.analysis.simulate.integrate_batch`; ``auto`` (default): the
-        kernel where numba imports. Both give the same classes (tested).
     seed : bool
-        Kernel only: the stall-limit search of a cell starts from the limit
-        of the cell before it when that is its neighbour (same speed, bank
-        and aircraft, the next flight-path angle), instead of bisecting the
-        whole travel; the limit is the same wherever the stall is monotone
-        in the pull (see :func:`spiralctl.maps.kernel.classify_chunk`).
+        The stall-limit search of a cell starts from the limit of the cell
+        before it when that is its neighbour (same speed, bank and aircraft,
+        the next flight-path angle), instead of bisecting the whole travel;
+        the limit is the same wherever the stall is monotone in the pull (see
+        :func:`spiralctl.maps.kernel.classify_chunk`).
 
     Returns
     -------
@@ -801,202 +755,47 @@ def classify_cells(aircraft: Aircraft, V, phi, gamma, *, T: float = T_DEFAULT,
     """
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
-    check_engine(engine)
     _check_model(model)
-    if model == "speed-free":
-        from . import kernel
-
-        if engine == "numpy" or not kernel.available():
-            raise InputError("speed-free maps run in the compiled kernel only (numba); the "
-                             "numpy batch engine flies the constant-speed model")
-        engine = "kernel"
     want_sus = (criterion == "sustained") if both is None else bool(both) or (
         criterion == "sustained")
     ac = _with_stall(aircraft, alpha_stall)
-    a_s = ac.alpha_stall
+    V, phi, gamma, Pfull = cells_of(ac, V, phi, gamma, params)
+    z, cls, reason = trim_cells(ac, V, phi, gamma, params=params, P=Pfull, engine="kernel")
+    ok = np.flatnonzero(cls < 0)
+    x0, u0 = trim_states(z[:, ok], phi[ok])
+    Vok, g0 = V[ok], gamma[ok]
+    Pok = Pfull[:, ok] if Pfull.ndim == 2 else Pfull
+    return _classify_kernel(V, phi, gamma, cls, reason, ok, x0, u0, Vok, Pok, g0,
+                            _travel_step(ac, u0[0]), T=T, a_s=ac.alpha_stall,
+                            step_tol=step_tol, step_spacing=step_spacing, rtol=rtol,
+                            atol=atol, criterion=criterion, want_sus=want_sus,
+                            speed_free=model == "speed-free", aircraft=ac,
+                            neighbours=_neighbours(Vok, phi[ok], g0, Pok) if seed else None)
+
+
+def cells_of(aircraft: Aircraft, V, phi, gamma, params=None):
+    """The cells of a batch search: V, phi and gamma broadcast together and
+    flattened (shape (n,), checked), and the parameter vector(s) (the
+    aircraft's, or `params` of shape (P, n))."""
     V, phi, gamma = (np.array(a, float) for a in np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
     V, phi, gamma = V.ravel(), phi.ravel(), gamma.ravel()
     n = V.size
     check_condition(V, phi, gamma)
-    Pfull = ac.param_vector() if params is None else np.asarray(params, float)
-    if Pfull.ndim == 2 and Pfull.shape != (ac.param_vector().size, n):
-        raise InputError(f"params must have shape (P, n) = ({ac.param_vector().size}, {n}), "
-                         f"got {Pfull.shape}")
+    Pfull = aircraft.param_vector() if params is None else np.asarray(params, float)
+    if Pfull.ndim == 2 and Pfull.shape != (aircraft.param_vector().size, n):
+        raise InputError(f"params must have shape (P, n) = ({aircraft.param_vector().size}, "
+                         f"{n}), got {Pfull.shape}")
+    return V, phi, gamma, Pfull
 
-    # (the numpy engine trims with numpy too: it needs no numba, and it checks the
-    # kernel's trims as well as its search)
-    z, cls, reason = trim_cells(ac, V, phi, gamma, params=params, P=Pfull, engine=engine)
-    ok = np.flatnonzero(cls < 0)
 
-    # ---- responses ----
-    alpha, beta, theta, psid, de0, da0, dr0 = z[:, ok]
-    x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(phi[ok]) * np.cos(theta),
-                   psid * np.cos(phi[ok]) * np.cos(theta), phi[ok], theta])
-    Vok, g0 = V[ok], gamma[ok]
-    Pok = Pfull[:, ok] if Pfull.ndim == 2 else Pfull
-    m_ok = ok.size
-    dT = _travel_step(ac, de0)
-    if engine == "auto":
-        from . import kernel
-        engine = "kernel" if kernel.available() else "numpy"
-    if engine == "kernel":
-        return _classify_kernel(V, phi, gamma, cls, reason, ok, x0, np.stack([de0, da0, dr0]),
-                                Vok, Pok, g0, dT, T=T, a_s=a_s, step_tol=step_tol,
-                                step_spacing=step_spacing, rtol=rtol, atol=atol,
-                                criterion=criterion, want_sus=want_sus,
-                                speed_free=model == "speed-free", aircraft=ac,
-                                neighbours=_neighbours(Vok, phi[ok], g0, Pok) if seed else None)
-
-    def run(sel, d, *, stall=True, decide=False):
-        """Integrate cells ok[sel] with steps d to T (or until both verdicts are
-        known, where `decide`); return the BatchResult."""
-        u = np.stack([de0[sel] + d, da0[sel], dr0[sel]])
-        return _sim.integrate_batch(
-            x0[:, sel], u, Vok[sel], Pok[:, sel] if Pok.ndim == 2 else Pok, T,
-            alpha_stop=a_s if stall else _NO_STALL, rtol=rtol, atol=atol,
-            stop_when_decided=decide and want_sus, stop_at_recovery=decide and not want_sus,
-            gamma0=g0[sel])
-
-    best = {c: _Best(m_ok) for c in criteria.CRITERIA}
-
-    def consider(sel, d, r, mask=None):
-        """Keep, per cell and criterion, the largest pull that meets it."""
-        mask = np.ones(sel.size, bool) if mask is None else mask
-        best["eq21"].take(sel, d, r, mask & r.eq21())
-        if want_sus:
-            best["sustained"].take(sel, d, r, mask & r.sustained(g0[sel]))
-
-    lc = {c: np.full(m_ok, -1) for c in criteria.CRITERIA}  # local classes
-    if not want_sus:
-        lc["sustained"][:] = NOT_RECOVERED  # not asked (reported as "")
-    fault = np.full(m_ok, "", dtype=object)  # why a run failed (never decides alone)
-    no_pull = ~(dT < 0)
-    for c in lc:
-        lc[c][no_pull] = NOT_RECOVERED
-    note = np.full(m_ok, "", dtype=object)
-    note[no_pull] = "trim elevator at its nose-up travel limit"
-    ds = np.where(no_pull, 0.0, np.nan)
-    sel = np.flatnonzero(~no_pull)
-    stall_reachable = np.zeros(m_ok, bool)
-    if sel.size:
-        r = run(sel, dT[sel])
-        f = r.status == FAILED
-        fault[sel[f]] = "travel step: integrator failed"
-        done = r.status == COMPLETED
-        consider(sel, dT[sel], r, mask=done)  # the travel step is the stall-limit step
-        stall_reachable[sel[~done]] = True
-        ds[sel[done]] = dT[sel[done]]
-        # ---- bisection on the stall-limit step, all cells together ----
-        # (the verdicts of its runs are not kept, but for the last safe one of each
-        # cell: the run of its stall-limit step, judged with the grid below it)
-        at_ds = {c: _Best(m_ok) for c in (best if want_sus else ("eq21",))}
-        lo = np.zeros(m_ok)
-        hi = dT.copy()
-        act = sel[~done]
-        while act.size:
-            act = act[lo[act] - hi[act] > step_tol]
-            if not act.size:
-                break
-            mid = 0.5 * (lo[act] + hi[act])
-            r = run(act, mid)
-            c = r.status == COMPLETED
-            lo[act[c]] = mid[c]
-            hi[act[~c]] = mid[~c]  # stalled, or failed: taken as inadmissible
-            for cr, b in at_ds.items():
-                b.forget(act[c])
-                b.take(act, mid, r, c & (r.eq21() if cr == "eq21" else r.sustained(g0[act])))
-            f = r.status == FAILED
-            for i in act[f]:
-                fault[i] = fault[i] or "stall search: integrator failed"
-        ds[stall_reachable] = lo[stall_reachable]
-        for cr, b in at_ds.items():
-            best[cr].merge(b)
-    # ---- the admissible steps between ----
-    live = np.flatnonzero(ds < 0)
-    if live.size:
-        mm = np.array([_n_between(v, step_spacing) for v in ds[live]])
-        cell = np.repeat(live, mm - 1)
-        k = np.concatenate([np.arange(1, q) for q in mm]) if cell.size else np.zeros(0, int)
-        d = ds[cell] * k / mm[np.searchsorted(live, cell)] if cell.size else np.zeros(0)
-        keep = ~((d >= best["eq21"].d[cell]) & (d >= best["sustained"].d[cell]))
-        cell, d = cell[keep], d[keep]
-        if cell.size:
-            # steps below the stall limit: stop once both verdicts are known
-            r = run(cell, d, decide=True)
-            consider(cell, d, r)
-            f = np.isnan(r.t_recovery) & (r.status == FAILED)
-            for i in cell[f]:
-                fault[i] = fault[i] or "a tested step: integrator failed"
-    for c in lc:
-        und = lc[c] < 0
-        lc[c][und & ~np.isnan(best[c].d)] = RECOVERED
-        und = lc[c] < 0
-        lc[c][und & (fault != "")] = NUMERICAL_FAULT
-        lc[c][(lc[c] < 0) & ~stall_reachable] = NOT_RECOVERED
-    # ---- would a pull beyond the stall recover? ----
-    what = np.flatnonzero((lc["eq21"] < 0) | (lc["sustained"] < 0))
-    limit = {c: np.full(m_ok, np.nan) for c in lc}
-    if what.size:
-        mm = np.array([_n_between(dT[i] - ds[i], step_spacing) for i in what])
-        cell = np.repeat(what, mm)
-        k = np.concatenate([np.arange(1, q + 1) for q in mm])
-        mc = np.repeat(mm, mm)
-        d = ds[cell] + (dT[cell] - ds[cell]) * k / mc
-        r = run(cell, d, stall=False, decide=True)
-        got = {"eq21": r.eq21(),
-               "sustained": r.sustained(g0[cell]) if want_sus else np.zeros(cell.size, bool)}
-        wfault = np.zeros(m_ok, bool)
-        wfault[cell[np.isnan(r.t_recovery) & (r.status == FAILED)]] = True
-        for c in lc:
-            # smallest pull (largest d) that would recover, per cell
-            for c_, d_ in zip(cell[got[c]], d[got[c]]):
-                if not (limit[c][c_] >= d_):
-                    limit[c][c_] = d_
-            und = lc[c] < 0
-            lc[c][und & ~np.isnan(limit[c])] = STALL_LIMITED
-            und = lc[c] < 0
-            lc[c][und & wfault] = NUMERICAL_FAULT
-            lc[c][lc[c] < 0] = NOT_RECOVERED
-        for i in np.flatnonzero(wfault):
-            fault[i] = fault[i] or "a beyond-stall step: integrator failed"
-    # the whole run of each reported Eq. (21) step that stopped early: its height
-    # lost and peaks over [0, T]
-    b = best["eq21"]
-    redo = np.flatnonzero((lc["eq21"] == RECOVERED) & b.partial)
-    if redo.size:
-        r = run(redo, b.d[redo])
-        b.v["ht"][redo] = np.maximum(0.0, r.height_lost_total)
-        b.v["a"][redo], b.v["n"][redo] = r.alpha_max, r.load_factor_max
-    main = lc[criterion]
-    cls_main = cls.copy()
-    cls_main[ok] = main
-    lreason = np.where(main == NUMERICAL_FAULT, fault, note)
-    reason[ok] = lreason
-    out = {k: np.full(n, np.nan) for k in ("step", "stall_step", "t_recovery", "gamma_min",
-                                           "height_lost", "height_lost_total", "alpha_max",
-                                           "load_factor_max")}
-    out["stall_step"][ok] = ds
-    b = best[criterion]
-    out["step"][ok] = np.where(main == RECOVERED, b.d, np.where(main == STALL_LIMITED, limit[criterion],
-                                                          np.nan))
-    for key, k in (("t_recovery", "t"), ("gamma_min", "g"), ("height_lost", "h"),
-                   ("height_lost_total", "ht"), ("alpha_max", "a"),
-                   ("load_factor_max", "n")):
-        out[key][ok] = np.where(main == RECOVERED, b.v[k], np.nan)
-    out["V_max"] = np.full(n, np.nan)
-    out["V_max"][ok] = np.where(main == RECOVERED, Vok, np.nan)  # constant speed
-    names = np.asarray(CLASSES, dtype=object)
-    by = {}
-    for c in lc:
-        cc = cls.copy()
-        cc[ok] = lc[c]
-        by["class_" + c] = names[cc]
-    if not want_sus:
-        by["class_sustained"] = np.full(n, "", dtype=object)
-    return CellTable(V=V, phi=phi, gamma=gamma, classification=names[cls_main],
-                     reason=reason, T=float(T), alpha_stall=float(a_s), criterion=criterion,
-                     **by, **out)
+def trim_states(z, phi):
+    """The trim states (Euler form, shape (7, n)) and controls (3, n) of the
+    trims `z` (:func:`trim_cells`'s rows) at the banks `phi`."""
+    alpha, beta, theta, psid, de0, da0, dr0 = z
+    x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(phi) * np.cos(theta),
+                   psid * np.cos(phi) * np.cos(theta), phi, theta])
+    return x0, np.stack([de0, da0, dr0])
 
 
 #: The farthest flight-path angle step between two cells that seed each other [rad].

@@ -1,4 +1,5 @@
-"""The compiled map kernel and the numpy batch engine: one search, the same answers."""
+"""The compiled map kernel: the map's one engine, against a numpy batch search of the
+tests' own (tests/reference_batch.py) and the per-case reference."""
 
 import math
 
@@ -10,6 +11,7 @@ from spiralctl.maps import kernel
 from spiralctl.maps.recovery import CLASSES, classify_cells
 
 from boundaries import covering_cells
+import reference_batch
 
 pytestmark = pytest.mark.skipif(not kernel.available(), reason="numba not installed")
 
@@ -34,13 +36,16 @@ def _grid(speeds=(30.0, 35.0)):
 
 
 # (Eq. 21 alone with the slow tests, at both speeds; the quick one at 30 m/s, which has
-# every class by both criteria: the numpy engine's time goes by its iterations more
+# every class by both criteria: the numpy search's time goes by its iterations more
 # than by its cells)
 @pytest.mark.parametrize("both", [pytest.param(False, marks=pytest.mark.slow), True])
-def test_kernel_equals_numpy_engine(ac, both):
+def test_kernel_equals_the_numpy_batch_search(ac, both):
+    """The kernel's search (seeded, in lanes, its trims compiled) against the numpy
+    batch search (a bisection of the whole travel in every cell, numpy's trims and
+    integrator): the same classes cell for cell, the numbers to the tolerance."""
     V, P, G = _grid() if not both else _grid((30.0,))
-    k = classify_cells(ac, V, P, G, engine="kernel", both=both)
-    n = classify_cells(ac, V, P, G, engine="numpy", both=both)
+    k = classify_cells(ac, V, P, G, both=both)
+    n = reference_batch.classify_cells(ac, V, P, G, both=both)
     # the sample crosses every class the map has (not a fault: none occur)
     assert {"recovered", "not_recovered", "stall_limited", "trim_infeasible"} <= set(
         k.class_eq21) & set(k.class_sustained if both else k.class_eq21)
@@ -88,8 +93,7 @@ def test_a_division_by_zero_is_a_numerical_fault(ac):
     assert res[0] != codes.FAILED and res[11] > 0
 
 
-@pytest.mark.parametrize("lanes", [False, True])
-def test_search_inputs_that_would_hang_or_overrun_are_refused(ac, lanes):
+def test_search_inputs_that_would_hang_or_overrun_are_refused(ac):
     """A stall-limit grid finer than 2^40 steps (the lane search keeps its
     indices as float64: past 2^53 its bisection would repeat one step forever),
     a travel step that is not finite (-inf: the grid would never be fine
@@ -98,7 +102,7 @@ def test_search_inputs_that_would_hang_or_overrun_are_refused(ac, lanes):
     from spiralctl.errors import InputError
 
     base = dict(T=20.0, alpha_stall=0.3, alpha_none=1.0, dT=np.array([-0.4]), step_tol=1e-3,
-                step_spacing=0.02, rtol=1e-6, atol=1e-8, phi_level=0.1, lanes=lanes)
+                step_spacing=0.02, rtol=1e-6, atol=1e-8, phi_level=0.1)
     args = (np.zeros((7, 1)), np.zeros((3, 1)), np.array([35.0]))
     for change, match in (({"step_tol": 1e-17}, "too fine"), ({"dT": np.array([-np.inf])},
                                                                "finite"),
@@ -204,11 +208,6 @@ def test_seeding_saves_runs(ac):
     assert seeded[:, 4].sum() < 0.85 * plain[:, 4].sum()  # 20 % fewer measured (42 % on the map)
 
 
-def test_engine_is_checked(ac):
-    with pytest.raises(ValueError):
-        classify_cells(ac, 35.0, 0.5, -0.2, engine="gpu")
-
-
 def test_a_lane_search_that_leaves_cells_unsearched_is_an_error(ac, monkeypatch):
     """The lanes of every thread take their chains from one counter: a search
     that finds the chains taken (a run started twice on one counter) would
@@ -227,11 +226,26 @@ def test_a_lane_search_that_leaves_cells_unsearched_is_an_error(ac, monkeypatch)
         classify_cells(ac, V, P, G)
 
 
-def test_fallback_without_the_kernel(ac, monkeypatch):
+def test_the_map_has_one_engine(ac, monkeypatch):
+    """The elevator-only map always runs the kernel (numba is a dependency):
+    SPIRALCTL_NO_KERNEL, which the law's maps read, sends it nowhere else, and
+    numpy's batch integrator is never called."""
+    from spiralctl.analysis import simulate
+
+    def refuse(*a, **k):
+        raise AssertionError("the numpy batch integrator was called")
+
+    monkeypatch.setattr(simulate, "integrate_batch", refuse)
     monkeypatch.setenv("SPIRALCTL_NO_KERNEL", "1")
-    assert not kernel.available()
-    t = classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5))
-    assert t.classification[0] == CLASSES[0]  # Fig. 5 recovers (numpy engine)
+    calls = []
+    plain = kernel.classify_chunk
+    monkeypatch.setattr(kernel, "classify_chunk", lambda *a, **k: calls.append(1) or plain(*a, **k))
+    for model in ("constant-speed", "speed-free"):
+        t = classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5), model=model)
+        assert t.classification[0] == CLASSES[0]  # Fig. 5 recovers
+    assert len(calls) == 2
+    with pytest.raises(TypeError):
+        classify_cells(ac, 35.0, 0.5, -0.2, engine="numpy")
 
 
 # -- the speed-free model through the kernel ----------------------------------------
@@ -347,11 +361,6 @@ def test_speed_free_kernel_at_every_class_boundary_matches_tight_reference(ac):
                           atol=1e-12, criterion="sustained", model="speed-free")
         assert (ref.class_eq21, ref.class_sustained) == (c[0][i, j], c[1][i, j]), (phi[i],
                                                                                   gam[j])
-
-
-def test_speed_free_map_needs_the_kernel(ac):
-    with pytest.raises(ValueError):
-        classify_cells(ac, 35.0, 0.5, -0.2, model="speed-free", engine="numpy")
 
 
 def _law_states(ac, law_, n, seed):
@@ -562,18 +571,18 @@ def test_map_trims_with_and_without_the_kernel_give_the_same_cells(ac, monkeypat
     np.testing.assert_allclose(zk[:, ck < 0], zn[:, cn < 0], rtol=0, atol=1e-12)
 
 
-def test_numpy_engine_trims_with_numpy(ac, monkeypatch):
-    """engine="numpy" needs nothing of the kernel: its trims are numpy's (so it
-    cross-checks them), the kernel's search and trims are not called."""
+def test_the_numpy_batch_search_trims_with_numpy(ac, monkeypatch):
+    """The tests' numpy batch search needs nothing of the kernel: its trims are
+    numpy's (so it cross-checks them), the kernel's search and trims are not called."""
     def refuse(*a, **k):
         raise AssertionError("the kernel was called")
 
     monkeypatch.setattr(kernel, "solve_trims", refuse)
     monkeypatch.setattr(kernel, "classify_chunk", refuse)
-    t = classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5), engine="numpy")
+    t = reference_batch.classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5))
     assert t.classification[0] == CLASSES[0]
     with pytest.raises(AssertionError, match="kernel was called"):
-        classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5), engine="kernel")
+        classify_cells(ac, 35.0, math.radians(40), math.radians(-0.5))
 
 
 def test_solve_trims_checks_its_input(ac):
@@ -624,55 +633,94 @@ def _same_search(a, b):
     np.testing.assert_allclose(a, b, rtol=1e-9, atol=1e-9, equal_nan=True)
 
 
+def _free_inputs(ac, x0, u0, V):
+    """classify_chunk's parameters of the speed-free model for trims (x0, u0) at V
+    (as classify_cells makes them: thrust held at trim), and its limits."""
+    from spiralctl.model import flight as models
+
+    P = models.batch_params(ac, x0, u0, V)
+    P[-2] = models.trim_thrust(x0, u0, V, P)
+    return P, dict(speed_free=True, v_ne=ac.V_NE, n_limit=ac.n_limit)
+
+
+def _chain_by_chain(x0, u0, V, P, G, kw):
+    """classify_chunk of each seeding chain on its own (a chunk of its own: one
+    lane busy, the others idle), the rows joined."""
+    nb = kw["neighbours"]
+    starts = list(np.flatnonzero(~nb)) + [V.size]
+    rows = []
+    for lo, hi in zip(starts[:-1], starts[1:]):
+        sel = slice(lo, hi)
+        k = dict(kw, dT=kw["dT"][sel], neighbours=nb[sel])
+        rows.append(kernel.classify_chunk(x0[:, sel], u0[:, sel], V[sel],
+                                          P[:, sel] if P.ndim == 2 else P, G[sel], **k))
+    return np.concatenate(rows)
+
+
+@pytest.mark.parametrize("model", ["constant-speed", "speed-free"])
 @pytest.mark.parametrize("sustained", [False, True])
-def test_lane_search_equals_the_search_cell_by_cell(ac, sustained):
-    """Four cells at once in lockstep (the default) against one at a time: the
-    same search, so the same classes and runs on every cell; here also with
+def test_a_cell_does_not_depend_on_its_lane_companions(ac, sustained, model):
+    """Four cells at once in lockstep: each lane's search is its own. The chunk
+    searched at once, on one thread and chain by chain (each chain alone in
+    its chunk) gives the same rows bit for bit, of either model; here with
     per-cell aircraft (their own parameters in each lane), cells that cannot
-    pull (no run at all) and cells whose every run is a numerical fault (V = 0:
-    the run ends at its first call), mixed within the seeding chains."""
+    pull (no run at all) and cells whose every run is a numerical fault (V = 0,
+    or a NaN parameter: the run ends at its first call), mixed within the
+    seeding chains."""
     x0, u0, V, G, kw = _search_inputs(ac)
     n = V.size
-    P = np.repeat(ac.param_vector()[:, None], n, 1)
-    P[:, 1::3] = ac.with_derivatives(Cnb=0.045).param_vector()[:, None]
+    if model == "speed-free":
+        P, lim = _free_inputs(ac, x0, u0, V)
+        kw.update(lim)
+        P[:, 1::3] = _free_inputs(ac.with_derivatives(Cnb=0.045), x0, u0, V)[0][:, 1::3]
+        P[-2, 7::23] = np.nan
+    else:
+        P = np.repeat(ac.param_vector()[:, None], n, 1)
+        P[:, 1::3] = ac.with_derivatives(Cnb=0.045).param_vector()[:, None]
+        V[7::23] = 0.0
     kw["dT"][5::17] = 0.01  # no pull: the trim elevator at its nose-up limit
-    V[7::23] = 0.0
-    lanes = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, lanes=True, **kw)
-    cells = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, lanes=False, **kw)
-    codes = {CLASSES[int(c)] for c in lanes[:, :2].ravel() if c >= 0}
+    whole = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, **kw)
+    codes = {CLASSES[int(c)] for c in whole[:, :2].ravel() if c >= 0}
     assert {"recovered", "not_recovered", "stall_limited", "numerical_fault"} <= codes
-    _same_search(lanes, cells)
     kernel.set_threads(1)  # one thread's lanes take every chain
     try:
         one = kernel.classify_chunk(x0, u0, V, P, G, sustained=sustained, **kw)
     finally:
         kernel.set_threads(64)
-    np.testing.assert_array_equal(one, lanes)
+    np.testing.assert_array_equal(one, whole)
+    alone = _chain_by_chain(x0, u0, V, P, G, dict(kw, sustained=sustained))
+    np.testing.assert_array_equal(alone, whole)
 
 
 def test_lane_search_with_fewer_cells_than_lanes(ac):
-    """A chunk of one or two cells leaves lanes idle; they change nothing."""
+    """A chunk of one or two cells leaves lanes idle; they change nothing: each
+    cell as in a chunk of its own, and as in the whole chunk (unseeded)."""
     x0, u0, V, G, kw = _search_inputs(ac)
-    full = kernel.classify_chunk(x0, u0, V, ac.param_vector(), G, lanes=False, **kw)
+    kw["neighbours"] = np.zeros(V.size, bool)
+    full = kernel.classify_chunk(x0, u0, V, ac.param_vector(), G, **kw)
     for sel in ([40], [40, 41], [3, 40, 90]):
         k = dict(kw, dT=kw["dT"][sel], neighbours=kw["neighbours"][sel])
         got = kernel.classify_chunk(x0[:, sel], u0[:, sel], V[sel], ac.param_vector(), G[sel],
                                     **k)
-        ref = kernel.classify_chunk(x0[:, sel], u0[:, sel], V[sel], ac.param_vector(), G[sel],
-                                    lanes=False, **k)
-        _same_search(got, ref)
-        assert got[0, 0] == full[sel[0], 0]
+        np.testing.assert_array_equal(got, full[sel])
+        for j, i in enumerate(sel):
+            k1 = dict(kw, dT=kw["dT"][[i]], neighbours=kw["neighbours"][[i]])
+            one = kernel.classify_chunk(x0[:, [i]], u0[:, [i]], V[[i]], ac.param_vector(),
+                                        G[[i]], **k1)
+            np.testing.assert_array_equal(one[0], got[j])
 
 
-def test_lane_search_is_for_the_constant_speed_model(ac):
+def test_speed_free_chunk_checks_its_parameters(ac):
+    """The speed-free model takes its own parameter vectors (drag and thrust after
+    the constant-speed model's): the constant-speed model's are refused."""
     from spiralctl.errors import InputError
 
-    with pytest.raises(InputError, match="constant-speed"):
+    with pytest.raises(InputError, match="124 parameters"):
         kernel.classify_chunk(np.zeros((7, 1)), np.zeros((3, 1)), np.array([35.0]),
-                              np.zeros(124), np.zeros(1), T=1.0, alpha_stall=0.3,
+                              ac.param_vector(), np.zeros(1), T=1.0, alpha_stall=0.3,
                               alpha_none=1.0, dT=np.array([-0.1]), step_tol=1e-3,
                               step_spacing=0.02, rtol=1e-6, atol=1e-8, phi_level=0.1,
-                              speed_free=True, lanes=True)
+                              speed_free=True)
 
 
 @_NUMBA_PATH
@@ -735,7 +783,7 @@ def test_threads_share_a_chunk(ac):
     for n in (1, 2):
         kernel.set_threads(n)
         try:
-            t = classify_cells(ac, V.ravel(), P.ravel(), G.ravel(), engine="kernel")
+            t = classify_cells(ac, V.ravel(), P.ravel(), G.ravel())
         finally:
             kernel.set_threads(kernel.cores())
         cols.append(np.stack([t.t_recovery, t.step]))

@@ -212,12 +212,12 @@ def test_a_cached_entry_loads_without_compiling_its_callees():
     """Only the entries are cached (a callee loaded from the cache could not be
     inlined into a caller compiled later); an entry in the cache loads without
     its integrator being compiled again."""
-    kernel.prepare(["_classify_range"])  # (compiled, or loaded: in the cache now)
+    kernel.prepare(["_fly_range"])  # (compiled, or loaded: in the cache now)
     code = """
 from spiralctl.maps import kernel
 kj = kernel._load()
-kernel.prepare(["_classify_range"])
-print(len(kj._classify_range.signatures), len(kj.integrate.signatures))
+kernel.prepare(["_fly_range"])
+print(len(kj._fly_range.signatures), len(kj.integrate.signatures))
 """
     r = _run(code)
     assert r.returncode == 0 and r.stdout.split() == ["1", "0"], r.stderr
