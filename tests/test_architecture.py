@@ -55,7 +55,6 @@ KNOWN_LONG = {
     "spiralctl.jsbsim.importer:_file_text",
     "spiralctl.jsbsim.importer:import_jsbsim",
     "spiralctl.jsbsim.importer:probe",
-    "spiralctl.maps.recovery:recovery",
 }
 
 

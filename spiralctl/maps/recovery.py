@@ -408,7 +408,6 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
     _check_search(T, step_tol, step_spacing, rtol, atol)
     _check_criterion(criterion)
     _check_model(model)
-    free = model == "speed-free"
     ac = _with_stall(turn.aircraft, alpha_stall)
     if ac is not turn.aircraft:
         turn = dataclasses.replace(turn, aircraft=ac)
@@ -417,130 +416,168 @@ def recovery(turn: GlidingTurn, *, T: float = T_DEFAULT, alpha_stall: float | No
         return Recovery(**base, classification=CLASSES[TRIM_INFEASIBLE], class_eq21=CLASSES[TRIM_INFEASIBLE],
                         class_sustained=CLASSES[TRIM_INFEASIBLE],
                         reason="trim angle of attack at or above alpha_stall")
+    dT = _travel_step(ac, turn.delta_e)
+    if not dT < 0:
+        return Recovery(**base, classification=CLASSES[NOT_RECOVERED], class_eq21=CLASSES[NOT_RECOVERED],
+                        class_sustained=CLASSES[NOT_RECOVERED], stall_step=0.0,
+                        reason="trim elevator at its nose-up travel limit")
+    s = _Search(turn, T, rtol, atol, model)
+    r = s.run(dT)
+    if r.status == "failed":
+        s.faults.append(f"travel step {math.degrees(dT):.2f} deg: {r.message}")
+    stall_reachable = r.status != "completed"
+    if not stall_reachable:
+        s.consider(dT, r)
+        ds = dT
+    else:
+        ds = s.stall_limit(dT, step_tol)
+    base["stall_step"] = ds
+    if ds < 0:
+        s.admissible(ds, step_spacing)
+    cls = s.classes(stall_reachable)
+    limit_step = {}
+    what = [c for c in s.best if c not in cls]
+    if what:
+        limit_step = s.beyond_stall(what, ds, dT, step_spacing)
+        for c in what:
+            cls[c] = STALL_LIMITED if c in limit_step else (
+                NUMERICAL_FAULT if s.wfault else NOT_RECOVERED)
+        if s.wfault:
+            s.faults.append(s.wfault)
+    return s.result(base, cls, limit_step, criterion)
 
-    def run(d, tr=turn):
-        return _sim.simulate(tr, d, T, rtol=rtol, atol=atol, model=model if free else None)
 
-    def refused(r):
+class _Search:
+    """The runs and findings of one cell's search in :func:`recovery`: each
+    response by :func:`spiralctl.analysis.simulate.simulate`, the largest pull
+    meeting each criterion, the limits that refused a step, the faults."""
+
+    def __init__(self, turn, T, rtol, atol, model):
+        self.turn, self.T, self.rtol, self.atol = turn, T, rtol, atol
+        self.free = model == "speed-free"
+        self.model = model if self.free else None
+        self.best = {c: None for c in criteria.CRITERIA}  # (step, response) of the largest pull
+        self.over = set()  # the limits that refused a step (speed free)
+        self.faults = []
+        self.wfault = ""  # a fault of the beyond-stall what-if
+
+    def run(self, d, tr=None):
+        return _sim.simulate(self.turn if tr is None else tr, d, self.T, rtol=self.rtol,
+                             atol=self.atol, model=self.model)
+
+    def refused(self, r):
         """OVERSPEED or OVERSTRESS if `r` meets Eq. (21) only beyond V_NE or the limit
         load factor before t* (speed free), else None."""
-        if not (free and r.recovered):
+        if not (self.free and r.recovered):
             return None
+        ac = self.turn.aircraft
         ts, upto = r.t_recovery, r.t <= r.t_recovery
         for k, y, lim in ((OVERSPEED, r.V, ac.V_NE), (OVERSTRESS, r.load_factor, ac.n_limit)):
             if max(float(np.max(y[upto], initial=-np.inf)), float(np.interp(ts, r.t, y))) > lim:
                 return k
         return None
 
+    @staticmethod
     def verdict(r, c, k):
-        """Criterion c's verdict of `r`, whose refusal (:func:`refused`) is `k`."""
+        """Criterion c's verdict of `r`, whose refusal (:meth:`refused`) is `k`."""
         if k is not None:
             return False
         return r.recovered if c == "eq21" else r.sustained
 
-    best = {c: None for c in criteria.CRITERIA}  # (step, response) of the largest pull
-    over = set()  # the limits that refused a step (speed free)
-
-    def consider(d, r):
-        k = refused(r)
+    def consider(self, d, r):
+        k = self.refused(r)
         if k is not None:
-            over.add(k)
-        for c in best:
-            if verdict(r, c, k) and (best[c] is None or d < best[c][0]):
-                best[c] = (d, r)
+            self.over.add(k)
+        for c in self.best:
+            if self.verdict(r, c, k) and (self.best[c] is None or d < self.best[c][0]):
+                self.best[c] = (d, r)
 
-    faults = []
-    dT = _travel_step(ac, turn.delta_e)
-    if not dT < 0:
-        return Recovery(**base, classification=CLASSES[NOT_RECOVERED], class_eq21=CLASSES[NOT_RECOVERED],
-                        class_sustained=CLASSES[NOT_RECOVERED], stall_step=0.0,
-                        reason="trim elevator at its nose-up travel limit")
-    r = run(dT)
-    if r.status == "failed":
-        faults.append(f"travel step {math.degrees(dT):.2f} deg: {r.message}")
-    stall_reachable = r.status != "completed"
-    if not stall_reachable:
-        consider(dT, r)
-        ds = dT
-    else:
-        # The bisection's runs find the limit; only the last safe one, that of the
-        # stall-limit step, is judged (with the grid below it), so that the verdict
-        # does not depend on which search found the limit.
+    def stall_limit(self, dT, step_tol):
+        """The stall-limit step by bisection of [0, dT]. Its runs find the limit;
+        only the last safe one, that of the stall-limit step, is judged (with
+        the grid below it), so that the verdict does not depend on which
+        search found the limit."""
         lo, hi, r_lo = 0.0, dT, None
         while lo - hi > step_tol:
             mid = 0.5 * (lo + hi)
-            r = run(mid)
+            r = self.run(mid)
             if r.status == "completed":
                 lo, r_lo = mid, r
             else:  # stalled; or failed, taken as inadmissible (never decides alone)
                 hi = mid
                 if r.status == "failed":
-                    faults.append(f"stall search at step {math.degrees(mid):.2f} deg: "
-                                  f"{r.message}")
-        ds = lo
+                    self.faults.append(f"stall search at step {math.degrees(mid):.2f} deg: "
+                                       f"{r.message}")
         if r_lo is not None:
-            consider(ds, r_lo)
-    base["stall_step"] = ds
-    if ds < 0:
+            self.consider(lo, r_lo)
+        return lo
+
+    def admissible(self, ds, step_spacing):
+        """The admissible grid ds k / m below the stall-limit step, judged."""
         m = _n_between(ds, step_spacing)
         for k in range(1, m):
             d = ds * k / m
-            if all(b is not None and d >= b[0] for b in best.values()):
+            if all(b is not None and d >= b[0] for b in self.best.values()):
                 continue  # a larger pull already recovers by both criteria
-            r = run(d)
-            consider(d, r)
+            r = self.run(d)
+            self.consider(d, r)
             if r.status == "failed" and r.t_recovery is None:
-                faults.append(f"step {math.degrees(d):.2f} deg: {r.message}")
-    cls = {}
-    for c in best:
-        if best[c] is not None:
-            cls[c] = RECOVERED
-        elif over:
-            cls[c] = min(over)  # overspeed before overstress
-        elif faults:
-            cls[c] = NUMERICAL_FAULT
-        elif not stall_reachable:
-            cls[c] = NOT_RECOVERED
-    what = [c for c in best if c not in cls]
-    limit_step = {}
-    if what:
-        # Would a larger pull recover, were it not for the stall?
-        what_if = dataclasses.replace(turn, aircraft=dataclasses.replace(
+                self.faults.append(f"step {math.degrees(d):.2f} deg: {r.message}")
+
+    def classes(self, stall_reachable):
+        """The classes decided without the beyond-stall what-if."""
+        cls = {}
+        for c in self.best:
+            if self.best[c] is not None:
+                cls[c] = RECOVERED
+            elif self.over:
+                cls[c] = min(self.over)  # overspeed before overstress
+            elif self.faults:
+                cls[c] = NUMERICAL_FAULT
+            elif not stall_reachable:
+                cls[c] = NOT_RECOVERED
+        return cls
+
+    def beyond_stall(self, what, ds, dT, step_spacing):
+        """Would a larger pull recover, were it not for the stall? The smallest
+        such pull of each criterion of `what` (absent: none)."""
+        ac = self.turn.aircraft
+        what_if = dataclasses.replace(self.turn, aircraft=dataclasses.replace(
             ac, alpha_stall=_NO_STALL))
         m = _n_between(dT - ds, step_spacing)
-        wfault = ""
+        limit_step = {}
         for k in range(1, m + 1):
             d = ds + (dT - ds) * k / m
-            r = run(d, what_if)
-            k_r = refused(r)
+            r = self.run(d, what_if)
+            k_r = self.refused(r)
             for c in what:
-                if c not in limit_step and verdict(r, c, k_r):
+                if c not in limit_step and self.verdict(r, c, k_r):
                     limit_step[c] = d
             if r.status == "failed" and r.t_recovery is None:
-                wfault = wfault or f"beyond-stall step {math.degrees(d):.2f} deg: {r.message}"
+                self.wfault = self.wfault or (f"beyond-stall step {math.degrees(d):.2f} deg: "
+                                              f"{r.message}")
             if all(c in limit_step for c in what):
                 break
-        for c in what:
-            cls[c] = STALL_LIMITED if c in limit_step else (NUMERICAL_FAULT if wfault else NOT_RECOVERED)
-        if wfault:
-            faults.append(wfault)
-    c = criterion
-    out = dict(base, classification=CLASSES[cls[c]], class_eq21=CLASSES[cls["eq21"]],
-               class_sustained=CLASSES[cls["sustained"]])
-    if cls[c] in (NUMERICAL_FAULT,):
-        out["reason"] = faults[0]
-    if cls[c] == RECOVERED:
-        d, r = best[c]
-        tr = r.t_recovery
-        out.update(step=d, t_recovery=tr, height_lost=r.height_lost,
-                   gamma_min=float(np.min(np.append(r.gamma[r.t <= tr],
-                                                    np.interp(tr, r.t, r.gamma)))),
-                   height_lost_total=r.height_lost_total, alpha_max=float(r.alpha.max()),
-                   load_factor_max=float(r.load_factor.max()),
-                   V_max=float(np.max(r.V)) if free else float(turn.V))
-    elif cls[c] == STALL_LIMITED:
-        out["step"] = limit_step[c]
-    return Recovery(**out)
+        return limit_step
+
+    def result(self, base, cls, limit_step, c):
+        """The cell's :class:`Recovery` by criterion `c`."""
+        out = dict(base, classification=CLASSES[cls[c]], class_eq21=CLASSES[cls["eq21"]],
+                   class_sustained=CLASSES[cls["sustained"]])
+        if cls[c] in (NUMERICAL_FAULT,):
+            out["reason"] = self.faults[0]
+        if cls[c] == RECOVERED:
+            d, r = self.best[c]
+            tr = r.t_recovery
+            out.update(step=d, t_recovery=tr, height_lost=r.height_lost,
+                       gamma_min=float(np.min(np.append(r.gamma[r.t <= tr],
+                                                        np.interp(tr, r.t, r.gamma)))),
+                       height_lost_total=r.height_lost_total, alpha_max=float(r.alpha.max()),
+                       load_factor_max=float(r.load_factor.max()),
+                       V_max=float(np.max(r.V)) if self.free else float(self.turn.V))
+        elif cls[c] == STALL_LIMITED:
+            out["step"] = limit_step[c]
+        return Recovery(**out)
 
 
 # -- the batch engine ------------------------------------------------------------
