@@ -35,6 +35,11 @@ def add_parser(sub):
                         "given, JSBSim is trimmed with the speed-holding force)")
     step_args(p)
     jsbsim_args(p)
+    p.add_argument("--model", choices=("constant-speed", "speed-free"), default="constant-speed",
+                   help="spiralctl's flight model: constant-speed (default; JSBSim linearised at "
+                        "constant speed) or speed-free (spiralctl's speed-free model, its thrust "
+                        "held at the trim value at JSBSim's glide; JSBSim linearised with V a "
+                        "state; needs a drag model)")
     p.add_argument("--plot", metavar="FILE.png", help="overlay the three time histories")
     p.add_argument("--json", action="store_true", help="print the comparison as JSON")
     return p
@@ -66,7 +71,7 @@ def run(args):
     cc = crosscheck(ac, args.jsbsim, args.V, math.radians(args.phi),
                     None if args.gamma is None else math.radians(args.gamma),
                     math.radians(args.de), args.T, altitude=args.altitude,
-                    loading=loading(args), flaps_deg=args.flaps)
+                    loading=loading(args), flaps_deg=args.flaps, model=args.model)
     if args.plot:
         from ..plotting.plotting import plot_crosscheck
 
@@ -88,7 +93,10 @@ def run(args):
         print(f"  {n:<16} {d(getattr(jt, n)):10.3f} {d(getattr(st, n)):10.3f}  {unit}")
     print(f"  JSBSim trim: {jt.evaluations} evaluations, residual {jt.residual:.2g}, force "
           f"along the velocity {jt.hold_force:.1f} N")
-    print(f"  {'mode':<16} {'JSBSim (constant V)':>24} {'spiralctl eig':>24}  gap re, im")
+    if cc.thrust is not None:
+        print(f"  spiralctl speed free: trim thrust at JSBSim's glide {cc.thrust:.1f} N (held; "
+              "zero if the file's drag is JSBSim's)")
+    print(f"  {'mode':<16} {'JSBSim (constant V)' if cc.thrust is None else 'JSBSim (V free)':>24} {'spiralctl eig':>24}  gap re, im")
     for a, b in match_modes(cc.modes_jsbsim, cc.modes_spiralctl):
         la = a.eigenvalue
 

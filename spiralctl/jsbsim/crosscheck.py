@@ -103,7 +103,8 @@ def verdict(h: History, alpha_stall: float, T: float | None = None):
 def _history_of(resp, label) -> History:
     return History(label=label, t=resp.t, alpha=resp.alpha, beta=resp.beta, p=resp.p, q=resp.q,
                    r=resp.r, phi=resp.phi, theta=resp.theta, gamma=resp.gamma,
-                   V=np.full(resp.t.size, resp.turn.V), height=resp.position[2],
+                   V=(np.full(resp.t.size, resp.turn.V) if resp.V is None
+                      else np.asarray(resp.V, dtype=float)), height=resp.position[2],
                    delta_e=resp.delta_e, status=resp.status, turn=resp.turn,
                    t_recovery=resp.t_recovery)
 
@@ -186,6 +187,11 @@ class CrossCheck:
     #: label -> end of the common time [s] of the RMS gap (the shorter of the two runs).
     rms_window: dict = field(default_factory=dict)
     T: float = 20.0
+    #: spiralctl's flight model (and JSBSim's linearisation): constant-speed or speed-free.
+    model: str = "constant-speed"
+    #: Speed free: spiralctl's trim thrust at JSBSim's free glide [N] (held over the run);
+    #: the drag of the file minus JSBSim's, as a force. None at constant speed.
+    thrust: float | None = None
 
     def as_dict(self) -> dict:
         def modes(ms):
@@ -203,12 +209,13 @@ class CrossCheck:
                 "rms_window_s": {k: [0.0, w] for k, w in self.rms_window.items()},
                 "rms_over_overlap_only": {k: w < self.T - 1e-6
                                           for k, w in self.rms_window.items()},
-                "T": self.T}
+                "T": self.T, "model": self.model, "thrust_N": self.thrust}
 
 
 def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: float | None,
                d_delta_e: float, T: float = 20.0, *, altitude: float = 1000.0,
-               loading=None, flaps_deg: float = 0.0) -> CrossCheck:
+               loading=None, flaps_deg: float = 0.0,
+               model: str = "constant-speed") -> CrossCheck:
     """Trim, linearise and fly the same elevator step in JSBSim and in spiralctl.
 
     Parameters
@@ -226,17 +233,32 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
         Elevator step [rad] (negative: pull), as a position in both.
     altitude : float
         Altitude [m] JSBSim flies at (use the probe altitude of the file).
+    model : str
+        ``"constant-speed"`` (the paper's model; JSBSim linearised at
+        constant speed, 7 states) or ``"speed-free"``: spiralctl flies its
+        speed-free model (:mod:`spiralctl.model.flight`) from the same trim,
+        its thrust held at the trim value that holds V at JSBSim's free
+        glide (``thrust``: zero if the file's drag is JSBSim's), and JSBSim
+        is linearised with V an eighth state; the aircraft needs a drag
+        model. The RMS gaps are to this run in both cases.
     """
     from ..analysis.modes import modes, mode_table
     from ..analysis.simulate import simulate
     from ..model.trim import check_condition, trim
 
     check_condition(V, phi, 0.0 if gamma is None else gamma)
+    if model not in ("constant-speed", "speed-free"):
+        raise InputError(f"model must be 'constant-speed' or 'speed-free', got {model!r}")
+    free_model = model == "speed-free"
+    if free_model:
+        from ..model.flight import free_params
+
+        free_params(aircraft)  # a drag model, or a clear error, before any JSBSim work
     if not (math.isfinite(d_delta_e) and abs(d_delta_e) < math.radians(40)):
         raise InputError(f"elevator step must be within +-40 deg, got {math.degrees(d_delta_e):g}")
     if not (math.isfinite(T) and 0 < T <= 120):
         raise InputError(f"horizon T must be in (0, 120] s, got {T:g}")
-    model = JSBSimModel(jsbsim_aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+    jm = JSBSimModel(jsbsim_aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
     # Guess for JSBSim from spiralctl at a typical glide.
     try:
         g0 = trim(aircraft, V, phi, math.radians(-8) if gamma is None else gamma)
@@ -244,18 +266,18 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
                                                "delta_a", "delta_r")}
     except Exception:
         guess = None
-    jt = jsbsim_trim(model, V, phi, gamma, guess)
+    jt = jsbsim_trim(jm, V, phi, gamma, guess)
     turn = trim(aircraft, V, phi, jt.gamma)
-    A = jsbsim_linearize(model, jt)
+    A = jsbsim_linearize(jm, jt, speed_free=free_model)
     mj = modes(A)
-    ms = mode_table(turn).modes
-    lo_e, hi_e = float(np.min(model.pos[0])), float(np.max(model.pos[0]))
+    ms = mode_table(turn, model=model).modes
+    lo_e, hi_e = float(np.min(jm.pos[0])), float(np.max(jm.pos[0]))
     if not lo_e <= jt.delta_e + d_delta_e <= hi_e:
         raise InputError(f"elevator step {math.degrees(d_delta_e):g} deg puts JSBSim's elevator at "
                          f"{math.degrees(jt.delta_e + d_delta_e):.1f} deg, beyond its travel "
                          f"[{math.degrees(lo_e):.1f}, {math.degrees(hi_e):.1f}] deg")
-    held = fly_jsbsim(model, jt, d_delta_e, T, hold_speed=True, label="JSBSim, speed held")
-    free = fly_jsbsim(model, jt, d_delta_e, T, hold_speed=False, label="JSBSim, speed free")
+    held = fly_jsbsim(jm, jt, d_delta_e, T, hold_speed=True, label="JSBSim, speed held")
+    free = fly_jsbsim(jm, jt, d_delta_e, T, hold_speed=False, label="JSBSim, speed free")
     # The step JSBSim flew: the elevator position read back, after the servo's first 0.1 s.
     late = held.t >= min(0.1, held.t[-1])
     actual = float(np.median(held.delta_e[late]) - jt.delta_e)
@@ -264,8 +286,17 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
                           f"{math.degrees(actual):+.3f} deg where {math.degrees(d_delta_e):+g} "
                           "deg was asked: its flight control system does not hold the surface "
                           "at the command, so the two runs would not be the same manoeuvre")
-    resp = simulate(turn, d_delta_e, T)
-    sp = _history_of(resp, "spiralctl (constant speed)")
+    thrust = None
+    if free_model:
+        from ..model.trim import speed_free_turn
+
+        sturn = speed_free_turn(turn, "trim")
+        thrust = float(sturn.thrust)
+        resp = simulate(sturn, d_delta_e, T, model="speed-free")
+    else:
+        resp = simulate(turn, d_delta_e, T)
+    sp = _history_of(resp, "spiralctl (speed free)" if free_model
+                     else "spiralctl (constant speed)")
     a_s = aircraft.alpha_stall
     summaries = {h.label: summary(h, a_s, phi, T) for h in (held, free, sp)}
     # spiralctl's own verdicts (event-located t*), not a resampled one.
@@ -280,7 +311,7 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     return CrossCheck(jsbsim_trim=jt, turn=turn, modes_jsbsim=mj, modes_spiralctl=ms, held=held,
                       free=free, spiralctl=sp, summaries=summaries, rms=rms,
                       d_delta_e=d_delta_e, actual_step=actual, A_jsbsim=A, rms_window=window,
-                      T=T)
+                      T=T, model=model, thrust=thrust)
 
 
 def match_modes(a, b):

@@ -259,21 +259,27 @@ def jsbsim_trim(model: JSBSimModel, V, phi, gamma=None, guess=None, *, tol=1e-9,
                       delta_r=dr, cmd=cmd, hold_force=force, residual=res, evaluations=n_eval)
 
 
-def jsbsim_linearize(model: JSBSimModel, tr: JSBSimTrim, h=1e-5):
+def jsbsim_linearize(model: JSBSimModel, tr: JSBSimTrim, h=1e-5, *, speed_free: bool = False):
     """A = df/dx of JSBSim's equations at constant speed, by central differences.
 
     States alpha, beta, p, q, r, phi, theta of the spiralctl model; the
     controls and the force along the velocity stay at the trim. alpha-dot
     and beta-dot come from JSBSim's body accelerations, p', q', r' are
-    JSBSim's, phi' and theta' the Euler kinematics (Eqs. 6-7).
+    JSBSim's, phi' and theta' the Euler kinematics (Eqs. 6-7). With
+    `speed_free` the speed V [m/s] is an eighth state (last, as in the
+    speed-free model of :mod:`spiralctl.model.flight`), V' the component of
+    JSBSim's body acceleration along the velocity (the force along the
+    velocity held at its trim value: zero for a free glide); 8 x 8.
     """
     m = model
+    n = 8 if speed_free else 7
 
     def f(x):
-        al, be, p, q, r, ph, th = x
+        al, be, p, q, r, ph, th = x[:7]
         m.fdm.command(*tr.cmd)
         m.fdm.set(m.force_prop, tr.hold_force / 4.4482216152605)
-        m.fdm.state(al, be, V=tr.V, p=p, q=q, r=r, phi=ph, theta=th, hold=False)
+        m.fdm.state(al, be, V=x[7] if speed_free else tr.V, p=p, q=q, r=r, phi=ph, theta=th,
+                    hold=False)
         g = m.fdm.get
         u, v, w = g("velocities/u-fps"), g("velocities/v-fps"), g("velocities/w-fps")
         ud, vd, wd, pd, qd, rd = m.accelerations()
@@ -283,15 +289,17 @@ def jsbsim_linearize(model: JSBSimModel, tr: JSBSimTrim, h=1e-5):
         bd = (vd * Vt - v * Vd) / (Vt * math.sqrt(u * u + w * w))
         phd = p + (q * math.sin(ph) + r * math.cos(ph)) * math.tan(th)  # Eq. (6)
         thd = q * math.cos(ph) - r * math.sin(ph)  # Eq. (7)
-        return np.array([ad, bd, pd, qd, rd, phd, thd])
+        out = [ad, bd, pd, qd, rd, phd, thd]
+        return np.array(out + [Vd * 0.3048] if speed_free else out)  # ft/s^2 -> m/s^2
 
-    x0 = tr.x
-    A = np.empty((7, 7))
-    for j in range(7):
+    x0 = np.append(tr.x, tr.V) if speed_free else tr.x
+    A = np.empty((n, n))
+    for j in range(n):
         xp, xm = x0.copy(), x0.copy()
-        xp[j] += h
-        xm[j] -= h
-        A[:, j] = (f(xp) - f(xm)) / (2 * h)
+        step = h * max(1.0, abs(x0[j])) if j == 7 else h
+        xp[j] += step
+        xm[j] -= step
+        A[:, j] = (f(xp) - f(xm)) / (2 * step)
     return A
 
 
