@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .common import check_writable, finite_float, print_json, UsageError, write_csv
+from .common import (check_writable, finite_float, print_json, positive_float, quiet_dask,
+                     scheduler_timeout_of, UsageError, write_csv)
 
 
 def _names_arg(text: str):
@@ -36,7 +37,9 @@ def add_parser(sub):
                                    "constant-speed model and, where the file has a drag model, "
                                    "the speed-free model. A refused aircraft gets its one-line "
                                    "reason. Rows are ranked by the boundary bank at gamma0 = "
-                                   "-10 deg (constant speed), smallest first. Runs in process.")
+                                   "-10 deg (constant speed), smallest first. Runs in process, "
+                                   "or with --scheduler one task per aircraft on a Dask "
+                                   "cluster.")
     p.add_argument("--jsbsim", type=_names_arg, default=None, metavar="NAME,NAME",
                    help="the aircraft (default: every aircraft of the installed JSBSim)")
     p.add_argument("--altitude", type=finite_float, default=1000.0, metavar="M",
@@ -52,6 +55,11 @@ def add_parser(sub):
     p.add_argument("--resume", action="store_true",
                    help="with --out: reuse the aircraft files already there that parse, hold "
                         "the expected keys and were computed with the same settings")
+    p.add_argument("--scheduler", metavar="tcp://HOST:PORT",
+                   help="run each aircraft as one task on the Dask cluster of this scheduler "
+                        "(needs spiralctl[distributed]; its workers need JSBSim)")
+    p.add_argument("--scheduler-timeout", type=positive_float, default=None, metavar="S",
+                   help="with --scheduler: seconds to wait for it (default 10)")
     p.add_argument("--no-progress", action="store_true",
                    help="no progress line per aircraft on stderr")
     return p
@@ -195,6 +203,10 @@ def run(args):
             raise UsageError(f"fleet --jsbsim: unknown aircraft {', '.join(bad)} (installed: "
                              f"{', '.join(known)})")
 
+    timeout = scheduler_timeout_of(args, "fleet")
+    if args.scheduler is not None:
+        quiet_dask()
+
     def progress(name, rows, reused):
         if args.no_progress:
             return
@@ -204,7 +216,8 @@ def run(args):
 
     try:
         res = fleet(args.jsbsim, crosscheck=not args.no_crosscheck, altitude=args.altitude,
-                    out_dir=args.out, resume=args.resume, progress=progress)
+                    out_dir=args.out, resume=args.resume, progress=progress,
+                    scheduler=args.scheduler, connect_timeout=timeout)
     except InputError as e:
         raise UsageError(f"fleet: {e}") from None
     d = res.to_dict()

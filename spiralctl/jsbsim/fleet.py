@@ -42,7 +42,9 @@ the map follow: every cell flown was recovered by the pull, up to the
 largest bank that trims (its ``reach``; beyond it no cell trims or the
 flight failed numerically), the largest reach first; then the refused.
 
-Everything runs in process (no Dask scheduler). With ``out_dir`` each
+Everything runs in process, or with ``scheduler`` each aircraft is one task
+on that Dask cluster (:mod:`spiralctl.sweep.cluster`; the rows are the
+same, the order of completion aside). With ``out_dir`` each
 aircraft's rows are written to ``<out_dir>/<name>.json`` atomically
 (temporary file and rename) as soon as they are computed; with ``resume``
 a file that parses, names the aircraft, holds the expected keys and was
@@ -518,9 +520,45 @@ def _write_atomic(path: Path, doc: dict):
         raise
 
 
+def _cluster_rows(name, settings):
+    """:func:`aircraft_rows` on a Dask worker (one kernel thread: the cluster's
+    parallelism is its workers)."""
+    from ..maps import kernel
+
+    kernel.set_threads(1)
+    return aircraft_rows(name, settings)
+
+
+def _on_cluster(names, settings, scheduler, connect_timeout, finish):
+    """Each aircraft of `names` as one task on the Dask cluster of `scheduler`;
+    ``finish(name, rows)`` as each completes."""
+    from ..io.output import escape
+    from ..sweep.cluster import close, connect, lost_cluster, shorten
+
+    client = connect(scheduler, connect_timeout)
+    try:
+        from distributed import as_completed
+
+        tag = f"{os.getpid()}-{time.monotonic_ns()}"
+        futs = {client.submit(_cluster_rows, name, settings, key=f"spiralctl-fleet-{tag}-{i}",
+                              pure=False, retries=1): name for i, name in enumerate(names)}
+        try:
+            for f in as_completed(list(futs), loop=client.loop):
+                finish(futs[f], f.result())
+        except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
+            if not lost_cluster(e):
+                raise
+            msg = shorten(str(e)) or type(e).__name__
+            raise InputError(f"--scheduler {escape(scheduler)}: the cluster was lost during "
+                             f"the fleet ({type(e).__name__}: {escape(msg)})") from None
+    finally:
+        close(client)
+
+
 def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, tau: float = TAU,
           crosscheck: bool = True, altitude: float = 1000.0, T: float = 20.0, out_dir=None,
-          resume: bool = False, progress=None) -> FleetResult:
+          resume: bool = False, progress=None, scheduler: str | None = None,
+          connect_timeout: float = 10.0) -> FleetResult:
     """Rank JSBSim aircraft by the spiral dive (module docstring).
 
     Parameters
@@ -548,6 +586,14 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
         Reuse the valid files of `out_dir` (:func:`load_done`).
     progress : callable, optional
         Called as ``progress(name, rows, reused)`` after each aircraft.
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a Dask scheduler: each aircraft not reused is
+        a task on its cluster (its workers need spiralctl and JSBSim); its
+        file is written as its task completes. A cluster that cannot be
+        reached, or is lost, raises :class:`InputError` (the files already
+        written stay, for ``resume``).
+    connect_timeout : float
+        Seconds to wait for the scheduler.
 
     Returns
     -------
@@ -580,7 +626,7 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
         except OSError as e:
             raise InputError(f"cannot write in {out_dir} ({e.strerror or type(e).__name__})") \
                 from None
-    rows, reused = [], []
+    rows, reused, todo = [], [], []
     for name in names:
         path = None if out_dir is None else out_dir / f"{name}.json"
         done = load_done(path, name, settings) if (resume and path is not None) else None
@@ -589,15 +635,24 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
             reused.append(name)
             if progress is not None:
                 progress(name, done, True)
-            continue
-        got = _json_safe(aircraft_rows(name, settings))
-        if path is not None:
-            _write_atomic(path, {"aircraft": name, "format": FILE_FORMAT,
-                                 "settings": _json_safe(settings),
-                                 "rows": got})
+        else:
+            todo.append(name)
+
+    def finish(name, got):
+        got = _json_safe(got)
+        if out_dir is not None:
+            _write_atomic(out_dir / f"{name}.json", {"aircraft": name, "format": FILE_FORMAT,
+                                                     "settings": _json_safe(settings),
+                                                     "rows": got})
         rows.extend(got)
         if progress is not None:
             progress(name, got, False)
+
+    if scheduler is None:
+        for name in todo:
+            finish(name, aircraft_rows(name, settings))
+    elif todo:
+        _on_cluster(todo, settings, scheduler, connect_timeout, finish)
     rows.sort(key=rank_key)
     return FleetResult(rows=rows, settings=settings, seconds=time.perf_counter() - t0,
                        reused=reused)

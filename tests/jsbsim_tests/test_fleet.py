@@ -102,6 +102,58 @@ def test_resume_reuses_a_good_file_and_recomputes_a_corrupt_one(first_run, capsy
     assert not [p for p in os.listdir(out) if p.endswith(".tmp")]
 
 
+@pytest.mark.slow
+def test_scheduler_gives_the_in_process_table_and_resumes(first_run, capsys, tmp_path):
+    """fleet --scheduler on a local Dask cluster: the same rows and CSV as in process;
+    --resume with --scheduler sends only the aircraft whose file is missing."""
+    distributed = pytest.importorskip("distributed")
+    from spiralctl.maps import kernel
+
+    _rc, doc, _err, d = first_run
+    out = tmp_path / "out"
+    try:
+        with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                      protocol="tcp://", host="127.0.0.1",
+                                      dashboard_address=None) as cluster:
+            addr = cluster.scheduler_address
+            assert addr.startswith("tcp://127.0.0.1:")
+            rc, text, err = _run(capsys, "--jsbsim", "c172p,blank", "--out", str(out),
+                                 "--csv", str(tmp_path / "f.csv"), "--scheduler", addr,
+                                 "--scheduler-timeout", "30", "--json")
+            assert rc == 0, err
+            remote = json.loads(text)
+            assert remote["rows"] == doc["rows"]
+            assert remote["settings"] == doc["settings"]
+            assert (tmp_path / "f.csv").read_text() == (d / "f.csv").read_text()
+            assert sorted(os.listdir(out)) == ["blank.json", "c172p.json"]
+
+            (out / "blank.json").unlink()
+            before = (out / "c172p.json").stat().st_mtime_ns
+            rc, text, err = _run(capsys, "--jsbsim", "c172p,blank", "--out", str(out),
+                                 "--resume", "--scheduler", addr, "--json")
+            assert rc == 0, err
+            again = json.loads(text)
+            assert again["reused"] == ["c172p"]
+            assert (out / "c172p.json").stat().st_mtime_ns == before
+            assert again["rows"] == doc["rows"]
+            assert (out / "blank.json").exists()
+    finally:
+        kernel.set_threads(kernel.cores())  # the worker ran in this process
+
+
+@pytest.mark.parametrize("argv", [
+    ["--jsbsim", "blank", "--scheduler", "tcp://127.0.0.1:1", "--scheduler-timeout", "5"],
+    ["--jsbsim", "blank", "--scheduler", "127.0.0.1:8786"],
+    ["--jsbsim", "blank", "--scheduler-timeout", "5"],
+])
+def test_bad_scheduler_is_one_line_and_code_2(capsys, argv):
+    rc, out, err = _run(capsys, *argv)
+    assert rc == 2
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert len(lines) == 1 and lines[0].startswith("spiralctl: error:"), err
+    assert "Traceback" not in err
+
+
 def doc_phi(doc):
     return [math.radians(x) for x in doc["settings"]["phi_grid_deg"]]
 
