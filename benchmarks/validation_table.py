@@ -31,11 +31,14 @@ import warnings
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 #: (JSBSim name, V [m/s], bank [deg], elevator step [deg]): the conditions of
-#: spiralctl.jsbsim.crosscheck.FLEET, and the sgs126 glider at 25 m/s.
+#: spiralctl.jsbsim.crosscheck.FLEET, the c172r and c182 again at 45 m/s (at 40 m/s
+#: and 40 deg the import matched at the turn is refused), and the sgs126 glider at 25 m/s.
 CASES = (
     ("c172p", 35.0, 40.0, -5.0),
     ("c172r", 40.0, 40.0, -5.0),
     ("c182", 40.0, 40.0, -5.0),
+    ("c172r", 45.0, 40.0, -5.0),
+    ("c182", 45.0, 40.0, -5.0),
     ("pa28", 45.0, 40.0, -5.0),
     ("c310", 60.0, 40.0, -5.0),
     ("J3Cub", 30.0, 30.0, -3.0),
@@ -45,6 +48,7 @@ MODELS = ("constant-speed", "speed-free")
 T = 20.0
 ALTITUDE = 1000.0
 COLUMNS = ("aircraft", "model", "V [m/s]", "phi0 [deg]", "gamma0 [deg]", "step [deg]",
+           "speed free: spiralctl trim thrust [N]",
            "mode gaps to JSBSim [%] (re, im)", "RMS gap to JSBSim speed held [deg, deg/s]",
            "RMS gap to JSBSim speed free [deg, deg/s]", "runs")
 
@@ -105,6 +109,8 @@ def one(name, V, phi, de, model):
         return row
     held, free = "JSBSim, speed held", "JSBSim, speed free"
     row.update({"gamma0 [deg]": f"{math.degrees(cc.jsbsim_trim.gamma):.2f}",
+                "speed free: spiralctl trim thrust [N]": ("-" if cc.thrust is None
+                                                           else f"{cc.thrust:.1f}"),
                 "mode gaps to JSBSim [%] (re, im)": _gaps(cc),
                 "RMS gap to JSBSim speed held [deg, deg/s]": _rms(cc, held),
                 "RMS gap to JSBSim speed free [deg, deg/s]": _rms(cc, free),
