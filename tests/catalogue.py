@@ -251,10 +251,10 @@ ROWS += [
      "argument --limit: not a number"),
     # 3. tracebacks where one line is promised
     ("CSV on a full device", ["simulate", "--T", "1", "--csv", "/dev/full"], None,
-     "--csv /dev/full: cannot write (No space left on device)"),
+     "--csv /dev/full: cannot write (No space left on device, ENOSPC)"),
     ("map CSV on a full device", ["map", "--phi", "10", "--gamma", "-5", "--T", "2", "--out",
                                   "/dev/full", "--no-progress"], None,
-     "--out /dev/full: cannot write (No space left on device)"),
+     "--out /dev/full: cannot write (No space left on device, ENOSPC)"),
     ("plot in an unknown format", ["simulate", "--T", "1", "--plot", "{tmp}/x.xyz"], None,
      "unsupported figure format 'xyz'"),
     ("plot whose .png is a directory", ["simulate", "--T", "1", "--plot", "{tmp}/out"],

@@ -22,9 +22,7 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import math
-import os
 import re
-import stat
 import tomllib
 import warnings
 from dataclasses import dataclass, field
@@ -500,59 +498,21 @@ def load_aircraft(path: str | Path | None = None) -> Aircraft:
 def read_limited(path, what: str = "file") -> bytes:
     """The bytes of a regular file, at most the limit ``file_bytes``.
 
-    Symbolic links are resolved and their target checked; FIFOs, devices,
-    sockets and directories are refused without being opened for reading
-    (a FIFO would block, a device be endless); at most limit + 1 bytes are
-    read, so a file that grows or lies about its size is refused too.
+    Symbolic links are followed (the user named the file) and their target
+    checked; FIFOs, devices, sockets and directories are refused without being
+    read (:func:`spiralctl.io.read.read_bytes`: a FIFO would block, a device be
+    endless); at most limit + 1 bytes are read, so a file that grows or lies
+    about its size is refused too.
 
     Raises
     ------
     AircraftFileError
         Missing, not a regular file, unreadable or too large.
     """
-    where = escape(path)
-    lim = int(validate.limit("file_bytes"))
-    try:
-        real = Path(path).resolve(strict=True)
-        st = os.stat(real)
-    except FileNotFoundError:
-        raise AircraftFileError(f"{where}: {what} not found") from None
-    except RuntimeError:  # a loop of symbolic links
-        raise AircraftFileError(f"{where}: cannot read {what} (symbolic link loop)") from None
-    except (OSError, ValueError) as e:
-        raise AircraftFileError(f"{where}: cannot read {what} "
-                                f"({getattr(e, 'strerror', None) or type(e).__name__})") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise AircraftFileError(f"{where}: is a directory, not an {what}")
-    if not stat.S_ISREG(st.st_mode):
-        kind = ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device"
-                if stat.S_ISCHR(st.st_mode) or stat.S_ISBLK(st.st_mode) else
-                "a socket" if stat.S_ISSOCK(st.st_mode) else "not a regular file")
-        raise AircraftFileError(f"{where}: is {kind}, not a regular file; an {what} must "
-                                "be a regular file")
-    if st.st_size > lim:
-        raise AircraftFileError(f"{where}: file is {st.st_size} bytes, larger than the {lim} "
-                                f"bytes an {what} may have (--limit file_bytes=N)")
-    try:
-        fd = os.open(real, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))
-        try:
-            if not stat.S_ISREG(os.fstat(fd).st_mode):  # swapped since the check
-                raise AircraftFileError(f"{where}: not a regular file")
-            chunks, n = [], 0
-            while n <= lim:
-                b = os.read(fd, min(1 << 16, lim + 1 - n))
-                if not b:
-                    break
-                chunks.append(b)
-                n += len(b)
-        finally:
-            os.close(fd)
-    except OSError as e:
-        raise AircraftFileError(f"{where}: cannot read {what} ({e.strerror})") from None
-    if n > lim:
-        raise AircraftFileError(f"{where}: file is larger than the {lim} bytes an {what} may "
-                                "have (--limit file_bytes=N)")
-    return b"".join(chunks)
+    from ..io.read import read_bytes
+
+    return read_bytes(path, limit=int(validate.limit("file_bytes")), what=f"an {what}",
+                      error=AircraftFileError, hint=" (--limit file_bytes=N)")
 
 
 def parse_aircraft(text: str, where: str = "<string>") -> Aircraft:

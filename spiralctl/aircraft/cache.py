@@ -24,7 +24,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import os
 from pathlib import Path
 
 __all__ = ["cache_dir", "get", "put"]
@@ -104,11 +103,15 @@ def get(text: str) -> dict | None:
     p = d / f"aircraft-{key}.json"
     from ..cache_dir import private_file
 
+    from ..errors import SpiralctlError
+    from ..io.read import load_json, read_bytes
+
     try:
-        if not private_file(p) or p.stat().st_size > _MAX_BYTES:
+        if not private_file(p):
             return None
-        doc = json.loads(p.read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError):
+        doc = load_json(read_bytes(p, limit=_MAX_BYTES, what="a cache entry", follow=False),
+                        what="cache entry", where=p)
+    except SpiralctlError:  # missing, not regular, too large, not JSON: a miss
         return None
     if not (isinstance(doc, dict) and doc.get("key") == key):
         return None
@@ -133,9 +136,9 @@ def put(text: str, fields: dict) -> None:
         return
     key = _key(text)
     doc = {"key": key, "aircraft": payload, "sha256": _digest(payload)}
+    from ..io.output import OutputError, write_atomic
+
     try:
-        tmp = d / f".aircraft-{key}.{os.getpid()}.tmp"
-        tmp.write_text(json.dumps(doc), encoding="utf-8")
-        os.replace(tmp, d / f"aircraft-{key}.json")
-    except OSError:
+        write_atomic(d / f"aircraft-{key}.json", json.dumps(doc), "cache")
+    except OutputError:  # a full disk: the cache is best effort
         pass

@@ -11,22 +11,29 @@
   :func:`save_figure` write it and return that path, and turn any
   :class:`OSError` (a full device, a directory in the way, no permission)
   into a one-line :class:`OutputError`.
+- :func:`atomic_file` is how every one of them writes: a temporary file
+  beside the target, flushed and ``fsync``-ed, then renamed over it, so a
+  write that fails (a full disk, ``ulimit -f``, ``kill -9``) leaves the old
+  file as it was and no partial file.
 """
 
 from __future__ import annotations
 
 import csv
+import errno
 import io
 import os
 import re
+import stat
 import tempfile
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Callable, Iterable
 
 from ..errors import SpiralctlError
 
 __all__ = ["OutputError", "escape", "target", "write_text", "write_csv", "write_atomic",
-           "save_figure", "FIGURE_FORMATS"]
+           "atomic_file", "cannot_write", "save_figure", "FIGURE_FORMATS"]
 
 
 class OutputError(SpiralctlError):
@@ -98,26 +105,12 @@ def target(path, flag: str, *, figure: bool = False) -> Path:
 
 
 def write_text(path, text: str, flag: str = "output") -> Path:
-    """Write `text` to `path` (after :func:`target`); the path written."""
+    """Write `text` to `path` (after :func:`target`), atomically (:func:`atomic_file`);
+    the path written."""
     p = target(path, flag)
-    try:
-        with open(p, "w", newline="") as fh:
-            fh.write(text)
-            fh.flush()
-            if _is_regular(fh):
-                os.fsync(fh.fileno())
-    except OSError as e:
-        raise OutputError(f"{flag} {escape(p)}: cannot write ({_reason(e)})") from None
+    with atomic_file(p, flag, "w") as fh:
+        fh.write(text)
     return p
-
-
-def _is_regular(fh) -> bool:
-    import stat
-
-    try:
-        return stat.S_ISREG(os.fstat(fh.fileno()).st_mode)
-    except OSError:
-        return False
 
 
 def _csv_text(header: Iterable, rows: Iterable[Iterable]) -> str:
@@ -134,36 +127,99 @@ def write_csv(path, header: Iterable, rows: Iterable[Iterable], flag: str = "--o
 
 
 def write_atomic(path, data: bytes | str, flag: str = "--out") -> Path:
-    """Write `data` to a temporary file in the same directory, flush it to disk and
-    rename it over `path`: the file is whole or absent. The path written."""
+    """Write `data` to `path` through :func:`atomic_file`: the file is whole (the new
+    bytes) or as it was. The path written."""
     p = Path(path)
-    raw = data.encode() if isinstance(data, str) else data
+    with atomic_file(p, flag) as fh:
+        fh.write(data.encode() if isinstance(data, str) else data)
+    return p
+
+
+def cannot_write(p, e: BaseException, flag: str | None = None) -> OutputError:
+    """The one-line error of a write of `p` that failed with `e`: the path, the
+    reason and its errno name (``cannot write fig.png (File too large, EFBIG)``)."""
+    reason = _reason(e) if isinstance(e, OSError) else type(e).__name__
+    code = errno.errorcode.get(getattr(e, "errno", None) or -1)
+    if code and code not in reason:
+        reason = f"{reason}, {code}"
+    return OutputError(f"{flag + ' ' if flag else ''}{escape(p)}: cannot write ({reason})")
+
+
+@contextmanager
+def atomic_file(path, flag: str = "--out", mode: str = "wb"):
+    """A file object on a new temporary file beside `path` (same folder, made by
+    :func:`tempfile.mkstemp`); when the block ends it is flushed, ``fsync``-ed and
+    renamed over `path` (:func:`os.replace`).
+
+    Whatever fails (a full device, ``ulimit -f``, an exception in the block), the
+    temporary file is removed and `path` is left as it was: never a partial file.
+    A write that is not to a regular file (``/dev/null``, ``/dev/stdout``, a FIFO
+    given by the user) is written to it directly, as a rename cannot replace it.
+
+    Raises
+    ------
+    OutputError
+        The write failed: the path, the reason and its errno name.
+    """
+    p = Path(path)
+    try:
+        st = os.stat(p)
+    except OSError:
+        st = None
+    if st is not None and not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
+        try:  # a device or FIFO named by the user: written in place
+            with open(p, mode, **({} if "b" in mode else {"newline": ""})) as fh:
+                yield fh
+                fh.flush()
+        except OSError as e:
+            raise cannot_write(p, e, flag) from None
+        return
     tmp = None
     try:
-        fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=".tmp-", suffix=p.suffix)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(raw)
+        fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=".tmp-",
+                                   suffix=p.suffix)
+        if st is not None:
+            try:  # the new file keeps the old one's permissions
+                os.fchmod(fd, stat.S_IMODE(st.st_mode))
+            except OSError:
+                pass
+        else:
+            _umask_mode(fd)
+        with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": ""})) as fh:
+            yield fh
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, p)
+        tmp = None
     except OSError as e:
+        raise cannot_write(p, e, flag) from None
+    finally:
         if tmp is not None:
             try:
                 os.unlink(tmp)
             except OSError:
                 pass
-        raise OutputError(f"{flag} {escape(p)}: cannot write ({_reason(e)})") from None
-    return p
+
+
+def _umask_mode(fd):
+    """Give a new file the mode ``open()`` would have given it (0666 less the umask;
+    mkstemp makes it 0600)."""
+    mask = os.umask(0)
+    os.umask(mask)
+    try:
+        os.fchmod(fd, 0o666 & ~mask)
+    except OSError:
+        pass
 
 
 def save_figure(fig, path, flag: str = "--plot", *, dpi: int = 110,
                 close: Callable | None = None) -> Path:
-    """Save a matplotlib figure to `path` (``.png`` added if no suffix); the path written."""
+    """Save a matplotlib figure to `path` (``.png`` added if no suffix), atomically
+    (:func:`atomic_file`); the path written."""
     p = target(path, flag, figure=True)
     try:
-        fig.savefig(p, dpi=dpi)
-    except OSError as e:
-        raise OutputError(f"{flag} {escape(p)}: cannot write ({_reason(e)})") from None
+        with atomic_file(p, flag) as fh:
+            fig.savefig(fh, dpi=dpi, format=p.suffix[1:].lower())
     except ValueError as e:  # a format matplotlib refuses after all
         raise OutputError(f"{flag} {escape(p)}: {escape(' '.join(str(e).split()))}") from None
     finally:

@@ -47,6 +47,26 @@ def require_jsbsim():
     return jsbsim
 
 
+def read_xml(path, what: str = "a JSBSim aircraft file") -> ET.Element:
+    """The root element of a JSBSim XML file: a regular file of at most
+    ``CAPS["jsbsim_xml"]`` bytes (:func:`spiralctl.io.read.read_bytes`), read before
+    JSBSim itself reads it (a FIFO, a device or a file of 100 MB is one line).
+
+    Raises
+    ------
+    JSBSimError
+        Not a regular file, too large, unreadable or not XML.
+    """
+    from ..io.output import escape
+    from ..io.read import CAPS, read_bytes
+
+    data = read_bytes(path, limit=CAPS["jsbsim_xml"], what=what, error=JSBSimError)
+    try:
+        return ET.fromstring(data)
+    except (ET.ParseError, ValueError, RecursionError) as e:
+        raise JSBSimError(f"{escape(path)}: not an XML file ({escape(e)})") from None
+
+
 def bundled_aircraft(root=None) -> list[str]:
     """Names of the aircraft JSBSim ships (folders ``aircraft/NAME/NAME.xml``)."""
     jsbsim = require_jsbsim()
@@ -111,7 +131,7 @@ class FDM:
         if not re.fullmatch(r"[A-Za-z0-9_.+-]{1,64}", aircraft or ""):
             raise JSBSimError(f"not a JSBSim aircraft name: {aircraft!r}")
         xml = Path(aircraft_path or root / "aircraft" / aircraft) / f"{aircraft}.xml"
-        if not xml.is_file():
+        if not (xml.exists() or xml.is_symlink()):
             names = bundled_aircraft(root)
             import difflib
 
@@ -121,6 +141,7 @@ class FDM:
                               f"bundled: {', '.join(names[:12])}, ...")
         self.name = aircraft
         self.xml = xml
+        self._tree = read_xml(xml)  # checked (a regular file, capped) before JSBSim reads it
         fdm = jsbsim.FGFDMExec(str(root))
         fdm.set_debug_level(0)
         try:
@@ -189,12 +210,12 @@ class FDM:
         """
         out = {"ROLL": [], "YAW": []}
         try:
-            aero = ET.parse(self.xml).getroot().find("aerodynamics")
+            aero = self._tree.find("aerodynamics")
             if aero is not None and aero.get("file"):
                 sub = self.xml.parent / (aero.get("file") + ("" if aero.get("file").endswith(
                     ".xml") else ".xml"))
-                aero = ET.parse(sub).getroot()
-        except (ET.ParseError, OSError):
+                aero = read_xml(sub, "a JSBSim aerodynamics file")
+        except JSBSimError:
             return out
         if aero is None:
             return out
@@ -206,11 +227,7 @@ class FDM:
         return out
 
     def _pointmass_names(self):
-        try:
-            tree = ET.parse(self.xml)
-        except ET.ParseError:
-            return []
-        mb = tree.getroot().find("mass_balance")
+        mb = self._tree.find("mass_balance")
         if mb is None:
             return []
         return [(pm.get("name") or f"pointmass {i}") for i, pm in enumerate(mb.findall("pointmass"))]

@@ -54,7 +54,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import re
 import tempfile
 import time
@@ -478,9 +477,12 @@ def _valid(doc, name, settings) -> bool:
 def load_done(path, name, settings):
     """The rows of a per-aircraft file if it parses, names `name`, holds the keys and
     was computed with `settings`; else None."""
+    from ..io.read import CAPS, load_json, read_bytes
+
     try:
-        doc = json.loads(Path(path).read_text())
-    except (OSError, ValueError, UnicodeDecodeError):
+        doc = load_json(read_bytes(path, limit=CAPS["fleet"], what="a fleet result file",
+                                   follow=False), what="fleet result file", where=path)
+    except SpiralctlError:  # missing, not a regular file, too large, not JSON: computed again
         return None
     return doc["rows"] if _valid(doc, name, settings) else None
 
@@ -502,20 +504,9 @@ def _json_safe(v):
 
 
 def _write_atomic(path: Path, doc: dict):
-    text = json.dumps(doc, indent=1, allow_nan=False)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
+    from ..io.output import write_atomic
+
+    write_atomic(path, json.dumps(doc, indent=1, allow_nan=False), "--out")
 
 
 def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, tau: float = TAU,

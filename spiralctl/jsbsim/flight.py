@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import TrimError
-from .fdm import FDM, FT, JSBSimError, require_jsbsim
+from .fdm import FDM, FT, JSBSimError, read_xml, require_jsbsim
 
 HOLD_FORCE = "spiralctl_speed_hold"
 #: Time constant of the speed-error correction of the held speed [s].
@@ -64,8 +64,8 @@ def held_speed_copy(aircraft: str, cg_in, root=None):
     for f in src.iterdir():
         if f.name != f"{aircraft}.xml":
             (dst / f.name).symlink_to(f)
-    tree = ET.parse(src / f"{aircraft}.xml")
-    top = tree.getroot()
+    top = read_xml(src / f"{aircraft}.xml")
+    tree = ET.ElementTree(top)
     ext = top.find("external_reactions")
     if ext is None:
         ext = ET.SubElement(top, "external_reactions")
@@ -76,7 +76,10 @@ def held_speed_copy(aircraft: str, cg_in, root=None):
     d = ET.SubElement(force, "direction")
     for ax, v in zip("xyz", (1, 0, 0)):
         ET.SubElement(d, ax).text = str(v)
-    tree.write(dst / f"{aircraft}.xml")
+    from ..io.output import atomic_file
+
+    with atomic_file(dst / f"{aircraft}.xml", "--out") as fh:
+        tree.write(fh)
     return dst.parent, tmp
 
 

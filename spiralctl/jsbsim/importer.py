@@ -780,10 +780,9 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
                           f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
                           f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
     if out is not None:
-        try:
-            Path(out).write_text(text)
-        except OSError as e:
-            raise InputError(f"--out {out}: cannot write ({e.strerror})") from None
+        from ..io.output import write_text
+
+        write_text(out, text, "--out")
     for w in warns:
         warnings.warn(w, JSBSimImportWarning, stacklevel=2)
     return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,

@@ -807,8 +807,10 @@ def main(argv=None) -> int:
         print("up to date" if not stale else
               f"{', '.join(stale)} stale: run python -m spiralctl.model.symbolic")
         return 0 if not stale else 1
+    from ..io.output import write_atomic
+
     for f, text in files:
-        f.write_text(text)
+        write_atomic(f, text, "output")
         print(f"wrote {f}")
     return 0
 

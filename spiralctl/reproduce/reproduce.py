@@ -37,6 +37,7 @@ import numpy as np
 
 from ..aircraft.aircraft_file import Aircraft, default_aircraft
 from ..errors import SpiralctlError
+from ..io.output import OutputError, cannot_write
 
 __all__ = [
     "Producer",
@@ -266,12 +267,9 @@ def _response(aircraft, case, T=T_RESPONSE):
 
 
 def _write_csv(path: Path, header: Sequence[str], rows) -> Path:
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for row in rows:
-            w.writerow(row)
-    return path
+    from ..io.output import write_csv
+
+    return write_csv(path, header, rows, "--out")
 
 
 def _fig2(outdir: Path, aircraft: Aircraft) -> list[Path]:
@@ -614,12 +612,9 @@ def _delay_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
                               "" if np.isnan(c.height_lost[i]) else f"{c.height_lost[i]:.2f}",
                               "" if np.isnan(c.t_recovery[i]) else f"{c.t_recovery[i]:.3f}",
                               c.reason[i]])
-    cells_csv = outdir / "reaction_time_cells.csv"
-    with open(cells_csv, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["technique", "tau [s]", "phi0 [deg]", "gamma0 [deg]", "classification",
-                    "height lost [m]", "t* [s]", "reason"])
-        w.writerows(cells)
+    cells_csv = _write_csv(outdir / "reaction_time_cells.csv",
+                           ["technique", "tau [s]", "phi0 [deg]", "gamma0 [deg]",
+                            "classification", "height lost [m]", "t* [s]", "reason"], cells)
     return [png, png2, summary, fig4_csv, cells_csv]
 
 
@@ -1238,6 +1233,7 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
     aircraft = default_aircraft() if aircraft is None else aircraft
     producers = list(REGISTRY if producers is None else producers)
     t0 = time.perf_counter()
+    _write_placeholder(outdir / "index.html")  # a folder that cannot be written: now
     from ..maps import kernel
 
     if kernel.available() and producers:
@@ -1265,6 +1261,12 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
         t1 = time.perf_counter()
         try:
             files = tuple(Path(f) for f in p.func(outdir, aircraft))
+        except OutputError:  # a full disk, a file too large: no later write would do
+            bar.close()
+            raise
+        except OSError as e:  # a write not made through spiralctl.io (a library's)
+            bar.close()
+            raise cannot_write(getattr(e, "filename", None) or outdir, e, "--out") from None
         except Exception as e:  # recorded in the index, reported by the caller
             outcomes.append(Outcome(p, error=f"{type(e).__name__}: {e}",
                                     seconds=time.perf_counter() - t1))
@@ -1275,6 +1277,17 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
                     seconds=time.perf_counter() - t0)
     write_index(report, aircraft)
     return report
+
+
+def _write_placeholder(index: Path):
+    """An ``index.html`` saying the folder is being written (replaced at the end): a
+    folder that cannot take a file (a full disk) is found before any work."""
+    from ..io.output import write_atomic
+
+    write_atomic(index, "<!DOCTYPE html><html><head><meta charset='utf-8'><title>spiralctl: "
+                 "the paper reproduced</title></head><body><p>spiralctl reproduce is writing "
+                 "this folder; this page is replaced by the index when it ends.</p>"
+                 "</body></html>\n", "--out")
 
 
 #: Widest the index page shows a figure [px] (its CSS: the body's max-width); a
@@ -1373,5 +1386,6 @@ def write_index(report: Report, aircraft: Aircraft) -> Path:
             parts.append(f"<p class='skipped'>Source: {html.escape(p.source)}</p>")
         parts.append("</section>")
     parts.append("</body></html>\n")
-    report.index.write_text("\n".join(parts), encoding="utf-8")
-    return report.index
+    from ..io.output import write_atomic
+
+    return write_atomic(report.index, "\n".join(parts).encode("utf-8"), "--out")

@@ -1,0 +1,146 @@
+"""Every file spiralctl writes is whole or as it was (spiralctl.io.output.atomic_file).
+
+A write that fails midway (here a file-size limit, ``RLIMIT_FSIZE`` with SIGXFSZ
+ignored, in a child process: the write gets EFBIG as on a full device it gets
+ENOSPC) ends with one line naming the file and the reason, the old file intact
+and no other file left beside it.
+"""
+
+import os
+import signal
+import stat
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from spiralctl.io.output import OutputError, atomic_file, write_atomic, write_text
+
+OLD = b"the old file, intact\n"
+
+# Run in a child: limits the size of any file it writes to LIMIT bytes, then writes.
+_CHILD = """
+import resource, signal, sys
+signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+resource.setrlimit(resource.RLIMIT_FSIZE, (@LIMIT@, @LIMIT@))
+from spiralctl.errors import SpiralctlError
+path = sys.argv[1]
+try:
+{body}
+except SpiralctlError as e:
+    print(e, file=sys.stderr)
+    sys.exit(2)
+"""
+
+WRITERS = {
+    "write_text": "    from spiralctl.io.output import write_text\n"
+                  "    write_text(path, 'x' * 200000, '--out')",
+    "write_atomic": "    from spiralctl.io.output import write_atomic\n"
+                    "    write_atomic(path, b'x' * 200000, '--out')",
+    "write_columns": "    import numpy as np\n"
+                     "    from spiralctl.io.csvfile import write_columns\n"
+                     "    write_columns(path, {'a': np.arange(40000.0), 'b': np.ones(40000)})",
+    "save_figure": "    import matplotlib; matplotlib.use('Agg')\n"
+                       "    from spiralctl.plotting.plotting import save, response_figure\n"
+                       "    import matplotlib.pyplot as plt, numpy as np\n"
+                       "    fig = plt.figure(figsize=(8, 6)); ax = fig.add_subplot()\n"
+                       "    ax.plot(np.random.default_rng(1).normal(size=(2000, 8)))\n"
+                       "    save(fig, path)",
+}
+
+
+def _child(body, path, limit):
+    code = _CHILD.replace("@LIMIT@", str(limit)).format(body=body)
+    return subprocess.run([sys.executable, "-c", code, str(path)], capture_output=True,
+                          text=True, timeout=120)
+
+
+CASES = [("write_text", "out.csv"), ("write_atomic", "out.json"), ("write_columns", "out.csv"),
+         ("save_figure", "fig.png"), ("save_figure", "fig.svg"), ("save_figure", "fig.pdf")]
+
+
+@pytest.mark.parametrize("writer,name", CASES, ids=[f"{w}-{n}" for w, n in CASES])
+def test_a_write_that_fails_midway_leaves_the_old_file_intact(writer, name, tmp_path):
+    path = tmp_path / name
+    path.write_bytes(OLD)
+    r = _child(WRITERS[writer], path, 8192)
+    assert r.returncode == 2, r.stderr
+    assert r.stderr.strip() == f"--{'plot' if writer.startswith('save') else 'out'} {path}: " \
+                               "cannot write (File too large, EFBIG)", r.stderr
+    assert path.read_bytes() == OLD
+    assert sorted(os.listdir(tmp_path)) == [name]  # no partial file beside it
+    # and without the limit the same write goes through, whole
+    r = _child(WRITERS[writer], path, 1 << 30)
+    assert r.returncode == 0, r.stderr
+    assert path.stat().st_size > 8192 and sorted(os.listdir(tmp_path)) == [name]
+
+
+def test_an_error_in_the_writer_leaves_the_old_file_and_nothing_else(tmp_path):
+    path = tmp_path / "f.json"
+    path.write_bytes(OLD)
+    with pytest.raises(ZeroDivisionError):
+        with atomic_file(path) as fh:
+            fh.write(b"half of it")
+            1 / 0
+    assert path.read_bytes() == OLD and os.listdir(tmp_path) == ["f.json"]
+
+
+def test_the_new_file_keeps_the_old_ones_permissions_or_gets_the_umasks(tmp_path):
+    old = tmp_path / "old.csv"
+    old.write_bytes(OLD)
+    os.chmod(old, 0o640)
+    write_atomic(old, b"new")
+    assert stat.S_IMODE(old.stat().st_mode) == 0o640 and old.read_bytes() == b"new"
+    mask = os.umask(0o027)
+    try:
+        new = write_atomic(tmp_path / "new.csv", b"new")
+    finally:
+        os.umask(mask)
+    assert stat.S_IMODE(new.stat().st_mode) == 0o640  # 0666 less the umask, as open() makes
+
+
+def test_a_device_named_by_the_user_is_written_in_place():
+    assert str(write_text("/dev/null", "x" * 1000, "--csv")) == "/dev/null"
+    with pytest.raises(OutputError, match=r"--csv /dev/full: cannot write \(No space left on "
+                                          r"device, ENOSPC\)"):
+        write_text("/dev/full", "x" * 1000, "--csv")
+
+
+def test_kill_9_during_a_write_leaves_the_old_file_intact(tmp_path):
+    """The process dies in the middle of the write: the file keeps its old bytes (the
+    new ones were in a temporary file beside it, which a kill -9 leaves behind, under
+    a hidden name)."""
+    path = tmp_path / "out.csv"
+    path.write_bytes(OLD)
+    code = textwrap.dedent("""
+        import sys, time
+        from spiralctl.io.output import atomic_file
+        with atomic_file(sys.argv[1]) as fh:
+            fh.write(b"y" * 100000); fh.flush()
+            print("writing", flush=True)
+            time.sleep(60)
+    """)
+    p = subprocess.Popen([sys.executable, "-c", code, str(path)], stdout=subprocess.PIPE,
+                         text=True)
+    assert p.stdout.readline().strip() == "writing"
+    p.send_signal(signal.SIGKILL)
+    p.wait(timeout=30)
+    time.sleep(0.05)
+    assert path.read_bytes() == OLD
+    others = [n for n in os.listdir(tmp_path) if n != "out.csv"]
+    assert len(others) == 1 and others[0].startswith(".tmp-"), others
+
+
+def test_cli_csv_on_a_file_size_limit_is_one_line_and_keeps_the_old_file(tmp_path):
+    path = tmp_path / "r.csv"
+    path.write_bytes(OLD)
+    body = ("    from spiralctl.cli import main\n"
+            "    sys.exit(main(['simulate', '--V', '35', '--phi', '30', '--gamma', '-5', "
+            "'--T', '20', '--csv', path]))")
+    r = _child(body, path, 4096)
+    assert r.returncode == 2
+    assert r.stderr == f"spiralctl: error: --csv {path}: cannot write (File too large, " \
+                       "EFBIG)\n"
+    assert path.read_bytes() == OLD and os.listdir(tmp_path) == ["r.csv"]
