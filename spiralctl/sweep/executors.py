@@ -4,7 +4,6 @@ a Dask cluster, each finished chunk written to the store as it arrives.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from typing import Callable, Iterator
@@ -12,7 +11,7 @@ from typing import Callable, Iterator
 from ..errors import InputError
 from ..io.output import escape
 from .cluster import close, connect, lost_cluster, shorten
-from .store import part_path, prepare, read_entries, write_manifest, write_part
+from .store import manifest_doc, part_path, prepare, read_entries, write_manifest, write_part
 from .variants import SweepSpec, chunk_rows
 
 __all__ = [
@@ -74,11 +73,9 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int = 0,
         if todo:  # fold the journal into the manifest
             man = spec.manifest()
             names = {part_path(out, k).name for k in range(spec.n_chunks)}
-            try:
-                old = json.loads((out / "manifest.json").read_bytes())
-            except (OSError, ValueError):
-                old = {}
-            entries = {n: e for n, e in read_entries(out, old).items() if n in names}
+            old = manifest_doc(out)
+            entries = {n: e for n, e in read_entries(out, old, spec.n_chunks).items()
+                       if n in names}
             write_manifest(out, man, entries)
     finally:
         if client is not None:

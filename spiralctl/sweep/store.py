@@ -6,6 +6,7 @@ verified on every read (:func:`verify`, :func:`load`), and what is read back
 from __future__ import annotations
 
 import csv
+import errno
 import hashlib
 import io
 import json
@@ -17,7 +18,8 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
-from ..io.output import OutputError, escape, write_atomic
+from ..io.output import OutputError, cannot_write, escape, write_atomic
+from ..io.read import CAPS, kind_of, load_json, read_bytes
 from ..maps.recovery import NON_RECOVERY  # (the non-recovery domain: one definition)
 from .variants import COLUMNS, FORMAT, SweepSpec
 
@@ -47,6 +49,49 @@ class SweepWarning(UserWarning):
     """A damaged part found (and recomputed) on resume."""
 
 
+def check_folders(out: Path, create: bool = False) -> Path:
+    """`out`'s ``parts`` folder, checked to be a real folder inside the store.
+
+    A ``parts`` that is a symbolic link (to another folder, to ``/dev``), a file
+    or anything but a folder is refused: nothing outside the store is ever
+    written or removed. With `create`, a missing ``parts`` is made.
+
+    Raises
+    ------
+    InputError
+        ``out`` or ``parts`` is not a folder of the store.
+    """
+    import stat
+
+    try:
+        st = os.stat(out)
+    except FileNotFoundError:
+        raise InputError(f"{escape(out)}: no sweep here (folder missing)") from None
+    except OSError as e:
+        raise InputError(f"{escape(out)}: cannot read the sweep's folder ({e.strerror})") \
+            from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise InputError(f"--out {escape(out)}: exists and is not a directory")
+    parts = out / "parts"
+    try:
+        pst = os.lstat(parts)
+    except FileNotFoundError:
+        if not create:
+            return parts
+        try:
+            parts.mkdir()
+        except OSError as e:
+            raise cannot_write(parts, e, "--out") from None
+        pst = os.lstat(parts)
+    except OSError as e:
+        raise InputError(f"{escape(parts)}: cannot read the sweep's parts folder "
+                         f"({e.strerror})") from None
+    if not stat.S_ISDIR(pst.st_mode):
+        raise InputError(f"{escape(parts)}: is {kind_of(pst.st_mode)}, not a folder; a sweep's "
+                         "parts must be in a real folder inside it (nothing was written)")
+    return parts
+
+
 def _part_bytes(rows: list[list[str]]) -> bytes:
     buf = io.StringIO()
     w = csv.writer(buf)
@@ -56,37 +101,99 @@ def _part_bytes(rows: list[list[str]]) -> bytes:
 
 
 def write_part(out: Path, k: int, rows: list[list[str]]) -> dict:
-    """Write chunk `k`'s part; its entry (SHA-256, rows) first goes to the journal."""
+    """Write chunk `k`'s part; its entry (SHA-256, rows) first goes to the journal.
+
+    The journal is appended to only if it is a regular file of the store (opened
+    with ``O_NOFOLLOW``), the part written only into a real ``parts`` folder
+    (:func:`check_folders`), atomically.
+    """
+    import stat
+
     data = _part_bytes(rows)
     entry = {"part": part_path(out, k).name, "sha256": hashlib.sha256(data).hexdigest(),
              "rows": len(rows)}
+    check_folders(out)
     jpath = out / _JOURNAL
+    flags = (os.O_WRONLY | os.O_APPEND | os.O_CREAT | getattr(os, "O_NOFOLLOW", 0)
+             | getattr(os, "O_NONBLOCK", 0) | getattr(os, "O_CLOEXEC", 0))
     try:
-        with open(jpath, "a") as fh:
-            fh.write(json.dumps(entry) + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
+        fd = os.open(jpath, flags, 0o666)
     except OSError as e:
-        raise OutputError(f"--out {escape(jpath)}: cannot write ({e.strerror})") from None
+        if e.errno == errno.ELOOP:
+            raise InputError(f"{escape(jpath)}: is a symbolic link, not a regular file; a "
+                             "sweep's journal must be a regular file inside its folder") \
+                from None
+        if e.errno == errno.ENXIO:  # a FIFO nobody reads
+            raise InputError(f"{escape(jpath)}: is a FIFO, not a regular file; a sweep's "
+                             "journal must be a regular file") from None
+        raise cannot_write(jpath, e, "--out") from None
+    try:
+        mode = os.fstat(fd).st_mode
+        if not stat.S_ISREG(mode):
+            raise InputError(f"{escape(jpath)}: is {kind_of(mode)}, not a regular file; a "
+                             "sweep's journal must be a regular file")
+        line = (json.dumps(entry) + "\n").encode()
+        if os.write(fd, line) != len(line):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        os.fsync(fd)
+    except OSError as e:
+        raise cannot_write(jpath, e, "--out") from None
+    finally:
+        os.close(fd)
     write_atomic(part_path(out, k), data, "--out")  # atomic: a part is whole or absent
     return entry
 
 
-def read_entries(out: Path, man: dict) -> dict:
-    """{part name: entry} from the manifest, updated by the journal (last line wins)."""
+def manifest_doc(out: Path) -> dict:
+    """The manifest on disk as it is (read as :func:`verify` reads it), or {} if it
+    cannot be read or is not a JSON object."""
+    try:
+        doc = _manifest_json(out / "manifest.json")
+    except InputError:
+        return {}
+    return doc if isinstance(doc, dict) else {}
+
+
+def _manifest_json(mpath: Path):
+    """The JSON of the manifest `mpath`: a regular file of the store (no link), at most
+    ``CAPS["manifest"]`` bytes, nested at most ``JSON_DEPTH`` deep."""
+    raw = read_bytes(mpath, limit=CAPS["manifest"], what="a sweep's manifest", follow=False)
+    return load_json(raw, what="or unreadable manifest", where=mpath)
+
+
+def read_entries(out: Path, man: dict, n_chunks: int | None = None) -> dict:
+    """{part name: entry} from the manifest, updated by the journal (last line wins).
+
+    The journal is read as the manifest is (a regular file of the store, no link),
+    capped at ``CAPS["journal_per_part"]`` bytes per part of the sweep (`n_chunks`,
+    by default the manifest's).
+
+    Raises
+    ------
+    InputError
+        The journal is not a regular file, or larger than its cap.
+    """
     entries = {}
     for e in (man.get("parts") or {}).items() if isinstance(man.get("parts"), dict) else ():
         if isinstance(e[1], dict):
             entries[e[0]] = e[1]
+    if n_chunks is None:
+        n = man.get("n_chunks")
+        n_chunks = n if isinstance(n, int) and 0 <= n else 0
+    cap = CAPS["journal_per_part"] * (int(n_chunks) + 16)
     try:
-        with open(out / _JOURNAL, "rb") as fh:
-            lines = fh.read().splitlines()
-    except OSError:
-        lines = []
-    for ln in lines:
+        raw = read_bytes(out / _JOURNAL, limit=cap, what="a sweep's journal", follow=False,
+                         hint=f" for {n_chunks} parts")
+    except InputError as e:
+        if not getattr(e, "missing", False):
+            raise
+        raw = b""
+    for ln in raw.splitlines():
+        if not ln.strip():
+            continue
         try:
-            e = json.loads(ln)
-        except ValueError:  # a torn or damaged line: its part is recomputed
+            e = json.loads(ln) if ln.lstrip()[:1] == b"{" and ln.count(b"{") == 1 else None
+        except (ValueError, RecursionError):  # a torn or damaged line: its part is recomputed
             continue
         if isinstance(e, dict) and isinstance(e.get("part"), str):
             entries[e["part"]] = {"sha256": e.get("sha256"), "rows": e.get("rows")}
@@ -123,14 +230,12 @@ def _read_manifest(out: Path) -> dict:
     """The manifest, checked against itself (the definition's SHA-256, the counts)."""
     mpath = out / "manifest.json"
     try:
-        with open(mpath, "rb") as fh:
-            raw = fh.read(64 << 20)
-        man = json.loads(raw)
-    except FileNotFoundError:
-        raise InputError(f"{escape(out)}: no sweep here (manifest.json missing)") from None
-    except (OSError, ValueError) as e:
-        raise InputError(f"{escape(mpath)}: damaged or unreadable manifest "
-                         f"({escape(' '.join(str(e).split())[:120])})") from None
+        man = _manifest_json(mpath)
+    except InputError as e:
+        if getattr(e, "missing", False):
+            raise InputError(f"{escape(out)}: no sweep here (manifest.json missing)") from None
+        raise
+    check_folders(out)
     try:
         lay = _layout(man)
         body = man["definition"]
@@ -177,17 +282,9 @@ def _read_part(out: Path, lay: _Layout, k: int, entry: dict | None):
 
     path = part_path(out, k)
     expect = lay.cells(k)
-    try:
-        st = os.stat(path, follow_symlinks=False)
-        import stat as _st
-
-        if not _st.S_ISREG(st.st_mode):
-            return None, "not a regular file"
-        if st.st_size > _PART_BYTES_PER_ROW * (len(expect) + 1):
-            return None, f"{st.st_size} bytes, too large for {len(expect)} rows"
-        data = path.read_bytes()
-    except OSError as e:
-        return None, f"unreadable ({e.strerror})"
+    data, reason = read_part_bytes(path, len(expect))
+    if reason:
+        return None, reason
     if entry is not None:
         if not isinstance(entry, dict) or data and hashlib.sha256(data).hexdigest() != \
                 entry.get("sha256"):
@@ -237,6 +334,20 @@ def _read_part(out: Path, lay: _Layout, k: int, entry: dict | None):
     return rows, None
 
 
+def read_part_bytes(path: Path, rows: int):
+    """(bytes, None) of the part `path` of `rows` rows, or (None, reason): the part
+    must be a regular file in ``parts`` (no link), at most ``_PART_BYTES_PER_ROW``
+    bytes per row."""
+    cap = _PART_BYTES_PER_ROW * (rows + 1)
+    try:
+        return read_bytes(path, limit=cap, what="a sweep's part", follow=False,
+                          hint=f" for {rows} rows"), None
+    except InputError as e:
+        text = str(e)
+        where = escape(path) + ": "
+        return None, text[len(where):] if text.startswith(where) else text
+
+
 def _differs(old: dict, new: dict) -> str:
     for k in new:
         if old.get(k) != new[k]:
@@ -252,19 +363,18 @@ def prepare(spec: SweepSpec, out: Path, resume: bool) -> list[int]:
     mpath = out / "manifest.json"
     if out.exists() and not out.is_dir():
         raise InputError(f"--out {escape(out)}: exists and is not a directory")
+    _check_manifest_size(man, spec.n_chunks)
     if mpath.exists() or mpath.is_symlink():
         if not resume:
             raise InputError(f"--out {escape(out)}: holds a sweep already; pass --resume to "
                              "continue it, or choose another directory")
         try:
-            with open(mpath, "rb") as fh:
-                old = json.loads(fh.read(64 << 20))
+            old = _manifest_json(mpath)
             if not isinstance(old, dict):
-                raise ValueError("not a JSON object")
-        except (OSError, ValueError) as e:
-            raise InputError(f"--resume: {escape(mpath)}: damaged or unreadable manifest "
-                             f"({escape(' '.join(str(e).split())[:120])}); nothing "
-                             "recomputed") from None
+                raise InputError(f"{escape(mpath)}: damaged or unreadable manifest (not a "
+                                 "JSON object)")
+        except InputError as e:
+            raise InputError(f"--resume: {e}; nothing recomputed") from None
         if old.get("sha256") != man["sha256"]:
             od = old.get("definition")
             what = _differs(od if isinstance(od, dict) else {}, man["definition"])
@@ -274,17 +384,29 @@ def prepare(spec: SweepSpec, out: Path, resume: bool) -> list[int]:
     if out.exists() and any(out.iterdir()):
         raise InputError(f"--out {escape(out)}: directory is not empty and holds no sweep")
     try:
-        (out / "parts").mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
-        raise OutputError(f"--out {escape(out)}: cannot write ({e.strerror or e})") from None
+        raise cannot_write(out, e, "--out") from None
+    check_folders(out, create=True)
     write_atomic(mpath, json.dumps(man, indent=1), "--out")
     return list(range(spec.n_chunks))
 
 
+def _check_manifest_size(man: dict, n_chunks: int):
+    """Refuse, before any work, a sweep whose manifest (with an entry per part) would be
+    larger than ``CAPS["manifest"]``: every manifest spiralctl writes it can read."""
+    size = len(json.dumps(man, indent=1)) + 160 * n_chunks
+    if size > CAPS["manifest"]:
+        raise InputError(f"the sweep's manifest would be about {size} bytes, more than the "
+                         f"{CAPS['manifest']} bytes a manifest may have (fewer grid points, "
+                         "variants or chunks)")
+
+
 def _resume_todo(spec, out, old, man) -> list[int]:
     """Verify every part of a sweep being resumed; the chunks to (re)compute."""
+    check_folders(out, create=True)
     lay = _spec_layout(spec)
-    entries = read_entries(out, old)
+    entries = read_entries(out, old, spec.n_chunks)
     first_format = old.get("format") == "spiralctl-sweep-1"
     todo, damaged = [], []
     for k in range(spec.n_chunks):
@@ -343,8 +465,10 @@ def _resume_todo(spec, out, old, man) -> list[int]:
             continue
         e = entries.get(nm)
         if e is None:  # first format: adopt the part that passed the schema check
-            e = {"sha256": hashlib.sha256(part_path(out, k).read_bytes()).hexdigest(),
-                 "rows": len(spec.chunk_cells(k))}
+            data, reason = read_part_bytes(part_path(out, k), len(spec.chunk_cells(k)))
+            if reason:
+                raise InputError(f"{escape(part_path(out, k))}: {reason}")
+            e = {"sha256": hashlib.sha256(data).hexdigest(), "rows": len(spec.chunk_cells(k))}
         keep[nm] = e
     write_manifest(out, man, keep)
     return todo
@@ -359,8 +483,7 @@ def write_manifest(out: Path, man: dict, parts: dict):
     except FileNotFoundError:
         pass
     except OSError as e:
-        raise OutputError(f"--out {escape(out / _JOURNAL)}: cannot write ({e.strerror})") \
-            from None
+        raise cannot_write(out / _JOURNAL, e, "--out") from None
 
 
 def verify(out: str | Path) -> list[tuple[str, str]]:
