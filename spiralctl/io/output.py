@@ -12,9 +12,10 @@
   :class:`OSError` (a full device, a directory in the way, no permission)
   into a one-line :class:`OutputError`.
 - :func:`atomic_file` is how every one of them writes: a temporary file
-  beside the target, flushed and ``fsync``-ed, then renamed over it, so a
-  write that fails (a full disk, ``ulimit -f``, ``kill -9``) leaves the old
-  file as it was and no partial file.
+  beside the target (unnamed until it is whole, where Linux's ``O_TMPFILE``
+  allows), flushed and ``fsync``-ed, then renamed over it, so a write that
+  fails (a full disk, ``ulimit -f``, ``kill -9``) leaves the old file as it
+  was and no partial file.
 """
 
 from __future__ import annotations
@@ -147,12 +148,14 @@ def cannot_write(p, e: BaseException, flag: str | None = None) -> OutputError:
 
 @contextmanager
 def atomic_file(path, flag: str = "--out", mode: str = "wb"):
-    """A file object on a new temporary file beside `path` (same folder, made by
-    :func:`tempfile.mkstemp`); when the block ends it is flushed, ``fsync``-ed and
-    renamed over `path` (:func:`os.replace`).
+    """A file object on a new temporary file beside `path` (same folder); when the
+    block ends it is flushed, ``fsync``-ed and renamed over `path` (:func:`os.replace`).
 
-    Whatever fails (a full device, ``ulimit -f``, an exception in the block), the
-    temporary file is removed and `path` is left as it was: never a partial file.
+    The temporary file has no name while it is written where the system allows
+    (Linux's ``O_TMPFILE``; elsewhere :func:`tempfile.mkstemp` names it ``.tmp-*``).
+    Whatever fails (a full device, ``ulimit -f``, an exception in the block, and
+    with ``O_TMPFILE`` a ``kill -9``), no temporary file remains and `path` is left
+    as it was: never a partial file.
     A write that is not to a regular file (``/dev/null``, ``/dev/stdout``, a FIFO
     given by the user) is written to it directly, as a rename cannot replace it.
 
@@ -176,19 +179,13 @@ def atomic_file(path, flag: str = "--out", mode: str = "wb"):
         return
     tmp = None
     try:
-        fd, tmp = tempfile.mkstemp(dir=p.parent if str(p.parent) else ".", prefix=".tmp-",
-                                   suffix=p.suffix)
-        if st is not None:
-            try:  # the new file keeps the old one's permissions
-                os.fchmod(fd, stat.S_IMODE(st.st_mode))
-            except OSError:
-                pass
-        else:
-            _umask_mode(fd)
+        fd, tmp = _open_beside(p, st)
         with os.fdopen(fd, mode, **({} if "b" in mode else {"newline": ""})) as fh:
             yield fh
             fh.flush()
             os.fsync(fh.fileno())
+            if tmp is None:  # unnamed until now: a name beside the target, for the rename
+                tmp = _link_beside(p, fh.fileno())
         os.replace(tmp, p)
         tmp = None
     except OSError as e:
@@ -201,15 +198,70 @@ def atomic_file(path, flag: str = "--out", mode: str = "wb"):
                 pass
 
 
-def _umask_mode(fd):
-    """Give a new file the mode ``open()`` would have given it (0666 less the umask;
-    mkstemp makes it 0600)."""
-    mask = os.umask(0)
-    os.umask(mask)
+def _open_beside(p: Path, st):
+    """(descriptor, name) of a new file in `p`'s folder, with the old file's permissions
+    (`st`) or those ``open()`` gives a new one.
+
+    Where the system allows it (Linux, ``O_TMPFILE``) the file has no name (name None)
+    until it is whole (:func:`_link_beside`): a process killed while it writes leaves
+    nothing behind. Elsewhere :func:`tempfile.mkstemp` names it ``.tmp-*``.
+    """
+    d = p.parent if str(p.parent) else Path(".")
+    mode = stat.S_IMODE(st.st_mode) if st is not None else 0o666
+    if getattr(os, "O_TMPFILE", 0) and os.path.isdir("/proc/self/fd"):
+        try:
+            fd = os.open(d, os.O_TMPFILE | os.O_WRONLY | os.O_CLOEXEC, mode)  # less the umask
+        except OSError as e:
+            if e.errno not in (errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL):
+                raise
+        else:
+            if st is not None:
+                _chmod(fd, mode)  # exactly the old file's
+            return fd, None
+    fd, name = tempfile.mkstemp(dir=d, prefix=".tmp-", suffix=p.suffix)
+    _chmod(fd, mode if st is not None else 0o666 & ~_umask())
+    return fd, name
+
+
+def _link_beside(p: Path, fd: int) -> str:
+    """Give the unnamed file `fd` a hidden name beside `p` (to be renamed over it)."""
+    import secrets
+
+    d = p.parent if str(p.parent) else Path(".")
+    dfd = os.open(d, os.O_RDONLY | os.O_DIRECTORY | os.O_CLOEXEC)
     try:
-        os.fchmod(fd, 0o666 & ~mask)
+        for _ in range(100):
+            name = f".tmp-{secrets.token_hex(6)}{p.suffix}"
+            try:  # linkat(..., AT_SYMLINK_FOLLOW): the file /proc/self/fd/N stands for
+                os.link(f"/proc/self/fd/{fd}", name, dst_dir_fd=dfd, follow_symlinks=True)
+                return os.path.join(d, name)
+            except FileExistsError:
+                continue
+    finally:
+        os.close(dfd)
+    raise FileExistsError(errno.EEXIST, "no free temporary name")
+
+
+def _chmod(fd, mode):
+    try:
+        os.fchmod(fd, mode)
     except OSError:
         pass
+
+
+def _umask() -> int:
+    """This process's umask (read from /proc where it is: setting it to read it would
+    change it for a moment for every thread)."""
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith("Umask:"):
+                    return int(line.split()[1], 8)
+    except (OSError, ValueError, IndexError):
+        pass
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
 
 
 def save_figure(fig, path, flag: str = "--plot", *, dpi: int = 110,

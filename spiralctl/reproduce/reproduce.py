@@ -1226,14 +1226,23 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
         raise ReproduceError(f"--out {outdir}: exists and is not a directory")
     if not outdir.parent.is_dir():
         raise ReproduceError(f"--out {outdir}: parent directory {outdir.parent} does not exist")
+    created = not outdir.exists()
     try:
         outdir.mkdir(exist_ok=True)
     except OSError as e:
         raise ReproduceError(f"--out {outdir}: cannot create it ({e.strerror})") from None
+    try:
+        _write_placeholder(outdir / "index.html")  # a folder that cannot take a file: now
+    except OutputError:
+        if created:  # nothing left behind, not even the folder
+            try:
+                outdir.rmdir()
+            except OSError:
+                pass
+        raise
     aircraft = default_aircraft() if aircraft is None else aircraft
     producers = list(REGISTRY if producers is None else producers)
     t0 = time.perf_counter()
-    _write_placeholder(outdir / "index.html")  # a folder that cannot be written: now
     from ..maps import kernel
 
     if kernel.available() and producers:

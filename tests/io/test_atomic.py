@@ -12,7 +12,6 @@ import stat
 import subprocess
 import sys
 import textwrap
-import time
 
 import pytest
 
@@ -108,10 +107,10 @@ def test_a_device_named_by_the_user_is_written_in_place():
         write_text("/dev/full", "x" * 1000, "--csv")
 
 
-def test_kill_9_during_a_write_leaves_the_old_file_intact(tmp_path):
-    """The process dies in the middle of the write: the file keeps its old bytes (the
-    new ones were in a temporary file beside it, which a kill -9 leaves behind, under
-    a hidden name)."""
+@pytest.mark.skipif(not hasattr(os, "O_TMPFILE"), reason="no O_TMPFILE on this system")
+def test_kill_9_during_a_write_leaves_the_old_file_intact_and_nothing_else(tmp_path):
+    """The process dies in the middle of the write: the file keeps its old bytes, and
+    the new ones, in a file with no name yet (O_TMPFILE), go with the process."""
     path = tmp_path / "out.csv"
     path.write_bytes(OLD)
     code = textwrap.dedent("""
@@ -127,10 +126,26 @@ def test_kill_9_during_a_write_leaves_the_old_file_intact(tmp_path):
     assert p.stdout.readline().strip() == "writing"
     p.send_signal(signal.SIGKILL)
     p.wait(timeout=30)
-    time.sleep(0.05)
     assert path.read_bytes() == OLD
-    others = [n for n in os.listdir(tmp_path) if n != "out.csv"]
-    assert len(others) == 1 and others[0].startswith(".tmp-"), others
+    assert os.listdir(tmp_path) == ["out.csv"]
+
+
+def test_without_o_tmpfile_a_named_temporary_file_is_used_and_removed(tmp_path,
+                                                                       monkeypatch):
+    import spiralctl.io.output as output
+
+    monkeypatch.delattr(output.os, "O_TMPFILE", raising=False)
+    path = tmp_path / "out.csv"
+    path.write_bytes(OLD)
+    seen = []
+    with pytest.raises(ZeroDivisionError):
+        with atomic_file(path) as fh:
+            seen = os.listdir(tmp_path)
+            1 / 0
+    assert len(seen) == 2 and any(n.startswith(".tmp-") for n in seen)
+    assert os.listdir(tmp_path) == ["out.csv"] and path.read_bytes() == OLD
+    write_atomic(path, b"new")
+    assert os.listdir(tmp_path) == ["out.csv"] and path.read_bytes() == b"new"
 
 
 def test_cli_csv_on_a_file_size_limit_is_one_line_and_keeps_the_old_file(tmp_path):

@@ -66,7 +66,7 @@ def test_reproduce_into_a_folder_that_takes_no_file_stops_before_any_work(tmp_pa
     assert r.returncode == 2
     assert r.stderr == f"spiralctl: error: --out {out / 'index.html'}: cannot write (File too " \
                        "large, EFBIG)\n"
-    assert not marker.exists() and os.listdir(out) == []
+    assert not marker.exists() and not out.exists()  # the folder it made, removed
 
 
 def test_without_the_limit_the_same_run_writes_every_file(tmp_path):
