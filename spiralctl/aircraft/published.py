@@ -89,7 +89,12 @@ def cases() -> list[PublishedCase]:
     def fail(key, reason):
         raise InputError(f"published_modes.toml: {key}: {reason}")
 
-    doc = tomllib.loads((_folder() / "published_modes.toml").read_text(encoding="utf-8"))
+    from .. import validate
+    from ..io.read import read_text
+
+    doc = tomllib.loads(read_text(_folder() / "published_modes.toml",
+                                  limit=int(validate.limit("file_bytes")),
+                                  what="a data file of spiralctl"))
     out = []
     for i, c in enumerate(doc.get("case", [])):
         where = f"case {i + 1}"

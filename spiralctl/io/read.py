@@ -36,7 +36,8 @@ from pathlib import Path
 from ..errors import InputError
 from .output import escape
 
-__all__ = ["CAPS", "read_bytes", "read_text", "load_json", "json_depth", "kind_of"]
+__all__ = ["CAPS", "read_bytes", "read_head", "read_text", "load_json", "json_depth",
+           "kind_of"]
 
 #: Largest size [bytes] of each kind of file spiralctl reads (the aircraft file's is the
 #: limit ``file_bytes`` of :data:`spiralctl.validate.LIMITS`; a sweep's part has a cap
@@ -48,6 +49,7 @@ CAPS = {
                                # 124 kB)
     "cache": 1 << 20,          # an entry of spiralctl's cache
     "fleet": 64 << 20,         # a fleet ranking's result of one aircraft (rows of its maps)
+    "index_table": 1 << 20,    # a table reproduce shows in its index (at most 60 rows)
 }
 
 #: Deepest nesting of a JSON document spiralctl reads (its own are at most 6 deep).
@@ -148,6 +150,28 @@ def read_bytes(path, *, limit: int, what: str, follow: bool = True, error=InputE
     if n > limit:
         raise fail(f"file is larger than the {limit} bytes {what} may have{hint}")
     return b"".join(chunks)
+
+
+def read_head(path, n: int, *, what: str, error=InputError) -> bytes:
+    """The first `n` bytes (or fewer) of the regular file `path` (checked as
+    :func:`read_bytes` checks it; the rest is not read, whatever its size)."""
+    where = escape(path)
+
+    def fail(reason):
+        return error(f"{where}: {reason}")
+
+    try:
+        _check_mode(os.stat(path), fail, what, True)
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0) | os.O_CLOEXEC)
+    except OSError as e:
+        raise fail(f"cannot read ({e.strerror})") from None
+    try:
+        _check_mode(os.fstat(fd), fail, what, True)
+        return os.read(fd, n)
+    except OSError as e:
+        raise fail(f"cannot read ({e.strerror})") from None
+    finally:
+        os.close(fd)
 
 
 def _check_mode(st, fail, what, follow):

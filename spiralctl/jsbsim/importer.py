@@ -132,7 +132,9 @@ def loader_knows_new_terms() -> bool:
         from ..aircraft.aircraft_file import default_aircraft_path, parse_aircraft
         from ..errors import AircraftFileError
 
-        text = default_aircraft_path().read_text()
+        from ..aircraft.aircraft_file import read_limited
+
+        text = read_limited(default_aircraft_path(), "aircraft file").decode("utf-8")
         text = re.sub(r"(?m)^(Ixz|Cy0|Cl0|Cn0)\s*=.*$", "", text)  # the shipped file may hold them
         text = text.replace("[mass]\n", '[mass]\nIxz = "0 kg*m**2"\n', 1)
         text = text.replace("[aero]\n", "[aero]\nCy0 = 0.0\nCl0 = 0.0\nCn0 = 0.0\n", 1)

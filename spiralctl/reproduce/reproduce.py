@@ -1306,10 +1306,11 @@ _PAGE_PX = 1200
 
 def _png_width(path) -> int:
     """Width [px] of a PNG from its header (0 if it is not one)."""
+    from ..io.read import read_head
+
     try:
-        with open(path, "rb") as fh:
-            head = fh.read(24)
-    except OSError:
+        head = read_head(path, 24, what="a figure")
+    except SpiralctlError:
         return 0
     if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
         return 0
@@ -1317,8 +1318,15 @@ def _png_width(path) -> int:
 
 
 def _csv_table(path: Path, max_rows: int = 60) -> str:
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
+    import io
+
+    from ..io.read import CAPS, read_text
+
+    try:  # a table too large to show (or not a regular file) is linked, not shown
+        text = read_text(path, limit=CAPS["index_table"], what="a table")
+    except SpiralctlError:
+        return ""
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows or len(rows) > max_rows + 1:
         return ""
     head = "".join(f"<th>{html.escape(c)}</th>" for c in rows[0])

@@ -123,3 +123,16 @@ def test_json_depth_is_the_depth_of_the_parsed_document(doc, ascii_only):
     them skipped) is the depth of the document, computed on it recursively."""
     raw = json.dumps(doc, ensure_ascii=ascii_only).encode()
     assert json_depth(raw) == _depth(doc)
+
+
+def test_the_head_of_a_file_is_read_without_the_rest_and_a_fifo_refused(tmp_path):
+    from spiralctl.io.read import read_head
+
+    p = tmp_path / "big.png"
+    with open(p, "wb") as fh:
+        fh.write(b"\x89PNG\r\n\x1a\n")
+        fh.truncate(1 << 30)  # sparse: the head alone is read
+    assert read_head(p, 8, what="a figure") == b"\x89PNG\r\n\x1a\n"
+    os.mkfifo(tmp_path / "f.png")
+    with pytest.raises(InputError, match="is a FIFO, not a regular file; a figure must be"):
+        read_head(tmp_path / "f.png", 8, what="a figure")
