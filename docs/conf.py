@@ -64,7 +64,7 @@ API_MODULES = {
                          "spiralctl.jsbsim.fleet"],
     "spiralctl.reproduce": ["spiralctl.reproduce.reproduce"],
     "spiralctl.plotting": ["spiralctl.plotting.plotting"],
-    "spiralctl.io": ["spiralctl.io.output", "spiralctl.io.csvfile"],
+    "spiralctl.io": ["spiralctl.io.output", "spiralctl.io.read", "spiralctl.io.csvfile"],
     "spiralctl.cli": ["spiralctl.cli"],
     "spiralctl": ["spiralctl.errors", "spiralctl.validate", "spiralctl.codes",
                   "spiralctl.cache_dir"],

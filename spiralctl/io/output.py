@@ -127,11 +127,11 @@ def write_csv(path, header: Iterable, rows: Iterable[Iterable], flag: str = "--o
     return write_text(path, _csv_text(header, rows), flag)
 
 
-def write_atomic(path, data: bytes | str, flag: str = "--out") -> Path:
-    """Write `data` to `path` through :func:`atomic_file`: the file is whole (the new
-    bytes) or as it was. The path written."""
+def write_atomic(path, data: bytes | str, flag: str = "--out", *, follow: bool = True) -> Path:
+    """Write `data` to `path` through :func:`atomic_file` (`follow` as there): the file
+    is whole (the new bytes) or as it was. The path written."""
     p = Path(path)
-    with atomic_file(p, flag) as fh:
+    with atomic_file(p, flag, follow=follow) as fh:
         fh.write(data.encode() if isinstance(data, str) else data)
     return p
 
@@ -147,7 +147,7 @@ def cannot_write(p, e: BaseException, flag: str | None = None) -> OutputError:
 
 
 @contextmanager
-def atomic_file(path, flag: str = "--out", mode: str = "wb"):
+def atomic_file(path, flag: str = "--out", mode: str = "wb", *, follow: bool = True):
     """A file object on a new temporary file beside `path` (same folder); when the
     block ends it is flushed, ``fsync``-ed and renamed over `path` (:func:`os.replace`).
 
@@ -157,7 +157,11 @@ def atomic_file(path, flag: str = "--out", mode: str = "wb"):
     with ``O_TMPFILE`` a ``kill -9``), no temporary file remains and `path` is left
     as it was: never a partial file.
     A write that is not to a regular file (``/dev/null``, ``/dev/stdout``, a FIFO
-    given by the user) is written to it directly, as a rename cannot replace it.
+    given by the user) is written to it directly, as a rename cannot replace it;
+    a symbolic link is followed (the file it names is replaced, the link kept).
+    With `follow` False (a file that must be in its folder, such as a sweep
+    store's), whatever is at `path`, a link, a FIFO or a device, is replaced by
+    the new regular file and nothing it points to is touched.
 
     Raises
     ------
@@ -165,10 +169,14 @@ def atomic_file(path, flag: str = "--out", mode: str = "wb"):
         The write failed: the path, the reason and its errno name.
     """
     p = Path(path)
+    if follow and p.is_symlink():
+        p = Path(os.path.realpath(p))  # the file the link names, written atomically
     try:
-        st = os.stat(p)
+        st = os.stat(p) if follow else os.lstat(p)
     except OSError:
         st = None
+    if st is not None and not stat.S_ISREG(st.st_mode) and not follow:
+        st = None  # replaced, as a new file
     if st is not None and not stat.S_ISREG(st.st_mode) and not stat.S_ISDIR(st.st_mode):
         try:  # a device or FIFO named by the user: written in place
             with open(p, mode, **({} if "b" in mode else {"newline": ""})) as fh:

@@ -140,7 +140,8 @@ def write_part(out: Path, k: int, rows: list[list[str]]) -> dict:
         raise cannot_write(jpath, e, "--out") from None
     finally:
         os.close(fd)
-    write_atomic(part_path(out, k), data, "--out")  # atomic: a part is whole or absent
+    # atomic: a part is whole or absent; whatever is at its name is replaced, not followed
+    write_atomic(part_path(out, k), data, "--out", follow=False)
     return entry
 
 
@@ -388,7 +389,7 @@ def prepare(spec: SweepSpec, out: Path, resume: bool) -> list[int]:
     except OSError as e:
         raise cannot_write(out, e, "--out") from None
     check_folders(out, create=True)
-    write_atomic(mpath, json.dumps(man, indent=1), "--out")
+    write_atomic(mpath, json.dumps(man, indent=1), "--out", follow=False)
     return list(range(spec.n_chunks))
 
 
@@ -477,7 +478,7 @@ def _resume_todo(spec, out, old, man) -> list[int]:
 def write_manifest(out: Path, man: dict, parts: dict):
     """manifest.json with the entries of `parts`; the journal emptied."""
     m = dict(man, parts=dict(sorted(parts.items())))
-    write_atomic(out / "manifest.json", json.dumps(m, indent=1), "--out")
+    write_atomic(out / "manifest.json", json.dumps(m, indent=1), "--out", follow=False)
     try:
         (out / _JOURNAL).unlink()
     except FileNotFoundError:

@@ -159,3 +159,23 @@ def test_cli_csv_on_a_file_size_limit_is_one_line_and_keeps_the_old_file(tmp_pat
     assert r.stderr == f"spiralctl: error: --csv {path}: cannot write (File too large, " \
                        "EFBIG)\n"
     assert path.read_bytes() == OLD and os.listdir(tmp_path) == ["r.csv"]
+
+
+def test_a_link_named_by_the_user_is_followed_and_kept(tmp_path):
+    real = tmp_path / "real.csv"
+    real.write_bytes(OLD)
+    os.symlink(real, tmp_path / "link.csv")
+    assert write_atomic(tmp_path / "link.csv", b"new") == tmp_path / "link.csv"
+    assert (tmp_path / "link.csv").is_symlink() and real.read_bytes() == b"new"
+    assert sorted(os.listdir(tmp_path)) == ["link.csv", "real.csv"]
+
+
+def test_without_follow_a_link_or_fifo_is_replaced_and_what_it_names_untouched(tmp_path):
+    victim = tmp_path / "victim"
+    victim.write_bytes(OLD)
+    os.symlink(victim, tmp_path / "part.csv")
+    os.mkfifo(tmp_path / "fifo.csv")
+    for name in ("part.csv", "fifo.csv"):
+        write_atomic(tmp_path / name, b"new", follow=False)
+        assert not (tmp_path / name).is_symlink() and (tmp_path / name).read_bytes() == b"new"
+    assert victim.read_bytes() == OLD
