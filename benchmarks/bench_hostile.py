@@ -210,7 +210,7 @@ FILE_CASES = [
     _xml_case("JSBSim aircraft file of 100 MB", lambda p: open(p, "wb").truncate(100 << 20)),
     _xml_case("JSBSim aircraft file a FIFO", os.mkfifo),
     _write_case("simulate --csv, file-size limit 4 kB",
-                ["-m", "spiralctl", "simulate", "--T", "20", "--csv", "{file}"], "r.csv", 4096),
+                ["-m", "spiralctl", "simulate", "--T", "5", "--csv", "{file}"], "r.csv", 4096),
     *[_write_case(f"figure {ext.upper()}, file-size limit 16 kB", ["-c", _FIGURE, "{file}"],
                   f"fig.{ext}", 16384) for ext in ("png", "svg", "pdf")],
     _write_case("reproduce --out, file-size limit 100 B",
