@@ -133,7 +133,9 @@ def loader_knows_new_terms() -> bool:
         from ..aircraft.aircraft_file import default_aircraft_path, parse_aircraft
         from ..errors import AircraftFileError
 
-        text = default_aircraft_path().read_text()
+        from ..aircraft.aircraft_file import read_limited
+
+        text = read_limited(default_aircraft_path(), "aircraft file").decode("utf-8")
         text = re.sub(r"(?m)^(Ixz|Cy0|Cl0|Cn0)\s*=.*$", "", text)  # the shipped file may hold them
         text = text.replace("[mass]\n", '[mass]\nIxz = "0 kg*m**2"\n', 1)
         text = text.replace("[aero]\n", "[aero]\nCy0 = 0.0\nCl0 = 0.0\nCn0 = 0.0\n", 1)
@@ -810,10 +812,9 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
                           f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
                           f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
     if out is not None:
-        try:
-            Path(out).write_text(text)
-        except OSError as e:
-            raise InputError(f"--out {out}: cannot write ({e.strerror})") from None
+        from ..io.output import write_text
+
+        write_text(out, text, "--out")
     for w in warns:
         warnings.warn(w, JSBSimImportWarning, stacklevel=2)
     return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,

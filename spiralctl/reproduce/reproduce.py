@@ -37,6 +37,7 @@ import numpy as np
 
 from ..aircraft.aircraft_file import Aircraft, default_aircraft
 from ..errors import InputError, SpiralctlError
+from ..io.output import OutputError, cannot_write
 
 __all__ = [
     "Producer",
@@ -275,12 +276,9 @@ def _response(aircraft, case, T=T_RESPONSE):
 
 
 def _write_csv(path: Path, header: Sequence[str], rows) -> Path:
-    with open(path, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        for row in rows:
-            w.writerow(row)
-    return path
+    from ..io.output import write_csv
+
+    return write_csv(path, header, rows, "--out")
 
 
 def _fig2(outdir: Path, aircraft: Aircraft) -> list[Path]:
@@ -623,12 +621,9 @@ def _delay_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
                               "" if np.isnan(c.height_lost[i]) else f"{c.height_lost[i]:.2f}",
                               "" if np.isnan(c.t_recovery[i]) else f"{c.t_recovery[i]:.3f}",
                               c.reason[i]])
-    cells_csv = outdir / "reaction_time_cells.csv"
-    with open(cells_csv, "w", newline="") as fh:
-        w = csv.writer(fh)
-        w.writerow(["technique", "tau [s]", "phi0 [deg]", "gamma0 [deg]", "classification",
-                    "height lost [m]", "t* [s]", "reason"])
-        w.writerows(cells)
+    cells_csv = _write_csv(outdir / "reaction_time_cells.csv",
+                           ["technique", "tau [s]", "phi0 [deg]", "gamma0 [deg]",
+                            "classification", "height lost [m]", "t* [s]", "reason"], cells)
     return [png, png2, summary, fig4_csv, cells_csv]
 
 
@@ -1255,10 +1250,20 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
         raise ReproduceError(f"--out {outdir}: exists and is not a directory")
     if not outdir.parent.is_dir():
         raise ReproduceError(f"--out {outdir}: parent directory {outdir.parent} does not exist")
+    created = not outdir.exists()
     try:
         outdir.mkdir(exist_ok=True)
     except OSError as e:
         raise ReproduceError(f"--out {outdir}: cannot create it ({e.strerror})") from None
+    try:
+        _write_placeholder(outdir / "index.html")  # a folder that cannot take a file: now
+    except OutputError:
+        if created:  # nothing left behind, not even the folder
+            try:
+                outdir.rmdir()
+            except OSError:
+                pass
+        raise
     aircraft = default_aircraft() if aircraft is None else aircraft
     producers = list(REGISTRY if producers is None else producers)
     t0 = time.perf_counter()
@@ -1289,6 +1294,12 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
         t1 = time.perf_counter()
         try:
             files = tuple(Path(f) for f in p.func(outdir, aircraft))
+        except OutputError:  # a full disk, a file too large: no later write would do
+            bar.close()
+            raise
+        except OSError as e:  # a write not made through spiralctl.io (a library's)
+            bar.close()
+            raise cannot_write(getattr(e, "filename", None) or outdir, e, "--out") from None
         except Exception as e:  # recorded in the index, reported by the caller
             outcomes.append(Outcome(p, error=f"{type(e).__name__}: {e}",
                                     seconds=time.perf_counter() - t1))
@@ -1301,6 +1312,17 @@ def reproduce(outdir, aircraft: Aircraft | None = None, producers: Sequence[Prod
     return report
 
 
+def _write_placeholder(index: Path):
+    """An ``index.html`` saying the folder is being written (replaced at the end): a
+    folder that cannot take a file (a full disk) is found before any work."""
+    from ..io.output import write_atomic
+
+    write_atomic(index, "<!DOCTYPE html><html><head><meta charset='utf-8'><title>spiralctl: "
+                 "the paper reproduced</title></head><body><p>spiralctl reproduce is writing "
+                 "this folder; this page is replaced by the index when it ends.</p>"
+                 "</body></html>\n", "--out")
+
+
 #: Widest the index page shows a figure [px] (its CSS: the body's max-width); a
 #: figure twice as wide says so in its caption (every figure links to its file).
 _PAGE_PX = 1200
@@ -1308,10 +1330,11 @@ _PAGE_PX = 1200
 
 def _png_width(path) -> int:
     """Width [px] of a PNG from its header (0 if it is not one)."""
+    from ..io.read import read_head
+
     try:
-        with open(path, "rb") as fh:
-            head = fh.read(24)
-    except OSError:
+        head = read_head(path, 24, what="a figure")
+    except SpiralctlError:
         return 0
     if head[:8] != b"\x89PNG\r\n\x1a\n" or head[12:16] != b"IHDR":
         return 0
@@ -1319,8 +1342,15 @@ def _png_width(path) -> int:
 
 
 def _csv_table(path: Path, max_rows: int = 60) -> str:
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
+    import io
+
+    from ..io.read import CAPS, read_text
+
+    try:  # a table too large to show (or not a regular file) is linked, not shown
+        text = read_text(path, limit=CAPS["index_table"], what="a table")
+    except SpiralctlError:
+        return ""
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows or len(rows) > max_rows + 1:
         return ""
     head = "".join(f"<th>{html.escape(c)}</th>" for c in rows[0])
@@ -1397,5 +1427,6 @@ def write_index(report: Report, aircraft: Aircraft) -> Path:
             parts.append(f"<p class='skipped'>Source: {html.escape(p.source)}</p>")
         parts.append("</section>")
     parts.append("</body></html>\n")
-    report.index.write_text("\n".join(parts), encoding="utf-8")
-    return report.index
+    from ..io.output import write_atomic
+
+    return write_atomic(report.index, "\n".join(parts).encode("utf-8"), "--out")
