@@ -1138,21 +1138,19 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
             lambda v, p, g: classify_cells(aircraft, v, p, g, **kw), V, phi, gamma,
             chunk_size, progress))
     from ..io.output import escape
-    from ..sweep.cluster import close, connect, lost_cluster, shorten
+    from ..sweep.cluster import close, completed, connect, lost_cluster, result, scatter, shorten
 
     client = connect(scheduler, connect_timeout)
     try:
-        ac_f = client.scatter(aircraft, broadcast=True, hash=False)
+        ac_f = scatter(client, aircraft)
         futs = grid_chunks(lambda v, p, g: client.submit(_map_chunk, ac_f, v, p, g, kw,
                                                          pure=False, retries=2),
                            V, phi, gamma, chunk_size)
         parts = [None] * len(futs)
         index = {f.key: i for i, f in enumerate(futs)}
-        from distributed import as_completed
-
         try:
-            for f in as_completed(futs, loop=client.loop):
-                parts[index[f.key]] = f.result()
+            for f in completed(client, futs):
+                parts[index[f.key]] = result(client, f)
                 if progress is not None:
                     progress(len(parts[index[f.key]]))
         except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds

@@ -11,7 +11,7 @@ from typing import Callable, Iterator
 
 from ..errors import InputError
 from ..io.output import escape
-from .cluster import close, connect, lost_cluster, shorten
+from .cluster import cancel, close, completed, connect, lost_cluster, result, scatter, shorten
 from .store import part_path, prepare, read_entries, write_manifest, write_part
 from .variants import SweepSpec, chunk_rows
 
@@ -167,8 +167,6 @@ def _dask_chunk(spec, k):
 
 
 def _run_dask(client, spec, todo) -> Iterator:
-    from distributed import as_completed
-
     if not todo:
         return
     tag = spec.manifest()["sha256"][:16]
@@ -176,13 +174,13 @@ def _run_dask(client, spec, todo) -> Iterator:
     # that dies takes its running chunk with it and the scheduler runs that
     # chunk again elsewhere (the task is pure); retries also re-run a chunk
     # that raised.
-    [spec_f] = client.scatter([spec], broadcast=True, hash=False)
+    [spec_f] = scatter(client, [spec])
     futs = [client.submit(_dask_chunk, spec_f, k, key=f"spiralctl-chunk-{tag}-{k}",
                           retries=2) for k in todo]
     try:
-        for f in as_completed(futs, loop=client.loop):
+        for f in completed(client, futs):
             try:
-                yield f.result()
+                yield result(client, f)
             except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
                 if lost_cluster(e):
                     msg = escape(shorten(str(e))) or type(e).__name__
@@ -192,7 +190,4 @@ def _run_dask(client, spec, todo) -> Iterator:
                                      "--resume") from None
                 raise
     finally:
-        try:
-            client.cancel(futs)
-        except Exception:  # noqa: BLE001 - the scheduler may be gone
-            pass
+        cancel(client, futs)
