@@ -33,11 +33,21 @@ __all__ = [
     "check_size",
     "range_count",
     "check_horizon",
+    "T_MIN",
     "check_finite",
     "check_angle",
     "check_tolerance",
     "TOL_MAX",
 ]
+
+#: The shortest horizon T of a response, a map or a sweep [s], the one lower bound of
+#: every command and function. 0.1 s is five output samples at the command line's
+#: 0.02 s, and under a tenth of the fastest motion the recovery involves (the
+#: short-period mode of a light aircraft, 1 to 3 s): within it an elevator step
+#: has barely moved alpha and gamma has not yet turned, so no run can meet Eq. (21)
+#: and every one would be classed not recovered. A shorter T is a slip of units
+#: (milliseconds for seconds), refused rather than answered.
+T_MIN = 0.1
 
 #: Default limits. Raise one with ``raised(NAME=value)`` or ``--limit NAME=VALUE``.
 LIMITS = {
@@ -159,11 +169,13 @@ def check_horizon(T: float, dt: float | None = None) -> int:
     Raises
     ------
     InputError
-        Not finite, not 0 < dt <= T, T above the limit ``horizon``, or more
+        Not finite, T below :data:`T_MIN`, not 0 < dt <= T, T above the limit ``horizon``, or more
         output samples than the limit ``samples``.
     """
-    if not (isinstance(T, (int, float, np.floating, np.integer)) and math.isfinite(T) and T > 0):
-        raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
+    if not (isinstance(T, (int, float, np.floating, np.integer)) and math.isfinite(T)
+            and T >= T_MIN):
+        raise InputError(f"horizon T must be a finite number of at least {T_MIN:g} s "
+                         f"(spiralctl.validate.T_MIN), got {T}")
     if dt is not None and not (isinstance(dt, (int, float, np.floating, np.integer))
                                and math.isfinite(dt) and 0 < dt <= T):
         raise InputError(f"output interval dt must be in (0, T], got {dt}")

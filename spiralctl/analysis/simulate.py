@@ -124,6 +124,14 @@ class Response:
     model: str = "constant-speed"
     #: Thrust history [N] (speed-free model), else None.
     thrust: np.ndarray | None = field(default=None, repr=False)
+    #: gamma at t* [rad], from the integrator's dense output (None if no t*).
+    gamma_recovery: float | None = None
+    #: North, east, height at t* [m], from the integrator's dense output (None if no t*).
+    position_recovery: np.ndarray | None = field(default=None, repr=False)
+    #: Lowest height over [0, t*] [m] (None if no t*): the samples, and the dense
+    #: output at t* and at each upward crossing of gamma = 0 before it (where the
+    #: height has its minima).
+    height_min_recovery: float | None = None
 
     @property
     def overspeed(self) -> bool:
@@ -145,7 +153,10 @@ class Response:
 
     @property
     def height_lost(self) -> float:
-        """Height lost from the start to t* (or to the end if no t*) [m]."""
+        """Height lost from the start to t* (or to the end if no t*) [m]; at t* from
+        the integrator's dense output (:attr:`height_min_recovery`)."""
+        if self.t_recovery is not None and self.height_min_recovery is not None:
+            return float(-min(self.height_min_recovery, 0.0))
         tend = self.t_recovery if self.t_recovery is not None else self.t[-1]
         h = np.interp(tend, self.t, self.position[2])
         return float(-min(np.min(self.position[2][self.t <= tend], initial=0.0), h))
@@ -166,7 +177,9 @@ class Response:
         than :data:`spiralctl.analysis.criteria.SIGN_TOL`)."""
         if self.t_recovery is None:
             return False
-        return bool(np.min(self.gamma[self.t >= self.t_recovery])
+        g_star = self.gamma_recovery if self.gamma_recovery is not None else float(
+            np.interp(self.t_recovery, self.t, self.gamma))
+        return bool(np.min(self.gamma[self.t >= self.t_recovery], initial=g_star)
                     < self.turn.gamma - criteria.SIGN_TOL)
 
     def columns(self, degrees: bool = True) -> dict:
@@ -342,10 +355,9 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
 
     y0 = np.concatenate([mdl.quaternion_state(mdl.state(turn)), [0.0, 0.0, 0.0]]
                         + ([np.asarray(controller.x0, float)] if nc else []))
-    t_eval = np.arange(0.0, T + 0.5 * dt, dt)
-    t_eval = t_eval[t_eval <= T]
-    sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=t_eval, rtol=rtol, atol=atol,
-                    max_step=max_step, events=[stall, climb, pull_up, spent])
+    sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=_sample_times(T, dt), rtol=rtol,
+                    atol=atol, max_step=max_step, events=[stall, climb, pull_up, spent],
+                    dense_output=True)
     if sol.status == -1:
         status, msg = "failed", f"integrator failed: {sol.message}"
     elif sol.status == 1 and sol.t_events[3].size:
@@ -385,7 +397,10 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
             ev.append(te)
     t_rec = criteria.eq21_time(t, sg, sgd, ev)
     recovered = t_rec is not None and status != "stalled"
-    sus = criteria.sustained(t, gamma, x[5], t_rec, turn.gamma, T, stalled=status == "stalled",
+    at = None if t_rec is None else _at_recovery(sol, t_rec, mdl, uof, V, P, NQ, t, y)
+    # (the sustained verdict's lowest gamma over [t*, T] includes gamma(t*) itself)
+    ts, gs = (t, gamma) if at is None else (np.append(t, t_rec), np.append(gamma, at[0]))
+    sus = criteria.sustained(ts, gs, x[5], t_rec, turn.gamma, T, stalled=status == "stalled",
                              reached_T=status == "completed")
     return Response(turn=turn, d_delta_e=float(d_delta_e), T=float(T), t=t, x=x, u=u,
                     gamma=gamma, gamma_dot=gamma_dot, load_factor=nz, psi=psi,
@@ -394,7 +409,35 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
                     sustained=bool(sus),
                     V=xq[9].copy() if mdl.speed_free else np.full(t.size, float(V)),
                     model=mdl.name,
-                    thrust=mdl.outputs_q(xq, u, V, P)[4] if mdl.speed_free else None)
+                    thrust=mdl.outputs_q(xq, u, V, P)[4] if mdl.speed_free else None,
+                    gamma_recovery=None if at is None else at[0],
+                    position_recovery=None if at is None else at[1],
+                    height_min_recovery=None if at is None else at[2])
+
+
+def _sample_times(T, dt):
+    """The output samples 0, dt, 2 dt, ... and T itself as the last (T need not be a
+    multiple of dt; a last multiple within round-off of T becomes T)."""
+    t_eval = np.arange(0.0, T + 0.5 * dt, dt)
+    t_eval = t_eval[t_eval <= T]
+    if T - t_eval[-1] > 1e-9 * dt:
+        return np.append(t_eval, T)
+    t_eval[-1] = T
+    return t_eval
+
+
+def _at_recovery(sol, t_rec, mdl, uof, V, P, NQ, t, y):
+    """(gamma [rad], position [m], lowest height over [0, t*] [m]) at t* from the
+    integrator's dense output, not interpolated between the output samples."""
+    yr = sol.sol(t_rec)
+    sg = mdl.outputs_q(yr[:NQ], uof(t_rec, yr), V, P)[0]
+    gamma = float(np.arcsin(np.clip(sg, -1.0, 1.0)))
+    pos = np.array(yr[NQ:NQ + 3], float)
+    # the height's minima before t* are where gamma crosses 0 upwards: the
+    # integrator's located 'climb' events (and the start, a sample)
+    hs = [pos[2], *y[NQ + 2][t <= t_rec]]
+    hs += [float(ye[NQ + 2]) for te, ye in zip(sol.t_events[1], sol.y_events[1]) if te <= t_rec]
+    return gamma, pos, float(min(hs))
 
 
 # -- batch integration (recovery maps) ------------------------------------------

@@ -45,11 +45,14 @@ RESPONSE_DT = 0.02
 
 
 def horizon_float(text: str) -> float:
-    """argparse type: a response's horizon, at least one output interval."""
+    """argparse type: the horizon of a response, a map or a sweep, at least
+    :data:`spiralctl.validate.T_MIN` (the one bound of every command and function)."""
+    from ..validate import T_MIN
+
     v = finite_float(text)
-    if not v >= RESPONSE_DT:
-        raise argparse.ArgumentTypeError(f"must be at least {RESPONSE_DT:g} s (the output "
-                                         f"interval of the response), got {text!r}")
+    if not v >= T_MIN:
+        raise argparse.ArgumentTypeError(f"must be at least {T_MIN:g} s "
+                                         f"(spiralctl.validate.T_MIN), got {text!r}")
     return v
 
 
@@ -75,7 +78,7 @@ def step_args(p, what="elevator step"):
     p.add_argument("--de", type=finite_float, default=DEFAULT_DE_DEG, metavar="DEG",
                    help=f"{what} [deg], negative = nose-up pull (default {DEFAULT_DE_DEG:g})")
     p.add_argument("--T", type=horizon_float, default=20.0, metavar="S",
-                   help=f"horizon [s], at least {RESPONSE_DT:g} (default 20)")
+                   help="horizon [s], at least 0.1 (default 20)")
 
 
 def progress_disabled(no_progress: bool) -> bool:
@@ -275,8 +278,8 @@ def grid_args(g, parser=None):
                    help="bank angles [deg] (default 0:70:1)")
     g.add_argument("--gamma", type=range_arg, default=(-25.0, 0.0, 0.5),
                    metavar="START:STOP:STEP", help="flight-path angles [deg] (default -25:0:0.5)")
-    g.add_argument("--T", type=positive_float, default=20.0, metavar="S",
-                   help="horizon [s] (default 20)")
+    g.add_argument("--T", type=horizon_float, default=20.0, metavar="S",
+                   help="horizon [s], at least 0.1 (default 20)")
     g.add_argument("--alpha-stall", type=positive_float, default=None, metavar="DEG",
                    help="stall angle of attack [deg] (default: the aircraft file's)")
     g.add_argument("--criterion", choices=("eq21", "sustained"), default="eq21",

@@ -234,8 +234,10 @@ def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: floa
     check_condition(V, phi, 0.0 if gamma is None else gamma)
     if not (math.isfinite(d_delta_e) and abs(d_delta_e) < math.radians(40)):
         raise InputError(f"elevator step must be within +-40 deg, got {math.degrees(d_delta_e):g}")
-    if not (math.isfinite(T) and 0 < T <= 120):
-        raise InputError(f"horizon T must be in (0, 120] s, got {T:g}")
+    from ..validate import T_MIN
+
+    if not (math.isfinite(T) and T_MIN <= T <= 120):
+        raise InputError(f"horizon T must be in [{T_MIN:g}, 120] s, got {T:g}")
     model = JSBSimModel(jsbsim_aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
     # Guess for JSBSim from spiralctl at a typical glide.
     try:

@@ -712,8 +712,9 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
 
     mdl = get_model(model)
     rec.check_engine(engine)
-    if not (math.isfinite(T) and T > 0):
-        raise InputError(f"horizon T must be a finite number > 0 s, got {T}")
+    from ..validate import check_horizon
+
+    check_horizon(T)
     V, phi, gamma = (np.array(a, float).ravel() for a in np.broadcast_arrays(
         *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
     n = V.size

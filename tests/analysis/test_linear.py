@@ -134,7 +134,7 @@ def test_quasi_equilibrium_model(fig4):
     A1, B1 = model.jacobians(m1.x0, m1.u0, fig4.V, P)
     np.testing.assert_array_equal(m1.A, A1)
     dt = 1e-4
-    lr = m1.response(fig4.x, m1.u0, 10 * dt, dt)
+    lr = m1.response(fig4.x, m1.u0, 0.1, dt)  # (T_MIN: the shortest horizon)
     slope = (lr.x[:, 1] - lr.x[:, 0]) / dt
     expect = f1 + A1 @ (fig4.x - m1.x0)
     np.testing.assert_allclose(slope, expect, rtol=1e-3, atol=1e-3 * np.max(np.abs(expect)))

@@ -73,7 +73,7 @@ def _broken_file(tmp_path, old, new):
     (["trim", "--V", "35", "--phi", "60"], "alpha_stall"),
     (["trim", "--V", "nan"], "finite"),
     (["trim", "--aircraft", "/no/such/file.toml"], "not found"),
-    (["simulate", "--T", "0"], "--T: must be at least 0.02 s"),
+    (["simulate", "--T", "0"], "--T: must be at least 0.1 s"),
     (["simulate", "--de", "-60"], "beyond its travel"),
     (["simulate", "--csv", "/no/such/dir/x.csv"], "does not exist"),
     (["nosuchcommand"], "invalid choice"),
