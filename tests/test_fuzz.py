@@ -373,7 +373,8 @@ def test_fuzz_bodies(ac, m, I, Ixz):
     from spiralctl.aircraft.aircraft_file import check_physical
 
     d = {f.name: getattr(ac, f.name) for f in dataclasses.fields(ac)}
-    d.update(m=m, Ix=I[0], Iy=I[1], Iz=I[2], Ixz=Ixz)
+    d.update(m=m, Ix=I[0], Iy=I[1], Iz=I[2], Ixz=Ixz,
+             max_thrust=ac.max_thrust * m / ac.m)  # (thrust is checked per weight)
     import warnings
 
     try:

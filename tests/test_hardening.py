@@ -290,6 +290,9 @@ REAL = {
 def _body(ac, **kw):
     """The fields check_physical reads, with an Ixz if given (the model may not have it)."""
     d = {f.name: getattr(ac, f.name) for f in dataclasses.fields(ac)}
+    if "m" in kw:  # the thrusts of an aircraft of that mass (they are checked per weight)
+        d.update(max_thrust=ac.max_thrust * kw["m"] / ac.m,
+                 idle_thrust=ac.idle_thrust * kw["m"] / ac.m)
     d.update(kw)
     return types.SimpleNamespace(**d)
 

@@ -109,6 +109,14 @@ PLAUSIBLE = {
     "cbar": (0.01, 50.0, "m"), "rho": (1e-3, 2.0, "kg/m^3"), "g": (0.1, 30.0, "m/s^2"),
     "gyration": (0.01, 100.0, "m"),
 }
+#: Largest full-power static thrust of an aircraft per its weight [-] (fighters with
+#: afterburner reach about 1.3, aerobatic light aircraft 0.6), and the largest idle
+#: thrust, or windmilling drag when negative, per weight (an airframe's whole drag in
+#: a glide is about a tenth of its weight).
+THRUST_WEIGHT_MAX = 2.0
+IDLE_WEIGHT_MAX = 0.5
+#: Range of the speed at which the full-power thrust falls to 0 [m/s].
+THRUST_SPEED_RANGE = (1.0, 1000.0)
 #: Largest magnitude of any aerodynamic coefficient (real derivatives are O(0.01-50)).
 AERO_MAX = 1000.0
 #: Relative slack of the inertia triangle inequality (rounding of published data);
@@ -385,7 +393,11 @@ def check_physical(ac: "Aircraft") -> None:
     rigid body (each at most the sum of the other two, to 0.1 % for rounded
     data); a positive lift slope ``CLa`` from alpha = 0 to the stall; the
     alpha range of the data (``alpha_data_min``, ``alpha_data_max``) both or
-    neither given, finite, min < max.
+    neither given, finite, min < max; the thrust terms of the speed-free model
+    within what an aircraft can have: a full-power static thrust ``max_thrust`` in
+    (0, :data:`THRUST_WEIGHT_MAX`] weights, an idle thrust ``idle_thrust`` within
+    +-:data:`IDLE_WEIGHT_MAX` weights and not above the full-power thrust, a
+    ``max_thrust_speed`` within :data:`THRUST_SPEED_RANGE`.
 
     Raises
     ------
@@ -441,12 +453,38 @@ def check_physical(ac: "Aircraft") -> None:
             math.isfinite(lo) and math.isfinite(hi) and lo < hi):
         raise InputError(f"limits.alpha_data_min: the alpha range of the data needs both "
                          f"ends or neither, finite, min < max; got {lo!r}, {hi!r} rad")
+    _check_thrust(ac)
     a = np.linspace(0.0, ac.alpha_stall, 16)
     cla = np.polynomial.polynomial.polyval(a, ac.aero["CLa"]) if "CLa" in ac.aero else None
     if cla is not None and not np.all(cla > 0):
         j = int(np.argmax(~(cla > 0)))
         raise InputError(f"aero.CLa: the lift slope must be > 0 below the stall, got "
                          f"{cla[j]:.4g} 1/rad at alpha = {math.degrees(a[j]):.3g} deg")
+
+
+def _check_thrust(ac) -> None:
+    """The thrust terms of :func:`check_physical`."""
+    W = ac.m * ac.g
+    idle = getattr(ac, "idle_thrust", 0.0)
+    top = getattr(ac, "max_thrust", None)
+    vmax = getattr(ac, "max_thrust_speed", None)
+    for k, v in (("idle_thrust", idle), ("max_thrust", top), ("max_thrust_speed", vmax)):
+        if v is not None and not (isinstance(v, (int, float)) and math.isfinite(v)):
+            raise InputError(f"propulsion.{k}: must be a finite number, got {v!r}")
+    if top is not None and not 0 < top <= THRUST_WEIGHT_MAX * W:
+        raise InputError(f"propulsion.max_thrust: {top:.4g} N is implausible for a weight of "
+                         f"{W:.4g} N (must be > 0 and at most {THRUST_WEIGHT_MAX:g} weights)")
+    if abs(idle) > IDLE_WEIGHT_MAX * W:
+        raise InputError(f"propulsion.idle_thrust: {idle:.4g} N is implausible for a weight "
+                         f"of {W:.4g} N (must be within +-{IDLE_WEIGHT_MAX:g} weights = "
+                         f"+-{IDLE_WEIGHT_MAX * W:.4g} N)")
+    if top is not None and idle > top:
+        raise InputError(f"propulsion.idle_thrust: {idle:.4g} N is more than the full-power "
+                         f"thrust propulsion.max_thrust = {top:.4g} N")
+    lo, hi = THRUST_SPEED_RANGE
+    if vmax is not None and not lo <= vmax <= hi:
+        raise InputError(f"propulsion.max_thrust_speed: {vmax:.4g} m/s is implausible (must "
+                         f"be within [{lo:g}, {hi:g}] m/s)")
 
 
 # -- loading ---------------------------------------------------------------

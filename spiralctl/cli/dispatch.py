@@ -124,13 +124,74 @@ def main(argv=None) -> int:
         _silence_stdout()
         return 0
     except MemoryError:
-        return _error("out of memory: the request is too large for this machine (lower a "
-                      "size; the limits are in spiralctl.validate.LIMITS)")
+        return _error("out of memory: the request is too large for this machine"
+                      f"{_address_space()} (lower a size; the limits are in "
+                      "spiralctl.validate.LIMITS)")
+    except ImportError as e:  # a library's shared object that could not be mapped
+        if not _out_of_memory(e):
+            raise
+        return _error(f"out of memory: {_cause(e)}{_address_space()}; raise the limit "
+                      "or free memory")
+    except RuntimeError as e:
+        if "can't start new thread" not in str(e):
+            raise
+        return _error("cannot start a thread: the process is at its limit of threads or of "
+                      f"memory{_address_space()} (see ulimit -u and -v; NUMBA_NUM_THREADS=1 "
+                      "runs the kernel on one thread)")
     except OSError as e:  # stdout on a full device, or any write not caught nearer
+        if _out_of_memory(e):
+            return _error(f"out of memory: {_cause(e)}{_address_space()}; raise the limit "
+                          "or free memory")
+        if e.filename is None and e.errno is None:  # raised by a library, not a write
+            return _error(f"system error: {_cause(e)}")
         if e.filename is None:
             _silence_stdout()
         where = f" {e.filename}" if e.filename else " standard output"
         return _error(f"cannot write{where} ({e.strerror or type(e).__name__})")
+
+
+def _chain(e: BaseException):
+    """`e` and the exceptions it was raised from or while handling."""
+    seen = []
+    while e is not None and e not in seen:
+        seen.append(e)
+        e = e.__cause__ or e.__context__
+    return seen
+
+
+def _out_of_memory(e: OSError) -> bool:
+    """An OSError (or one it came from) that says memory ran out: ENOMEM, or a shared
+    library that could not be mapped (the loader's words under ``ulimit -v``)."""
+    import errno
+
+    return any(getattr(x, "errno", None) == errno.ENOMEM or isinstance(x, MemoryError)
+               or "failed to map segment" in str(x) or "cannot allocate memory" in str(x).lower()
+               for x in _chain(e))
+
+
+def _cause(e: OSError) -> str:
+    """What failed, in a few words: a shared library that could not be loaded is named."""
+    import os
+    import re
+
+    for x in _chain(e):
+        m = re.search(r"([^\s:'\"]+\.so[.\d]*)", str(x))
+        if m:
+            return f"cannot load the shared library {os.path.basename(m.group(1))}"
+    return cut_echoes(" ".join(str(e).split()) or type(e).__name__)
+
+
+def _address_space() -> str:
+    """' under the address-space limit of N MB (ulimit -v)' when the process has one."""
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError, AttributeError):
+        return ""
+    if soft == resource.RLIM_INFINITY:
+        return ""
+    return f" under the address-space limit of {soft / 2**20:.0f} MB (ulimit -v)"
 
 
 def _run_with_limits(args):
@@ -170,13 +231,32 @@ class _WarnOnce:
                 pass
 
 
+#: The longest value an error line echoes whole [characters], and the longest line.
+ECHO_MAX, LINE_MAX = 60, 600
+
+
+def cut_echoes(message: str, width: int = ECHO_MAX, line: int = LINE_MAX) -> str:
+    """`message` with each quoted value longer than `width` characters cut to `width`
+    and "..." (a 100 kB --V is echoed as its first 60 characters), the whole cut to
+    `line` characters."""
+    import re
+
+    def cut(m):
+        q, body = m.group(1), m.group(2)
+        return f"{q}{body[:width]}...{q}"
+
+    text = re.sub(r"(['\"])([^'\"]{%d,})\1" % (width + 1), cut, str(message))
+    return text if len(text) <= line else text[:line] + "..."
+
+
 def _error(message: str) -> int:
-    """Print the one error line (control characters escaped: no forged lines); code 2."""
+    """Print the one error line (control characters escaped: no forged lines, echoed
+    values cut to a readable length); code 2."""
     from ..io.output import escape
 
     try:
         if sys.stderr is not None:
-            print(f"spiralctl: error: {escape(message)}", file=sys.stderr)
+            print(f"spiralctl: error: {escape(cut_echoes(message))}", file=sys.stderr)
             sys.stderr.flush()
     except (OSError, ValueError):  # stderr full or closed: nowhere to say it
         pass
