@@ -207,21 +207,34 @@ def completed(client, futures):
                 break
             except queue.Empty:
                 pass
-            try:
-                info = within(lambda: client.scheduler_info(n_workers=-1), half)
-            except TimeoutError:
-                client.lost = True
-                raise TimeoutError(f"the scheduler did not answer within the "
-                                   f"--scheduler-timeout of {client.deadline:g} s") from None
-            if not info.get("workers"):
-                client.lost = True
-                raise TimeoutError("the scheduler has no worker left") from None
+            _alive(client, half)
         yield f
 
 
+def _alive(client, timeout):
+    """Nothing if the scheduler answers a status request within `timeout` and has a
+    worker; else a TimeoutError naming which (the client is then lost)."""
+    try:
+        info = within(lambda: client.scheduler_info(n_workers=-1), timeout)
+    except TimeoutError:
+        client.lost = True
+        raise TimeoutError(f"the scheduler did not answer within the "
+                           f"--scheduler-timeout of {client.deadline:g} s") from None
+    if not info.get("workers"):
+        client.lost = True
+        raise TimeoutError("the scheduler has no worker left")
+
+
 def result(client, future):
-    """``future.result()`` (of a finished future) within the deadline."""
-    return future.result(timeout=client.deadline)
+    """``future.result()`` of a finished future. Its data may have to be computed
+    again (its worker died after finishing it): each half deadline without it, the
+    scheduler must answer a status request within the other half and have a worker."""
+    half = client.deadline / 2
+    while True:
+        try:
+            return future.result(timeout=half)
+        except TimeoutError:
+            _alive(client, half)
 
 
 def cancel(client, futures):
