@@ -547,6 +547,18 @@ def _on_cluster(names, settings, scheduler, connect_timeout, finish):
         close(client)
 
 
+def _writable_folder(out_dir: Path) -> Path:
+    """`out_dir`, created if need be, once a file could be made in it (or InputError)."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+        probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".probe.", delete=True)
+        probe.close()
+    except OSError as e:
+        raise InputError(f"cannot write in {out_dir} ({e.strerror or type(e).__name__})") \
+            from None
+    return out_dir
+
+
 def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, tau: float = TAU,
           crosscheck: bool = True, altitude: float = 1000.0, T: float = 20.0, out_dir=None,
           resume: bool = False, progress=None, scheduler: str | None = None,
@@ -630,15 +642,7 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
     settings = _settings(speed_factors, phi, gammas, tau, crosscheck, altitude, T)
     if resume and out_dir is None:
         raise InputError("resume needs an output directory")
-    if out_dir is not None:
-        out_dir = Path(out_dir)
-        try:
-            out_dir.mkdir(parents=True, exist_ok=True)
-            probe = tempfile.NamedTemporaryFile(dir=out_dir, prefix=".probe.", delete=True)
-            probe.close()
-        except OSError as e:
-            raise InputError(f"cannot write in {out_dir} ({e.strerror or type(e).__name__})") \
-                from None
+    out_dir = None if out_dir is None else _writable_folder(Path(out_dir))
     rows, reused, todo = [], [], []
     for name in names:
         path = None if out_dir is None else out_dir / f"{name}.json"

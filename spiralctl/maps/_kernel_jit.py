@@ -480,18 +480,14 @@ def integrate(y0, u, V, P, T, alpha_stop, stop_at_rec, rtol, atol, h0, h_max,
     ``decide``: stop (status recovered) once both verdicts are known: t*
     met and sin(gamma) fallen below ``sg0`` = sin(gamma0) after it.
 
-    ``C``: the law vector of the controller flying (the recovery law or the
-    pilot, see _law_rates; empty: none, the controls are `u`). With a
-    controller, the state carries its states (and its clock) after the
-    airframe's, the controls are its surface positions, and the error norm
-    runs over all of it, as integrate_batch with a controller.
-    ``phi_level`` >= 0: record the first time |phi| < phi_level. ``W``: the work
-    array, shape (9, >= the state's length): rows 0-6 the stages, 7 the state,
-    8 the stage argument.
-
-    res: the RES_* columns of spiralctl.codes (t_level NaN: never, or not
-    asked). An airframe state of 10 values is the speed-free model's (V
-    last; `V` unused, `P` its parameters).
+    ``C``: the law vector of the controller flying (the law or the pilot, see
+    _law_rates; empty: none, the controls are `u`); its states (and clock)
+    follow the airframe's, the controls are its surface positions, the error
+    norm runs over all of it. ``phi_level`` >= 0: record the first time |phi| <
+    phi_level. ``W``: the work array, shape (9, >= the state's length): rows
+    0-6 the stages, 7 the state, 8 the stage argument. res: the RES_* columns
+    of spiralctl.codes (t_level NaN: never, or not asked). An airframe state of
+    10 values is the speed-free model's (V last; `V` unused, `P` its parameters).
     """
     nan = math.nan
     ns = y0.shape[0]

@@ -103,7 +103,7 @@ def test_check_horizon_is_the_one_bound():
 
 
 def test_every_function_refuses_a_horizon_below_T_MIN(ac, fig5, tmp_path):
-    from spiralctl.law.law import law_cells
+    from spiralctl.law.law import design, law_cells
     from spiralctl.maps.recovery import classify_cells, recovery, recovery_map
     from spiralctl.sweep.executors import run_sweep
     from spiralctl.sweep.variants import SweepSpec
@@ -116,7 +116,7 @@ def test_every_function_refuses_a_horizon_below_T_MIN(ac, fig5, tmp_path):
                                                  np.radians([-5.0]), T=T),
         "recovery_map": lambda: recovery_map(ac, 35.0, np.radians([20.0]), np.radians([-5.0]),
                                              T=T),
-        "law_cells": lambda: law_cells(None, ac, 35.0, np.radians([20.0]), np.radians([-5.0]), T=T),
+        "law_cells": lambda: law_cells(design(ac), ac, 35.0, np.radians([20.0]), np.radians([-5.0]), T=T),
         "run_sweep": lambda: run_sweep(SweepSpec(aircraft=ac, V=(35.0,), phi=(0.3,),
                                                  gamma=(-0.1,), criterion={"T": T}),
                                        tmp_path / "s"),
