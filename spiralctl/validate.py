@@ -58,7 +58,7 @@ LIMITS = {
 #: What each limit bounds (for the docs and ``--help``).
 LIMIT_HELP = {
     "grid_points": "points of one range start:stop:step (one axis of a map or a --vary family)",
-    "cells": "cells of one map (V x phi0 x gamma0); 'map --force' lifts it",
+    "cells": "cells of one map (V x phi0 x gamma0); '--limit cells=N' raises it",
     "hq_cells": "cells of one handling-qualities grid (hq: V x phi0)",
     "sweep_cells": "cells of one sweep (variants x V x phi0 x gamma0)",
     "variants": "aircraft variants of one sweep (Monte Carlo draws or family members)",

@@ -93,7 +93,7 @@ def test_map_grid_is_not_built_before_the_cell_check(monkeypatch, capsys):
 
     monkeypatch.setattr(rec, "grid", boom)
     assert main(["map", "--phi", "0:70:0.01", "--gamma", "-25:0:0.01"]) == 2
-    assert "without --force" in capsys.readouterr().err
+    assert "raise it with --limit cells=" in capsys.readouterr().err
 
 
 # -- 3. no traceback ------------------------------------------------------------

@@ -53,8 +53,16 @@ def horizon_float(text: str) -> float:
     return v
 
 
+def path_arg(text: str) -> str:
+    """argparse type of every path option: any name but the empty one (``--plot ""``
+    would otherwise write nothing, silently)."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"an empty path {text!r}: give a file or folder name")
+    return text
+
+
 def aircraft_arg(p):
-    p.add_argument("--aircraft", metavar="FILE", default=None,
+    p.add_argument("--aircraft", type=path_arg, metavar="FILE", default=None,
                    help="aircraft data file (TOML, see the docs); default: the shipped "
                         "Appendix A aircraft of the paper")
 
@@ -76,6 +84,17 @@ def step_args(p, what="elevator step"):
                    help=f"{what} [deg], negative = nose-up pull (default {DEFAULT_DE_DEG:g})")
     p.add_argument("--T", type=horizon_float, default=20.0, metavar="S",
                    help=f"horizon [s], at least {RESPONSE_DT:g} (default 20)")
+
+
+#: Help text of the one progress flag (``--no-progress``, alias ``--quiet``).
+PROGRESS_HELP = ("no progress on stderr (alias --quiet; none either when stderr is not a "
+                 "terminal)")
+
+
+def progress_arg(p, what="progress bar"):
+    """``--no-progress`` (alias ``--quiet``) of every command that shows progress."""
+    p.add_argument("--no-progress", "--quiet", dest="no_progress", action="store_true",
+                   help=PROGRESS_HELP.replace("progress", what, 1))
 
 
 def progress_disabled(no_progress: bool) -> bool:
@@ -162,6 +181,50 @@ def json_arg(p):
     p.add_argument("--json", action="store_true", help=JSON_HELP)
 
 
+#: Option names users reach for, and the option they mean (a hint of an
+#: unrecognised option, when the command has that option).
+OPTION_ALIASES = {
+    "--bank": "--phi", "--roll": "--phi", "--bank-angle": "--phi",
+    "--flight-path": "--gamma", "--flight-path-angle": "--gamma", "--fpa": "--gamma",
+    "--glide": "--gamma", "--glide-angle": "--gamma", "--path-angle": "--gamma",
+    "--speed": "--V", "--airspeed": "--V", "--velocity": "--V", "--tas": "--V",
+    "--horizon": "--T", "--time": "--T", "--duration": "--T", "--tmax": "--T",
+    "--elevator": "--de", "--delta-e": "--de", "--pull": "--de",
+    "--output": "--out", "--outdir": "--out", "-o": "--out",
+    "--png": "--plot", "--figure": "--plot", "--fig": "--plot",
+    "--threads": "--workers", "--jobs": "--workers", "-j": "--workers",
+    "--silent": "--no-progress", "--no-bar": "--no-progress",
+    "--alpha-max": "--alpha-stall", "--stall": "--alpha-stall",
+    "--force": "--limit",
+}
+
+
+def suggest(word: str, choices, aliases=None) -> str | None:
+    """The choice `word` most likely meant, or None: the option of an alias (None if
+    the command lacks it), the same letters in another case or order, else the
+    closest by :func:`difflib.get_close_matches`."""
+    import difflib
+
+    choices = list(choices)
+    if word in choices:
+        return None
+    aliases = aliases or {}
+    if word.lower() in aliases:  # a known synonym: its option, or none (not a look-alike)
+        hit = aliases[word.lower()]
+        return hit if hit in choices else None
+    for same in (lambda c: c.lower() == word.lower(),  # another case: cnb for Cnb
+                 lambda c: sorted(c.lower()) == sorted(word.lower())):  # Cbn for Cnb
+        hits = [c for c in choices if same(c)]
+        if hits:
+            return hits[0]
+    close = difflib.get_close_matches(word, choices, n=1, cutoff=0.6)
+    if not close:  # e.g. cnb for Cnb, clp for Clp: compare without case
+        low = {c.lower(): c for c in choices}
+        close = [low[c] for c in difflib.get_close_matches(word.lower(), list(low), n=1,
+                                                            cutoff=0.6)]
+    return close[0] if close else None
+
+
 def jsonable(v):
     """Plain JSON types; NaN and infinities become None (strict JSON has no NaN)."""
     import numpy as np
@@ -195,7 +258,13 @@ def print_json(command: str, result: dict, files=None) -> None:
     out = {"command": command, "version": package_version()}
     out.update(result)
     out["files"] = {k: str(v) for k, v in (files or {}).items() if v}
-    print(json.dumps(jsonable(out), indent=2, allow_nan=False))
+    text = json.dumps(jsonable(out), indent=2, allow_nan=False)
+    print(text)
+    JSON_PRINTED.append(command)  # (an error after it adds no second object)
+
+
+#: Commands whose one JSON object is on stdout already in this run (reset by main).
+JSON_PRINTED: list = []
 
 
 def esc(text):
@@ -391,6 +460,11 @@ def load_arg(text: str):
     if not eq or not name.strip():
         raise argparse.ArgumentTypeError(f"expected NAME=KG, got {text!r}")
     return name.strip(), finite_float(kg)
+
+
+def did_you_mean(hint) -> str:
+    """' (did you mean X?)' or ''."""
+    return f" (did you mean {hint}?)" if hint else ""
 
 
 def jsbsim_args(p):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from .common import (aircraft_arg, check_horizon_arg, check_writable, condition_args, json_arg,
-                     model_args, print_json, print_written, step_args, trim_from)
+                     model_args, path_arg, print_json, print_written, step_args, trim_from)
 
 
 def add_parser(sub):
@@ -21,7 +21,7 @@ def add_parser(sub):
     condition_args(p)
     step_args(p)
     aircraft_arg(p)
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="plot nonlinear vs linear about the turn (Fig. 8) and about the "
                         "quasi-equilibrium (Fig. 9), side by side")
     json_arg(p)

@@ -7,7 +7,7 @@ import math
 import warnings
 
 from .common import (aircraft_from, check_writable, DEFAULT_PHI_DEG, DEFAULT_V, finite_float,
-                     jsbsim_args, loading, positive_float, print_json, step_args)
+                     jsbsim_args, loading, path_arg, positive_float, print_json, step_args)
 
 
 def add_parser(sub):
@@ -22,7 +22,7 @@ def add_parser(sub):
                                    "min/max, bank max/final, alpha max, height lost, the "
                                    "Eq. (21) verdict and the RMS gaps.")
     p.add_argument("--jsbsim", metavar="AIRCRAFT", required=True, help="JSBSim aircraft name")
-    p.add_argument("--aircraft", metavar="FILE", default=None,
+    p.add_argument("--aircraft", type=path_arg, metavar="FILE", default=None,
                    help="spiralctl aircraft file (default: imported from --jsbsim now, at --V "
                         "and --altitude, its fits through JSBSim's values and alpha-slopes at "
                         "the turn compared)")
@@ -35,7 +35,7 @@ def add_parser(sub):
                         "given, JSBSim is trimmed with the speed-holding force)")
     step_args(p)
     jsbsim_args(p)
-    p.add_argument("--plot", metavar="FILE.png", help="overlay the three time histories")
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png", help="overlay the three time histories")
     p.add_argument("--json", action="store_true", help="print the comparison as JSON")
     return p
 

@@ -13,11 +13,13 @@ from ..errors import SpiralctlError
 from . import (compare_linear, crosscheck, eig, fleet, hq, import_jsbsim, recover, reproduce,
                simulate, sweep, trim)
 from . import map as map_command
-from .common import package_version, positive_float, UsageError
+from .common import (did_you_mean, JSON_PRINTED, OPTION_ALIASES, package_version, positive_float,
+                     suggest, UsageError)
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports errors as one line with exit code 2."""
+    """argparse that reports errors as one line with exit code 2, with a hint for a
+    misspelt option or choice ("did you mean --V?")."""
 
     def error(self, message):
         # main() prints "spiralctl: error: ..."; name the subcommand, not the
@@ -25,8 +27,44 @@ class _Parser(argparse.ArgumentParser):
         from ..io.output import escape
 
         where = self.prog.partition(" ")[2]
-        message = escape(message)  # an argument may hold a newline or a terminal escape
+        message = escape(message + _choice_hint(message))  # (an argument may hold a newline)
         raise UsageError(f"{where}: {message}" if where else message)
+
+    def parse_args(self, args=None, namespace=None):
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:
+            sub = self._subparser(getattr(ns, "command", None))
+            (sub or self).error("unrecognized arguments: " + " ".join(extras)
+                                + _option_hint(extras, sub or self))
+        return ns
+
+    def _subparser(self, name):
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                return action.choices.get(name)
+        return None
+
+
+def _option_hint(extras, parser) -> str:
+    """' (did you mean --V?)' for the first unrecognised option that resembles one of
+    `parser`'s (or an alias of :data:`.common.OPTION_ALIASES`), else ''."""
+    opts = [o for a in parser._actions for o in a.option_strings if a.help != argparse.SUPPRESS]
+    for word in extras:
+        if word.startswith("-") and len(word) > 1:
+            hit = suggest(word.partition("=")[0], opts, OPTION_ALIASES)
+            if hit:
+                return did_you_mean(hit)
+    return ""
+
+
+def _choice_hint(message) -> str:
+    """' (did you mean map?)' of argparse's "invalid choice: 'mpa' (choose from ...)"."""
+    import re
+
+    m = re.search(r"invalid choice: '(.*)' \(choose from (.*)\)$", message)
+    if not m:
+        return ""
+    return did_you_mean(suggest(m.group(1), re.findall(r"'([^']*)'", m.group(2))))
 
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
@@ -100,7 +138,57 @@ class _VersionAction(argparse.Action):
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``spiralctl`` console script; returns the exit code."""
+    """Entry point of the ``spiralctl`` console script; returns the exit code.
+
+    An error is one line on stderr and exit code 2; with ``--json`` it is also one
+    JSON object on stdout, ``{"command": ..., "version": ..., "error": {"type": ...,
+    "message": ...}}`` (:func:`_json_error`).
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    JSON_PRINTED.clear()
+    try:
+        return _dispatch(argv)
+    except _Failed as f:
+        if _wants_json(argv) and not JSON_PRINTED:  # (one JSON object on stdout, not two)
+            _json_error(argv, f.kind, f.message)
+        return _error(f.message)
+
+
+class _Failed(Exception):
+    """The error of a command line: its type (the exception's class name) and message."""
+
+    def __init__(self, kind, message):
+        super().__init__(message)
+        self.kind, self.message = kind, message
+
+
+def _wants_json(argv) -> bool:
+    """--json among the options (before a ``--``)."""
+    for a in argv:
+        if a == "--":
+            return False
+        if a == "--json":
+            return True
+    return False
+
+
+def _json_error(argv, kind, message):
+    """The error as the one JSON object of ``--json`` on stdout."""
+    import json
+
+    from ..io.output import escape
+
+    command = next((a for a in argv if a in COMMANDS), None)
+    out = {"command": command, "version": package_version(),
+           "error": {"type": kind, "message": escape(message)}}
+    try:
+        if sys.stdout is not None:
+            print(json.dumps(out), flush=True)
+    except (OSError, ValueError):  # stdout full or closed: the stderr line is the report
+        pass
+
+
+def _dispatch(argv) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -112,11 +200,11 @@ def main(argv=None) -> int:
             warnings.showwarning = _WarnOnce()
             code = _run_with_limits(args)
         if sys.stdout is None:  # started with stdout closed: the output went nowhere
-            return _error("standard output is closed: the output was lost")
+            raise _Failed("OSError", "standard output is closed: the output was lost")
         sys.stdout.flush()  # a full stdout fails here, not at exit
         return code
     except SpiralctlError as e:
-        return _error(str(e))
+        raise _Failed(type(e).__name__, str(e)) from None
     except KeyboardInterrupt:
         print("spiralctl: interrupted", file=sys.stderr)
         return 130
@@ -124,13 +212,17 @@ def main(argv=None) -> int:
         _silence_stdout()
         return 0
     except MemoryError:
-        return _error("out of memory: the request is too large for this machine (lower a "
-                      "size; the limits are in spiralctl.validate.LIMITS)")
+        raise _Failed("MemoryError", _OUT_OF_MEMORY) from None
     except OSError as e:  # stdout on a full device, or any write not caught nearer
         if e.filename is None:
             _silence_stdout()
         where = f" {e.filename}" if e.filename else " standard output"
-        return _error(f"cannot write{where} ({e.strerror or type(e).__name__})")
+        raise _Failed(type(e).__name__,
+                      f"cannot write{where} ({e.strerror or type(e).__name__})") from None
+
+
+_OUT_OF_MEMORY = ("out of memory: the request is too large for this machine (lower a size; "
+                  "the limits are in spiralctl.validate.LIMITS)")
 
 
 def _run_with_limits(args):

@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .common import check_writable, finite_float, print_json, UsageError, write_csv
+from .common import (check_writable, finite_float, path_arg, print_json, progress_arg, UsageError,
+                     write_csv)
 
 
 def _names_arg(text: str):
@@ -44,16 +45,15 @@ def add_parser(sub):
     p.add_argument("--no-crosscheck", action="store_true",
                    help="leave out the cross-check against JSBSim")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    p.add_argument("--csv", metavar="FILE", help="write one line per row as CSV")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--csv", type=path_arg, metavar="FILE", help="write one line per row as CSV")
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="dot chart of the boundary bank per aircraft and speed")
-    p.add_argument("--out", metavar="DIR",
+    p.add_argument("--out", type=path_arg, metavar="DIR",
                    help="write one JSON file per aircraft there (DIR/NAME.json), as each is done")
     p.add_argument("--resume", action="store_true",
                    help="with --out: reuse the aircraft files already there that parse, hold "
                         "the expected keys and were computed with the same settings")
-    p.add_argument("--no-progress", action="store_true",
-                   help="no progress line per aircraft on stderr")
+    progress_arg(p, "progress line per aircraft")
     return p
 
 

@@ -7,7 +7,7 @@ import math
 import re
 
 from .common import (aircraft_arg, aircraft_from, check_writable, DEFAULT_V, finite_float,
-                     print_json, range_arg, UsageError, write_csv)
+                     path_arg, print_json, range_arg, UsageError, write_csv)
 
 
 def _hq_class(text: str) -> str:
@@ -47,9 +47,9 @@ def add_parser(sub):
                         "descent)")
     aircraft_arg(p)
     p.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="plot the levels over the V x phi grid, one panel per requirement")
-    p.add_argument("--out", metavar="FILE.csv", help="write one row per grid cell as CSV")
+    p.add_argument("--out", type=path_arg, metavar="FILE.csv", help="write one row per grid cell as CSV")
     return p
 
 

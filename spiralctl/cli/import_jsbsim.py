@@ -5,8 +5,8 @@ from __future__ import annotations
 import argparse
 import math
 
-from .common import (check_writable, finite_float, jsbsim_args, json_arg, loading, positive_float,
-                     print_json)
+from .common import (check_writable, finite_float, jsbsim_args, json_arg, loading, path_arg,
+                     positive_float, print_json)
 
 
 def _alpha_range_arg(text: str):
@@ -35,7 +35,7 @@ def add_parser(sub):
                                    "lift still rising at the top of the probe (alpha_stall "
                                    "is then only the probe's edge).")
     p.add_argument("aircraft", metavar="AIRCRAFT", help="JSBSim aircraft name (e.g. c172p)")
-    p.add_argument("--out", metavar="FILE.toml", required=True, help="aircraft file to write")
+    p.add_argument("--out", type=path_arg, metavar="FILE.toml", required=True, help="aircraft file to write")
     p.add_argument("--V", type=positive_float, default=35.0, metavar="M_S",
                    help="probe speed [m/s] (default 35)")
     p.add_argument("--alpha", type=_alpha_range_arg, default=None, metavar="LOW:HIGH",
@@ -69,13 +69,15 @@ def run(args):
     if args.json:
         print_json("import-jsbsim", {
             "aircraft": args.aircraft, "evaluations": r.probe.evaluations,
-            "seconds": r.seconds, "alpha_range_deg": [lo, hi],
+            "probe_time_s": r.probe.seconds, "time_s": r.seconds, "alpha_range_deg": [lo, hi],
             "alpha_stall_deg": math.degrees(r.alpha_stall),
             "match_alpha_deg": None if r.probe.match_alpha is None
             else math.degrees(r.probe.match_alpha),
             "warnings": [str(w) for w in r.warnings]}, {"out": args.out})
         return 0
-    print(f"JSBSim {args.aircraft}: {r.probe.evaluations} evaluations in {r.seconds:.2f} s; "
+    # (the probe's time, as the file's header gives it; the whole import took longer)
+    print(f"JSBSim {args.aircraft}: {r.probe.evaluations} evaluations in "
+          f"{r.probe.seconds:.2f} s (import {r.seconds:.2f} s); "
           f"derivatives fitted over alpha {lo:.1f}..{hi:.1f} deg, alpha_stall "
           f"{math.degrees(r.alpha_stall):.2f} deg, {len(r.warnings)} warning(s)")
     print(f"wrote {args.out}")

@@ -6,7 +6,8 @@ import math
 import sys
 
 from .common import (aircraft_arg, aircraft_from, batch_model_kw, check_writable, grid_args,
-                     grid_cells, int_at_least_1, json_arg, print_json, print_written,
+                     grid_cells, int_at_least_1, json_arg, path_arg, print_json, print_written,
+                     progress_arg,
                      progress_disabled, quiet_dask, scheduler_args, scheduler_timeout_of,
                      speeds_of, UsageError, write_csv)
 
@@ -34,7 +35,7 @@ def _bar(no_progress: bool, **kw):
     return tqdm(file=sys.stderr, **kw)
 
 
-#: Largest grid (cells) run without --force: the default of the limit ``cells`` of
+#: Largest grid (cells) of a map: the default of the limit ``cells`` of
 #: :mod:`spiralctl.validate` (``--limit cells=N`` raises it).
 MAP_MAX_CELLS = 20000
 
@@ -51,8 +52,8 @@ def add_parser(sub):
                                    "grid.")
     grid_args(p)
     aircraft_arg(p)
-    p.add_argument("--out", metavar="FILE.csv", help="write one row per cell as CSV")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--out", type=path_arg, metavar="FILE.csv", help="write one row per cell as CSV")
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="plot the classified map with its boundary (as paper Figs. 6-7)")
     p.add_argument("--metric", choices=("height_lost", "height_lost_total", "t_recovery",
                                         "load_factor_max", "alpha_max", "V_max"), default=None,
@@ -61,14 +62,14 @@ def add_parser(sub):
                         "time to recover [s], peak load factor, peak alpha [deg], peak speed "
                         "[m/s], with --model speed-free); the CSV always has them all")
     p.add_argument("--force", action="store_true",
-                   help=f"allow a grid of more than {MAP_MAX_CELLS} cells")
+                   help=f"deprecated, use --limit cells=N: still lifts the limit of "
+                        f"{MAP_MAX_CELLS} cells to this grid's size, with a warning")
     ex = p.add_mutually_exclusive_group()
     ex.add_argument("--workers", type=int_at_least_1("--workers"), default=None, metavar="N",
                     help="threads of the compiled map kernel, at most the machine's cores "
                          "(default: every core)")
     scheduler_args(ex, p)
-    p.add_argument("--no-progress", action="store_true",
-                   help="no progress bar (none either when stderr is not a terminal)")
+    progress_arg(p)
     json_arg(p)
     p.add_argument("--law", action="store_true",
                    help="also fly the designed recovery law (spiralctl.law.law, designed once at "
@@ -98,9 +99,14 @@ def run(args):
         # Sizes from the range arithmetic, checked before any grid is built.
         n = grid_cells(Vs, args)
         max_cells = limit("cells")
-        if n > max_cells and not args.force:
-            raise InputError(f"{n} cells is more than the maximum of {max_cells:g} without "
-                             "--force (or --limit cells=N)")
+        if n > max_cells and args.force:
+            import warnings
+
+            warnings.warn(f"map --force is deprecated: give --limit cells={n} (or more) "
+                          "instead", DeprecationWarning)
+        elif n > max_cells:
+            raise InputError(f"{n} cells is more than the maximum of {max_cells:g} (raise it "
+                             f"with --limit cells={n})")
         phi = grid(*args.phi)
         gam = grid(*args.gamma)
     except InputError as e:

@@ -6,7 +6,7 @@ import argparse
 import math
 
 from .common import (aircraft_arg, check_horizon_arg, check_writable, condition_args, finite_float,
-                     fmt_eig, json_arg, model_args, print_json, print_written, step_args,
+                     fmt_eig, json_arg, model_args, path_arg, print_json, print_written, step_args,
                      trim_from, UsageError)
 
 
@@ -22,7 +22,7 @@ def add_parser(sub):
     condition_args(p)
     step_args(p, "elevator-only step")
     aircraft_arg(p)
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="plot both time histories and the 3-D flight paths (as paper Fig. 2)")
     json_arg(p)
     p.add_argument("--delay", type=_nonneg_float, default=None, metavar="S",

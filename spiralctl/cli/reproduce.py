@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from .common import aircraft_arg, aircraft_from, json_arg, print_json, progress_disabled
+from .common import (aircraft_arg, aircraft_from, json_arg, path_arg, print_json, progress_arg,
+                     progress_disabled)
 
 
 def add_parser(sub):
@@ -12,11 +13,10 @@ def add_parser(sub):
                                    "analysis that the installed modules can make into DIR, "
                                    "with an index.html that shows them (a figure whose module "
                                    "cannot be imported is listed there as skipped).")
-    p.add_argument("--out", metavar="DIR", default="spiralctl-reproduce",
+    p.add_argument("--out", type=path_arg, metavar="DIR", default="spiralctl-reproduce",
                    help="output folder, created if missing (default: spiralctl-reproduce)")
     aircraft_arg(p)
-    p.add_argument("--quiet", action="store_true",
-                   help="no progress bar (none either when stderr is not a terminal)")
+    progress_arg(p)
     json_arg(p)
     return p
 
@@ -25,21 +25,24 @@ def run(args):
     from ..reproduce.reproduce import ReproduceError, reproduce
 
     rep = reproduce(args.out, aircraft=aircraft_from(args) if args.aircraft else None,
-                    progress=not progress_disabled(args.quiet))
+                    progress=not progress_disabled(args.no_progress))
     done = [o for o in rep.outcomes if o.files]
     skipped = [o for o in rep.outcomes if o.skipped]
-    if args.json:
+    failed = ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
+                                      for o in rep.failed)) if rep.failed else None
+    if args.json:  # (a failure is in the one JSON object; the error line follows on stderr)
         print_json("reproduce", {
-            "seconds": rep.seconds, "outdir": str(rep.outdir),
+            "time_s": rep.seconds, "outdir": str(rep.outdir),
             "producers": [{"name": o.producer.name, "title": o.producer.title,
                            "files": [str(f) for f in o.files], "skipped": o.skipped,
-                           "error": o.error, "seconds": o.seconds} for o in rep.outcomes]},
+                           "error": o.error, "time_s": o.seconds} for o in rep.outcomes],
+            **({"error": {"type": type(failed).__name__, "message": str(failed)}}
+               if failed else {})},
             {"index": rep.index})
     else:
         print(f"wrote {len(rep.files)} files for {len(done)} figures/tables in "
               f"{rep.seconds:.1f} s; {len(skipped)} skipped (see the index)")
         print(f"wrote {rep.index}")
-    if rep.failed:
-        raise ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
-                                       for o in rep.failed))
+    if failed:
+        raise failed
     return 0

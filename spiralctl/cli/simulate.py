@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from .common import (aircraft_arg, check_horizon_arg, check_writable, condition_args, json_arg,
-                     model_args, print_json, print_table, print_written, steady_from, step_args,
+                     model_args, path_arg, print_json, print_table, print_written, steady_from, step_args,
                      thrust_law_text, trim_from, write_csv)
 
 
@@ -23,8 +23,8 @@ def add_parser(sub):
     condition_args(p)
     step_args(p)
     aircraft_arg(p)
-    p.add_argument("--csv", metavar="FILE", help="write the time histories (deg, deg/s) as CSV")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--csv", type=path_arg, metavar="FILE", help="write the time histories (deg, deg/s) as CSV")
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="plot alpha, q, beta, p, r, phi, theta, gamma (as paper Figs. 4-5)")
     json_arg(p)
     model_args(p, power_off=True)

@@ -6,18 +6,26 @@ import argparse
 import math
 import sys
 
-from .common import (aircraft_arg, aircraft_from, batch_model_kw, check_writable, esc,
-                     finite_float, grid_args, grid_cells, int_at_least_1, json_arg, print_json,
-                     print_written, progress_disabled, quiet_dask, range_arg, scheduler_args,
-                     scheduler_timeout_of, speeds_of, UsageError)
+from .common import (aircraft_arg, aircraft_from, batch_model_kw, check_writable, did_you_mean,
+                     esc, finite_float, grid_args, grid_cells, int_at_least_1, json_arg, path_arg,
+                     print_json, print_written, progress_arg, progress_disabled, quiet_dask,
+                     range_arg, scheduler_args, scheduler_timeout_of, speeds_of, suggest,
+                     UsageError)
 
 
 def vary_arg(text: str):
     """argparse type: ``NAME=START:STOP:STEP`` (or ``NAME=VALUE``) for --vary."""
+    from ..aircraft.aircraft_file import AERO_NAMES
+
     name, eq, rng = text.partition("=")
     if not eq or not name.strip():
         raise argparse.ArgumentTypeError(f"expected NAME=START:STOP:STEP, got {text!r}")
-    return name.strip(), range_arg(rng)
+    name = name.strip()
+    if name not in AERO_NAMES:
+        raise argparse.ArgumentTypeError(
+            f"unknown derivative {name!r}{did_you_mean(suggest(name, AERO_NAMES))} (one of "
+            f"{', '.join(AERO_NAMES)})")
+    return name, range_arg(rng)
 
 
 def add_parser(sub):
@@ -48,7 +56,7 @@ def add_parser(sub):
     v.add_argument("--seed", type=int, default=None, metavar="S",
                    help="seed of the Monte Carlo draws (default 0)")
     r = p.add_argument_group("execution and output")
-    r.add_argument("--out", metavar="DIR", required=True,
+    r.add_argument("--out", type=path_arg, metavar="DIR", required=True,
                    help="output directory: manifest.json and parts/part-NNNNNN.csv (one per "
                         "finished chunk; readable while the sweep runs)")
     r.add_argument("--resume", action="store_true",
@@ -60,11 +68,10 @@ def add_parser(sub):
     r.add_argument("--chunk-size", type=int_at_least_1("--chunk-size"), default=1024,
                    metavar="CELLS", help="cells per chunk (default 1024); part of the sweep's "
                                          "definition")
-    r.add_argument("--plot", metavar="FILE.png",
+    r.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="--vary: the boundary family; otherwise: the fraction of the variants "
                         "recovered over (phi0, gamma0) with boundary percentiles")
-    r.add_argument("--no-progress", action="store_true",
-                   help="no progress bar (none either when stderr is not a terminal)")
+    progress_arg(r)
     json_arg(r)
     return p
 

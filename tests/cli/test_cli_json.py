@@ -123,7 +123,7 @@ def test_eig_says_why_cs_and_a_stable_pair_both_hold(capsys):
 def test_unknown_option_names_the_program_once(capsys):
     assert main(["trim", "--v", "35"]) == 2
     err = capsys.readouterr().err
-    assert err == "spiralctl: error: unrecognized arguments: --v 35\n"
+    assert err == "spiralctl: error: trim: unrecognized arguments: --v 35 (did you mean --V?)\n"
     assert main(["trim", "--V", "abc"]) == 2
     assert capsys.readouterr().err.startswith("spiralctl: error: trim: argument --V")
 

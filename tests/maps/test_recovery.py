@@ -155,7 +155,7 @@ def test_cli_map_csv_and_plot(tmp_path, capsys):
     (["--phi", "0:70:0"], "step must be > 0"),
     (["--phi", "70:0:1"], "reversed"),
     (["--gamma", "0:-25:0.5"], "reversed"),
-    (["--gamma", "-25:0:0.0001"], "--force"),
+    (["--gamma", "-25:0:0.0001"], "raise it with --limit cells="),
     (["--phi", "0:1"], "start:stop:step"),
     (["--out", "/nonexistent-dir/m.csv"], "does not exist"),
 ])
