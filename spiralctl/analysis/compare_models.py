@@ -87,8 +87,8 @@ class ModelComparison:
         deg = math.degrees
 
         def one(r):
-            return {"status": r.status, "verdicts": r.verdicts, "t_recovery": r.t_recovery,
-                    "V_min": float(np.min(r.V)), "V_max": float(np.max(r.V)),
+            return {"status": r.status, "verdicts": r.verdicts, "t_recovery_s": r.t_recovery,
+                    "V_min_m_s": float(np.min(r.V)), "V_max_m_s": float(np.max(r.V)),
                     "load_factor_max": float(np.max(r.load_factor)),
                     "gamma_min_deg": float(deg(np.min(r.gamma))),
                     "gamma_max_deg": float(deg(np.max(r.gamma))),

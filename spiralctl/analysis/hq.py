@@ -366,7 +366,8 @@ class Assessment:
         s = "_deg" if degrees else ""
         out = {"class": self.cls, "category": self.category}
         if self.V is not None:
-            out.update({"V": self.V, "phi" + s: self.phi * k, "gamma" + s: self.gamma * k,
+            out.update({"V" + ("_m_s" if degrees else ""): self.V, "phi" + s: self.phi * k,
+                        "gamma" + s: self.gamma * k,
                         "alpha" + s: self.alpha * k})
         out.update({"judgements": [j.as_dict() for j in self.judgements],
                     "dutch_roll_level": self.dutch_roll_level, "worst_level": self.level})
@@ -507,13 +508,17 @@ class HQGrid:
     limits: dict
 
     def rows(self, degrees: bool = True):
-        """One dict per cell (V, phi, then each quantity's value and level), for a CSV."""
+        """One dict per cell (V, phi, then each quantity's value and level), for a CSV; with
+        `degrees` every dimensional key named with its unit (``V_m_s``, ``phi_deg``,
+        ``roll_tau_s``, ``dr_wn_rad_s``)."""
         k = 180 / math.pi if degrees else 1.0
+        unit = {"s": "_s", "rad/s": "_rad_s", "-": ""}
         for i, v in enumerate(self.V):
             for j, p in enumerate(self.phi):
-                r = {"V": float(v), ("phi_deg" if degrees else "phi"): float(p) * k}
-                for q in QUANTITIES:
-                    r[q] = float(self.values[q][i, j])
+                r = {("V_m_s" if degrees else "V"): float(v),
+                     ("phi_deg" if degrees else "phi"): float(p) * k}
+                for q, (_mode, _label, u) in QUANTITIES.items():
+                    r[q + (unit[u] if degrees else "")] = float(self.values[q][i, j])
                     r[q + "_level"] = int(self.levels[q][i, j])
                 yield r
 

@@ -528,18 +528,19 @@ class LinearComparison:
             {"phi": "", "gamma": "", "p": ""}
         tr = self.nonlinear.turn
         return {
-            "V": tr.V, "phi0" + ("_deg" if degrees else ""): tr.phi * k,
+            "V" + ("_m_s" if degrees else ""): tr.V, "phi0" + ("_deg" if degrees else ""):
+            tr.phi * k,
             "gamma0" + ("_deg" if degrees else ""): tr.gamma * k,
             "d_delta_e" + ("_deg" if degrees else ""): self.nonlinear.d_delta_e * k,
             "nonlinear_status": self.nonlinear.status,
-            "t_end": float(self.t[-1]),
-            "rms_window": self.rms_window,
+            "t_end" + ("_s" if degrees else ""): float(self.t[-1]),
+            "rms_window" + ("_s" if degrees else ""): self.rms_window,
             "tolerances": {s + sfx[s]: v * k for s, v in self.tolerances.items()},
             "rms_error": {m: {s + sfx[s]: v * k for s, v in d.items()}
                           for m, d in self.rms.items()},
             "rms_ratio_turn_over_qe": {s: _json_number(self.rms_ratio(s))
                                        for s in self.rms["turn"]},
-            "t_depart": dict(self.t_depart),
+            "t_depart" + ("_s" if degrees else ""): dict(self.t_depart),
             "t_depart_signal": dict(self.t_depart_signal),
             "rms_error_by_window": {
                 f"0-{w:g}s": {m: {s + sfx[s]: v * k for s, v in d.items()}

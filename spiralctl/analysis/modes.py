@@ -151,13 +151,15 @@ class Mode:
         return abs(self.eigenvalue)
 
     def as_dict(self) -> dict:
-        """Plain dict (JSON-ready)."""
+        """Plain dict (JSON-ready), each dimensional key with its unit: the eigenvalue's
+        real part [1/s] and imaginary part [rad/s], wn [rad/s], times [s]."""
         lam = self.eigenvalue
-        return {"name": self.name, "real": lam.real, "imag": lam.imag,
-                "oscillatory": self.oscillatory, "stable": self.stable, "wn": self.wn,
-                "zeta": self.zeta, "period": self.period,
-                "time_constant": None if math.isinf(self.time_constant) else self.time_constant,
-                "t_half": self.t_half, "t_double": self.t_double,
+        return {"name": self.name, "real_1_s": lam.real, "imag_rad_s": lam.imag,
+                "oscillatory": self.oscillatory, "stable": self.stable, "wn_rad_s": self.wn,
+                "zeta": self.zeta, "period_s": self.period,
+                "time_constant_s": None if math.isinf(self.time_constant)
+                else self.time_constant,
+                "t_half_s": self.t_half, "t_double_s": self.t_double,
                 "dominant": list(self.dominant), "group": self.group,
                 "participation": dict(self.participation)}
 
@@ -217,7 +219,8 @@ class ModeTable:
         s = "_deg" if degrees else ""
         cond = {}
         if self.V is not None:
-            cond = {"V": self.V, "phi" + s: self.phi * k, "gamma" + s: self.gamma * k,
+            cond = {"V" + ("_m_s" if degrees else ""): self.V, "phi" + s: self.phi * k,
+                    "gamma" + s: self.gamma * k,
                     "alpha" + s: self.alpha * k}
         if self.model != "constant-speed":
             cond["model"] = self.model

@@ -165,9 +165,10 @@ def trim_from(args):
 
 
 def thrust_law_text(law, digits):
-    """'T0 + T1 V N' of a thrust law, the sign of T1 written once ('2200 - 14.1 V N')."""
-    sign = "-" if law.T_1 < 0 else "+"
-    return f"{law.T_0:.{digits}g} {sign} {abs(law.T_1):.{digits}g} V N"
+    """'T0 + T1 V N' of a thrust law (:func:`spiralctl.analysis.reports.thrust_law_text`)."""
+    from ..analysis.reports import thrust_law_text as text
+
+    return text(law, digits)
 
 
 #: Help text of every command's --json flag (the shape is the same for all).
@@ -274,13 +275,10 @@ def esc(text):
 
 
 def print_table(rows, title=None):
-    if title:
-        print(title)
-    w = max(len(r[0]) for r in rows)
-    for name, value, unit in rows:
-        if isinstance(value, float):
-            value = f"{value:12.6g}" if math.isfinite(value) else f"{value!s:>12}"
-        print(f"  {name:<{w}}  {value!s:>12}  {unit}")
+    """Rows (name, value, unit) aligned (:func:`spiralctl.analysis.reports.table_text`)."""
+    from ..analysis.reports import table_text
+
+    print(table_text(rows, title))
 
 
 def steady_from(t, de_deg):

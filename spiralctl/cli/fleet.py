@@ -77,8 +77,8 @@ def _flat(r):
     cs = (r.get("models") or {}).get("constant-speed", {})
     sf = (r.get("models") or {}).get("speed-free", {})
     hq = r.get("hq") or {}
-    out.update({"speed_factor": r.get("speed_factor"), "V": r.get("V"),
-                "V_stall": r.get("V_stall"),
+    out.update({"speed_factor": r.get("speed_factor"), "V_m_s": r.get("V_m_s"),
+                "V_stall_m_s": r.get("V_stall_m_s"),
                 "hq_roll_level": hq.get("roll_level"), "hq_spiral_level": hq.get("spiral_level"),
                 "hq_dutch_roll_level": hq.get("dutch_roll_level"),
                 "hq_error": hq.get("error") or ""})
@@ -156,7 +156,7 @@ def _print_table(res, flat):
         xg = f["crosscheck_worst_gap_pct"]
         xc = (f"{xg:.1f} % ({f['crosscheck_worst_mode']})" if xg is not None
               else "not run" if f["crosscheck_error"] == "crosscheck off" else "failed (note)")
-        print(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V']:5.1f}  {hq:<8} "
+        print(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V_m_s']:5.1f}  {hq:<8} "
               f"{b:>16} {_yn(f['cs_law_recovers_all']):>7} "
               f"{_m(f['cs_law_worst_height_lost_m']):>6} {_m(f['cs_delay_height_lost_m']):>8}  "
               f"{sfb:>13} {sfl:>6} {sfh:>5}  {xc}")

@@ -12,27 +12,32 @@ from .common import (aircraft_arg, aircraft_from, batch_model_kw, check_writable
                      speeds_of, UsageError, write_csv)
 
 
-class _NoBar:
-    """What a disabled progress bar does (nothing), without importing tqdm."""
+class _Bars:
+    """The progress bars of one map on stderr, one per part (``map``, ``law map``), each
+    made at its first update and closed at the end; none at all when progress is
+    disabled (:func:`progress_disabled`; tqdm is then not imported)."""
+
+    def __init__(self, no_progress: bool, total: int):
+        self.off, self.total, self.bars = progress_disabled(no_progress), total, {}
 
     def __enter__(self):
         return self
 
     def __exit__(self, *exc):
+        for b in self.bars.values():
+            b.close()
         return False
 
-    def update(self, n=1):
-        pass
+    def update(self, what: str, n: int):
+        if self.off:
+            return
+        if what not in self.bars:
+            from tqdm import tqdm
 
-
-def _bar(no_progress: bool, **kw):
-    """A tqdm progress bar on stderr, or one that draws nothing when it is disabled
-    (see :func:`progress_disabled`; tqdm is then not imported)."""
-    if progress_disabled(no_progress):
-        return _NoBar()
-    from tqdm import tqdm
-
-    return tqdm(file=sys.stderr, **kw)
+            for b in self.bars.values():  # the map is done when the law's map starts
+                b.close()
+            self.bars[what] = tqdm(file=sys.stderr, total=self.total, unit="cell", desc=what)
+        self.bars[what].update(n)
 
 
 #: Largest grid (cells) of a map: the default of the limit ``cells`` of
@@ -88,10 +93,8 @@ def _law_path(path):
 
 
 def run(args):
-    import numpy as np
-
     from ..errors import InputError
-    from ..maps.recovery import grid, map_boundary, recovery_map
+    from ..maps.map_run import run_map
     from ..validate import limit
 
     Vs = speeds_of(args, "map")
@@ -107,8 +110,6 @@ def run(args):
         elif n > max_cells:
             raise InputError(f"{n} cells is more than the maximum of {max_cells:g} (raise it "
                              f"with --limit cells={n})")
-        phi = grid(*args.phi)
-        gam = grid(*args.gamma)
     except InputError as e:
         raise UsageError(f"map: {e}") from None
     if args.metric and not args.plot:
@@ -121,94 +122,48 @@ def run(args):
     for flag, path in (("--out", args.out), ("--plot", args.plot), ("--out", law_out)):
         if path:
             check_writable(path, flag, figure=flag == "--plot")
-    mkw = batch_model_kw(args, "map", law=args.law)
+    batch_model_kw(args, "map", law=args.law)
     ac = aircraft_from(args)
-    if args.workers is not None:
-        from ..maps import kernel
-
-        kernel.set_threads(args.workers)
-    kw = {"T": args.T, "criterion": args.criterion, **mkw}
-    if args.alpha_stall is not None:
-        kw["alpha_stall"] = math.radians(args.alpha_stall)
     timeout = scheduler_timeout_of(args, "map")
     if args.scheduler is not None:
         quiet_dask()
-        kw.update(scheduler=args.scheduler, connect_timeout=timeout)
-    if args.scheduler is None:  # the kernel loads while the cells are trimmed
-        from ..maps import kernel
-
-        kernel.prefetch()
-    with _bar(args.no_progress, total=n, unit="cell", desc="map") as bar:
-        tab = recovery_map(ac, np.array(Vs), np.radians(phi), np.radians(gam),
-                           chunk_size=256 if args.scheduler is not None else 8192,
-                           progress=bar.update, **kw)
-    lm = None
-    if args.law:
-        import dataclasses
-
-        from ..errors import TrimError
-        from ..law import law as lawmod
-
-        ac_law = ac if args.alpha_stall is None else dataclasses.replace(
-            ac, alpha_stall=kw["alpha_stall"])
+    with _Bars(args.no_progress, n) as bars:
         try:
-            law = lawmod.design(ac_law)
-        except TrimError as e:
-            raise UsageError(f"map --law: the law's design point (the Fig. 4 case) does not "
-                             f"trim for this aircraft: {e}") from None
-        with _bar(args.no_progress, total=n, unit="cell", desc="law map") as bar:
-            lm = lawmod.law_map(law, ac_law, np.array(Vs), np.radians(phi), np.radians(gam),
-                                T=args.T, chunk_size=2048, progress=bar.update,
-                                criterion=args.criterion, **mkw)
+            res = run_map(ac, Vs, args.phi, args.gamma, T=args.T, criterion=args.criterion,
+                          model=args.model, law=args.law, workers=args.workers,
+                          alpha_stall=None if args.alpha_stall is None
+                          else math.radians(args.alpha_stall),
+                          scheduler=args.scheduler, connect_timeout=timeout,
+                          progress=bars.update)
+        except InputError as e:
+            raise UsageError(f"map: {e}") from None
     written = []
     if args.out:
-        written.append(write_csv(args.out, tab.columns(degrees=True)))
+        written.append(write_csv(args.out, res.table.columns(degrees=True)))
     if law_out:
-        written.append(write_csv(law_out, lm.columns(degrees=True)))
-    if args.plot and lm is not None:
-        from ..plotting.plotting import plot_law_map
-
-        written.append(plot_law_map(tab, lm, args.plot))
-    elif args.plot and args.metric:
-        from ..plotting.plotting import metric_map_figure, save
-
-        written.append(save(metric_map_figure(tab, args.metric), args.plot))
-    elif args.plot:
-        from ..plotting.plotting import plot_map
-
-        written.append(plot_map(tab, args.plot))
-    both = args.criterion == "sustained"
+        written.append(write_csv(law_out, res.law_map.columns(degrees=True)))
+    if args.plot:
+        written.append(_plot(res, args))
     if args.json:
-        res = {"aircraft": ac.name, "V": Vs, "T": args.T, "criterion": args.criterion,
-               "phi0_deg": {"start": args.phi[0], "stop": args.phi[1], "step": args.phi[2],
-                            "n": int(phi.size)},
-               "gamma0_deg": {"start": args.gamma[0], "stop": args.gamma[1],
-                              "step": args.gamma[2], "n": int(gam.size)},
-               "cells": n, "counts": tab.counts(),
-               "counts_by_criterion": {c: tab.counts(c) for c in
-                                       (("eq21", "sustained") if both else ("eq21",))},
-               "law_counts": lm.counts() if lm is not None else None,
-               "boundary": [{"V": V, "gamma0_deg": [float(g) for g in gam],
-                             "phi_b_deg": [None if math.isnan(b) else float(math.degrees(b))
-                                           for b in map_boundary(tab, V)[1]]}
-                            for V in Vs]}
-        print_json("map", res, {"csv": args.out, "law_csv": law_out,
-                                "plot": written[-1] if args.plot else None})
+        print_json("map", res.to_dict(), {"csv": args.out, "law_csv": law_out,
+                                          "plot": written[-1] if args.plot else None})
         return 0
-    where = f"V = {', '.join(f'{v:g}' for v in Vs)} m/s, T = {args.T:g} s"
-    if args.model == "speed-free":
-        where += ", speed-free model"
-    for c in ("eq21", "sustained") if both else ("eq21",):
-        counts = tab.counts(c)
-        mark = " (the 'class' column)" if both and c == args.criterion else ""
-        print(f"{n} cells ({where}), criterion {c}{mark}: " +
-              ", ".join(f"{k} {v}" for k, v in counts.items()))
-    if both:
-        differ = int(np.sum(tab.class_eq21 != tab.class_sustained))
-        only = int(np.sum((tab.class_eq21 == "recovered") & (tab.class_sustained != "recovered")))
-        print(f"  the criteria differ at {differ} cells (recovered by Eq. (21) but not "
-              f"sustained: {only})")
-    if lm is not None:
-        print("with the recovery law: " + ", ".join(f"{k} {v}" for k, v in lm.counts().items()))
+    print(res.to_text())
     print_written(written)
     return 0
+
+
+def _plot(res, args):
+    """The figure of --plot: the two maps with --law, a metric with --metric, else the
+    classes; the path written."""
+    if res.law_map is not None:
+        from ..plotting.plotting import plot_law_map
+
+        return plot_law_map(res.table, res.law_map, args.plot)
+    if args.metric:
+        from ..plotting.plotting import metric_map_figure, save
+
+        return save(metric_map_figure(res.table, args.metric), args.plot)
+    from ..plotting.plotting import plot_map
+
+    return plot_map(res.table, args.plot)

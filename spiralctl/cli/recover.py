@@ -86,7 +86,7 @@ def run(args):
                          tau=args.delay)
     out = case.to_dict()
     # (the inputs echoed as given, not as radians turned back into degrees)
-    out.update(V=args.V, phi0_deg=args.phi, gamma0_deg=args.gamma, T=args.T)
+    out.update(V_m_s=args.V, phi0_deg=args.phi, gamma0_deg=args.gamma, T_s=args.T)
     out["elevator_only"]["d_delta_e_deg"] = args.de
     if "delay" in out:
         out["delay"].update(tau_s=args.delay, d_delta_e_deg=args.de)
@@ -134,9 +134,9 @@ def _print_recovery(args, out, case):
              "yes" if w["recovered"] else "NO", ""),
             ("sustained", "yes" if e["sustained"] else "NO",
              "yes" if w["sustained"] else "NO", "(gamma >= gamma0 after t*, ends level/climbing)"),
-            ("time to wings level", fmt(e["t_wings_level"]), fmt(w["t_wings_level"]),
+            ("time to wings level", fmt(e["t_wings_level_s"]), fmt(w["t_wings_level_s"]),
              "s (|phi| < 5 deg)"),
-            ("time to gamma > 0", fmt(e["t_recovery"]), fmt(w["t_recovery"]),
+            ("time to gamma > 0", fmt(e["t_recovery_s"]), fmt(w["t_recovery_s"]),
              "s (and rising)"),
             ("height lost to t*", fmt(e["height_lost_m"], "{:.1f}"),
              fmt(w["height_lost_m"], "{:.1f}"), "m (to the end if no t*)"),
@@ -145,8 +145,8 @@ def _print_recovery(args, out, case):
             ("peak load factor", fmt(e["load_factor_max"]), fmt(w["load_factor_max"]), "-"),
             ("peak alpha", fmt(e["alpha_max_deg"]), fmt(w["alpha_max_deg"]), "deg")]
     if mkw:
-        rows += [("V min / max", f"{e['V_min']:.1f} / {e['V_max']:.1f}",
-                  f"{w['V_min']:.1f} / {w['V_max']:.1f}", f"m/s (speed-free; thrust "
+        rows += [("V min / max", f"{e['V_min_m_s']:.1f} / {e['V_max_m_s']:.1f}",
+                  f"{w['V_min_m_s']:.1f} / {w['V_max_m_s']:.1f}", f"m/s (speed-free; thrust "
                   f"{start.thrust_law.kind} elevator only, {lawmod.LAW_THRUST} with the law)"),
                  ("overspeed / overstress", f"{'YES' if e['overspeed'] else 'no'} / "
                   f"{'YES' if e['overstress'] else 'no'}",
@@ -161,7 +161,7 @@ def _print_recovery(args, out, case):
     if note:
         print(f"  note: {note}")
     dp = out["design_point"]
-    print(f"Closed-loop eigenvalues [1/s] (law designed at V = {dp['V']:g} m/s, phi = "
+    print(f"Closed-loop eigenvalues [1/s] (law designed at V = {dp['V_m_s']:g} m/s, phi = "
           f"{dp['phi_deg']:g} deg, gamma = {dp['gamma_deg']:g} deg):")
     for key, what in (("lateral", "lateral design model, A - B K"),
                       ("short_period", "elevator design model (alpha, q, integral)"),

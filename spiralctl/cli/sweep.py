@@ -175,7 +175,7 @@ def run(args):
                "cells_per_variant": spec.n_grid, "cells": spec.n_cells,
                "chunks": spec.n_chunks, "chunk_size": spec.chunk_size,
                "chunks_run": info["chunks_run"], "chunks_skipped": info["chunks_skipped"],
-               "executor": where, "seconds": wall, "counts": res.counts()}
+               "executor": where, "time_s": wall, "counts": res.counts()}
         out.update(summary)
         print_json("sweep", out, {"out": args.out, "plot": plotted if args.plot else None})
         return 0
@@ -215,7 +215,7 @@ def _every_kth(m: int, most: int) -> list[int]:
 def _print_sweep_summary(summary, spec):
     nv = len(spec.variants)
     for d in summary["boundary"]:
-        V, g = d["V"], d["gamma0_deg"]
+        V, g = d["V_m_s"], d["gamma0_deg"]
         m = len(g)
         if m <= SWEEP_MAX_COLUMNS:
             pick = list(range(m))

@@ -167,6 +167,13 @@ def rms_gap(a: History, b: History, names=("alpha", "beta", "phi", "gamma", "p",
             for n in names}
 
 
+#: The keys of a summary (:func:`summary`) that :meth:`CrossCheck.as_dict` names with
+#: their unit.
+SUMMARY_UNITS = {"t_recovery": "t_recovery_s", "V_min": "V_min_m_s", "V_max": "V_max_m_s",
+                 "t_end": "t_end_s", "t_alpha_stall": "t_alpha_stall_s",
+                 "t_bank_beyond_90": "t_bank_beyond_90_s"}
+
+
 @dataclass(frozen=True)
 class CrossCheck:
     """Everything :func:`crosscheck` compared."""
@@ -188,22 +195,27 @@ class CrossCheck:
     T: float = 20.0
 
     def as_dict(self) -> dict:
+        """The comparison as plain numbers, every dimensional key with its unit (``_deg``,
+        ``_deg_s``, ``_m_s``, ``_s``, ``_m``, ``_1_s``, ``_rad_s``): the JSON of
+        ``spiralctl crosscheck``."""
         def modes(ms):
-            return [{"name": m.name, "real": m.eigenvalue.real, "imag": abs(m.eigenvalue.imag)}
-                    for m in ms]
+            return [{"name": m.name, "real_1_s": m.eigenvalue.real,
+                     "imag_rad_s": abs(m.eigenvalue.imag)} for m in ms]
         d = math.degrees
         return {"jsbsim_trim": self.jsbsim_trim.as_dict(),
                 "spiralctl_trim": self.turn.as_dict(degrees=True),
                 "modes": {"jsbsim": modes(self.modes_jsbsim),
                           "spiralctl": modes(self.modes_spiralctl)},
                 "d_delta_e_deg": d(self.d_delta_e), "jsbsim_actual_step_deg": d(self.actual_step),
-                "summaries": self.summaries,
-                "rms_vs_spiralctl_deg": {k: {n: d(v) for n, v in r.items()}
-                                         for k, r in self.rms.items()},
+                "summaries": {k: {SUMMARY_UNITS.get(n, n): v for n, v in s.items()}
+                              for k, s in self.summaries.items()},
+                "rms_vs_spiralctl": {k: {n + ("_deg_s" if n in ("p", "q", "r") else "_deg"):
+                                         d(v) for n, v in r.items()}
+                                     for k, r in self.rms.items()},
                 "rms_window_s": {k: [0.0, w] for k, w in self.rms_window.items()},
                 "rms_over_overlap_only": {k: w < self.T - 1e-6
                                           for k, w in self.rms_window.items()},
-                "T": self.T}
+                "T_s": self.T}
 
 
 def crosscheck(aircraft, jsbsim_aircraft: str, V: float, phi: float, gamma: float | None,

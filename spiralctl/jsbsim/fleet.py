@@ -123,7 +123,7 @@ class FleetResult:
 
     def to_dict(self) -> dict:
         """JSON-ready: angles in degrees (``_deg``), speeds in m/s, heights in m."""
-        return {"settings": _settings_deg(self.settings), "seconds": self.seconds,
+        return {"settings": _settings_deg(self.settings), "time_s": self.seconds,
                 "reused": list(self.reused),
                 "rows": [row_to_deg(r) for r in self.rows]}
 
@@ -142,7 +142,7 @@ def _settings_deg(s):
             "hq_phi_deg": d(s["hq_phi"]), "hq_gamma_deg": d(s["hq_gamma"]),
             "tau_s": s["tau"], "crosscheck": s["crosscheck"],
             "crosscheck_step_deg": d(s["crosscheck_step"]), "crosscheck_T_s": s["crosscheck_T"],
-            "altitude_m": s["altitude"], "T_s": s["T"], "probe_V": s["probe_V"]}
+            "altitude_m": s["altitude"], "T_s": s["T"], "probe_V_m_s": s["probe_V"]}
 
 
 def row_to_deg(r: dict) -> dict:
@@ -151,7 +151,7 @@ def row_to_deg(r: dict) -> dict:
     out = {"aircraft": r["aircraft"], "refused": r["refused"]}
     if r["refused"] is not None:
         return out
-    out.update({"speed_factor": r["speed_factor"], "V": r["V"], "V_stall": r["V_stall"],
+    out.update({"speed_factor": r["speed_factor"], "V_m_s": r["V"], "V_stall_m_s": r["V_stall"],
                 "import_note": r["import_note"], "hq": r["hq"], "crosscheck": r["crosscheck"]})
     models = {}
     for name, m in r["models"].items():

@@ -112,11 +112,14 @@ class JSBSimTrim:
         return np.array([self.alpha, self.beta, self.p, self.q, self.r, self.phi, self.theta])
 
     def as_dict(self, degrees=True):
+        """The trim's numbers; with `degrees` angles in deg, rates in deg/s, every
+        dimensional key named with its unit (``V_m_s``, ``phi_deg``, ``p_deg_s``)."""
         k = 180 / math.pi if degrees else 1.0
-        out = {"V": self.V}
+        out = {"V" + ("_m_s" if degrees else ""): self.V}
         for n in ("phi", "gamma", "alpha", "beta", "theta", "psi_dot", "p", "q", "r",
                   "delta_e", "delta_a", "delta_r"):
-            out[n + ("_deg" if degrees else "")] = getattr(self, n) * k
+            rate = n in ("psi_dot", "p", "q", "r")
+            out[n + (("_deg_s" if rate else "_deg") if degrees else "")] = getattr(self, n) * k
         out.update(hold_force_N=self.hold_force, residual=self.residual,
                    evaluations=self.evaluations)
         return out

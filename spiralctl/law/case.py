@@ -36,6 +36,18 @@ def design_for(aircraft, turn):
         return lawmod.design(aircraft, turn), FALLBACK_NOTE
 
 
+#: The keys of a flight's summary (:func:`spiralctl.law.law.summary`) that
+#: :meth:`RecoveryCase.to_dict` names with their unit.
+SUMMARY_UNITS = {"t_recovery": "t_recovery_s", "t_wings_level": "t_wings_level_s",
+                 "V_min": "V_min_m_s", "V_max": "V_max_m_s"}
+
+
+def with_units(summary: dict) -> dict:
+    """A flight's summary with every dimensional key named with its unit
+    (:data:`SUMMARY_UNITS`; the others already are: ``height_lost_m``, ``_deg``)."""
+    return {SUMMARY_UNITS.get(k, k): v for k, v in summary.items()}
+
+
 @dataclass
 class RecoveryCase:
     """The elevator-only step and the recovery law from one gliding turn.
@@ -82,7 +94,8 @@ class RecoveryCase:
         return getattr(self.start, "turn", self.start)
 
     def to_dict(self) -> dict:
-        """The case as plain numbers (degrees where the key says so): the JSON
+        """The case as plain numbers, every dimensional key with its unit (``_deg``,
+        ``_m_s``, ``_s``, ``_m``; eigenvalues [1/s] as [real, imaginary] pairs): the JSON
         of ``spiralctl recover``."""
         turn = self.turn
         ac = turn.aircraft
@@ -92,30 +105,30 @@ class RecoveryCase:
         def eig(d):
             return {k: [[float(z.real), float(z.imag)] for z in v] for k, v in d.items()}
 
-        out = {"V": turn.V, "phi0_deg": math.degrees(turn.phi),
-               "gamma0_deg": math.degrees(turn.gamma), "T": self.T,
+        out = {"V_m_s": turn.V, "phi0_deg": math.degrees(turn.phi),
+               "gamma0_deg": math.degrees(turn.gamma), "T_s": self.T,
                "alpha_stall_deg": math.degrees(ac.alpha_stall),
-               "elevator_only": dict(lawmod.summary(self.elevator_only, wl),
+               "elevator_only": dict(with_units(lawmod.summary(self.elevator_only, wl)),
                                      d_delta_e_deg=math.degrees(self.d_delta_e)),
-               "law": lawmod.summary(self.flown, wl),
-               "design_point": {"V": law.design_turn.V,
+               "law": with_units(lawmod.summary(self.flown, wl)),
+               "design_point": {"V_m_s": law.design_turn.V,
                                 "phi_deg": math.degrees(law.design_turn.phi),
                                 "gamma_deg": math.degrees(law.design_turn.gamma)},
                "K_lateral": law.K.tolist(), "K_elevator": law.K_lon.tolist(),
-               "eigenvalues": eig(self.eigenvalues),
-               "eigenvalues_wings_level": eig(self.eigenvalues_wings_level)}
+               "eigenvalues_1_s": eig(self.eigenvalues),
+               "eigenvalues_wings_level_1_s": eig(self.eigenvalues_wings_level)}
         if self.note:
             out["note"] = self.note
         if self.model != "constant-speed":
             out["model"] = self.model
             for key, r in (("elevator_only", self.elevator_only), ("law", self.flown)):
-                out[key].update(V_min=float(r.V.min()), V_max=float(r.V.max()),
+                out[key].update(V_min_m_s=float(r.V.min()), V_max_m_s=float(r.V.max()),
                                 overspeed=r.overspeed, overstress=r.overstress)
             out["trim_thrust_N"] = self.start.thrust
             out["law"]["thrust"] = lawmod.LAW_THRUST
         if self.delayed is not None:
             out["delay"] = {"tau_s": self.tau, "d_delta_e_deg": math.degrees(self.d_delta_e),
-                            **{rec: {"no_delay": a, "delayed": b}
+                            **{rec: {"no_delay": with_units(a), "delayed": with_units(b)}
                                for rec, (a, b) in self.delayed.items()}}
         return out
 

@@ -124,9 +124,12 @@ class GlidingTurn:
         return np.array([self.delta_e, self.delta_a, self.delta_r])
 
     def as_dict(self, degrees: bool = False) -> dict:
-        """Plain dict of the numbers; angles and rates in deg, deg/s if `degrees`."""
+        """Plain dict of the numbers; if `degrees`, angles and rates in deg, deg/s and every
+        dimensional key named with its unit (``V_m_s``, ``phi_deg``, ``p_deg_s``,
+        ``turn_radius_m``), as the command line's JSON gives them."""
         angles = {"phi", "gamma", "alpha", "beta", "theta", "delta_e", "delta_a", "delta_r"}
         rates = {"psi_dot", "p", "q", "r"}
+        units = {"V": "_m_s", "turn_radius": "_m"}
         out = {}
         for k in ("V", "phi", "gamma", "alpha", "beta", "theta", "psi_dot", "p", "q", "r",
                   "delta_e", "delta_a", "delta_r", "load_factor", "turn_radius", "Cs",
@@ -135,6 +138,8 @@ class GlidingTurn:
             if degrees and (k in angles or k in rates):
                 v = math.degrees(v)
                 k += "_deg" if k in angles else "_deg_s"  # (as every other command names them)
+            elif degrees:
+                k += units.get(k, "")
             out[k] = v
         return out
 
@@ -637,13 +642,15 @@ class SteadyState:
         k = 180 / math.pi if degrees else 1.0
         s = "_deg" if degrees else ""
         zeta, wn = self.slow_mode()
-        return {"V": self.V, "delta_e" + s: self.u[0] * k, "delta_a" + s: self.u[1] * k,
+        return {"V" + ("_m_s" if degrees else ""): self.V,
+                "delta_e" + s: self.u[0] * k, "delta_a" + s: self.u[1] * k,
                 "delta_r" + s: self.u[2] * k, "alpha" + s: self.x[0] * k,
                 "beta" + s: self.x[1] * k, "phi" + s: self.x[5] * k, "theta" + s: self.x[6] * k,
                 "gamma" + s: self.gamma * k, "psi_dot" + ("_deg_s" if degrees else ""):
                 self.psi_dot * k, "load_factor": self.load_factor, "stable": self.stable,
-                "slow_mode_zeta": zeta, "slow_mode_wn": wn,
-                "eigenvalues": [[float(v.real), float(v.imag)] for v in self.eigenvalues],
+                "slow_mode_zeta": zeta, "slow_mode_wn" + ("_rad_s" if degrees else ""): wn,
+                "eigenvalues" + ("_1_s" if degrees else ""):
+                [[float(v.real), float(v.imag)] for v in self.eigenvalues],
                 "residual": self.residual}
 
 

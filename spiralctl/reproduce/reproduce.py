@@ -368,8 +368,8 @@ def _mode_table(outdir: Path, aircraft: Aircraft) -> list[Path]:
     from ..analysis.modes import mode_table
 
     d = mode_table(_turn(aircraft, FIG4)).as_dict()
-    cols = ("name", "real", "imag", "wn", "zeta", "period", "time_constant", "t_half",
-            "t_double", "dominant")
+    cols = ("name", "real_1_s", "imag_rad_s", "wn_rad_s", "zeta", "period_s", "time_constant_s",
+            "t_half_s", "t_double_s", "dominant")
     fmt = lambda v: ("" if v is None else ", ".join(v) if isinstance(v, list)  # noqa: E731
                      else f"{v:.4g}" if isinstance(v, float) else str(v))
     rows = [[fmt(m.get(c)) for c in cols] for m in d["modes"]]

@@ -19,7 +19,7 @@ def sweep_summary(res, spec, vary=()) -> dict:
     percentiles [deg], and the fraction of the verdicts that recover (the
     whole, and its minimum, median and maximum over the variants).
 
-    Returns ``{"boundary": [per speed: {"V", "gamma0_deg", "phi_b_deg",
+    Returns ``{"boundary": [per speed: {"V_m_s", "gamma0_deg", "phi_b_deg",
     "slope_deg_per_unit" or "percentiles", "fraction_recovered"}]}``
     (the JSON of ``spiralctl sweep``)."""
 
@@ -30,7 +30,7 @@ def sweep_summary(res, spec, vary=()) -> dict:
     per_speed = []
     for V in spec.V:
         bnd = np.array([boundary(res, i, V)[1] for i in range(nv)]) * deg
-        d = {"V": float(V), "gamma0_deg": [float(g * deg) for g in spec.gamma],
+        d = {"V_m_s": float(V), "gamma0_deg": [float(g * deg) for g in spec.gamma],
              "phi_b_deg": {spec.variants[i].label: bnd[i] for i in range(nv)}}
         if vary:
             d["slope_deg_per_unit"] = {}

@@ -201,7 +201,7 @@ def test_cli_eig(capsys):
     d = json.loads(capsys.readouterr().out)
     assert {m["name"] for m in d["modes"]} == {"short period", "roll subsidence", "Dutch roll",
                                                "spiral", "path"}
-    assert d["Cl_alpha"] == 0 and d["V"] == 50
+    assert d["Cl_alpha"] == 0 and d["V_m_s"] == 50
 
 
 def test_cli_eig_help_states_defaults(capsys):

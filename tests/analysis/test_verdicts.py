@@ -252,7 +252,7 @@ def test_trim_de_prints_the_post_pull_equilibrium():
     assert rc == 0, err
     d = json.loads(out)["post_pull"]
     assert d["stable"] and d["gamma_deg"] == pytest.approx(-18.35, abs=0.01)
-    assert len(d["eigenvalues"]) == 7
+    assert len(d["eigenvalues_1_s"]) == 7
 
 
 # -- the command line --------------------------------------------------------------------
@@ -264,7 +264,7 @@ def test_simulate_cli_both_verdicts():
     rc, out, err = cli("simulate", "--phi", "0", "--gamma", "-11.5", "--json")
     d = json.loads(out)
     assert d["recovered"] and d["status"] == "completed"
-    assert d["t_recovery"] == pytest.approx(2.44, abs=0.01)
+    assert d["t_recovery_s"] == pytest.approx(2.44, abs=0.01)
     assert d["post_pull_equilibrium"] is None or "gamma_deg" in d["post_pull_equilibrium"]
 
 

@@ -36,7 +36,7 @@ def test_simulate_writes_csv_and_plot(tmp_path, capsys):
     assert p.stat().st_size > 10000 and p.read_bytes()[:4] == b"\x89PNG"
     assert main(["simulate", "--gamma", "-0.5", "--json"]) == 0
     d = json.loads(capsys.readouterr().out)
-    assert d["recovered"] is True and d["t_recovery"] > 0
+    assert d["recovered"] is True and d["t_recovery_s"] > 0
 
 
 @pytest.mark.parametrize("cmd", [[]] + [[c] for c in COMMANDS])

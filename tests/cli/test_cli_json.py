@@ -66,6 +66,44 @@ def test_json_has_the_common_shape(command, tmp_path, capsys, monkeypatch):
         assert (tmp_path / path).exists() or os.path.exists(path)
     text = json.dumps(d)
     assert "NaN" not in text and "Infinity" not in text  # strict JSON
+    assert not sorted(_unitless(d)), command
+
+
+#: Dimensional quantities, as a key would name them without a unit.
+UNITLESS = {"V", "T", "turn_radius", "t_recovery", "t_end", "t_wings_level", "V_min", "V_max",
+            "V_NE", "V_final", "V_stall", "probe_V", "wn", "period", "t_half", "t_double",
+            "time_constant", "real", "imag", "seconds", "rms_window", "t_depart",
+            "slow_mode_wn", "eigenvalues", "eigenvalues_wings_level", "t_alpha_stall",
+            "t_bank_beyond_90", "roll_tau", "spiral_t2", "dr_wn", "dr_zeta_wn", "phi", "gamma",
+            "alpha", "beta", "theta", "p", "q", "r", "psi_dot", "delta_e", "delta_a", "delta_r"}
+
+
+def _unitless(d, where=""):
+    """Keys of UNITLESS anywhere in `d`, except as the names of states (participation
+    factors), of requirements (hq's limits, each with its 'unit') and of ratios."""
+    if isinstance(d, list):
+        for x in d:
+            yield from _unitless(x, where)
+    elif isinstance(d, dict):
+        for k, v in d.items():
+            if k in UNITLESS:
+                yield f"{where}/{k}"
+            if k not in ("participation", "limits", "rms_ratio_turn_over_qe"):
+                yield from _unitless(v, f"{where}/{k}")
+
+
+def test_json_keys_carry_their_units(capsys):
+    d = _json(capsys, ["trim", "--json", "--V", "35", "--phi", "40", "--gamma", "-11.5"])
+    # the units the names say, by the kinematics: R [m] = V [m/s] cos(gamma) / psi_dot [rad/s]
+    want = d["V_m_s"] * math.cos(math.radians(d["gamma_deg"])) / math.radians(d["psi_dot_deg_s"])
+    assert d["V_m_s"] == 35 and d["turn_radius_m"] == pytest.approx(want, rel=1e-9)
+    d = _json(capsys, ["simulate", "--json", "--T", "5"])
+    assert d["T_s"] == 5 and d["t_end_s"] == pytest.approx(5)
+    d = _json(capsys, ["eig", "--json"])
+    for m in d["modes"]:
+        if m["oscillatory"]:
+            assert m["wn_rad_s"] == pytest.approx(math.hypot(m["real_1_s"], m["imag_rad_s"]))
+            assert m["period_s"] == pytest.approx(2 * math.pi / m["imag_rad_s"])
 
 
 def test_json_reproduce_lists_its_files(tmp_path, capsys, monkeypatch):

@@ -46,10 +46,10 @@ def test_one_importable_one_refused(first_run):
     assert rows[-1]["aircraft"] == "blank"  # the refused rank last
     for r in c172:
         assert r["refused"] is None
-        for k in F.ROW_KEYS:
-            assert k in r
-        assert math.isclose(r["V"], round(r["speed_factor"] * r["V_stall"], 1))
-        assert 20 < r["V_stall"] < 35  # a Cessna 172's 1-g stall speed [m/s]
+        for k in F.ROW_KEYS:  # (speeds named with their unit in the JSON)
+            assert {"V": "V_m_s", "V_stall": "V_stall_m_s"}.get(k, k) in r
+        assert math.isclose(r["V_m_s"], round(r["speed_factor"] * r["V_stall_m_s"], 1))
+        assert 20 < r["V_stall_m_s"] < 35  # a Cessna 172's 1-g stall speed [m/s]
         for k in ("roll_level", "spiral_level", "dutch_roll_level"):
             assert r["hq"][k] in (1, 2, 3, 4)
         cs = r["models"]["constant-speed"]
@@ -63,7 +63,7 @@ def test_one_importable_one_refused(first_run):
         assert cs["delay"]["height_lost_m"] > cs["law"]["worst_height_lost_m"]
         assert "speed-free" in r["models"]  # the c172p file has a drag model
         assert r["crosscheck"]["worst_gap"] >= 0
-    for k in ("command", "version", "settings", "rows", "files", "seconds"):
+    for k in ("command", "version", "settings", "rows", "files", "time_s"):
         assert k in doc
     assert (d / "f.csv").read_text().count("\n") == 1 + len(rows)
     assert (d / "f.png").stat().st_size > 1000

@@ -33,15 +33,15 @@ def test_json_says_where_each_run_ends(as_json):
     s = as_json["summaries"]
     sp, held = s["spiralctl (constant speed)"], s["JSBSim, speed held"]
     assert sp["status"] == "stalled" and sp["ended_early"]
-    assert 1.5 < sp["t_end"] < 3.0
-    assert sp["end"].startswith(f"ends at {sp['t_end']:.2f} s: alpha reached alpha_stall")
-    assert not held["ended_early"] and held["t_end"] == pytest.approx(10.0, abs=0.01)
-    assert held["t_alpha_stall"] is not None and held["t_bank_beyond_90"] is not None
+    assert 1.5 < sp["t_end_s"] < 3.0
+    assert sp["end"].startswith(f"ends at {sp['t_end_s']:.2f} s: alpha reached alpha_stall")
+    assert not held["ended_early"] and held["t_end_s"] == pytest.approx(10.0, abs=0.01)
+    assert held["t_alpha_stall_s"] is not None and held["t_bank_beyond_90_s"] is not None
     assert "departs: bank beyond 90 deg" in held["end"]
 
 
 def test_json_labels_the_gap_over_the_overlap(as_json):
-    sp_end = as_json["summaries"]["spiralctl (constant speed)"]["t_end"]
+    sp_end = as_json["summaries"]["spiralctl (constant speed)"]["t_end_s"]
     for lab in ("JSBSim, speed held", "JSBSim, speed free"):
         assert as_json["rms_window_s"][lab] == pytest.approx([0.0, sp_end])
         assert as_json["rms_over_overlap_only"][lab] is True

@@ -30,7 +30,7 @@ def test_the_command_line_renders_the_case(fig4):
     want = json.loads(json.dumps(case.to_dict()))
     want["elevator_only"]["d_delta_e_deg"] = -5.0
     for key in ("elevator_only", "law", "design_point", "K_lateral", "K_elevator",
-                "eigenvalues", "eigenvalues_wings_level"):
+                "eigenvalues_1_s", "eigenvalues_wings_level_1_s"):
         assert got[key] == want[key], key
     assert "delay" not in got and "delay" not in want
 

@@ -214,8 +214,9 @@ def test_cli_recover_table_json_plot_and_errors(tmp_path, capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["law"]["recovered"] is True and d["elevator_only"]["recovered"] is False
     assert d["law"]["alpha_max_deg"] < d["alpha_stall_deg"]
-    assert d["law"]["t_wings_level"] is not None and d["elevator_only"]["t_wings_level"] is None
-    assert all(z[0] < 0 for z in d["eigenvalues"]["full"])
+    assert d["law"]["t_wings_level_s"] is not None
+    assert d["elevator_only"]["t_wings_level_s"] is None
+    assert all(z[0] < 0 for z in d["eigenvalues_1_s"]["full"])
     for args, pat in ((["recover", "--de", "-60"], "beyond its travel"),
                       (["recover", "--plot", "/no/such/dir/x.png"], "does not exist"),
                       (["recover", "--V", "30", "--phi", "60"], "stall")):

@@ -311,10 +311,10 @@ def test_cli_simulate_speed_free_json(capsys):
 
     code, out, _err = _main(capsys, "simulate", "--model", "speed-free", "--json")
     d = json.loads(out)
-    assert code == 0 and d["model"] == "speed-free" and d["V_min"] < 35 < d["V_max"]
+    assert code == 0 and d["model"] == "speed-free" and d["V_min_m_s"] < 35 < d["V_max_m_s"]
     assert d["derivative_mismatch_t0"] < 1e-12 and d["t_depart_constant_speed_s"] > 0
     assert set(d["verdicts"]) == {"eq21", "sustained"}
-    assert d["constant_speed"]["V_min"] == d["constant_speed"]["V_max"] == 35.0
+    assert d["constant_speed"]["V_min_m_s"] == d["constant_speed"]["V_max_m_s"] == 35.0
 
 
 @pytest.mark.parametrize("args, msg", [
@@ -372,7 +372,7 @@ def test_cli_compare_linear_and_recover_take_the_model(capsys):
                            "--json")
     assert code == 0, err
     d = json.loads(out)
-    assert d["model"] == "speed-free" and d["t_end"] == pytest.approx(10.0)
+    assert d["model"] == "speed-free" and d["t_end_s"] == pytest.approx(10.0)
     code, out, err = _main(capsys, "recover", "--model", "speed-free", "--T", "10")
     assert code == 0, err
     assert "V min / max" in out and "overspeed / overstress" in out
