@@ -371,6 +371,11 @@ class HQReport:
                                ("inf" if isinstance(v, float) and math.isinf(v) else v))
                            for k, v in r.items()} for r in g.rows(degrees=True)]}
 
+    def columns(self) -> dict:
+        """The grid's cells as named columns for a CSV (:meth:`HQGrid.rows`, degrees)."""
+        rows = list(self.grid.rows(degrees=True))
+        return {k: np.array([r[k] for r in rows]) for k in rows[0]}
+
     def to_text(self) -> str:
         """The judgements as a table (one condition), or the level of every cell per
         requirement (a grid)."""

@@ -10,7 +10,14 @@ a command starts fast.
 - one module per subcommand, each an ``add_parser(subparsers)`` / ``run(args)``
   pair: :mod:`.trim`, :mod:`.simulate`, :mod:`.eig`, :mod:`.compare_linear`,
   :mod:`.map`, :mod:`.sweep`, :mod:`.reproduce`, :mod:`.recover`, :mod:`.hq`,
-  :mod:`.import_jsbsim`, :mod:`.crosscheck`
+  :mod:`.import_jsbsim`, :mod:`.crosscheck`, :mod:`.fleet`; a command's run
+  parses, calls one public function and renders the result object it returns
+  (``to_dict()`` for ``--json``, ``to_text()`` for the text)
+
+The same on every command: ``--no-progress`` (alias ``--quiet``) where progress
+is shown, ``--limit NAME=N`` for every size limit, an empty path refused, a
+hint for a misspelt option ("did you mean --V?"), and with ``--json`` an error
+as one JSON object on stdout.
 """
 
 from .common import print_json, progress_disabled

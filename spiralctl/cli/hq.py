@@ -75,7 +75,7 @@ def run(args):
     rep = hq_report(aircraft_from(args), Vs, phis, args.gamma, args.cls, args.category,
                     grid=bool(args.plot or args.out))
     if args.out:
-        write_csv(args.out, _columns(rep.grid))
+        write_csv(args.out, rep.columns())
     if args.plot:
         from ..plotting.plotting import plot_hq
 
@@ -86,10 +86,3 @@ def run(args):
     print(rep.to_text())
     print_written([p for p in (args.out, args.plot) if p])
     return 0
-
-
-def _columns(g):
-    import numpy as np
-
-    rows = list(g.rows(degrees=True))
-    return {k: np.array([r[k] for r in rows]) for k in rows[0]}

@@ -1,4 +1,9 @@
-"""``spiralctl map``: its parser (:func:`add_parser`) and its run (:func:`run`)."""
+"""``spiralctl map``: its parser (:func:`add_parser`) and its run (:func:`run`).
+
+It only parses, calls :func:`spiralctl.maps.map_run.run_map` and renders its
+:class:`spiralctl.maps.map_run.MapRun` (``--json`` is its ``to_dict``), with the
+progress bars and the files written.
+"""
 
 from __future__ import annotations
 
@@ -7,9 +12,8 @@ import sys
 
 from .common import (aircraft_arg, aircraft_from, batch_model_kw, check_writable, grid_args,
                      grid_cells, int_at_least_1, json_arg, path_arg, print_json, print_written,
-                     progress_arg,
-                     progress_disabled, quiet_dask, scheduler_args, scheduler_timeout_of,
-                     speeds_of, UsageError, write_csv)
+                     progress_arg, progress_disabled, quiet_dask, scheduler_args,
+                     scheduler_timeout_of, speeds_of, UsageError, write_csv)
 
 
 class _Bars:

@@ -1,0 +1,95 @@
+"""The commands are thin: each parses, calls one public function and renders the result
+object it returns (its to_dict() is the --json, its to_text() the text)."""
+
+import ast
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+import spiralctl.cli as cli_pkg
+from spiralctl.aircraft.aircraft_file import default_aircraft
+from spiralctl.cli import main
+from spiralctl.model.trim import trim
+
+CLI = Path(cli_pkg.__file__).parent
+
+#: command module -> the one public function it calls, "module:function".
+THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_step",
+        "eig": "analysis.reports:mode_report", "hq": "analysis.reports:hq_report",
+        "crosscheck": "jsbsim.crosscheck_run:crosscheck_run",
+        "recover": "law.case:recovery_case"}
+
+
+def _imports(path):
+    tree = ast.parse(path.read_text())
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            yield "." * node.level + (node.module or ""), [a.name for a in node.names]
+        elif isinstance(node, ast.Import):
+            for a in node.names:
+                yield a.name, []
+
+
+@pytest.mark.parametrize("command", sorted(THIN))
+def test_the_command_module_only_parses_and_renders(command):
+    path = CLI / f"{command}.py"
+    mod, func = THIN[command].split(":")
+    found = list(_imports(path))
+    assert any(m == ".." + mod and func in names for m, names in found), found
+    # no numerical work of its own: neither numpy nor the integrators, trims of cells,
+    # modes or searches are imported by the command module
+    banned = ("numpy", "..analysis.simulate", "..analysis.modes", "..analysis.compare_models",
+              "..maps.recovery:recovery_map", "..law.law", "..jsbsim.crosscheck",
+              "..jsbsim.importer")
+    for m, names in found:
+        for b in banned:
+            bm, _, bn = b.partition(":")
+            assert not (m == bm and (not bn or bn in names)), (command, m, names)
+
+
+def test_map_json_and_text_are_the_result_objects(capsys):
+    from spiralctl.maps.map_run import run_map
+
+    argv = ["--phi", "0:60:20", "--gamma", "-20:0:10", "--T", "5", "--no-progress",
+            "--criterion", "sustained"]
+    res = run_map(default_aircraft(), [35.0], (0.0, 60.0, 20.0), (-20.0, 0.0, 10.0), T=5.0,
+                  criterion="sustained")
+    assert main(["map"] + argv) == 0
+    assert capsys.readouterr().out == res.to_text() + "\n"
+    assert main(["map", "--json"] + argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    want = json.loads(json.dumps(res.to_dict()))
+    assert {k: v for k, v in d.items() if k not in ("command", "version", "files")} == want
+    assert sum(d["counts"].values()) == d["cells"] == 4 * 3
+
+
+def test_simulate_json_and_text_are_the_result_objects(capsys):
+    from spiralctl.analysis.reports import elevator_step
+
+    t = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
+    step = elevator_step(t, math.radians(-5), 5.0)
+    assert main(["simulate", "--T", "5"]) == 0
+    assert capsys.readouterr().out == step.to_text() + "\n"
+    assert main(["simulate", "--T", "5", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    want = json.loads(json.dumps(step.to_dict()))
+    for k, v in want.items():
+        assert d[k] == pytest.approx(v) if isinstance(v, float) else d[k] == v, k
+
+
+def test_eig_and_hq_are_the_result_objects(capsys):
+    from spiralctl.analysis.reports import hq_report, mode_report
+
+    ac = default_aircraft()
+    rep = mode_report(trim(ac, 35.0, math.radians(40), math.radians(-11.5)))
+    assert main(["eig"]) == 0
+    assert capsys.readouterr().out == rep.to_text() + "\n"
+    hq = hq_report(ac, [30.0, 35.0], [0.0, 20.0], 0.0)
+    assert main(["hq", "--V", "30:35:5", "--phi", "0:20:20"]) == 0
+    assert capsys.readouterr().out == hq.to_text() + "\n"
+    assert main(["hq", "--V", "30:35:5", "--phi", "0:20:20", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["cells"] == json.loads(json.dumps(hq.to_dict()))["cells"]
+    assert len(d["cells"]) == 4 and {"V_m_s", "phi_deg", "roll_tau_s"} <= set(d["cells"][0])
