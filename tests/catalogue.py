@@ -106,7 +106,7 @@ ROWS = [
     ("map: not a range", ["map", "--phi", "0:70", "--gamma", "-5:0:1"], None, "--phi"),
     ("map: too many cells", ["map", "--phi", "0:70:0.01", "--gamma", "-25:0:0.01"], None,
      "raise it with --limit cells=17509501"),
-    ("map: empty --plot", ["map", "--plot", ""], None, "argument --plot: an empty path"),
+    ("map: empty --plot", ["map", "--plot="], None, "argument --plot: an empty path"),
     ("map: unwritable --out", ["map", "--phi", "0:10:5", "--gamma", "-5:0:5", "--out",
                                "/no/such/dir/m.csv"], None, "does not exist"),
     ("recover: bank of 95 deg", ["recover", "--phi", "95"], None, "bank phi must be within"),
