@@ -30,25 +30,30 @@ class _Parser(argparse.ArgumentParser):
         message = escape(message + _choice_hint(message))  # (an argument may hold a newline)
         raise UsageError(f"{where}: {message}" if where else message)
 
+    #: The parsers of the commands (set by :func:`build_parser` on the top parser).
+    command_parsers: dict = {}
+
     def parse_args(self, args=None, namespace=None):
         ns, extras = self.parse_known_args(args, namespace)
         if extras:
-            sub = self._subparser(getattr(ns, "command", None))
-            (sub or self).error("unrecognized arguments: " + " ".join(extras)
-                                + _option_hint(extras, sub or self))
+            sub = self.command_parsers.get(getattr(ns, "command", None)) or self
+            sub.error("unrecognized arguments: " + " ".join(extras) + _option_hint(extras, sub))
         return ns
-
-    def _subparser(self, name):
-        for action in self._actions:
-            if isinstance(action, argparse._SubParsersAction):
-                return action.choices.get(name)
-        return None
 
 
 def _option_hint(extras, parser) -> str:
     """' (did you mean --V?)' for the first unrecognised option that resembles one of
-    `parser`'s (or an alias of :data:`.common.OPTION_ALIASES`), else ''."""
-    opts = [o for a in parser._actions for o in a.option_strings if a.help != argparse.SUPPRESS]
+    `parser`'s (as its help lists them: each option's line, indented by two) or is a
+    synonym of one (:data:`.common.OPTION_ALIASES`), else ''."""
+    import re
+
+    opt = r"(?<![\w-])(--?[A-Za-z][\w-]*)"
+    opts = set(re.findall(opt, parser.format_usage()))
+    for line in parser.format_help().splitlines():
+        m = re.match(r"  (-\S.*?)(?:\s{2,}|$)", line)
+        if m:
+            opts.update(re.findall(opt, m.group(1)))
+    opts = sorted(opts)
     for word in extras:
         if word.startswith("-") and len(word) > 1:
             hit = suggest(word.partition("=")[0], opts, OPTION_ALIASES)
@@ -99,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     names = ", ".join(k + (" [s]" if k in ("horizon", "scheduler_timeout") else "")
                       for k in LIMITS)
+    p.command_parsers = sub.choices
     for name, (add, _run) in COMMANDS.items():
         sp = add(sub)
         sp.add_argument("--limit", type=limit_arg, action="append", metavar="NAME=N",

@@ -107,6 +107,7 @@ def test_an_empty_path_is_refused_in_one_line(name, opt, capsys, tmp_path, monke
     (["map", "--gama", "-5:0:5"], "--gamma"),
     (["recover", "--horizon", "5"], "--T"),
     (["map", "--bank=40"], "--phi"),
+    (["fleet", "--quite"], "--quiet"),  # (an alias is an option too)
     (["mpa"], "map"),
     (["map", "--criterion", "eq2"], "eq21"),
     (["sweep", "--out", "s", "--vary", "cnb=0.05:0.08:0.03"], "Cnb"),
