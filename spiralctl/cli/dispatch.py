@@ -13,11 +13,13 @@ from ..errors import SpiralctlError
 from . import (compare_linear, crosscheck, eig, fleet, hq, import_jsbsim, recover, reproduce,
                simulate, sweep, trim)
 from . import map as map_command
-from .common import package_version, positive_float, UsageError
+from .common import (did_you_mean, JSON_PRINTED, OPTION_ALIASES, package_version, positive_float,
+                     suggest, UsageError)
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse that reports errors as one line with exit code 2."""
+    """argparse that reports errors as one line with exit code 2, with a hint for a
+    misspelt option or choice ("did you mean --V?")."""
 
     def error(self, message):
         # main() prints "spiralctl: error: ..."; name the subcommand, not the
@@ -25,8 +27,49 @@ class _Parser(argparse.ArgumentParser):
         from ..io.output import escape
 
         where = self.prog.partition(" ")[2]
-        message = escape(message)  # an argument may hold a newline or a terminal escape
+        message = escape(message + _choice_hint(message))  # (an argument may hold a newline)
         raise UsageError(f"{where}: {message}" if where else message)
+
+    #: The parsers of the commands (set by :func:`build_parser` on the top parser).
+    command_parsers: dict = {}
+
+    def parse_args(self, args=None, namespace=None):
+        ns, extras = self.parse_known_args(args, namespace)
+        if extras:
+            sub = self.command_parsers.get(getattr(ns, "command", None)) or self
+            sub.error("unrecognized arguments: " + " ".join(extras) + _option_hint(extras, sub))
+        return ns
+
+
+def _option_hint(extras, parser) -> str:
+    """' (did you mean --V?)' for the first unrecognised option that resembles one of
+    `parser`'s (as its help lists them: each option's line, indented by two) or is a
+    synonym of one (:data:`.common.OPTION_ALIASES`), else ''."""
+    import re
+
+    opt = r"(?<![\w-])(--?[A-Za-z][\w-]*)"
+    opts = set(re.findall(opt, parser.format_usage()))
+    for line in parser.format_help().splitlines():
+        m = re.match(r"  (-\S.*?)(?:\s{2,}|$)", line)
+        if m:
+            opts.update(re.findall(opt, m.group(1)))
+    opts = sorted(opts)
+    for word in extras:
+        if word.startswith("-") and len(word) > 1:
+            hit = suggest(word.partition("=")[0], opts, OPTION_ALIASES)
+            if hit:
+                return did_you_mean(hit)
+    return ""
+
+
+def _choice_hint(message) -> str:
+    """' (did you mean map?)' of argparse's "invalid choice: 'mpa' (choose from ...)"."""
+    import re
+
+    m = re.search(r"invalid choice: '(.*)' \(choose from (.*)\)$", message)
+    if not m:
+        return ""
+    return did_you_mean(suggest(m.group(1), re.findall(r"'([^']*)'", m.group(2))))
 
 
 #: name -> (add parser, run). Order is the order of ``spiralctl --help``.
@@ -61,6 +104,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     names = ", ".join(k + (" [s]" if k in ("horizon", "scheduler_timeout") else "")
                       for k in LIMITS)
+    p.command_parsers = sub.choices
     for name, (add, _run) in COMMANDS.items():
         sp = add(sub)
         sp.add_argument("--limit", type=limit_arg, action="append", metavar="NAME=N",
@@ -100,7 +144,57 @@ class _VersionAction(argparse.Action):
 
 
 def main(argv=None) -> int:
-    """Entry point of the ``spiralctl`` console script; returns the exit code."""
+    """Entry point of the ``spiralctl`` console script; returns the exit code.
+
+    An error is one line on stderr and exit code 2; with ``--json`` it is also one
+    JSON object on stdout, ``{"command": ..., "version": ..., "error": {"type": ...,
+    "message": ...}}`` (:func:`_json_error`).
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    JSON_PRINTED.clear()
+    try:
+        return _dispatch(argv)
+    except _Failed as f:
+        if _wants_json(argv) and not JSON_PRINTED:  # (one JSON object on stdout, not two)
+            _json_error(argv, f.kind, f.message)
+        return _error(f.message)
+
+
+class _Failed(Exception):
+    """The error of a command line: its type (the exception's class name) and message."""
+
+    def __init__(self, kind, message):
+        super().__init__(message)
+        self.kind, self.message = kind, message
+
+
+def _wants_json(argv) -> bool:
+    """--json among the options (before a ``--``)."""
+    for a in argv:
+        if a == "--":
+            return False
+        if a == "--json":
+            return True
+    return False
+
+
+def _json_error(argv, kind, message):
+    """The error as the one JSON object of ``--json`` on stdout."""
+    import json
+
+    from ..io.output import escape
+
+    command = next((a for a in argv if a in COMMANDS), None)
+    out = {"command": command, "version": package_version(),
+           "error": {"type": kind, "message": escape(message)}}
+    try:
+        if sys.stdout is not None:
+            print(json.dumps(out), flush=True)
+    except (OSError, ValueError):  # stdout full or closed: the stderr line is the report
+        pass
+
+
+def _dispatch(argv) -> int:
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -112,11 +206,11 @@ def main(argv=None) -> int:
             warnings.showwarning = _WarnOnce()
             code = _run_with_limits(args)
         if sys.stdout is None:  # started with stdout closed: the output went nowhere
-            return _error("standard output is closed: the output was lost")
+            raise _Failed("OSError", "standard output is closed: the output was lost")
         sys.stdout.flush()  # a full stdout fails here, not at exit
         return code
     except SpiralctlError as e:
-        return _error(str(e))
+        raise _Failed(type(e).__name__, str(e)) from None
     except KeyboardInterrupt:
         print("spiralctl: interrupted", file=sys.stderr)
         return 130
@@ -124,30 +218,33 @@ def main(argv=None) -> int:
         _silence_stdout()
         return 0
     except MemoryError:
-        return _error("out of memory: the request is too large for this machine"
-                      f"{_address_space()} (lower a size; the limits are in "
-                      "spiralctl.validate.LIMITS)")
+        raise _Failed("MemoryError", _OUT_OF_MEMORY.format(_address_space())) from None
     except ImportError as e:  # a library's shared object that could not be mapped
         if not _out_of_memory(e):
             raise
-        return _error(f"out of memory: {_cause(e)}{_address_space()}; raise the limit "
-                      "or free memory")
+        raise _Failed("MemoryError", f"out of memory: {_cause(e)}{_address_space()}; raise "
+                      "the limit or free memory") from None
     except RuntimeError as e:
         if "can't start new thread" not in str(e):
             raise
-        return _error("cannot start a thread: the process is at its limit of threads or of "
-                      f"memory{_address_space()} (see ulimit -u and -v; NUMBA_NUM_THREADS=1 "
-                      "runs the kernel on one thread)")
+        raise _Failed("RuntimeError", "cannot start a thread: the process is at its limit of "
+                      f"threads or of memory{_address_space()} (see ulimit -u and -v; "
+                      "NUMBA_NUM_THREADS=1 runs the kernel on one thread)") from None
     except OSError as e:  # stdout on a full device, or any write not caught nearer
         if _out_of_memory(e):
-            return _error(f"out of memory: {_cause(e)}{_address_space()}; raise the limit "
-                          "or free memory")
+            raise _Failed("MemoryError", f"out of memory: {_cause(e)}{_address_space()}; "
+                          "raise the limit or free memory") from None
         if e.filename is None and e.errno is None:  # raised by a library, not a write
-            return _error(f"system error: {_cause(e)}")
+            raise _Failed(type(e).__name__, f"system error: {_cause(e)}") from None
         if e.filename is None:
             _silence_stdout()
         where = f" {e.filename}" if e.filename else " standard output"
-        return _error(f"cannot write{where} ({e.strerror or type(e).__name__})")
+        raise _Failed(type(e).__name__,
+                      f"cannot write{where} ({e.strerror or type(e).__name__})") from None
+
+
+_OUT_OF_MEMORY = ("out of memory: the request is too large for this machine{} (lower a size; "
+                  "the limits are in spiralctl.validate.LIMITS)")
 
 
 def _chain(e: BaseException):

@@ -9,8 +9,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .common import (check_writable, finite_float, print_json, positive_float, quiet_dask,
-                     scheduler_timeout_of, UsageError, write_csv)
+from .common import (check_writable, finite_float, path_arg, print_json, positive_float,
+                     progress_arg, quiet_dask, scheduler_timeout_of, UsageError, write_csv)
 
 
 def _names_arg(text: str):
@@ -47,10 +47,10 @@ def add_parser(sub):
     p.add_argument("--no-crosscheck", action="store_true",
                    help="leave out the cross-check against JSBSim")
     p.add_argument("--json", action="store_true", help="print the result as one JSON object")
-    p.add_argument("--csv", metavar="FILE", help="write one line per row as CSV")
-    p.add_argument("--plot", metavar="FILE.png",
+    p.add_argument("--csv", type=path_arg, metavar="FILE", help="write one line per row as CSV")
+    p.add_argument("--plot", type=path_arg, metavar="FILE.png",
                    help="dot chart of the boundary bank per aircraft and speed")
-    p.add_argument("--out", metavar="DIR",
+    p.add_argument("--out", type=path_arg, metavar="DIR",
                    help="write one JSON file per aircraft there (DIR/NAME.json), as each is done")
     p.add_argument("--resume", action="store_true",
                    help="with --out: reuse the aircraft files already there that parse, hold "
@@ -60,8 +60,7 @@ def add_parser(sub):
                         "(needs spiralctl[distributed]; its workers need JSBSim)")
     p.add_argument("--scheduler-timeout", type=positive_float, default=None, metavar="S",
                    help="with --scheduler: seconds to wait for it (default 10)")
-    p.add_argument("--no-progress", action="store_true",
-                   help="no progress line per aircraft on stderr")
+    progress_arg(p, "progress line per aircraft")
     return p
 
 
@@ -85,8 +84,8 @@ def _flat(r):
     cs = (r.get("models") or {}).get("constant-speed", {})
     sf = (r.get("models") or {}).get("speed-free", {})
     hq = r.get("hq") or {}
-    out.update({"speed_factor": r.get("speed_factor"), "V": r.get("V"),
-                "V_stall": r.get("V_stall"),
+    out.update({"speed_factor": r.get("speed_factor"), "V_m_s": r.get("V_m_s"),
+                "V_stall_m_s": r.get("V_stall_m_s"),
                 "hq_roll_level": hq.get("roll_level"), "hq_spiral_level": hq.get("spiral_level"),
                 "hq_dutch_roll_level": hq.get("dutch_roll_level"),
                 "hq_error": hq.get("error") or ""})
@@ -164,7 +163,7 @@ def _print_table(res, flat):
         xg = f["crosscheck_worst_gap_pct"]
         xc = (f"{xg:.1f} % ({f['crosscheck_worst_mode']})" if xg is not None
               else "not run" if f["crosscheck_error"] == "crosscheck off" else "failed (note)")
-        print(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V']:5.1f}  {hq:<8} "
+        print(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V_m_s']:5.1f}  {hq:<8} "
               f"{b:>16} {_yn(f['cs_law_recovers_all']):>7} "
               f"{_m(f['cs_law_worst_height_lost_m']):>6} {_m(f['cs_delay_height_lost_m']):>8}  "
               f"{sfb:>13} {sfl:>6} {sfh:>5}  {xc}")
