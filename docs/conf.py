@@ -116,17 +116,27 @@ sphinx_gallery_conf = {
 
 html_theme = "pydata_sphinx_theme"
 html_title = "spiralctl"
+#: Pages whose equations, tables or command lines (up to about 100 characters)
+#: need the full width: no right-hand page outline on them.
+#: (Named one by one: the theme refuses a page matched by two patterns.)
+WIDE_PAGES = (["index", "theory", "data", "model", "own_aircraft", "validation", "fleet",
+               "reproduce", "errors", "cli", "auto_examples/index", "api/index"]
+              + [f"auto_examples/{p.stem}" for p in (HERE.parent / "analysis").glob("plot_*.py")]
+              + [f"api/{m}" for mods in API_MODULES.values() for m in mods])
+
 html_theme_options = {
     "navigation_with_keys": False,
     "show_toc_level": 2,
-    # Wide equations and tables: no right-hand page outline on these pages.
-    "secondary_sidebar_items": {"**": ["page-toc"], "theory": [], "data": [], "reproduce": [],
-                               "errors": []},
+    "secondary_sidebar_items": {"**": ["page-toc"], **{page: [] for page in WIDE_PAGES}},
+    # The top bar in one row at 1280 px: the first pages, the rest under "More"
+    # (the left sidebar lists every page).
+    "header_links_before_dropdown": 3,
 }
 # The left sidebar lists every page (the theme's section navigation would be
 # empty: all pages are top-level entries of the one toctree).
 html_sidebars = {"**": ["sidebar-all-pages"]}
-html_static_path = []
+html_static_path = ["_static"]
+html_css_files = ["spiralctl.css"]
 html_show_sourcelink = False
 
 # The package's docstrings cite the paper as "Eq. (N) in [1]_" with the

@@ -13,7 +13,9 @@ more than a tolerance (2 deg by default).
 
 References
 ----------
-.. [1] Seed paper, Secs. II-IV, Eqs. (1)-(8), (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Secs. II-IV, Eqs. (1)-(8), (21) (full reference: the model reference, section
+   The paper).
 """
 
 from __future__ import annotations

@@ -44,7 +44,8 @@ recovery crosses the tolerance within nanoseconds of crossing zero.
 
 References
 ----------
-.. [1] Seed paper, Sec. IV, Eq. (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. IV, Eq. (21) (full reference: the model reference, section The paper).
 """
 
 from __future__ import annotations

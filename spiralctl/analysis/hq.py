@@ -52,7 +52,9 @@ only the MIL-F-8785C numbers are implemented here.
 
 References
 ----------
-.. [1] Seed paper, Eqs. (1)-(8), Sec. III.
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Eqs. (1)-(8), Sec. III (full reference: the model reference, section The
+   paper).
 .. [2] MIL-F-8785C, Military Specification: Flying Qualities of Piloted
    Airplanes, 5 November 1980: 1.3 (classes), 1.5 (categories and levels),
    3.3.1.1 (Table VI), 3.3.1.2 (Table VII), 3.3.1.3 (Table VIII).

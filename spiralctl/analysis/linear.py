@@ -32,7 +32,9 @@ from the nonlinear one.
 
 References
 ----------
-.. [1] Seed paper, Sec. V, Figs. 8-9; Eqs. (1)-(8).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. V, Figs. 8-9; Eqs. (1)-(8) (full reference: the model reference, section
+   The paper).
 """
 
 from __future__ import annotations

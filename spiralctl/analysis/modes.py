@@ -35,7 +35,9 @@ eig`` starts fast.
 
 References
 ----------
-.. [1] Seed paper, Sec. III (phases A-C), Eqs. (13), (17); Sec. V.
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. III (phases A-C), Eqs. (13), (17); Sec. V (full reference: the model
+   reference, section The paper).
 """
 
 from __future__ import annotations

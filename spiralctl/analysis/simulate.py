@@ -16,7 +16,9 @@ alpha_stall: past it the model says nothing true. The verdicts are those of
 
 References
 ----------
-.. [1] Seed paper, Secs. III-IV, Eqs. (1)-(8), (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Secs. III-IV, Eqs. (1)-(8), (21) (full reference: the model reference, section
+   The paper).
 """
 
 from __future__ import annotations

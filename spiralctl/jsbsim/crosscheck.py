@@ -42,8 +42,9 @@ the speed free, the force stays at its trim value (zero for a free glide).
 
 References
 ----------
-.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a
-   Spiral Dive (seed paper), Sec. II, Sec. IV, Eq. (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. II, Sec. IV, Eq. (21) (full reference: the model reference, section The
+   paper).
 """
 
 from __future__ import annotations

@@ -40,7 +40,9 @@ Actuators
 
 References
 ----------
-.. [1] Seed paper, Secs. III-V, Eqs. (1)-(8), (13), (17), (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Secs. III-V, Eqs. (1)-(8), (13), (17), (21) (full reference: the model
+   reference, section The paper).
 """
 
 from __future__ import annotations

@@ -38,7 +38,8 @@ The controller interfaces are those of :func:`spiralctl.analysis.simulate.simula
 
 References
 ----------
-.. [1] Seed paper, Eqs. (1)-(8), (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Eqs. (1)-(8), (21) (full reference: the model reference, section The paper).
 """
 
 from __future__ import annotations

@@ -66,7 +66,9 @@ t*, height lost (to t* and over the whole run), peak alpha and load factor.
 
 References
 ----------
-.. [1] Seed paper, Sec. IV, Eq. (21), Figs. 6-7.
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. IV, Eq. (21), Figs. 6-7 (full reference: the model reference, section The
+   paper).
 """
 
 from __future__ import annotations

@@ -42,7 +42,8 @@ trim with V appended (the trims of both models are the same).
 
 References
 ----------
-.. [1] Seed paper, Sec. II, Eqs. (1)-(8).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. II, Eqs. (1)-(8) (full reference: the model reference, section The paper).
 """
 
 from __future__ import annotations

@@ -96,7 +96,8 @@ def rhs(x, u, V, P):
 
     References
     ----------
-    .. [1] Seed paper, Eqs. (1)-(7).
+    .. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+       Dive, Eqs. (1)-(7) (full reference: the model reference, section The paper).
     """
     return _stack(_g.rhs(x, u, V, params_of(P)))
 

@@ -24,8 +24,9 @@ is the cubic polynomial ``D_0 + D_1 alpha + D_2 alpha**2 + D_3 alpha**3``.
 
 References
 ----------
-.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a
-   Spiral Dive (seed paper), Sec. II, Eqs. (1)-(10), Appendix B.
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. II, Eqs. (1)-(10), Appendix B (full reference: the model reference,
+   section The paper).
 """
 
 from __future__ import annotations

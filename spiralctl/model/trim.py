@@ -21,7 +21,9 @@ lateral states frozen) is :func:`longitudinal_quasi_equilibrium`.
 
 References
 ----------
-.. [1] Seed paper, Sec. II, Eqs. (9)-(10); Sec. V.
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Sec. II, Eqs. (9)-(10); Sec. V (full reference: the model reference, section
+   The paper).
 """
 
 from __future__ import annotations
