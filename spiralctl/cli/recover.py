@@ -28,9 +28,10 @@ def add_parser(sub):
     p.add_argument("--delay", type=_nonneg_float, default=None, metavar="S",
                    help="reaction time [s]: the controls as flown (the --de elevator step, "
                         "aileron and rudder at trim) until t = S, then the recovery starts; "
-                        "prints the height lost with and without the delay for the law, an "
-                        "elevator-only pull and the sequenced pilot (level the wings, then "
-                        "pull, with human limits)")
+                        "prints the height lost with and without the delay for the law, the "
+                        "alpha-command pull (the law's pull to its alpha command, the wings "
+                        "not levelled) and the sequenced pilot (level the wings, then pull, "
+                        "with human limits)")
     model_args(p)
     return p
 
@@ -43,7 +44,7 @@ def _nonneg_float(text: str) -> float:
     return v
 
 
-_DELAY_LABELS = {"law": "recovery law", "elevator": "elevator-only pull",
+_DELAY_LABELS = {"law": "recovery law", "elevator": "alpha-command pull",
                  "pilot": "sequenced pilot"}
 
 

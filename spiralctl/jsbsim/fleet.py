@@ -36,7 +36,7 @@
    one-line message.
 
 The rows are ranked by the boundary bank at gamma0 = -10 deg (constant
-speed), smallest first: the aircraft whose elevator-only pull fails from
+speed), smallest first: the aircraft whose elevator step fails from
 the shallowest bank is the most susceptible. Rows without a boundary on
 the map follow: every cell flown was recovered by the pull, up to the
 largest bank that trims (its ``reach``; beyond it no cell trims or the

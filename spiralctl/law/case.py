@@ -1,4 +1,4 @@
-"""One recovery case: the law designed for the aircraft, flown beside the elevator-only pull.
+"""One recovery case: the law designed for the aircraft, flown beside the elevator step.
 
 :func:`recovery_case` is what ``spiralctl recover`` computes, and what the
 paper's reproduction flies for the Fig. 4 case: the recovery law of

@@ -1036,7 +1036,7 @@ def fly(law: RecoveryLaw, turn: GlidingTurn, T: float = 20.0, **kw):
 # elevator stepped by d_delta_e at t = 0 (the paper's pull of Fig. 4, -5 deg, by
 # default), aileron and rudder at trim -- until the recovery engages at t = tau.
 # From tau on a recoverer flies the surfaces from where they are: the designed law,
-# the elevator-only pull (:func:`elevator_only`), or the sequenced pilot
+# the alpha-command pull (:func:`elevator_only`), or the sequenced pilot
 # (:mod:`spiralctl.law.pilot`). tau = 0 is the law engaged at t = 0 from trim, as
 # :func:`fly` and :func:`law_cells`. Heights lost count from t = 0.
 
@@ -1045,7 +1045,7 @@ DELAY_RECOVERERS = ("law", "elevator", "pilot")
 
 
 def elevator_only(law: RecoveryLaw) -> RecoveryLaw:
-    """The elevator-only pull: `law` with its lateral loop removed and no bank schedule.
+    """The alpha-command pull: `law` with its lateral loop removed and no bank schedule.
 
     Aileron and rudder stay where they are (the lateral gain K is zero); the
     elevator pulls at once, whatever the bank, to the law's alpha command

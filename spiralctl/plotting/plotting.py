@@ -6,6 +6,7 @@ its unit, each title naming the paper figure it reproduces.
 
 from __future__ import annotations
 
+import functools
 import math
 import textwrap
 
@@ -22,6 +23,39 @@ __all__ = ["plot_response", "response_figure", "verdict_text", "save",
            "model_comparison_figure", "fleet_figure", "plot_fleet"]
 
 DEG = 180 / math.pi
+
+#: The one style of every figure of the package (sizes in points): the same
+#: fonts in every figure, whatever its size, since all are written at one dpi.
+STYLE = {
+    "font.size": 10.0,
+    "axes.titlesize": 10.0,
+    "axes.labelsize": 10.0,
+    "xtick.labelsize": 9.0,
+    "ytick.labelsize": 9.0,
+    "legend.fontsize": 9.0,
+    "legend.title_fontsize": 9.0,
+    "figure.titlesize": 12.0,
+    "figure.labelsize": 10.0,
+}
+#: Text inside a figure: the notes, captions and annotations (as the legends),
+#: and (CELL_SIZE) the values written in the cells of the handling-qualities maps.
+NOTE_SIZE = STYLE["legend.fontsize"]
+CELL_SIZE = 8.5
+
+
+def _styled(make):
+    """`make` (a function returning a figure) drawn in :data:`STYLE`; its axes keep
+    the style's tick sizes for the ticks matplotlib creates when it draws them."""
+
+    @functools.wraps(make)
+    def styled(*args, **kw):
+        with plt.rc_context(STYLE):
+            fig = make(*args, **kw)
+            for ax in fig.axes:
+                ax.tick_params(labelsize=STYLE["xtick.labelsize"])
+        return fig
+
+    return styled
 
 #: (label, unit, getter) of the eight panels of paper Figs. 4-5.
 _PANELS = (
@@ -59,6 +93,7 @@ def verdict_text(resp) -> str:
 _STEADY = {"alpha": 0, "beta": 1, "p": 2, "q": 3, "r": 4, "phi": 5, "theta": 6}
 
 
+@_styled
 def response_figure(responses, labels=None, title=None, styles=None, steady=None):
     """Time histories like paper Figs. 4-5: alpha, q, beta, p, r, phi, theta, gamma.
 
@@ -106,14 +141,16 @@ def response_figure(responses, labels=None, title=None, styles=None, steady=None
             g0 = responses[0].turn.gamma * DEG
             ax.axhline(g0, color="tab:red", ls="-.", lw=0.9)
             ax.annotate(r"$\gamma_0$", (0.99, g0), xycoords=("axes fraction", "data"),
-                        ha="right", va="bottom", color="tab:red", fontsize="small")
+                        ha="right", va="bottom", color="tab:red", fontsize=NOTE_SIZE)
         ax.set_ylabel(f"{_GREEK[name]} [{unit}]")
         ax.grid(True, alpha=0.3)
     for ax in axes[-1]:
         ax.set_xlabel("time t [s]")
     if any(labels) or steady is not None or any(
             getattr(r, "t_recovery", None) is not None for r in responses):
-        axes.flat[0].legend(fontsize="small")
+        # below the panels, not over a curve
+        fig.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center",
+                   ncol=4)
     if title is None:
         r0 = responses[0]
         tr = r0.turn
@@ -149,6 +186,7 @@ def plot_response(resp, path, **kw):
     return save(response_figure(resp, **kw), path)
 
 
+@_styled
 def linear_comparison_figure(cmp, which=None):
     """Paper Figs. 8-9: nonlinear vs each linear model.
 
@@ -190,7 +228,8 @@ def linear_comparison_figure(cmp, which=None):
             ax.grid(True, alpha=0.3)
         for ax in axes[-1]:
             ax.set_xlabel("time t [s]")
-        axes.flat[0].legend(fontsize="small")
+        sf.legend(*axes.flat[0].get_legend_handles_labels(), loc="outside lower center",
+                  ncol=4)  # below the panels, not over a curve
         rms = cmp.rms[key]
         sf.suptitle(f"Fig. {fig_no} of the paper: linearization about the {what}\n"
                     f"{nl.d_delta_e * DEG:+.1f} deg elevator step from V = {tr.V:g} m/s, "
@@ -258,6 +297,7 @@ def _condition_plane(ax):
     ax.grid(True, alpha=0.3)
 
 
+@_styled
 def map_figure(table, title=None):
     """Classified (phi0, gamma0) map with the non-recovery boundary, as paper Figs. 6-7.
 
@@ -323,8 +363,8 @@ def map_figure(table, title=None):
                for c in CLASSES if np.any(table.classification[table.V == V_all[0]] == c)]
     line_h, _ = ax.get_legend_handles_labels()
     # Outside the axes, below: the legend must not hide the map.
-    fig.legend(handles=line_h + handles, fontsize="small", loc="outside lower center",
-               ncol=3, frameon=False, title=BOUNDARY_NOTE, title_fontsize="small")
+    fig.legend(handles=line_h + handles, loc="outside lower center",
+               ncol=3, frameon=False, title=BOUNDARY_NOTE)
     _condition_plane(ax)
     if title is None:
         vs = ", ".join(f"{v:g}" for v in V_all)
@@ -374,9 +414,9 @@ def _legend_and_caption(fig, handles, caption, ncol):
     cap_h = 0.17 * (text.count("\n") + 1) + 0.05  # [in]
     leg_h = 0.25 * math.ceil(len(handles) / ncol) + 0.12
     fig.get_layout_engine().set(rect=(0, (cap_h + leg_h) / h, 1, 1 - (cap_h + leg_h) / h))
-    fig.text(0.01, 0.005, text, fontsize="small", va="bottom", ha="left")
+    fig.text(0.01, 0.005, text, fontsize=NOTE_SIZE, va="bottom", ha="left")
     fig.legend(handles=handles, loc="lower center", bbox_to_anchor=(0.5, cap_h / h),
-               ncol=ncol, fontsize="small")
+               ncol=ncol)
 
 
 def _equal_3d(ax, responses):
@@ -400,6 +440,7 @@ def _equal_3d(ax, responses):
     ax.xaxis.labelpad = ax.yaxis.labelpad = ax.zaxis.labelpad = 10
 
 
+@_styled
 def flight_path_figure(responses, labels=None, title=None, cylinder_radius=None):
     """The flight path in 3-D (east, north, height), as paper Fig. 2.
 
@@ -471,6 +512,7 @@ _PHASE_NAMES = {"A": "A: fast longitudinal", "B": "B: divergent lateral",
                 "C": "C: combined kinematic"}
 
 
+@_styled
 def events_figure(resp, t_a, t_c, title=None):
     """The flow of events of the spiral dive, as paper Fig. 3.
 
@@ -502,7 +544,7 @@ def events_figure(resp, t_a, t_c, title=None):
     xs = (0.055, 0.19, 0.36, 0.59, 0.79, 0.935)
     boxes = []
     for (text, ph), x in zip(_EVENTS, xs):
-        boxes.append(axd.text(x, 0.5, text, ha="center", va="center", fontsize=10,
+        boxes.append(axd.text(x, 0.5, text, ha="center", va="center",
                               bbox=dict(boxstyle="round,pad=0.45", fc=_PHASE_COLOURS[ph],
                                         ec="0.3")))
     for prev, nxt in zip(boxes[:-1], boxes[1:]):
@@ -514,9 +556,9 @@ def events_figure(resp, t_a, t_c, title=None):
                  arrowprops=dict(arrowstyle="-|>", lw=1.3, color="0.2", shrinkA=6, shrinkB=6,
                                  connectionstyle="arc3,rad=0.35"))
     axd.text(0.475, 0.97, r"$r\uparrow$ adds roll ($C_{l_r} > 0$): the loop diverges",
-             ha="center", va="top", fontsize=9.5)
+             ha="center", va="top", fontsize=NOTE_SIZE)
     for ph, x in (("A", xs[1]), ("B", 0.5 * (xs[2] + xs[3])), ("C", 0.5 * (xs[4] + xs[5]))):
-        axd.text(x, 0.04, "phase " + _PHASE_NAMES[ph], ha="center", fontsize=10,
+        axd.text(x, 0.04, "phase " + _PHASE_NAMES[ph], ha="center",
                  bbox=dict(boxstyle="square,pad=0.3", fc=_PHASE_COLOURS[ph], ec="none"))
     groups = (
         (("alpha", "deg"), ("q", "deg/s")),
@@ -534,13 +576,14 @@ def events_figure(resp, t_a, t_c, title=None):
         units = sorted({u for _n, u in grp}, key=len)
         ax.set_ylabel(", ".join(_GREEK[n] for n, _u in grp) + " [" + ", ".join(units) + "]")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="upper right", fontsize=10, ncol=len(grp),
-                  title=_PHASE_NAMES[ph].split(": ")[1] + " variables", title_fontsize=9)
+        # beside the panel, not over the curves' ends
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0),
+                  title=_PHASE_NAMES[ph].split(": ")[1] + "\nvariables")
         ax.set_xlim(0, tmax)
     for k, (t_mark, lab) in enumerate(((t_a, f"end of A: t = {t_a:.2f} s"),
                                        (t_c, f"start of C (max gamma): t = {t_c:.2f} s"))):
         axes[0].annotate(lab, xy=(t_mark, 1.0), xycoords=("data", "axes fraction"),
-                         xytext=(4, -14 - 16 * k), textcoords="offset points", fontsize=9.5)
+                         xytext=(4, -14 - 16 * k), textcoords="offset points", fontsize=NOTE_SIZE)
     axes[-1].set_xlabel("time t [s]")
     if title is None:
         tr = resp.turn
@@ -553,6 +596,7 @@ def events_figure(resp, t_a, t_c, title=None):
 
 # -- Cs over speed and bank (Eq. 17) -----------------------------------------
 
+@_styled
 def spiral_coefficient_figure(grid, title=None):
     """The spiral stability coefficient Cs (Eq. 17) of the trim over speed and bank.
 
@@ -575,7 +619,6 @@ def spiral_coefficient_figure(grid, title=None):
     ax1.set_xlabel("speed V [m/s]")
     ax1.set_ylabel("spiral stability coefficient Cs [-]")
     ax1.grid(True, alpha=0.3)
-    ax1.legend(fontsize="small")
     ax1.set_title("Cs < 0: spiral divergence")
     for i, ph in enumerate(grid.phi):
         ax2.plot(grid.V, grid.alpha[i] * DEG, marker="o", ms=3, label=f"phi0 = {ph * DEG:g} deg")
@@ -584,8 +627,10 @@ def spiral_coefficient_figure(grid, title=None):
     ax2.set_xlabel("speed V [m/s]")
     ax2.set_ylabel(r"trim angle of attack $\alpha_0$ [deg]")
     ax2.grid(True, alpha=0.3)
-    ax2.legend(fontsize="small")
     ax2.set_title("Cs depends on V and phi0 through the trim alpha (Clr(alpha))")
+    # one legend for both panels, below them (not over a curve)
+    fig.legend(*ax2.get_legend_handles_labels(), loc="outside lower center",
+               ncol=len(grid.phi) + 1)
     if title is None:
         title = (f"Paper Eq. (17): spiral stability coefficient of the gliding turn, "
                  f"gamma0 = {grid.gamma * DEG:g} deg (blank: stalled or no trim)")
@@ -611,6 +656,7 @@ def _families(res):
 _MARKERS = ("o", "s", "^", "D", "v", "P", "X", "<", ">", "*")
 
 
+@_styled
 def sweep_family_figure(res, title=None):
     """Non-recovery boundary family: one boundary per value of each varied derivative.
 
@@ -660,8 +706,8 @@ def sweep_family_figure(res, title=None):
         if Vs.size > 1:
             for kV, V in enumerate(Vs):
                 ax.plot([], [], color="k", ls=styles[kV % 4], label=f"V = {V:g} m/s")
-        ax.legend(fontsize="small", loc="lower right", ncol=2 if n > 6 else 1,
-                  title="markers: the tabulated boundary", title_fontsize="small")
+        ax.legend(loc="lower right", ncol=2 if n > 6 else 1,
+                  title="markers: the tabulated boundary")
         fig.colorbar(cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax,
                      label=f"{name} [1/rad] (constant term)")
         _condition_plane(ax)
@@ -676,6 +722,7 @@ def sweep_family_figure(res, title=None):
     return fig
 
 
+@_styled
 def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
     """Fraction of the variants recovered over (phi0, gamma0), with boundary percentiles.
 
@@ -715,10 +762,7 @@ def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
                 # On the shaded cells, as the maps: the left edge of the cell
                 # of the percentile's boundary bank, stepping at gamma0 cell edges.
                 xs, ys = _staircase(np.nanpercentile(bs, q, axis=0) - dp / 2, gd, dg)
-                ax.plot(xs, ys, color="k", lw=1.6, ls=ls,
-                        label=f"boundary, {q:g}th percentile of the variants "
-                              "(left edge of its cell)")
-        ax.legend(fontsize="small", loc="upper right")
+                ax.plot(xs, ys, color="k", lw=1.6, ls=ls, label=f"{q:g}th percentile")
         _condition_plane(ax)
         ax.set_title(f"V = {V:g} m/s")
     if title is None:
@@ -727,6 +771,10 @@ def sweep_spread_figure(res, title=None, percentiles=(10, 50, 90)):
         title = (f"Recovery by elevator only, Eq. (21), over {nv} variants: fraction "
                  f"recovered\n(of the variants with a trim and a verdict), T = {T:g} s; "
                  "grey: no variant trims")
+    # below the maps, not over the boundary
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+               ncol=len(percentiles), title="boundary bank over the variants (the left edge "
+               "of its cell)")
     fig.suptitle(title)
     return fig
 
@@ -753,6 +801,7 @@ _RECOVERY_PANELS = (
 )
 
 
+@_styled
 def recovery_figure(responses, labels, title=None, alpha_stall=None):
     """Elevator-only against the recovery law: time histories and 3-D flight paths.
 
@@ -788,11 +837,10 @@ def recovery_figure(responses, labels, title=None, alpha_stall=None):
         axes[2].annotate(rf"stall, $\alpha_{{stall}}$ = {alpha_stall * DEG:g} deg",
                          (1.0, alpha_stall * DEG), xycoords=("axes fraction", "data"),
                          xytext=(-4, -3), textcoords="offset points", ha="right", va="top",
-                         fontsize="small")
+                         fontsize=NOTE_SIZE)
     axes[1].axhline(0.0, color="k", lw=0.5)
     for ax in axes[-2:]:
         ax.set_xlabel("time t [s]")
-    axes[0].legend(fontsize="small")
     ax3 = fig.add_subplot(gs[:, 2:], projection="3d")
     for resp, lab in zip(responses, labels):
         n, e, h = resp.position
@@ -803,7 +851,9 @@ def recovery_figure(responses, labels, title=None, alpha_stall=None):
     ax3.set_box_aspect(ax3.get_box_aspect(), zoom=1.1)
     ax3.yaxis.labelpad = 16
     ax3.set_title("flight paths (cf. paper Fig. 2), axes to scale")
-    ax3.legend(fontsize="small", loc="upper left")
+    # one legend for every panel, below them (not over a curve)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center",
+               ncol=len(labels))
     if title:
         fig.suptitle(title)
     return fig
@@ -846,6 +896,7 @@ def _class_panel(ax, table, V):
     return set(table.classification[sel])
 
 
+@_styled
 def law_map_figure(table, law_table, title=None, model=None):
     """The elevator-only map (paper Figs. 6-7) and the map with the recovery law, side by side.
 
@@ -886,7 +937,7 @@ def law_map_figure(table, law_table, title=None, model=None):
                for c in CLASSES if c in seen]
     line_h, _ = axes[0, 0].get_legend_handles_labels()
     # Outside the axes, below: a legend inside a panel hides its cells.
-    fig.legend(handles=line_h[:1] + handles, fontsize="small", loc="outside lower center",
+    fig.legend(handles=line_h[:1] + handles, loc="outside lower center",
                ncol=min(4, 1 + len(handles)), frameon=False)
     if title is None:
         title = (f"Non-recovery domain by elevator only (cf. paper {fig_no}) and with the "
@@ -906,6 +957,7 @@ __all__ += ["law_map_figure", "plot_law_map"]
 
 # -- JSBSim cross-check ------------------------------------------------------------
 
+@_styled
 def crosscheck_figure(cc, title=None):
     """The three histories of a :class:`spiralctl.jsbsim.crosscheck.CrossCheck`, overlaid.
 
@@ -940,6 +992,7 @@ _CRIT_SHADES = (
 )
 
 
+@_styled
 def criteria_figure(table, title=None):
     """Where Eq. (21) and the sustained criterion disagree, one panel per speed.
 
@@ -980,12 +1033,13 @@ def criteria_figure(table, title=None):
         ax.set_xlabel(r"initial bank $\phi_0$ [deg]")
         ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     fig.legend(handles=[Patch(color=c, label=lab) for lab, c in _CRIT_SHADES],
-               loc="outside lower center", ncol=2, fontsize="small")
+               loc="outside lower center", ncol=2)
     fig.suptitle(title or f"Elevator-only recovery by Eq. (21) and by the sustained criterion "
                           f"(T = {table.T:g} s)")
     return fig
 
 
+@_styled
 def horizon_figure(boundaries, V, title=None):
     """The non-recovery boundary (Eq. 21) for several horizons T.
 
@@ -1015,7 +1069,7 @@ def horizon_figure(boundaries, V, title=None):
     ax.set_xlabel(r"boundary bank $\phi_b$ [deg] (smallest not recovered)")
     ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     ax.grid(True, alpha=0.3)
-    ax.legend(title="horizon of Eq. (21)")
+    ax.legend(loc="upper left", title="horizon of Eq. (21)")
     ax.set_title(title or f"The boundary of non-recovery moves with the horizon T "
                           f"(V = {V:g} m/s)")
     return fig
@@ -1026,6 +1080,7 @@ __all__ += ["criteria_figure", "horizon_figure"]
 
 # -- eigenvalues of linear models ---------------------------------------------------
 
+@_styled
 def eigenvalue_figure(sets, title=None):
     """Eigenvalues of one or more linear models on the complex plane.
 
@@ -1057,7 +1112,7 @@ def eigenvalue_figure(sets, title=None):
         a.grid(True, alpha=0.3)
     ax.set_title("all modes")
     axz.set_title(r"slow modes ($|\lambda| < 1$ 1/s)")
-    ax.legend(fontsize="small")
+    ax.legend()
     if title:
         fig.suptitle(title)
     return fig
@@ -1076,6 +1131,7 @@ MAP_METRICS = {
 }
 
 
+@_styled
 def metric_map_figure(table, metric, title=None):
     """One continuous metric of the recovering step of each cell, over (phi0, gamma0).
 
@@ -1113,7 +1169,7 @@ def metric_map_figure(table, metric, title=None):
         ax.pcolormesh(xe, ye, I, cmap="Greys", vmin=0, vmax=3, shading="flat")
         n_rec = int(np.sum(np.isfinite(Z)))
         ax.set_title(f"V = {V:g} m/s ({n_rec} cells recover; white: no recovery, grey: no "
-                     "trim)", fontsize="medium")
+                     "trim)")
         _condition_plane(ax)
     fig.colorbar(m, ax=axes, label=f"{label} [{unit}]", shrink=0.9)
     fig.suptitle(textwrap.fill(title or f"{label[0].upper() + label[1:]} of the largest "
@@ -1127,6 +1183,7 @@ __all__ += ["metric_map_figure", "MAP_METRICS"]
 
 # -- the missing data bounded ---------------------------------------------------------
 
+@_styled
 def study_figure(res, default_boundary=None, title=None):
     """The readings of the unknowns, consistent or not, and the boundary bands over the
     consistent set (:mod:`spiralctl.analysis.study`).
@@ -1156,7 +1213,7 @@ def study_figure(res, default_boundary=None, title=None):
     axes[0].scatter([0.065], [0.0], marker="*", s=160, color="k", label="shipped reading")
     axes[1].scatter([15.0], [20.0], marker="*", s=160, color="k")
     # Outside the axes, below: inside, the legend hid some of the readings.
-    fig.legend(*axes[0].get_legend_handles_labels(), fontsize="small",
+    fig.legend(*axes[0].get_legend_handles_labels(),
                loc="outside lower left", ncol=3, frameon=False)
     ax = axes[2]
     g = res.gamma_grid * DEG
@@ -1176,7 +1233,7 @@ def study_figure(res, default_boundary=None, title=None):
     ax.set_ylabel(r"initial flight-path angle $\gamma_0$ [deg]")
     ax.set_title("boundary of non-recovery at V = 35 m/s")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize="small", loc="lower right")
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=3)  # below the axes
     fig.suptitle(title or f"The paper's missing data bounded: {int(ok.sum())} of "
                           f"{ok.size} readings (the shipped one included) are consistent "
                           f"with every statement of the paper")
@@ -1190,6 +1247,7 @@ __all__ += ["study_figure"]
 _HQ_COLOURS = {0: "0.85", 1: "#4daf4a", 2: "#ffd92f", 3: "#ff7f00", 4: "#e41a1c"}
 
 
+@_styled
 def hq_figure(grid, title=None):
     """Handling-qualities levels over the envelope (V x phi), one panel per requirement.
 
@@ -1231,7 +1289,7 @@ def hq_figure(grid, title=None):
         ax.pcolormesh(xe, ye, lev.T, cmap=cmap, vmin=-0.5, vmax=4.5, shading="flat",
                       edgecolors="w", linewidth=0.3)
         if q == "worst":
-            ax.set_title("worst level of the five\n(spiral in a bank included)", fontsize="medium")
+            ax.set_title("worst level of the five\n(spiral in a bank included)")
         else:
             lim = grid.limits[q]
             op = "\u2265" if lim.bound == "min" else "\u2264"
@@ -1239,8 +1297,7 @@ def hq_figure(grid, title=None):
                              if v is not None)
             u = "" if lim.unit == "-" else f" {lim.unit}"
             ax.set_title(f"{QUANTITIES[q][1].split(' ', 1)[0]} {symbols[q]} "
-                         f"({lim.source.replace('MIL-F-8785C ', '')})\n{lims}{u}",
-                         fontsize="medium")
+                         f"({lim.source.replace('MIL-F-8785C ', '')})\n{lims}{u}")
             val = grid.values[q]
             for i in range(V.size):
                 for j in range(ph.size):
@@ -1248,9 +1305,9 @@ def hq_figure(grid, title=None):
                     if np.isfinite(v) and V.size * ph.size <= 120:
                         # short labels (the CSV has every digit), large enough to read
                         txt = f"{v:.0f}" if abs(v) >= 9.5 else f"{v:.2g}"
-                        ax.text(V[i], ph[j], txt, ha="center", va="center", fontsize=8.5)
+                        ax.text(V[i], ph[j], txt, ha="center", va="center", fontsize=CELL_SIZE)
                     elif np.isinf(v) and V.size * ph.size <= 120:
-                        ax.text(V[i], ph[j], "stable", ha="center", va="center", fontsize=7)
+                        ax.text(V[i], ph[j], "stable", ha="center", va="center", fontsize=CELL_SIZE - 1.5)
         if q in ("spiral_t2", "worst"):
             # The spiral requirement applied as an extension, in a bank: each banked
             # cell that trims is hatched (wings level, the requirement itself, is not).
@@ -1293,10 +1350,11 @@ __all__ += ["hq_figure", "plot_hq"]
 
 
 #: Names of the recoverers of the reaction-time figures.
-_RECOVERER_LABELS = {"law": "recovery law", "elevator": "elevator-only pull",
+_RECOVERER_LABELS = {"law": "recovery law", "elevator": "alpha-command pull",
                      "pilot": "sequenced pilot (level, then pull)"}
 
 
+@_styled
 def delay_map_figure(maps, d_delta_e, title=None):
     """Height needed to recover over (phi0, gamma0), one panel per recoverer and delay.
 
@@ -1357,7 +1415,7 @@ def delay_map_figure(maps, d_delta_e, title=None):
             mesh = ax.pcolormesh(xe, ye, h.T, cmap="viridis", vmin=0.0, vmax=hmax,
                                  shading="flat")
             if i == 0:
-                ax.set_title(f"reaction time tau = {tau:g} s", fontsize="medium")
+                ax.set_title(f"reaction time tau = {tau:g} s")
             _condition_plane(ax)
             if i < len(recs) - 1:
                 ax.set_xlabel("")
@@ -1385,6 +1443,7 @@ def delay_map_figure(maps, d_delta_e, title=None):
     return fig
 
 
+@_styled
 def minimum_altitude_figure(tables, title=None):
     """The "minimum altitude for recovery" curves: height needed against the bank limit.
 
@@ -1406,7 +1465,7 @@ def minimum_altitude_figure(tables, title=None):
     # distinct markers (hollow and large, filled and small): curves that coincide show both
     marks = {"law": dict(marker="o", ms=7, mfc="none"), "pilot": dict(marker="s", ms=3),
              "elevator": dict(marker="^", ms=5, mfc="none")}
-    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(13, 5.2), layout="constrained")
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(15.5, 5.2), layout="constrained")
     taus = sorted(next(iter(tables.values()))[0]["height_m"])
     colours = plt.cm.plasma(np.linspace(0.0, 0.8, len(taus)))
     for r, rows in tables.items():
@@ -1421,13 +1480,13 @@ def minimum_altitude_figure(tables, title=None):
     ax.set_xlabel(r"bank limit: every spiral dive with $|\phi_0|$ up to [deg]")
     ax.set_ylabel("height needed to recover [m]")
     ax.set_title("minimum altitude for recovery (worst recovered case;\n"
-                 "the dives not recovered are counted on the right only)", fontsize="medium")
+                 "the dives not recovered are counted on the right only)")
     ax2.set_xlabel(r"bank limit [deg]")
     ax2.set_ylabel("spiral dives not recovered [cells]")
     ax2.set_title("dives the recovery does not save (not counted on the left)")
     for a in (ax, ax2):
         a.grid(True, alpha=0.3)
-    ax2.legend(fontsize="x-small", ncol=1, loc="upper left")
+    ax2.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0))  # beside the data
     if title is not None:
         fig.suptitle(title)
     fig.get_layout_engine().set(rect=(0, 0.10, 1, 0.90))
@@ -1437,13 +1496,14 @@ def minimum_altitude_figure(tables, title=None):
              "angle of the map.\nCurves that coincide are drawn over one another (the "
              "markers tell them apart). The model flies at constant speed (no speed build-up "
              "in the dive),\nso the heights are those of the paper's model, not of a real "
-             "aircraft gaining speed.", fontsize="small", va="bottom", ha="left")
+             "aircraft gaining speed.", fontsize=NOTE_SIZE, va="bottom", ha="left")
     return fig
 
 
 __all__ += ["delay_map_figure", "minimum_altitude_figure"]
 
 
+@_styled
 def model_comparison_figure(comparisons, titles, title=None):
     """The same elevator steps on the constant-speed and the speed-free models.
 
@@ -1497,17 +1557,18 @@ def model_comparison_figure(comparisons, titles, title=None):
                 ax.axhline(0.0, color="0.5", lw=0.6)
             ax.set_ylabel(ylab)
             ax.grid(True, alpha=0.3)
-        axes[0, j].set_title(head, fontsize="medium")
+        axes[0, j].set_title(head)
         axes[-1, j].set_xlabel("time t [s]")
     # One legend per row, outside the axes at the right: inside, it hid the curves.
     for i in range(len(rows)):
-        axes[i, -1].legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.02, 1.0),
+        axes[i, -1].legend(loc="upper left", bbox_to_anchor=(1.02, 1.0),
                            borderaxespad=0.0)
     if title:
         fig.suptitle(title)
     return fig
 
 
+@_styled
 def model_maps_figure(cs_table, sf_table, title=None):
     """The elevator-only maps on the constant-speed and the speed-free model, side by side.
 
@@ -1534,7 +1595,7 @@ def model_maps_figure(cs_table, sf_table, title=None):
                for c in CLASSES if c in seen]
     line_h, _ = axes[0, 0].get_legend_handles_labels()
     # Outside the axes, below: a legend inside a panel hides its cells.
-    fig.legend(handles=line_h[:1] + handles, fontsize="small", loc="outside lower center",
+    fig.legend(handles=line_h[:1] + handles, loc="outside lower center",
                ncol=min(4, 1 + len(handles)), frameon=False)
     fig.suptitle(title or "What the constant-speed assumption costs: the elevator-only maps "
                           f"(Eq. 21, T = {cs_table.T:g} s) on both models")
@@ -1546,6 +1607,7 @@ __all__ += ["model_maps_figure"]
 
 # -- the JSBSim fleet ranked -----------------------------------------------------
 
+@_styled
 def fleet_figure(result, title=None):
     """Boundary bank of the elevator-only map per aircraft and speed (a dot chart).
 
@@ -1587,13 +1649,12 @@ def fleet_figure(result, title=None):
     ax.set_xlabel("bank of non-recovery by elevator only, phi0 [deg]")
     ax.set_ylabel("aircraft, speed [m/s]")
     ax.grid(True, axis="x", alpha=0.4)
-    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0))
     n_ref = sum(1 for r in result.rows if r["refused"] is not None)
     ax.set_title(title or ("JSBSim aircraft ranked by the spiral dive, most susceptible at "
                            "the top\nconstant-speed model; open marker: no non-recovery up "
                            "to the largest bank that trims\n"
-                           + (f"({n_ref} refused rows not shown)" if n_ref else "")),
-                 fontsize=10)
+                           + (f"({n_ref} refused rows not shown)" if n_ref else "")))
     fig.tight_layout()
     return fig
 

@@ -274,6 +274,17 @@ def _write_csv(path: Path, header: Sequence[str], rows) -> Path:
     return path
 
 
+#: The recovery law's eigenvalue sets as the index names them (as ``recover`` does).
+_EIG_NAMES = {
+    "open_lateral": "lateral design model, open loop (A)",
+    "lateral": "lateral design model, closed loop (A - B K)",
+    "open_short_period": "elevator design model (alpha, q), open loop",
+    "short_period": "elevator design model (alpha, q, integral), closed loop",
+    "open_full": "full linear airframe, open loop, at the design turn",
+    "full": "full linear airframe + servos + integrator, closed loop, at the design turn",
+}
+
+
 def _fig2(outdir: Path, aircraft: Aircraft) -> list[Path]:
     from ..analysis.simulate import simulate
     from ..plotting.plotting import flight_path_figure, save
@@ -377,11 +388,22 @@ def _mode_table(outdir: Path, aircraft: Aircraft) -> list[Path]:
                        ["mode", "real [1/s]", "imag [rad/s]", "wn [rad/s]", "zeta [-]",
                         "period [s]", "time constant [s]", "t_half [s]", "t_double [s]",
                         "dominant states"], rows)
-    coeff = _write_csv(outdir / "mode_table_coefficients.csv", ["quantity", "value"],
-                       [(k, fmt(float(v)) if v is not None else "") for k, v in d.items()
-                        if k != "modes"])
+    coeff = _write_csv(outdir / "mode_table_coefficients.csv", ["quantity", "value", "unit"],
+                       [(*_COEFF_NAMES.get(k, (k, ""))[:1], fmt(float(v)) if v is not None
+                         else "", _COEFF_NAMES.get(k, (k, ""))[1])
+                        for k, v in d.items() if k != "modes"])
     return [modes, coeff]
 
+
+#: The mode table's coefficients as the index shows them: key -> (name, unit).
+_COEFF_NAMES = {
+    "V": ("speed V", "m/s"), "V_m_s": ("speed V", "m/s"),
+    "phi_deg": ("bank phi0", "deg"), "gamma_deg": ("glide angle gamma0", "deg"),
+    "alpha_deg": ("angle of attack alpha", "deg"),
+    "Cs": ("spiral stability coefficient Cs (Eq. 17)", "-"),
+    "Cl_alpha": ("Cl_alpha (Eq. 13)", "1/rad"),
+    "separation_ratio": ("time-scale separation, min |lambda| fast / max |lambda| slow", "-"),
+}
 
 #: The grid of paper Figs. 6-7: speeds [m/s], bank and glide ranges [deg] (start, stop, step).
 MAP_SPEEDS = (30.0, 35.0)
@@ -417,7 +439,7 @@ def _map_producer(speeds, stem):
         save(map_figure(sub), png)
         cols = sub.columns(degrees=True)
         csv_path = write_columns(outdir / f"{stem}.csv", cols)  # as map --out writes it
-        counts = _write_csv(outdir / f"{stem}_counts.csv", ["V [m/s]"] + list(sub.counts()), [
+        counts = _write_csv(outdir / f"{stem}_counts.csv", ["V [m/s]"] + [f"{c.replace('_', ' ')} [cells]" for c in sub.counts()], [
             [f"{v:g}"] + [int(np.sum((sub.V == v) & (sub.classification == c)))
                           for c in sub.counts()] for v in speeds])
         return [png, counts, csv_path]
@@ -457,7 +479,7 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
         rows.append([v.label] + ["" if not np.isfinite(b) else f"{math.degrees(b):g}"
                                  for b in phi_b])
     table = _write_csv(outdir / "cnb_sensitivity_boundary.csv",
-                       ["variant"] + [f"phi_b at gamma0 = {math.degrees(x):g} deg" for x in g],
+                       ["variant"] + [f"phi_b at gamma0 = {math.degrees(x):g} deg [deg]" for x in g],
                        rows)
     # (the sweep's store, its parts verified when loaded: spiralctl.sweep.store.load(work))
     return [png, table, work / "manifest.json"]
@@ -489,7 +511,7 @@ def _law(outdir: Path, aircraft: Aircraft) -> list[Path]:
     eig = case.eigenvalues
     eigs = _write_csv(outdir / "recovery_law_eigenvalues.csv",
                       ["system", "eigenvalues [1/s]"],
-                      [(k, "; ".join(f"{z.real:.4g}{z.imag:+.4g}j" if z.imag else f"{z.real:.4g}"
+                      [(_EIG_NAMES.get(k, k), "; ".join(f"{z.real:.4g}{z.imag:+.4g}j" if z.imag else f"{z.real:.4g}"
                                      for z in v)) for k, v in eig.items()])
     return [png, table, eigs]
 
@@ -519,8 +541,9 @@ def _law_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
                      "" if worst is None else f"{math.degrees(lm.cells.phi[worst]):g}",
                      "" if worst is None else f"{math.degrees(lm.cells.gamma[worst]):g}"])
     table_path = _write_csv(outdir / "recovery_law_maps.csv",
-                            ["V [m/s]", "trimmable cells", "recovered by the law",
-                             "recovered by elevator only", "worst height lost by the law [m]",
+                            ["V [m/s]", "trimmable [cells]", "recovered by the law [cells]",
+                             "recovered by elevator only [cells]",
+                             "worst height lost by the law [m]",
                              "at phi0 [deg]", "at gamma0 [deg]"], rows)
     return [png, table_path]
 
@@ -577,10 +600,10 @@ def _delay_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
         f"Minimum altitude for recovery from a spiral dive at V = {DELAY_V:g} m/s, glide "
         f"angles {DELAY_GAMMA_DEG[0]:g} to {DELAY_GAMMA_DEG[1]:g} deg, after a reaction time "
         f"tau (elevator {FIG4['de_deg']:+g} deg flown until tau)")), png2)
-    labels = {"law": "recovery law", "pilot": "sequenced pilot", "elevator": "elevator-only pull"}
-    header = (["technique", "bank up to [deg]", "trimmable dives"]
+    labels = {"law": "recovery law", "pilot": "sequenced pilot", "elevator": "alpha-command pull"}
+    header = (["technique", "bank up to [deg]", "trimmable dives [cells]"]
               + [f"height needed [m], tau = {t:g} s" for t in DELAY_TAUS]
-              + [f"not recovered, tau = {t:g} s" for t in DELAY_TAUS])
+              + [f"not recovered, tau = {t:g} s [cells]" for t in DELAY_TAUS])
     rows = []
     for r in DELAY_RECOVERERS:
         for row in tables[r]:
@@ -602,8 +625,8 @@ def _delay_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
                          "" if s["t_recovery"] is None else f"{s['t_recovery']:.2f}",
                          f"{s['load_factor_max']:.2f}", f"{s['alpha_max_deg']:.2f}"])
     fig4_csv = _write_csv(outdir / "reaction_time_fig4.csv",
-                          ["technique", "tau [s]", "recovered (Eq. 21)", "height lost [m]",
-                           "t* [s]", "peak load factor", "peak alpha [deg]"], fig4)
+                          ["technique", "tau [s]", "recovered (Eq. 21) [yes/no]", "height lost [m]",
+                           "t* [s]", "peak load factor [-]", "peak alpha [deg]"], fig4)
     cells = []
     for r in DELAY_RECOVERERS:
         for tau in DELAY_TAUS:
@@ -656,10 +679,10 @@ def _hq(outdir: Path, aircraft: Aircraft) -> list[Path]:
                        f"{j['dr_zeta'].value:.3f}", f"{j['dr_wn'].value:.3f}",
                        hq.LEVEL_NAMES[j.dutch_roll_level]])
     table = _write_csv(outdir / "handling_qualities_wings_level.csv",
-                       ["V [m/s]", "spiral T2 [s]", "spiral level, cat. A", "spiral level, cat. B",
-                        "spiral level, cat. C", "roll tau_R [s]", "roll level, cat. B",
+                       ["V [m/s]", "spiral T2 [s]", "spiral, cat. A [level]", "spiral, cat. B [level]",
+                        "spiral, cat. C [level]", "roll tau_R [s]", "roll, cat. B [level]",
                         "Dutch roll zeta [-]", "Dutch roll wn [rad/s]",
-                        "Dutch roll level, cat. B"], rows)
+                        "Dutch roll, cat. B [level]"], rows)
     return [png, table]
 
 
@@ -689,7 +712,7 @@ def _cs(outdir: Path, aircraft: Aircraft) -> list[Path]:
     rows = [[f"{v:g}"] + [cell(c, v, b) for c, b in zip(grid.Cs[:, j], CS_BANKS_DEG)]
             for j, v in enumerate(grid.V)]
     table = _write_csv(outdir / "cs_speed_bank.csv",
-                       ["V [m/s]"] + [f"Cs at phi0 = {b:g} deg" for b in CS_BANKS_DEG], rows)
+                       ["V [m/s]"] + [f"Cs at phi0 = {b:g} deg [-]" for b in CS_BANKS_DEG], rows)
     return [png, table]
 
 
@@ -765,8 +788,8 @@ def _criteria(outdir: Path, aircraft: Aircraft) -> list[Path]:
                      int(np.sum((e == "recovered") & (su != "recovered"))),
                      int(np.sum(e == "trim_infeasible"))])
     table = _write_csv(outdir / "criteria_eq21_sustained.csv",
-                       ["V [m/s]", "recovered (Eq. 21)", "recovered (sustained)",
-                        "Eq. (21) only", "trim infeasible"], rows)
+                       ["V [m/s]", "recovered (Eq. 21) [cells]", "recovered (sustained) [cells]",
+                        "Eq. (21) only [cells]", "trim infeasible [cells]"], rows)
     return [png, table]
 
 
@@ -857,9 +880,9 @@ def _speed_free(outdir: Path, aircraft: Aircraft) -> list[Path]:
                          "" if m.t_depart is None else f"{m.t_depart:.2f}"))
     table = _write_csv(outdir / "speed_free_fig4_fig5.csv",
                        ["case", "model", "V min [m/s]", "V max [m/s]", "load factor max [-]",
-                        "gamma min [deg]", "t* [s]", f"Eq. (21) by T = {T_RESPONSE:g} s",
-                        f"Eq. (21) by T = {T_SPEED_FREE:g} s", "sustained",
-                        "overspeed", "overstress", "trim thrust [N]",
+                        "gamma min [deg]", "t* [s]", f"Eq. (21) by T = {T_RESPONSE:g} s [yes/no]",
+                        f"Eq. (21) by T = {T_SPEED_FREE:g} s [yes/no]", "sustained [yes/no]",
+                        "overspeed [yes/no]", "overstress [yes/no]", "trim thrust [N]",
                         "gamma leaves constant speed by 2 deg at [s]"], rows)
     return [png, table]
 
@@ -890,8 +913,8 @@ def _model_maps(outdir: Path, aircraft: Aircraft) -> list[Path]:
         rows.append([f"{V:g}", int(np.sum(cs.classification[sel] != sf.classification[sel]))]
                     + [int(np.sum(sf.classification[sel] == c)) for c in CLASSES])
     table = _write_csv(outdir / "maps_both_models.csv",
-                       ["V [m/s]", "cells that change class"]
-                       + [f"speed free: {c}" for c in CLASSES], rows)
+                       ["V [m/s]", "changed class [cells]"]
+                       + [f"speed free: {c.replace('_', ' ')} [cells]" for c in CLASSES], rows)
     return [png, table]
 
 
@@ -931,12 +954,13 @@ def _law_speed_free(outdir: Path, aircraft: Aircraft) -> list[Path]:
                      f(e.height_lost_total[both], np.median),
                      f(ratio, np.median, 2)])
     table = _write_csv(outdir / "recovery_law_speed_free.csv",
-                       ["V [m/s]", "trimmable cells", "recovered by the law", "overspeed",
-                        "overstress", "stalled", "recovered by elevator only",
-                        "peak speed [m/s]", "peak load factor", "peak alpha [deg]",
+                       ["V [m/s]", "trimmable [cells]", "recovered by the law [cells]",
+                        "overspeed [cells]", "overstress [cells]", "stalled [cells]",
+                        "recovered by elevator only [cells]",
+                        "peak speed [m/s]", "peak load factor [-]", "peak alpha [deg]",
                         "worst height lost by the law [m]",
                         "median height lost, law [m]", "median height lost, elevator only [m]",
-                        "median ratio law / elevator only"], rows)
+                        "median ratio law / elevator only [-]"], rows)
     return [png, table]
 
 
@@ -969,7 +993,7 @@ def _missing_data(outdir: Path, aircraft: Aircraft) -> list[Path]:
     if td.size:
         rows.append(["spiral time to double, wings level, 35 m/s, gamma -5 deg [s]: "
                      "min / median", f"{td.min():.3g}", f"{np.median(td):.3g}"])
-    table = _write_csv(outdir / "missing_data.csv", ["quantity", "value", "of"], rows)
+    table = _write_csv(outdir / "missing_data.csv", ["quantity", "value", "of (or upper end)"], rows)
     return [png, table]
 
 
@@ -1146,7 +1170,7 @@ REGISTRY: list[Producer] = [
                        "orange Level 3, red worse; the spiral requirement is stated wings "
                        "level, its banked cells (hatched) are an extension."}),
     Producer("reaction_time", "Beyond the paper: pilot reaction time, the height needed to "
-             "recover for delays of 0-3 s (law, sequenced pilot, elevator-only pull)",
+             "recover for delays of 0-3 s (law, sequenced pilot, alpha-command pull)",
              _delay_maps, requires=("spiralctl.law.law", "spiralctl.law.pilot", "spiralctl.maps.recovery"),
              source="spiralctl.law.law.delay_map, spiralctl.law.law.minimum_altitude",
              captions={"reaction_time_maps.png":

@@ -36,7 +36,7 @@ def test_the_command_line_renders_the_case(fig4):
 
 
 def test_the_pull_alone_dives_and_the_law_recovers(fig4):
-    """The Fig. 4 case: the elevator-only pull does not recover by Eq. (21), the law does,
+    """The Fig. 4 case: the elevator step does not recover by Eq. (21), the law does,
     with its closed loop stable at the design turn and wings level."""
     case = recovery_case(fig4, math.radians(-5.0), 20.0)
     d = case.to_dict()
