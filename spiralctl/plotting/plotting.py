@@ -20,7 +20,7 @@ __all__ = ["plot_response", "response_figure", "verdict_text", "save",
            "linear_comparison_figure", "plot_linear_comparison", "map_figure", "plot_map",
            "flight_path_figure", "events_figure", "spiral_coefficient_figure",
            "eigenvalue_figure", "crosscheck_figure", "plot_crosscheck",
-           "model_comparison_figure", "fleet_figure", "plot_fleet"]
+           "model_comparison_figure", "fleet_figure", "plot_fleet", "STYLE"]
 
 DEG = 180 / math.pi
 
@@ -1112,7 +1112,9 @@ def eigenvalue_figure(sets, title=None):
         a.grid(True, alpha=0.3)
     ax.set_title("all modes")
     axz.set_title(r"slow modes ($|\lambda| < 1$ 1/s)")
-    ax.legend()
+    # below the panels, not over a root
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center",
+               ncol=min(len(sets), 3))
     if title:
         fig.suptitle(title)
     return fig
@@ -1530,7 +1532,7 @@ def model_comparison_figure(comparisons, titles, title=None):
             ("n", "load factor $n$ [-]", lambda r: r.load_factor),
             ("alpha", r"$\alpha$ [deg]", lambda r: r.alpha * DEG))
     n = len(comparisons)
-    fig, axes = plt.subplots(len(rows), n, figsize=(5.2 * n, 12), sharex=True,
+    fig, axes = plt.subplots(len(rows), n, figsize=(5.8 * n, 12), sharex=True,
                              layout="constrained", squeeze=False)
     for j, (c, head) in enumerate(zip(comparisons, titles)):
         ac = c.turn.aircraft

@@ -479,7 +479,8 @@ def _cnb(outdir: Path, aircraft: Aircraft) -> list[Path]:
         rows.append([v.label] + ["" if not np.isfinite(b) else f"{math.degrees(b):g}"
                                  for b in phi_b])
     table = _write_csv(outdir / "cnb_sensitivity_boundary.csv",
-                       ["variant"] + [f"phi_b at gamma0 = {math.degrees(x):g} deg [deg]" for x in g],
+                       ["variant"]
+                       + [f"phi_b [deg] at gamma0 = {math.degrees(x):g} deg" for x in g],
                        rows)
     # (the sweep's store, its parts verified when loaded: spiralctl.sweep.store.load(work))
     return [png, table, work / "manifest.json"]
