@@ -39,7 +39,8 @@ kernel, which flies it from :meth:`SequencedPilot.vectors`.
 
 References
 ----------
-.. [1] Seed paper, Eqs. (1)-(8), (21).
+.. [1] Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a Spiral
+   Dive, Eqs. (1)-(8), (21) (full reference: the model reference, section The paper).
 """
 
 from __future__ import annotations
