@@ -43,8 +43,8 @@ def test_a_t_star_after_the_last_multiple_of_the_step(argv, capsys):
     assert main(["simulate", *argv, "--json"]) == 0
     r = json.loads(capsys.readouterr().out)
     r = r.get("result", r)
-    assert r["recovered"] and r["t_end"] == float(argv[-1])
-    assert float(argv[-1]) - 0.02 < r["t_recovery"] < float(argv[-1])
+    assert r["recovered"] and r["t_end_s"] == float(argv[-1])
+    assert float(argv[-1]) - 0.02 < r["t_recovery_s"] < float(argv[-1])
     assert r["height_lost_m"] > 0 and r["dives_after_recovery"] is False
 
 

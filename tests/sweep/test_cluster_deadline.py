@@ -101,7 +101,7 @@ def test_no_traceback_at_the_interpreters_exit(mode, tmp_path):
                            text=True, timeout=60, preexec_fn=_limit)
         took = time.monotonic() - t0
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
-    assert p.stderr.startswith("spiralctl: error: --scheduler ")
+    assert p.stderr.startswith("spiralctl: error: map: --scheduler ")
     assert "Traceback" not in p.stderr and "Exception ignored" not in p.stderr
     assert took < 30, took  # the interpreter's start and imports, plus the timeout
 

@@ -206,8 +206,13 @@ def test_cli_resume_recomputes_a_flipped_class(tmp_path, capsys):
     p.write_text(text.replace(cls, "numerical_fault", 1))
     r = subprocess.run([sys.executable, "-m", "spiralctl", *argv, str(b), "--resume"],
                        capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0 and r.stderr == ("spiralctl: warning: sweep: part-000001.csv is "
-                                              "damaged (checksum mismatch); recomputing it\n")
+    # (the kernel's notice of a first compilation, when no test before this one in the
+    # run compiled it, is a line of its own: not this test's business)
+    err = "".join(line for line in r.stderr.splitlines(keepends=True)
+                  if not line.startswith(("spiralctl: compiling the map kernel once",
+                                          "spiralctl: waiting for another process")))
+    assert r.returncode == 0 and err == ("spiralctl: warning: sweep: part-000001.csv is "
+                                         "damaged (checksum mismatch); recomputing it\n")
     assert parts(a) == parts(b)
 
 
