@@ -1,7 +1,8 @@
 """The codes and columns every engine shares, defined once and read by name.
 
-* the status of one response (:func:`spiralctl.simulate.integrate_batch`,
-  the kernel's integrator): :data:`BATCH_STATUS` and its codes;
+* the status of one response (the kernel's integrator, and the numpy batch
+  integrator :func:`spiralctl.analysis.simulate.integrate_batch` that the
+  tests cross-check it with): :data:`BATCH_STATUS` and its codes;
 * the class of a cell of a map (:mod:`spiralctl.recovery`, the kernel's
   search): :data:`CLASSES` and its codes;
 * the columns of the kernel's summary of one response (``RES_*``, a row of
