@@ -343,7 +343,7 @@ def cases(fx: dict) -> list[Case]:
           dict(aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
           {"aircraft": "obj", "V": "arr", "phi": "arr", "gamma": "arr", "T": "num",
            "alpha_stall": "num?", "step_tol": "num", "step_spacing": "num", "rtol": "num",
-           "atol": "num", "criterion": "str", "engine": "str"},
+           "atol": "num", "criterion": "str"},
           skip={"phi": ang0 | {"[]"}, "gamma": ang0 | {"[]"}, "V": {"[]"}}),
         C("trim_cells", rec.trim_cells, dict(aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5]),
           {"aircraft": "obj", "V": "arr", "phi": "arr", "gamma": "arr", "engine": "str"},

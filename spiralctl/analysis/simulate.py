@@ -428,8 +428,10 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     t_rec = criteria.eq21_time(t, sg, sgd, ev)
     recovered = t_rec is not None and status != "stalled"
     at = None if t_rec is None else _at_recovery(sol, t_rec, mdl, uof, V, P, NQ, t, y)
-    # (the sustained verdict's lowest gamma over [t*, T] includes gamma(t*) itself)
-    ts, gs = (t, gamma) if at is None else (np.append(t, t_rec), np.append(gamma, at[0]))
+    # (the sustained verdict's lowest gamma over [t*, T] includes gamma(t*) itself,
+    # inserted in time order: the last sample stays gamma(T))
+    k = None if at is None else int(np.searchsorted(t, t_rec))
+    ts, gs = (t, gamma) if at is None else (np.insert(t, k, t_rec), np.insert(gamma, k, at[0]))
     sus = criteria.sustained(ts, gs, x[5], t_rec, turn.gamma, T, stalled=status == "stalled",
                              reached_T=status == "completed")
     return Response(turn=turn, d_delta_e=float(d_delta_e), T=float(T), t=t, x=x, u=u,

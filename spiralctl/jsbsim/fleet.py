@@ -30,7 +30,7 @@
    (:func:`spiralctl.jsbsim.crosscheck.crosscheck`).
    The maps and the law are flown on the constant-speed model and, where
    the file has a drag model, on the speed-free model; the delayed flight
-   runs on the constant-speed model only (the delayed batch engine has no
+   runs on the constant-speed model only (the delayed maps have no
    speed-free model).
 4. An aircraft the importer refuses is one row holding the refusal's
    one-line message.
@@ -324,7 +324,7 @@ def _model_block(ac, V, phi, gammas, model, tau, T):
         out["delay"] = {"not_run": "no law"}
         return out
     if model != "constant-speed":
-        out["delay"] = {"not_run": "the delayed batch engine flies the constant-speed model only"}
+        out["delay"] = {"not_run": "the delayed maps fly the constant-speed model only"}
     elif worst is None:
         out["delay"] = {"not_run": "the law recovers no cell of the map"}
     else:

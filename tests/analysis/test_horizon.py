@@ -139,3 +139,19 @@ def test_every_command_refuses_a_horizon_below_T_MIN(argv, tmp_path, capsys):
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1, err
     assert "--T: must be at least 0.1 s" in err
+
+
+def test_sustained_reads_gamma_at_T_not_at_t_star(ac):
+    """gamma(t*) from the dense output joins the lowest gamma after t*, in time order:
+    the verdict's gamma(T) is still the last sample's. This run meets Eq. (21) at
+    t* = 8.4 s and ends diving (gamma(T) = -13.5 deg) at 71 deg of bank: not sustained,
+    as the samples alone say (it read gamma(t*) as gamma(T) and said sustained)."""
+    from spiralctl.analysis import criteria
+
+    turn = trim(ac, 30.0, math.radians(2.0), math.radians(-25.0))
+    r = simulate(turn, math.radians(-4.5), 20.0)
+    assert r.t_recovery is not None and r.gamma[-1] < -criteria.SIGN_TOL
+    assert abs(r.x[5][-1]) > criteria.PHI_LEVEL
+    assert r.sustained is False
+    assert r.sustained == criteria.sustained(r.t, r.gamma, r.x[5], r.t_recovery, turn.gamma,
+                                             r.T)
