@@ -220,7 +220,7 @@ def fixtures(tmp: Path, heavy: bool = True) -> dict:
 def cases(fx: dict) -> list[Case]:
     """The public callables, each with valid arguments and the kinds to attack."""
     import spiralctl
-    from spiralctl.analysis import compare_models as cm, hq, linear, modes, simulate as sim
+    from spiralctl.analysis import compare_models as cm, hq, linear, modes
     from spiralctl.analysis import study
     from spiralctl.law import case as lcase, law, pilot
     from spiralctl.maps import recovery as rec
@@ -327,11 +327,6 @@ def cases(fx: dict) -> list[Case]:
           {"turn": "obj", "d_delta_e": "num"}, skip={"d_delta_e": ang0}),
         C("draw_readings", study.draw_readings, dict(n=2), {"n": "int", "seed": "int"},
           skip={"seed": {"0", "-0.0"}}),
-        C("integrate_batch", sim.integrate_batch,
-          dict(x0=turn.x[:, None], u=(turn.u + [de, 0, 0])[:, None], V=np.array([35.0]),
-               P=ac.param_vector(), T=2.0),
-          {"T": "num", "rtol": "num", "atol": "num", "h0": "num", "h_max": "num",
-           "max_steps": "int", "x0": "arr", "V": "arr"}),
         C("recovery", rec.recovery, dict(turn=turn, T=5.0),
           {"turn": "obj", "T": "num", "alpha_stall": "num?", "step_tol": "num",
            "step_spacing": "num", "rtol": "num", "atol": "num", "criterion": "str",

@@ -21,13 +21,17 @@ from __future__ import annotations
 import argparse
 import csv
 import math
+import os
+import sys
 import time
 
 import numpy as np
 
 from spiralctl import codes
 from spiralctl.aircraft.aircraft_file import default_aircraft
-from spiralctl.analysis import simulate as sim
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "tests"))
+from batch_integrator import integrate_batch  # noqa: E402  (the tests' numpy integrator)
 from spiralctl.law.law import WINGS_LEVEL, design, fly, law_map
 from spiralctl.maps.recovery import trim_cells
 from spiralctl.model.trim import trim
@@ -40,7 +44,7 @@ def elevator_only(ac, V, phi, gamma, z):
     alpha, beta, theta, psid, de0, da0, dr0 = z
     x0 = np.stack([alpha, beta, -psid * np.sin(theta), psid * np.sin(phi) * np.cos(theta),
                    psid * np.cos(phi) * np.cos(theta), phi, theta])
-    return sim.integrate_batch(x0, np.stack([de0 + DE, da0, dr0]), V, ac.param_vector(), 20.0,
+    return integrate_batch(x0, np.stack([de0 + DE, da0, dr0]), V, ac.param_vector(), 20.0,
                                alpha_stop=ac.alpha_stall, rtol=1e-8, atol=1e-10)
 
 

@@ -1,7 +1,7 @@
 """The codes and columns every engine shares, defined once and read by name.
 
 * the status of one response (the kernel's integrator, and the numpy batch
-  integrator :func:`spiralctl.analysis.simulate.integrate_batch` that the
+  integrator ``integrate_batch`` (``tests/batch_integrator.py``) that the
   tests cross-check it with): :data:`BATCH_STATUS` and its codes;
 * the class of a cell of a map (:mod:`spiralctl.recovery`, the kernel's
   search): :data:`CLASSES` and its codes;

@@ -2,7 +2,7 @@
 
 :func:`numpy_flights` takes what :func:`spiralctl.law.law.kernel_flights` takes
 (initial states, speeds, parameters, law vectors) and integrates the flights
-with :func:`spiralctl.analysis.simulate.integrate_batch` instead of the
+with the numpy batch integrator (``tests/batch_integrator.py``) instead of the
 compiled kernel, the controller evaluated by the plain-Python functions of
 :mod:`spiralctl.law.rates` flight by flight. Passed as ``flights=`` to
 :func:`spiralctl.law.law.law_cells` or ``delayed_cells``, it gives the maps of
@@ -11,7 +11,7 @@ the other integrator, whose classes must be the kernel's.
 
 import numpy as np
 
-from spiralctl.analysis.simulate import integrate_batch
+from batch_integrator import integrate_batch
 from spiralctl.law import rates
 from spiralctl.model import numeric as model
 from spiralctl.model.flight import get_model

@@ -4,7 +4,7 @@ The search of :func:`spiralctl.maps.recovery.recovery` (the travel step, the
 bisection on the stall-limit step, the admissible grid, the beyond-stall
 what-if, both criteria from the one search) over n cells at once, every round
 of responses integrated together by the numpy batch integrator
-(:func:`spiralctl.analysis.simulate.integrate_batch`: the same Dormand-Prince
+(``tests/batch_integrator.py``: the same Dormand-Prince
 5(4) as the kernel, written in numpy, with its own events) and the trims solved
 by numpy (:func:`spiralctl.model.trim.solve_trim`). It shares no code with
 the kernel's search (a bisection of the whole travel in every cell, no
@@ -15,7 +15,7 @@ both. Constant-speed model only.
 import numpy as np
 
 from spiralctl.analysis import criteria
-from spiralctl.analysis.simulate import integrate_batch
+from batch_integrator import integrate_batch
 from spiralctl.codes import (CLASSES, COMPLETED, DECIDED, FAILED, NOT_RECOVERED,
                              NUMERICAL_FAULT, RECOVERED, STALL_LIMITED)
 from spiralctl.maps import recovery as rec

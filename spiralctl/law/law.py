@@ -581,7 +581,7 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
     flights : callable, optional
         The integrator of the flights, called as :func:`kernel_flights` (the
         default). The tests pass the numpy batch engine's
-        (:func:`spiralctl.analysis.simulate.integrate_batch`) as a cross-check:
+        (``integrate_batch`` (``tests/batch_integrator.py``)) as a cross-check:
         the same classes (tests/maps/test_kernel.py).
 
     Returns

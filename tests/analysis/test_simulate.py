@@ -9,6 +9,8 @@ from spiralctl.analysis.simulate import simulate
 from spiralctl.model import numeric as model
 from spiralctl.model.trim import trim
 
+from batch_integrator import integrate_batch
+
 DE = math.radians(-5)
 
 
@@ -208,7 +210,7 @@ def test_batch_step_collapse_is_a_failure(fig4, monkeypatch):
 
     monkeypatch.setattr(sim.model, "rhs_q", rhs)
     u = fig4.u + np.array([DE, 0, 0])
-    res = sim.integrate_batch(np.stack([fig4.x, fig4.x], axis=1), np.stack([u, fig4.u], axis=1),
+    res = integrate_batch(np.stack([fig4.x, fig4.x], axis=1), np.stack([u, fig4.u], axis=1),
                               fig4.V, fig4.aircraft.param_vector(), T=5.0)
     assert sim.BATCH_STATUS[res.status[0]] == "failed"
     assert sim.BATCH_STATUS[res.status[1]] == "completed"  # the unstepped one is unaffected

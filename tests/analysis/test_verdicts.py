@@ -10,7 +10,9 @@ import pytest
 
 from spiralctl.analysis import criteria
 from spiralctl.analysis.linear import about_quasi_equilibrium, about_turn
-from spiralctl.analysis.simulate import integrate_batch, simulate
+from spiralctl.analysis.simulate import simulate
+
+from batch_integrator import integrate_batch
 from spiralctl.errors import StallError, TrimError
 from spiralctl.maps.recovery import classify_cells, recovery
 from spiralctl.model import numeric as model

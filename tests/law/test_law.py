@@ -327,7 +327,7 @@ def test_batch_law_matches_fly_when_the_law_fails(ac):
 def test_integrate_batch_with_a_hold_controller_is_the_fixed_control_run(fig4, ac):
     """A controller that outputs the fixed controls (and carries a clock) reproduces the
     controller-free batch run; without a controller nothing new is reported."""
-    from spiralctl.analysis.simulate import integrate_batch
+    from batch_integrator import integrate_batch
 
     u = (fig4.u + np.array([DE, 0.0, 0.0]))[:, None]
 

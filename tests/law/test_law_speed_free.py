@@ -11,6 +11,8 @@ from spiralctl.law import law as lawmod
 from spiralctl.model import flight as models
 from spiralctl.model.trim import trim
 
+from batch_integrator import integrate_batch
+
 DEG = math.pi / 180
 
 
@@ -29,7 +31,7 @@ def test_batch_engine_speed_free_equals_simulate(ac, fig4):
     u[0] += des
     P = np.repeat(models.batch_params(ac, fig4.x[:7, None], fig4.u[:, None],
                                       np.array([fig4.V])), n, 1)
-    b = sim.integrate_batch(x0, u, fig4.V, P, 20.0, alpha_stop=ac.alpha_stall,
+    b = integrate_batch(x0, u, fig4.V, P, 20.0, alpha_stop=ac.alpha_stall,
                             model="speed-free", rtol=1e-9, atol=1e-11)
     stalled = 0
     for i, d in enumerate(des):

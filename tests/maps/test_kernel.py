@@ -230,13 +230,15 @@ def test_a_lane_search_that_leaves_cells_unsearched_is_an_error(ac, monkeypatch)
 def test_the_map_has_one_engine(ac, monkeypatch):
     """The elevator-only map always runs the kernel (numba is a dependency):
     SPIRALCTL_NO_KERNEL, which the law's maps read, sends it nowhere else, and
-    numpy's batch integrator is never called."""
-    from spiralctl.analysis import simulate
+    numpy's batch integrator is not in the product (it is the tests' cross-check)."""
+    import pkgutil
 
-    def refuse(*a, **k):
-        raise AssertionError("the numpy batch integrator was called")
+    import spiralctl
 
-    monkeypatch.setattr(simulate, "integrate_batch", refuse)
+    for m in pkgutil.walk_packages(spiralctl.__path__, "spiralctl."):
+        if not m.name.startswith("spiralctl.maps._kernel"):  # (numba's code: no need)
+            assert "def integrate_batch" not in (m.module_finder.find_spec(m.name).loader
+                                                 .get_source(m.name) or ""), m.name
     monkeypatch.setenv("SPIRALCTL_NO_KERNEL", "1")
     calls = []
     plain = kernel.classify_chunk

@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from spiralctl.analysis.simulate import integrate_batch, simulate
+from spiralctl.analysis.simulate import simulate
+
+from batch_integrator import integrate_batch
 from spiralctl.cli import main
 from spiralctl.errors import InputError
 from spiralctl.maps.recovery import (CLASSES, CellTable, classify_cells, grid, recovery,
