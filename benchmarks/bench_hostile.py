@@ -5,6 +5,12 @@ process, and their ratios to the bounds (a ratio > 1 fails).
 
     python benchmarks/bench_hostile.py           # every case
     python benchmarks/bench_hostile.py files     # the files' cases alone
+    python benchmarks/bench_hostile.py waits     # the waits' and horizons' cases alone
+
+The waits' and horizons' cases (a Dask scheduler that never answers or answers
+garbage, horizons, memory limits, long values, thrust terms) are those of
+``bench_hostile_waits.py``, run here too; the Python API's hostile arguments are
+``bench_api_hostile.py``'s.
 
 Uses every row of tests/catalogue.py plus the sweep-store damage of
 tests/sweep/test_store.py run through the command line (there a one-line warning and
@@ -339,8 +345,18 @@ def main():
     print(f"{len(ROWS) + 2} inputs: worst time {worst_t:.2f} s ({worst_t / T_MAX:.2f} of 5 s), "
           f"worst peak memory {worst_m:.0f} MB ({worst_m / MB_MAX:.2f} of 500 MB); {bad} failed")
     bad += files_main()
+    bad += waits_main()
     return 1 if bad else 0
 
 
+def waits_main():
+    """The cases of bench_hostile_waits.py (its count of failures: 0 or 1)."""
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    import bench_hostile_waits
+
+    return bench_hostile_waits.main()
+
+
 if __name__ == "__main__":
-    sys.exit((1 if files_main() else 0) if sys.argv[1:] == ["files"] else main())
+    groups = {"files": files_main, "waits": waits_main}
+    sys.exit(1 if groups.get(sys.argv[1] if sys.argv[1:] else "", main)() else 0)
