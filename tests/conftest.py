@@ -49,6 +49,10 @@ KERNEL_FILES = {
     "test_hardening.py", "test_kernel.py", "test_kernel_cache.py", "test_law.py",
     "test_law_speed_free.py", "test_recovery.py", "test_speed_free.py", "test_store.py",
     "test_study.py", "test_sweep.py", "test_trim.py", "test_verdicts.py",
+    "test_cli_conventions.py", "test_cli_thin.py", "test_horizon.py", "test_store_files.py",
+    "test_cluster_deadline.py", "test_reproduce.py", "test_reproduce_full_disk.py",
+    "test_case.py", "test_error_causes.py", "test_fleet.py", "test_fuzz.py",
+    "test_pool_owner.py", "test_jsbsim_missing.py",
 }
 
 

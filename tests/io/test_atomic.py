@@ -60,7 +60,10 @@ CASES = [("write_text", "out.csv"), ("write_atomic", "out.json"), ("write_column
          ("save_figure", "fig.png"), ("save_figure", "fig.svg"), ("save_figure", "fig.pdf")]
 
 
-@pytest.mark.parametrize("writer,name", CASES, ids=[f"{w}-{n}" for w, n in CASES])
+# (the SVG and PDF writers, each a child that imports matplotlib, run with the slow tests)
+@pytest.mark.parametrize("writer,name", [
+    pytest.param(w, n, id=f"{w}-{n}", marks=[pytest.mark.slow] if n[-3:] in ("svg", "pdf") else [])
+    for w, n in CASES])
 def test_a_write_that_fails_midway_leaves_the_old_file_intact(writer, name, tmp_path):
     path = tmp_path / name
     path.write_bytes(OLD)

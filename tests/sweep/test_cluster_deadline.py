@@ -42,7 +42,7 @@ def _limit():
     resource.setrlimit(resource.RLIMIT_AS, (500 * 2**20, 500 * 2**20))
 
 
-@pytest.mark.parametrize("command", ["map", "sweep"])
+@pytest.mark.parametrize("command", ["map", pytest.param("sweep", marks=pytest.mark.slow)])
 def test_a_listener_that_never_answers_is_one_line_within_the_timeout(command, tmp_path,
                                                                       capsys):
     argv = MAP if command == "map" else sweep_args(tmp_path)
@@ -90,7 +90,7 @@ def test_the_library_functions_raise_one_input_error_within_the_timeout(ac, tmp_
         assert time.monotonic() - t0 < 2 * (1.0 + SLACK)
 
 
-@pytest.mark.parametrize("mode", ["silent", "garbage"])
+@pytest.mark.parametrize("mode", [pytest.param("silent", marks=pytest.mark.slow), "garbage"])
 def test_no_traceback_at_the_interpreters_exit(mode, tmp_path):
     """The command line, a separate interpreter under 500 MB of address space:
     one line on stderr, nothing from a client's finaliser at exit."""
