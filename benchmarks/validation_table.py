@@ -54,20 +54,14 @@ COLUMNS = ("aircraft", "model", "V [m/s]", "phi0 [deg]", "gamma0 [deg]", "step [
 
 
 def _gaps(cc):
-    from spiralctl.jsbsim.crosscheck import match_modes
+    from spiralctl.jsbsim.crosscheck import mode_gaps
 
     out = []
-    for a, b in match_modes(cc.modes_jsbsim, cc.modes_spiralctl):
-        la = a.eigenvalue
+    for a, b, gre, gim in mode_gaps(cc.modes_jsbsim, cc.modes_spiralctl):
         if b is None:
             out.append(f"{a.name} (no match)")
             continue
-        lb = b.eigenvalue
-        re = abs(lb.real - la.real) / abs(la.real) * 100 if la.real else math.nan
-        txt = f"{a.name} {re:.1f}"
-        if a.oscillatory:
-            txt += f", {abs(abs(lb.imag) - abs(la.imag)) / abs(la.imag) * 100:.1f}"
-        out.append(txt)
+        out.append(f"{a.name} {gre * 100:.1f}" + (f", {gim * 100:.1f}" if gim is not None else ""))
     return "; ".join(out)
 
 

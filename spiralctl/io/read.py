@@ -31,7 +31,6 @@ import json
 import os
 import re
 import stat
-from pathlib import Path
 
 from ..errors import InputError
 from .output import escape

@@ -71,6 +71,7 @@ __all__ = [
     "crosscheck",
     "verdict",
     "match_modes",
+    "mode_gaps",
     "summary",
     "rms_gap",
     "FLEET",
@@ -360,6 +361,23 @@ def match_modes(a, b):
     return out
 
 
+def mode_gaps(a, b):
+    """(mode of a, mode of b or None, real-part gap, imaginary-part gap) of each mode of
+    `a` paired by :func:`match_modes`: each gap relative to `a`'s (a fraction; inf where
+    `a`'s part is 0), the imaginary gap None for a mode of `a` that does not oscillate,
+    both None where the mode has no match."""
+    out = []
+    for ma, mb in match_modes(a, b):
+        if mb is None:
+            out.append((ma, None, None, None))
+            continue
+        la, lb = ma.eigenvalue, mb.eigenvalue
+        gre = abs(lb.real - la.real) / abs(la.real) if la.real else math.inf
+        gim = abs(abs(lb.imag) - abs(la.imag)) / abs(la.imag) if ma.oscillatory else None
+        out.append((ma, mb, gre, gim))
+    return out
+
+
 #: The bundled JSBSim aircraft of the validation: (name, V [m/s], phi [deg], step [deg]),
 #: each at a light-aircraft gliding turn it can fly (engine off, glide angle free) and
 #: with a pull that keeps spiralctl's constant-speed model below its stall alpha.
@@ -400,12 +418,8 @@ def fleet(cases=FLEET, T: float = 20.0, altitude: float = 1000.0):
             ac = parse_aircraft(r.text, f"<{name} imported>")
         c = crosscheck(ac, name, V, math.radians(phi), None, math.radians(de), T,
                        altitude=altitude)
-        gaps = {}
-        for a, b in match_modes(c.modes_jsbsim, c.modes_spiralctl):
-            la, lb = a.eigenvalue, b.eigenvalue
-            gaps[a.name] = (abs(lb.real - la.real) / abs(la.real),
-                            abs(abs(lb.imag) - abs(la.imag)) / abs(la.imag)
-                            if a.oscillatory else 0.0)
+        gaps = {a.name: (gre, gim or 0.0) for a, b, gre, gim in
+                mode_gaps(c.modes_jsbsim, c.modes_spiralctl) if b is not None}
         s = c.summaries
         held, free, sp = (s[k] for k in ("JSBSim, speed held", "JSBSim, speed free",
                                          "spiralctl (constant speed)"))

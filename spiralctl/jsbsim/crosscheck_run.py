@@ -52,7 +52,7 @@ class CrossCheckRun:
 
     def to_text(self) -> str:
         """The trims and modes side by side, then the three flights and their RMS gaps."""
-        from .crosscheck import match_modes
+        from .crosscheck import mode_gaps
 
         d = math.degrees
         cc = self.check
@@ -76,16 +76,13 @@ class CrossCheckRun:
 
         def ev(lam, osc):
             return f"{lam.real:.4g} +- {abs(lam.imag):.4g}j" if osc else f"{lam.real:.4g}"
-        for a, b in match_modes(cc.modes_jsbsim, cc.modes_spiralctl):
+        for a, b, gre, gim in mode_gaps(cc.modes_jsbsim, cc.modes_spiralctl):
             la = a.eigenvalue
             if b is None:
                 lines.append(f"  {a.name:<16} {ev(la, a.oscillatory):>24} {'-':>24}")
                 continue
             lb = b.eigenvalue
-            gre = abs(lb.real - la.real) / abs(la.real) * 100 if la.real else math.nan
-            gim = (abs(abs(lb.imag) - abs(la.imag)) / abs(la.imag) * 100) if a.oscillatory \
-                else None
-            gap = f"{gre:.1f} %" + (f", {gim:.1f} %" if gim is not None else "")
+            gap = f"{gre * 100:.1f} %" + (f", {gim * 100:.1f} %" if gim is not None else "")
             lines.append(f"  {a.name:<16} {ev(la, a.oscillatory):>24} "
                          f"{ev(lb, b.oscillatory):>24}  {gap}")
         return "\n".join(lines + self._flight_lines())

@@ -344,20 +344,14 @@ def _model_block(ac, V, phi, gammas, model, tau, T):
 
 
 def _crosscheck_gap(ac, name, V, altitude):
-    from .crosscheck import crosscheck, match_modes
+    from .crosscheck import crosscheck, mode_gaps
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         c = crosscheck(ac, name, V, HQ_PHI, None, CROSSCHECK_STEP, CROSSCHECK_T,
                        altitude=altitude)
-    gaps = {}
-    for a, b in match_modes(c.modes_jsbsim, c.modes_spiralctl):
-        if b is None:
-            continue
-        la, lb = a.eigenvalue, b.eigenvalue
-        gre = abs(lb.real - la.real) / abs(la.real) if la.real else math.inf
-        gim = abs(abs(lb.imag) - abs(la.imag)) / abs(la.imag) if a.oscillatory else 0.0
-        gaps[a.name] = max(gre, gim)
+    gaps = {a.name: max(gre, gim or 0.0) for a, b, gre, gim in
+            mode_gaps(c.modes_jsbsim, c.modes_spiralctl) if b is not None}
     worst = max(gaps, key=gaps.get)
     return {"worst_mode": worst, "worst_gap": gaps[worst], "gaps": gaps,
             "gamma_jsbsim_deg": math.degrees(c.jsbsim_trim.gamma)}
@@ -524,8 +518,7 @@ def _cluster_rows(name, settings):
 def _on_cluster(names, settings, scheduler, connect_timeout, finish):
     """Each aircraft of `names` as one task on the Dask cluster of `scheduler`;
     ``finish(name, rows)`` as each completes."""
-    from ..io.output import escape
-    from ..sweep.cluster import close, connect, lost_cluster, shorten
+    from ..sweep.cluster import close, connect, lost_cluster, lost_error
 
     client = connect(scheduler, connect_timeout)
     try:
@@ -540,9 +533,7 @@ def _on_cluster(names, settings, scheduler, connect_timeout, finish):
         except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
             if not lost_cluster(e):
                 raise
-            msg = shorten(str(e)) or type(e).__name__
-            raise InputError(f"--scheduler {escape(scheduler)}: the cluster was lost during "
-                             f"the fleet ({type(e).__name__}: {escape(msg)})") from None
+            raise lost_error(scheduler, "the fleet", e) from None
     finally:
         close(client)
 

@@ -533,6 +533,23 @@ class LawMap:
                          for k in ("t_wings_level", "alpha_max", "load_factor_max")})
 
 
+def _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max, criterion, engine):
+    """The arguments of the law's batch flights (:func:`law_cells`, :func:`delayed_cells`)
+    checked (InputError naming the first that is wrong); the cells as flat arrays."""
+    from ..analysis.criteria import CRITERIA
+    from ..maps.recovery import check_engine
+    from ..validate import cells, choice, instance, positive, tolerance
+
+    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
+    if aircraft is not None:
+        instance(aircraft, "aircraft", Aircraft)
+    positive(T, "horizon T", unit="s")
+    tolerance(rtol, "rtol"), tolerance(atol, "atol"), positive(h_max, "h_max", unit="s")
+    choice(criterion, "criterion", CRITERIA)
+    check_engine(engine)
+    return cells(V, phi, gamma)
+
+
 def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
               rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
               criterion: str = "eq21", model=None, thrust: str = LAW_THRUST,
@@ -594,18 +611,8 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
 
     .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
     """
-    from ..analysis.criteria import CRITERIA
-    from ..maps.recovery import check_engine
-    from ..validate import cells, choice, instance, positive, tolerance
-
-    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
-    if aircraft is not None:
-        instance(aircraft, "aircraft", Aircraft)
-    positive(T, "horizon T", unit="s")
-    tolerance(rtol, "rtol"), tolerance(atol, "atol"), positive(h_max, "h_max", unit="s")
-    choice(criterion, "criterion", CRITERIA)
-    check_engine(engine)
-    V, phi, gamma = cells(V, phi, gamma)
+    V, phi, gamma = _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max,
+                                     criterion, engine)
     if not isinstance(thrust, str) or thrust not in LAW_THRUSTS:
         raise InputError(f"unknown thrust of the law's flights {thrust!r} (one of "
                          f"{', '.join(LAW_THRUSTS)})")
@@ -1245,18 +1252,10 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
     -------
     LawMap
     """
-    from ..analysis.criteria import CRITERIA
-    from ..maps.recovery import check_engine
-    from ..validate import cells, choice, instance, positive, tolerance
+    from ..validate import choice, instance
 
-    instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
-    if aircraft is not None:
-        instance(aircraft, "aircraft", Aircraft)
-    positive(T, "horizon T", unit="s")
-    tolerance(rtol, "rtol"), tolerance(atol, "atol"), positive(h_max, "h_max", unit="s")
-    choice(criterion, "criterion", CRITERIA)
-    check_engine(engine)
-    V, phi, gamma = cells(V, phi, gamma)
+    V, phi, gamma = _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max,
+                                     criterion, engine)
     choice(recoverer, "recoverer", DELAY_RECOVERERS)
     if pilot is not None:
         from .pilot import SequencedPilot

@@ -1004,8 +1004,7 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
         return CellTable.concatenate(grid_chunks(
             lambda v, p, g: classify_cells(aircraft, v, p, g, **kw), V, phi, gamma,
             chunk_size, progress))
-    from ..io.output import escape
-    from ..sweep.cluster import close, completed, connect, lost_cluster, result, scatter, shorten
+    from ..sweep.cluster import close, completed, connect, lost_cluster, lost_error, result, scatter
 
     client = connect(scheduler, connect_timeout)
     try:
@@ -1023,9 +1022,7 @@ def recovery_map(aircraft: Aircraft, V, phi, gamma, *, chunk_size: int = 4096,
         except Exception as e:  # noqa: BLE001 - a lost cluster raises many kinds
             if not lost_cluster(e):
                 raise
-            msg = shorten(str(e)) or type(e).__name__
-            raise InputError(f"--scheduler {escape(scheduler)}: the cluster was lost during "
-                             f"the map ({type(e).__name__}: {escape(msg)})") from None
+            raise lost_error(scheduler, "the map", e) from None
     finally:
         close(client)
     return CellTable.concatenate(parts)

@@ -22,7 +22,7 @@ from ..errors import InputError
 from ..io.output import escape
 from ..validate import limit
 
-__all__ = ["connect", "close", "completed", "result", "scatter", "cancel", "lost_cluster",
+__all__ = ["connect", "close", "completed", "result", "scatter", "cancel", "lost_cluster", "lost_error",
            "shorten", "within"]
 
 #: Seconds a client that missed a deadline still gets to close (it is then left).
@@ -262,6 +262,14 @@ def lost_cluster(e: BaseException) -> bool:
 
     return isinstance(e, (FutureCancelledError, OSError, TimeoutError)) or \
         type(e).__module__.startswith(("distributed", "asyncio", "concurrent"))
+
+
+def lost_error(scheduler: str, during: str, e: BaseException):
+    """The InputError of a cluster lost (:func:`lost_cluster`) during `during` (e.g.
+    "the map"): one line naming the scheduler and the cause."""
+    msg = shorten(str(e)) or type(e).__name__
+    return InputError(f"--scheduler {escape(scheduler)}: the cluster was lost during "
+                      f"{during} ({type(e).__name__}: {escape(msg)})")
 
 
 def close(client):
