@@ -35,3 +35,14 @@ def test_example_trims_a_gliding_turn():
     t = trim(ac, 50.0, math.radians(30), math.radians(-5))
     assert t.residual < 1e-10
     assert 0 < t.alpha < ac.alpha_stall
+
+
+def test_the_readmes_python_examples_run_as_shown():
+    """Each ```python block of the README runs as it stands, in a fresh namespace."""
+    import re
+
+    blocks = re.findall(r"^```python\n(.*?)^```", (ROOT / "README.md").read_text(),
+                        re.S | re.M)
+    assert len(blocks) >= 2
+    for code in blocks:
+        exec(compile(code, "README.md", "exec"), {"__name__": "readme"})
