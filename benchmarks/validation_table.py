@@ -86,7 +86,7 @@ def one(name, V, phi, de, model):
     from spiralctl.jsbsim.crosscheck import crosscheck
     from spiralctl.jsbsim.importer import import_jsbsim, loader_knows_new_terms
 
-    row = dict.fromkeys(COLUMNS, "-")
+    row = dict.fromkeys(COLUMNS, "n/a")
     row.update({"aircraft": name, "model": model, "V [m/s]": f"{V:g}", "phi0 [deg]": f"{phi:g}",
                 "step [deg]": f"{de:g}"})
     try:
@@ -103,7 +103,7 @@ def one(name, V, phi, de, model):
         return row
     held, free = "JSBSim, speed held", "JSBSim, speed free"
     row.update({"gamma0 [deg]": f"{math.degrees(cc.jsbsim_trim.gamma):.2f}",
-                "speed free: spiralctl trim thrust [N]": ("-" if cc.thrust is None
+                "speed free: spiralctl trim thrust [N]": ("n/a" if cc.thrust is None
                                                            else f"{cc.thrust:.1f}"),
                 "mode gaps to JSBSim [%] (re, im)": _gaps(cc),
                 "RMS gap to JSBSim speed held [deg, deg/s]": _rms(cc, held),
