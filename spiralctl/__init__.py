@@ -31,6 +31,32 @@ Submodules are imported on first use so that ``import spiralctl`` is cheap.
 
 from importlib import import_module
 
+
+def _one_blas_thread_under_an_address_space_limit():
+    """Under an address-space limit (``ulimit -v``), OpenBLAS's start-up threads,
+    each reserving its buffers, can fail to start: OpenBLAS then aborts the
+    process ("pthread_create failed") or hangs in its allocator, before any
+    Python code can report it. Where such a limit is set and the user has not
+    chosen ``OPENBLAS_NUM_THREADS``, one BLAS thread (set before numpy loads
+    OpenBLAS; the matrices here are at most 11 x 11, which BLAS threads do not
+    speed up). Without a limit nothing is changed."""
+    import os
+    import sys
+
+    if "OPENBLAS_NUM_THREADS" in os.environ or "numpy" in sys.modules:
+        return
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError, AttributeError):
+        return
+    if soft != resource.RLIM_INFINITY:
+        os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+
+_one_blas_thread_under_an_address_space_limit()
+
 from .aircraft.aircraft_file import Aircraft, default_aircraft, load_aircraft
 from .errors import (AircraftFileError, InputError, NumericalError, SpiralctlError,
                      StallError, TrimError)

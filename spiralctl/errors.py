@@ -12,6 +12,7 @@ __all__ = [
     "TrimError",
     "StallError",
     "NumericalError",
+    "ResourceError",
 ]
 
 
@@ -26,6 +27,10 @@ class InputError(SpiralctlError, ValueError, TypeError):
     ``except ValueError`` and ``except TypeError`` catch it as they would
     the built-in errors.
     """
+
+
+class ResourceError(SpiralctlError, MemoryError):
+    """The machine's limits (memory, address space, threads) are too small for the request."""
 
 
 class AircraftFileError(SpiralctlError):

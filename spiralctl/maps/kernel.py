@@ -95,11 +95,37 @@ _LOAD_LOCK = threading.Lock()
 _LOADED = []
 
 
+#: The address space the kernel needs [MB]: numba, llvmlite's LLVM and the compiled
+#: code. Under a lower limit (``ulimit -v``) LLVM can fail to map the machine code it
+#: makes and abort the process ("LLVM ERROR: Unable to allocate section memory",
+#: which no Python code can catch): measured on Linux x86-64, the whole of a map
+#: runs under limits of 420 and 500 MB, and aborts or fails at 400 and 440 MB.
+ADDRESS_SPACE_MB = 450
+
+
+def _check_address_space():
+    """A ResourceError, before numba is loaded, under an address-space limit below
+    :data:`ADDRESS_SPACE_MB`."""
+    try:
+        import resource
+
+        soft = resource.getrlimit(resource.RLIMIT_AS)[0]
+    except (ImportError, OSError, ValueError, AttributeError):
+        return
+    if soft != resource.RLIM_INFINITY and soft < ADDRESS_SPACE_MB * 2**20:
+        from ..errors import ResourceError
+
+        raise ResourceError(f"out of memory: the map kernel (numba and LLVM) needs an address "
+                            f"space of at least {ADDRESS_SPACE_MB} MB, under the address-space "
+                            f"limit of {soft / 2**20:.0f} MB (ulimit -v); raise the limit")
+
+
 def _load():
     """Import the kernel's code once per process (numba's cache folder is
     chosen first, :func:`spiralctl.cache_dir.numba_cache`)."""
     with _LOAD_LOCK:
         if not _LOADED:
+            _check_address_space()
             from . import _kernel_jit
 
             _LOADED.append(_kernel_jit)

@@ -74,18 +74,34 @@ def test_a_write_error_is_still_a_write_error(monkeypatch, capsys):
     assert "cannot write standard output (No space left on device)" in _one_line(capsys)
 
 
-@pytest.mark.parametrize("mb", [300, 380])
+@pytest.mark.parametrize("mb", [300, 380, 400, 440])
 def test_map_under_an_address_space_limit_says_so(mb):
     """A real process under ulimit -v: one line naming memory (it said "cannot write
-    standard output (OSError)" before)."""
+    standard output (OSError)" before; at 400 and 440 MB LLVM aborted the process,
+    "Unable to allocate section memory", rc 134): below the kernel's
+    ADDRESS_SPACE_MB it is refused before numba loads."""
     lim = mb * 2**20
     p = subprocess.run([sys.executable, "-m", "spiralctl", *MAP], capture_output=True,
                        text=True, timeout=120,
                        preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (lim, lim)))
-    if p.returncode == 0:
-        pytest.skip(f"the map ran within {mb} MB here")
     assert p.returncode == 2 and p.stderr.count("\n") == 1, p.stderr
     assert "out of memory" in p.stderr and "address-space limit" in p.stderr, p.stderr
+
+
+@pytest.mark.parametrize("mb", [600, 800])
+def test_a_map_under_an_address_space_limit_that_fits_it_runs(mb):
+    """Under ulimit -v of 600 MB OpenBLAS's start-up threads aborted the process
+    ("pthread_create failed", rc 134) before any Python code ran; spiralctl then
+    asks for one BLAS thread (the user's OPENBLAS_NUM_THREADS, if set, is kept)."""
+    import os
+
+    lim = mb * 2**20
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    p = subprocess.run([sys.executable, "-m", "spiralctl", *MAP], capture_output=True,
+                       text=True, timeout=120, env=env,
+                       preexec_fn=lambda: resource.setrlimit(resource.RLIMIT_AS, (lim, lim)))
+    assert p.returncode == 0, p.stderr[-500:]
+    assert "cells (V = 35 m/s" in p.stdout
 
 
 def test_a_100_kB_value_is_echoed_cut(capsys):
