@@ -50,7 +50,6 @@ KNOWN_PRIVATE: set = set()
 #: compiled search and integrator, the batch integrator and the search it
 #: serves, the elevator-only recovery, the JSBSim probe, import and file writer.
 KNOWN_LONG = {
-    "spiralctl.analysis.simulate:simulate",
     "spiralctl.jsbsim.importer:_file_text",
     "spiralctl.jsbsim.importer:import_jsbsim",
     "spiralctl.jsbsim.importer:probe",

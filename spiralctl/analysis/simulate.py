@@ -280,9 +280,22 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         Non-finite or out-of-travel step, a non-positive horizon, or more
         output samples than :data:`MAX_SAMPLES`.
     """
-    global solve_ivp
-    from ..model.flight import get_model
-    from ..model.trim import SpeedFreeTurn, check_elevator_step, speed_free_turn
+    rtol, atol, max_step, dt = _check_options(turn, rtol, atol, max_step, dt, thrust, method,
+                                              control, controller)
+    _import_solver()
+    mdl, turn, law = _flight(turn, model, thrust)
+    _check_run(turn, d_delta_e, T, dt, max_step, control, controller)
+    prob = _problem(mdl, turn, law, d_delta_e, T, control, controller)
+    sol = _solve(prob, T, dt, method, rtol, atol, max_step)
+    status, msg = _status(sol, prob, T)
+    t, y = _history(sol)
+    return _response(prob, sol, t, y, status, msg, d_delta_e, T)
+
+
+def _check_options(turn, rtol, atol, max_step, dt, thrust, method, control, controller):
+    """The checks of :func:`simulate`'s options that need no model; the tolerances,
+    `max_step` and `dt` as checked."""
+    from ..model.trim import SpeedFreeTurn
     from ..validate import instance, positive, tolerance
 
     instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
@@ -300,8 +313,21 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
                                    hasattr(fn, "derivative") and hasattr(fn, "output")):
             raise InputError(f"{nm} must be {'a function' if nm == 'control' else 'a controller'}"
                              f" or None, got {type(fn).__name__}")
+    return rtol, atol, max_step, dt
+
+
+def _import_solver() -> None:
+    """Bind :data:`solve_ivp` on the first call."""
+    global solve_ivp
     if solve_ivp is None:  # scipy.integrate costs 0.4 s to import: only when needed
         from scipy.integrate import solve_ivp
+
+
+def _flight(turn, model, thrust):
+    """(the flight model, the GlidingTurn it starts from, the thrust law or None)."""
+    from ..model.flight import get_model
+    from ..model.trim import SpeedFreeTurn, speed_free_turn
+
     mdl = get_model(model)
     law = None
     if mdl.speed_free:
@@ -310,10 +336,15 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
         turn, law = sft.turn, sft.thrust_law
     else:
         turn = getattr(turn, "turn", turn)  # a SpeedFreeTurn's states and controls
-    ac = turn.aircraft
-    check_elevator_step(turn, d_delta_e)
-    from ..validate import check_finite, check_horizon, limit
+    return mdl, turn, law
 
+
+def _check_run(turn, d_delta_e, T, dt, max_step, control, controller) -> None:
+    """The checks of the step, the horizon and the samples, and of the controls flown."""
+    from ..model.trim import check_elevator_step
+    from ..validate import check_finite, check_horizon
+
+    check_elevator_step(turn, d_delta_e)
     # T finite and > 0, 0 < dt <= T, horizon and samples within the limits, before
     # any allocation
     check_horizon(T, dt)
@@ -322,10 +353,36 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
     if T / dt + 1 > MAX_SAMPLES:
         raise InputError(f"T / dt = {T / dt:.3g} output samples; at most {MAX_SAMPLES} "
                          "(raise dt or shorten T)")
-    de = turn.delta_e + d_delta_e
     if controller is not None and (control is not None or d_delta_e != 0):
         raise InputError("a controller flies the elevator itself: pass d_delta_e = 0 "
                          "and no control function with it")
+
+
+@dataclass(frozen=True)
+class _Problem:
+    """One response's integration: the model and its numbers, and what solve_ivp is given."""
+
+    mdl: object                 # the flight model (spiralctl.model.flight)
+    turn: GlidingTurn           # the start
+    P: object                   # the model's parameters
+    V: float                    # the trim speed [m/s]
+    NQ: int                     # alpha, beta, p, q, r, e0..e3 (, V); then north, east, h; then xc
+    nc: int                     # controller states
+    flown: bool                 # the controls vary (a control function or a controller)
+    uof: Callable               # uof(t, y) -> u
+    f: Callable                 # the right-hand side f(t, y)
+    events: list                # stall, climb, pull_up, spent
+    y0: np.ndarray
+    budget: int                 # the limit 'evaluations'
+    u0: np.ndarray              # the fixed controls (trim and the elevator step)
+
+
+def _problem(mdl, turn, law, d_delta_e, T, control, controller) -> _Problem:
+    """The right-hand side, the controls flown, the events and the initial state."""
+    from ..validate import limit
+
+    ac = turn.aircraft
+    de = turn.delta_e + d_delta_e
     P = mdl.params(ac, law)
     V = turn.V
     u0 = np.array([de, turn.delta_a, turn.delta_r])
@@ -384,59 +441,69 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
 
     y0 = np.concatenate([mdl.quaternion_state(mdl.state(turn)), [0.0, 0.0, 0.0]]
                         + ([np.asarray(controller.x0, float)] if nc else []))
-    sol = solve_ivp(f, (0.0, T), y0, method=method, t_eval=_sample_times(T, dt), rtol=rtol,
-                    atol=atol, max_step=max_step, events=[stall, climb, pull_up, spent],
-                    dense_output=True)
+    return _Problem(mdl=mdl, turn=turn, P=P, V=V, NQ=NQ, nc=nc,
+                    flown=control is not None or bool(nc), uof=uof, f=f,
+                    events=[stall, climb, pull_up, spent], y0=y0, budget=budget, u0=u0)
+
+
+def _solve(prob: _Problem, T, dt, method, rtol, atol, max_step):
+    """The solve_ivp run of `prob` over [0, T], sampled every `dt`, with dense output."""
+    return solve_ivp(prob.f, (0.0, T), prob.y0, method=method, t_eval=_sample_times(T, dt),
+                     rtol=rtol, atol=atol, max_step=max_step, events=prob.events,
+                     dense_output=True)
+
+
+def _status(sol, prob: _Problem, T) -> tuple:
+    """(status, message) of a solve_ivp run (:data:`STATUS`)."""
     if sol.status == -1:
-        status, msg = "failed", f"integrator failed: {sol.message}"
-    elif sol.status == 1 and sol.t_events[3].size:
+        return "failed", f"integrator failed: {sol.message}"
+    if sol.status == 1 and sol.t_events[3].size:
         rates = np.degrees(np.max(np.abs(np.column_stack([sol.y[2:5], sol.y_events[3][0][2:5]])),
                                   axis=1))
-        status, msg = "failed", (
-            f"integrator stopped at t = {sol.t_events[3][0]:.3g} s of {T:g} s after {budget} "
-            f"right-hand-side evaluations (the limit 'evaluations'): the response runs away "
-            f"(largest |p|, |q|, |r| {rates[0]:.3g}, {rates[1]:.3g}, {rates[2]:.3g} deg/s)")
-    elif sol.status == 1 and sol.t_events[0].size:
-        status, msg = "stalled", (f"alpha reached alpha_stall = {math.degrees(ac.alpha_stall):g}"
-                                  f" deg at t = {sol.t_events[0][0]:.2f} s")
-    else:
-        status, msg = "completed", STATUS["completed"]
+        return "failed", (
+            f"integrator stopped at t = {sol.t_events[3][0]:.3g} s of {T:g} s after "
+            f"{prob.budget} right-hand-side evaluations (the limit 'evaluations'): the response "
+            f"runs away (largest |p|, |q|, |r| {rates[0]:.3g}, {rates[1]:.3g}, {rates[2]:.3g}"
+            f" deg/s)")
+    if sol.status == 1 and sol.t_events[0].size:
+        return "stalled", (f"alpha reached alpha_stall = "
+                           f"{math.degrees(prob.turn.aircraft.alpha_stall):g}"
+                           f" deg at t = {sol.t_events[0][0]:.2f} s")
+    return "completed", STATUS["completed"]
+
+
+def _history(sol) -> tuple:
+    """(t, y): the samples, and the terminal event's point last so the history ends
+    where it stopped."""
     t, y = sol.t, sol.y
-    # Append the terminal event's point so the history ends where it stopped.
     k = 3 if sol.t_events[3].size else 0
     if sol.t_events[k].size:
         t = np.append(t, sol.t_events[k][0])
         y = np.concatenate([y, sol.y_events[k][0][:, None]], axis=1)
     if t.size == 0:
         raise NumericalError(f"integration produced no output: {sol.message}")
+    return t, y
+
+
+def _response(prob: _Problem, sol, t, y, status, msg, d_delta_e, T) -> Response:
+    """The outputs and the verdicts of the history (t, y) of `sol`."""
+    mdl, uof, V, P, NQ, nc = prob.mdl, prob.uof, prob.V, prob.P, prob.NQ, prob.nc
     xq = y[:NQ]
     x, psi = mdl.euler_state(xq)
     x[5] = np.unwrap(x[5])
     psi = np.unwrap(psi)
-    if control is not None or nc:
+    if prob.flown:
         u = np.stack([np.asarray(uof(ti, y[:, i]), float) for i, ti in enumerate(t)], axis=1)
     else:
-        u = np.repeat(u0[:, None], t.size, axis=1)
+        u = np.repeat(prob.u0[:, None], t.size, axis=1)
     sg, sgd, nz, _cy = mdl.outputs_q(xq, u, V, P)[:4]
     gamma, gamma_dot = _gamma_and_rate(sg, sgd)
-    # Eq. (21): the first t* with gamma > 0 and gamma_dot > 0 (events and samples).
-    ev = list(sol.t_events[1])
-    for te, ye in zip(sol.t_events[2], sol.y_events[2]):
-        if mdl.outputs_q(ye[:NQ], uof(te, ye), V, P)[0] > tol:
-            ev.append(te)
-    t_rec = criteria.eq21_time(t, sg, sgd, ev)
-    recovered = t_rec is not None and status != "stalled"
-    at = None if t_rec is None else _at_recovery(sol, t_rec, mdl, uof, V, P, NQ, t, y)
-    # (the sustained verdict's lowest gamma over [t*, T] includes gamma(t*) itself,
-    # inserted in time order: the last sample stays gamma(T))
-    k = None if at is None else int(np.searchsorted(t, t_rec))
-    ts, gs = (t, gamma) if at is None else (np.insert(t, k, t_rec), np.insert(gamma, k, at[0]))
-    sus = criteria.sustained(ts, gs, x[5], t_rec, turn.gamma, T, stalled=status == "stalled",
-                             reached_T=status == "completed")
-    return Response(turn=turn, d_delta_e=float(d_delta_e), T=float(T), t=t, x=x, u=u,
+    t_rec, at, sus = _verdicts(prob, sol, t, y, sg, sgd, gamma, x[5], status, T)
+    return Response(turn=prob.turn, d_delta_e=float(d_delta_e), T=float(T), t=t, x=x, u=u,
                     gamma=gamma, gamma_dot=gamma_dot, load_factor=nz, psi=psi,
                     position=y[NQ:NQ + 3], status=status, message=msg, t_recovery=t_rec,
-                    recovered=recovered, xc=y[NQ + 3:] if nc else None, quaternion=xq[5:9],
+                    recovered=t_rec is not None and status != "stalled",
+                    xc=y[NQ + 3:] if nc else None, quaternion=xq[5:9],
                     sustained=bool(sus),
                     V=xq[9].copy() if mdl.speed_free else np.full(t.size, float(V)),
                     model=mdl.name,
@@ -444,6 +511,25 @@ def simulate(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *,
                     gamma_recovery=None if at is None else at[0],
                     position_recovery=None if at is None else at[1],
                     height_min_recovery=None if at is None else at[2])
+
+
+def _verdicts(prob: _Problem, sol, t, y, sg, sgd, gamma, phi, status, T) -> tuple:
+    """(t* or None, :func:`_at_recovery`'s values at t* or None, the sustained verdict)."""
+    mdl, uof, V, P, NQ = prob.mdl, prob.uof, prob.V, prob.P, prob.NQ
+    # Eq. (21): the first t* with gamma > 0 and gamma_dot > 0 (events and samples).
+    ev = list(sol.t_events[1])
+    for te, ye in zip(sol.t_events[2], sol.y_events[2]):
+        if mdl.outputs_q(ye[:NQ], uof(te, ye), V, P)[0] > criteria.SIGN_TOL:
+            ev.append(te)
+    t_rec = criteria.eq21_time(t, sg, sgd, ev)
+    at = None if t_rec is None else _at_recovery(sol, t_rec, mdl, uof, V, P, NQ, t, y)
+    # (the sustained verdict's lowest gamma over [t*, T] includes gamma(t*) itself,
+    # inserted in time order: the last sample stays gamma(T))
+    k = None if at is None else int(np.searchsorted(t, t_rec))
+    ts, gs = (t, gamma) if at is None else (np.insert(t, k, t_rec), np.insert(gamma, k, at[0]))
+    sus = criteria.sustained(ts, gs, phi, t_rec, prob.turn.gamma, T, stalled=status == "stalled",
+                             reached_T=status == "completed")
+    return t_rec, at, sus
 
 
 def _sample_times(T, dt):
