@@ -1027,23 +1027,40 @@ def _asym_cause(pr, coef, alpha, total):
     return ", ".join(parts)
 
 
+#: The [aero] keys in the order the file lists them (Cy0, Cl0, Cn0 only with the new terms).
+_AERO_ORDER = ("CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
+               "Cy0", "Cyb", "Cyp", "Cyr", "Cydr", "Cl0", "Clb", "Clp", "Clr", "Clda", "Cldr",
+               "Cn0", "Cnb", "Cnp", "Cnr", "Cnda", "Cndr")
+
+
 def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
-    deg = math.degrees
-    mp, geo = pr.mass, pr.geometry
-    rtxt = f"alpha {deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
-    n_pts = int(np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)))
-    src = (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
-           f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
-           f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
-           + (f"; every fit through JSBSim's value and alpha-slope at alpha = "
-              f"{deg(pr.match_alpha):.3f} deg" + (" (at the matched turn's sideslip, rates and "
-              "surfaces, the model's terms for them taken off)" if pr.match_turn else "")
-              if pr.match_alpha is not None else "")
-           + (f"; properties nothing in the model defines probed at 0: "
-              f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
-    k = SLUG * FT**2
+    """The aircraft file: its header and data sections, then the [notes] of every key."""
+    rtxt = f"alpha {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg"
     L = []
-    w = L.append
+    _write_header(L.append, pr, rng, rtxt, warns)
+    _write_data(L.append, pr, fits, rng, a_stall, new_terms, idle)
+    _write_notes(L.append, pr, fits, new_terms, idle, rtxt)
+    return "\n".join(L) + "\n"
+
+
+def _source_text(pr, rtxt):
+    """The [aircraft] source: the JSBSim model, the probe, the fitted range and any match."""
+    deg = math.degrees
+    return (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
+            f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
+            f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
+            + (f"; every fit through JSBSim's value and alpha-slope at alpha = "
+               f"{deg(pr.match_alpha):.3f} deg" + (" (at the matched turn's sideslip, rates and "
+               "surfaces, the model's terms for them taken off)" if pr.match_turn else "")
+               if pr.match_alpha is not None else "")
+            + (f"; properties nothing in the model defines probed at 0: "
+               f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
+
+
+def _write_header(w, pr, rng, rtxt, warns):
+    """The comment lines at the top of the file (probe, range, axes, warnings) and [aircraft]."""
+    mp = pr.mass
+    n_pts = int(np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)))
     w(f"# Imported from the JSBSim aircraft '{pr.aircraft}' by spiralctl import-jsbsim.")
     w(f"# Probe: V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps {pr.flaps_deg:g} deg, "
       f"engine off, {pr.evaluations} run_ic() evaluations in {pr.seconds:.2f} s.")
@@ -1057,8 +1074,15 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
     w("")
     w("[aircraft]")
     w(f'name = "JSBSim {pr.aircraft}"')
-    w(f'source = "{src}"')
+    w(f'source = "{_source_text(pr, rtxt)}"')
     w("")
+
+
+def _write_data(w, pr, fits, rng, a_stall, new_terms, idle):
+    """The sections [mass] to [aero] (and [propulsion]): the values, in JSBSim's units."""
+    deg = math.degrees
+    mp, geo = pr.mass, pr.geometry
+    k = SLUG * FT**2
     w("[mass]")
     w(f'm = "{_fmt(mp["m"] / SLUG)} slug"')
     for n in ("Ix", "Iy", "Iz"):
@@ -1088,10 +1112,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
         w(f'alpha_data_max = "{deg(rng[1]):.4f} deg"')
     w("")
     w("[aero]")
-    order = ["CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
-             "Cy0", "Cyb", "Cyp", "Cyr", "Cydr", "Cl0", "Clb", "Clp", "Clr", "Clda", "Cldr",
-             "Cn0", "Cnb", "Cnp", "Cnr", "Cnda", "Cndr"]
-    for n in order:
+    for n in _AERO_ORDER:
         if n in ("Cy0", "Cl0", "Cn0") and not new_terms:
             continue
         f = fits[n]
@@ -1105,6 +1126,13 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
         w("[propulsion]")
         w(f'idle_thrust = "{idle[0]:.6g} N"')
     w("")
+
+
+def _write_notes(w, pr, fits, new_terms, idle, rtxt):
+    """The [notes] section: where each value comes from (JSBSim property, method, fit)."""
+    deg = math.degrees
+    mp = pr.mass
+    k = SLUG * FT**2
     w("[notes]")
     w('m = "inertia/mass-slugs of the loaded model (empty weight, point masses, fuel)."')
     for n in ("Ix", "Iy", "Iz"):
@@ -1139,6 +1167,35 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
                     ("delta_r_max", "rudder, the smaller of commands -1 and +1")):
         w(f'{n} = "Position read back: {what}."')
     w('surface_rate_max = "Not in the JSBSim FCS (no rate limit); 60 deg/s assumed."')
+    methods = _fit_methods()
+    for n in _AERO_ORDER:
+        if n in ("Cy0", "Cl0", "Cn0") and not new_terms:
+            continue
+        f = fits[n]
+        w(f'{n} = "{methods[n]}; fitted over {rtxt}, degree {len(f.coeffs) - 1}, fit residual '
+          f'{100 * f.residual:.2f} % (max error / max value){_kink_text(f)}."')
+    drag = new_terms and "CD" in fits
+    if drag:
+        f = fits["CD"]
+        w(f'CD = "Drag of the speed-free model: the aerodynamic force along the velocity, '
+          f'-X_stab/(qbar S) from forces/fb[xz]-aero-lbs, with the elevator at the position that '
+          f'trims Cm = 0 at each alpha (a pitch-trimmed polar: the trim elevator\'s drag is in '
+          f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
+          f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
+          f'/ max value){_kink_text(f)}."')
+    if drag and idle is not None:
+        w(f'idle_thrust = "{idle[1]}"')
+
+
+def _kink_text(f):
+    """'; table kink at alpha = ... deg' for a fit with kinks, else ''."""
+    return (f"; table kink at alpha = {', '.join(f'{math.degrees(x):.1f}' for x in f.kinks)} deg"
+            if f.kinks else "")
+
+
+def _fit_methods():
+    """[aero] key -> how its data were measured (the start of its note)."""
+    deg = math.degrees
     methods = {
         "CL0": "Static lift CL = CL0 + CLa(alpha) alpha fitted as one polynomial (degree <= 4) "
                "to -Z_stab/(qbar S) at zero rates, sideslip and surfaces, hold-down on",
@@ -1165,27 +1222,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
                "adot": "hold-down off minus on at one state, over the alpha-dot JSBSim used "
                        "(alphadot cbar/2V)"}[var]
         methods[n] = f"{coef} about the CG: {how}"
-    for n in order:
-        if n in ("Cy0", "Cl0", "Cn0") and not new_terms:
-            continue
-        f = fits[n]
-        kink = (f"; table kink at alpha = {', '.join(f'{deg(x):.1f}' for x in f.kinks)} deg"
-                if f.kinks else "")
-        w(f'{n} = "{methods[n]}; fitted over {rtxt}, degree {len(f.coeffs) - 1}, fit residual '
-          f'{100 * f.residual:.2f} % (max error / max value){kink}."')
-    if drag:
-        f = fits["CD"]
-        kink = (f"; table kink at alpha = {', '.join(f'{deg(x):.1f}' for x in f.kinks)} deg"
-                if f.kinks else "")
-        w(f'CD = "Drag of the speed-free model: the aerodynamic force along the velocity, '
-          f'-X_stab/(qbar S) from forces/fb[xz]-aero-lbs, with the elevator at the position that '
-          f'trims Cm = 0 at each alpha (a pitch-trimmed polar: the trim elevator\'s drag is in '
-          f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
-          f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
-          f'/ max value){kink}."')
-    if drag and idle is not None:
-        w(f'idle_thrust = "{idle[1]}"')
-    return "\n".join(L) + "\n"
+    return methods
 
 
 def _jsbsim_version():
