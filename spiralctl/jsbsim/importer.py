@@ -695,6 +695,59 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         Warnings (also issued as :class:`JSBSimImportWarning`) name the key.
     """
     t0 = time.perf_counter()
+    V, altitude, flaps_deg, alpha_range_deg, match_alpha_deg, match_turn = _import_args(
+        aircraft, out, V, altitude, flaps_deg, alpha_range_deg, loading, new_terms, root,
+        match_alpha_deg, match_turn)
+    fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+    if match_alpha_deg is not None and not (math.isfinite(match_alpha_deg)
+                                            and ALPHA_PROBE_MIN <= match_alpha_deg
+                                            <= ALPHA_PROBE[1]):
+        raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
+                         f" deg, got {match_alpha_deg:g}")
+
+    def fresh():  # a newly loaded model: no stall hysteresis left from an earlier probe
+        return FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+
+    low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
+    pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
+    if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
+        # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
+        pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
+    a_stall = alpha_stall(pr)
+    rng, a1g = _fit_range(pr, aircraft, V, a_stall, alpha_range_deg)
+    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
+    local = None
+    if match_turn is not None:
+        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
+        local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
+                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
+    elif match_alpha_deg is not None:
+        a0 = math.radians(match_alpha_deg)
+        local = probe(fresh(), V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
+    if local is not None:
+        pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
+                                 match_turn=match_turn is not None)
+    if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
+        raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
+                         f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
+    fits, rng, warns, text = _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms,
+                                       fdm, idle)
+    if out is not None:
+        from ..io.output import write_text
+
+        write_text(out, text, "--out")
+    for w in warns:
+        warnings.warn(w, JSBSimImportWarning, stacklevel=2)
+    return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,
+                        warnings=tuple(warns), path=None if out is None else str(out),
+                        seconds=time.perf_counter() - t0)
+
+
+def _import_args(aircraft, out, V, altitude, flaps_deg, alpha_range_deg, loading, new_terms,
+                 root, match_alpha_deg, match_turn):
+    """The arguments of :func:`import_jsbsim` checked (an :class:`InputError` names the
+    first bad one): V, altitude, flaps_deg, alpha_range_deg, match_alpha_deg, match_turn
+    as floats (and tuples of them)."""
     from ..validate import flag, positive, real, reals
 
     if not isinstance(aircraft, str):
@@ -734,23 +787,16 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         if not (ALPHA_PROBE_MIN <= lo < hi <= ALPHA_PROBE[1]):
             raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE_MIN:g} <= low < high "
                              f"<= {ALPHA_PROBE[1]:g} deg (the range the probe can cover)")
-    fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
-    if match_alpha_deg is not None and not (math.isfinite(match_alpha_deg)
-                                            and ALPHA_PROBE_MIN <= match_alpha_deg
-                                            <= ALPHA_PROBE[1]):
-        raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
-                         f" deg, got {match_alpha_deg:g}")
+    return V, altitude, flaps_deg, alpha_range_deg, match_alpha_deg, match_turn
 
-    def fresh():  # a newly loaded model: no stall hysteresis left from an earlier probe
-        return FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
 
-    low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
-    pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
-    if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
-        # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
-        pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
-    a_stall = alpha_stall(pr)
-    a1g = None
+def _fit_range(pr, aircraft, V, a_stall, alpha_range_deg):
+    """(range [rad], 1-g alpha [rad] or None) of the fit.
+
+    Default: from the 1-g alpha at V (rounded down to the probe step) to the
+    stall, refused when it holds fewer than 4 probe points; a given range
+    keeps the 1-g alpha only when it lies inside it.
+    """
     if alpha_range_deg is None:
         a1g = one_g_alpha(pr)
         lo = math.floor(math.degrees(a1g) / ALPHA_STEP) * ALPHA_STEP
@@ -761,31 +807,25 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
                              f"{math.degrees(a_stall - a1g):.2f} deg of the stall "
                              f"({math.degrees(a_stall):.2f} deg): too narrow a range to fit "
                              "(import at a higher --V)")
-    else:
-        rng = tuple(math.radians(x) for x in alpha_range_deg)
-        try:
-            a1g = one_g_alpha(pr)
-        except InputError:
-            a1g = None
-        if a1g is not None and not rng[0] <= a1g <= rng[1]:
-            a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
-    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
-    text = fits = warns = None
+        return rng, a1g
+    rng = tuple(math.radians(x) for x in alpha_range_deg)
+    try:
+        a1g = one_g_alpha(pr)
+    except InputError:
+        a1g = None
+    if a1g is not None and not rng[0] <= a1g <= rng[1]:
+        a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
+    return rng, a1g
+
+
+def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle):
+    """(fits, range, warnings, file text) of the first static degree caps whose file is usable.
+
+    Each cap of :data:`_STATIC_DEGREES` is tried in turn; a file unusable for
+    a reason that is not the fit's is a :class:`JSBSimError` at once, and so
+    is no usable fit at all.
+    """
     why = []
-    local = None
-    if match_turn is not None:
-        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
-        local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
-                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
-    elif match_alpha_deg is not None:
-        a0 = math.radians(match_alpha_deg)
-        local = probe(fresh(), V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
-    if local is not None:
-        pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
-                                 match_turn=match_turn is not None)
-    if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
-        raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
-                         f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
     for caps in _STATIC_DEGREES:
         fits, rng = fit_probe(pr, rng, caps, local)
         warns = _checks(pr, fits, rng, new_terms, None if local is None else local.alpha[1])
@@ -802,23 +842,13 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle)
         bad = _usable(text, pr, rng, a1g)
         if bad is None:
-            break
+            return fits, rng, warns, text
         if "aero." not in bad and "trim" not in bad:  # not the fit's doing
             raise JSBSimError(f"{aircraft}: the JSBSim data make a file that {bad}")
         why.append(bad)
-    else:
-        raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "
-                          f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
-                          f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
-    if out is not None:
-        from ..io.output import write_text
-
-        write_text(out, text, "--out")
-    for w in warns:
-        warnings.warn(w, JSBSimImportWarning, stacklevel=2)
-    return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,
-                        warnings=tuple(warns), path=None if out is None else str(out),
-                        seconds=time.perf_counter() - t0)
+    raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "
+                      f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
+                      f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
 
 
 def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg):
