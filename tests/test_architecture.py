@@ -51,7 +51,6 @@ KNOWN_PRIVATE: set = set()
 #: serves, the elevator-only recovery, the JSBSim probe, import and file writer.
 KNOWN_LONG = {
     "spiralctl.analysis.simulate:simulate",
-    "spiralctl.jsbsim.importer:probe",
 }
 
 

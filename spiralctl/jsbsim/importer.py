@@ -289,34 +289,7 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
         d["p"] = (ev(p=H_RATE * k_lat) - ev(p=-H_RATE * k_lat)) / (2 * H_RATE)
         d["q"] = (ev(q=H_RATE * k_lon) - ev(q=-H_RATE * k_lon)) / (2 * H_RATE)
         d["r"] = (ev(r=H_RATE * k_lat) - ev(r=-H_RATE * k_lat)) / (2 * H_RATE)
-        for j, (sname, kw) in enumerate((("de", "de"), ("da", "da"), ("dr", "dr"))):
-            fdm.command(**{kw: base[kw] + H_CMD})
-            Cp, pp = ev(), fdm.positions()[j]
-            fdm.command(**{kw: base[kw] - H_CMD})
-            Cm_, pm = ev(), fdm.positions()[j]
-            fdm.command(**{kw: base[kw]})
-            if abs(pp - pm) < 1e-9:
-                what = {"de": ("elevator", fdm.de_prop), "da": ("aileron", " and ".join(
-                    fdm.da_props)), "dr": ("rudder", fdm.dr_prop)}[sname]
-                raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command: "
-                                  f"the {what[0]} position ({what[1]}) stays put when "
-                                  f"fcs/{what[0]}-cmd-norm moves (this FCS drives the "
-                                  "aerodynamics through other properties, or has no such "
-                                  "surface)")
-            d[sname] = (Cp - Cm_) / (pp - pm)
-            if abs(pp - p0[j]) > 1e-9 and abs(p0[j] - pm) > 1e-9:
-                d[sname + "+"] = (Cp - C0) / (pp - p0[j])
-                d[sname + "-"] = (C0 - Cm_) / (p0[j] - pm)
-            else:
-                d[sname + "+"] = d[sname + "-"] = d[sname]
-            if sname == "de":  # the drag with the elevator where it trims Cm = 0
-                cmd = base["de"] - C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
-                if abs(cmd) <= 1.0:
-                    fdm.command(de=cmd)
-                    cd_trim.append(ev()[1])
-                    fdm.command(de=base["de"])
-                else:
-                    cd_trim.append(math.nan)
+        _surface_slopes(fdm, ev, base, C0, p0, d, cd_trim)
         # alpha-dot: hold-down off against on at one state with a pitch rate.
         qa = 0.5 * k_lon * 0.02
         on = ev(q=qa)
@@ -348,6 +321,45 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
                  aileron=fdm.aileron_convention,
                  state_nd=(state[0], state[1] / k_lat, state[2] / k_lon, state[3] / k_lat),
                  terms={c: {n: np.array(v) for n, v in d.items()} for c, d in terms.items()})
+
+
+def _surface_slopes(fdm, ev, base, C0, p0, d, cd_trim):
+    """The surfaces' derivatives at one probe state, into `d`; its pitch-trimmed drag onto `cd_trim`.
+
+    Each surface command is moved +-H_CMD about `base` and the coefficients
+    `ev()` gives are differenced over the positions read back (``d[s]``, and
+    the one-sided ``d[s + "+"]``, ``d[s + "-"]`` about the positions `p0` of
+    `C0`); the drag is taken with the elevator where it trims Cm = 0 (NaN
+    beyond its travel). A surface that does not move is a :class:`JSBSimError`.
+    """
+    for j, (sname, kw) in enumerate((("de", "de"), ("da", "da"), ("dr", "dr"))):
+        fdm.command(**{kw: base[kw] + H_CMD})
+        Cp, pp = ev(), fdm.positions()[j]
+        fdm.command(**{kw: base[kw] - H_CMD})
+        Cm_, pm = ev(), fdm.positions()[j]
+        fdm.command(**{kw: base[kw]})
+        if abs(pp - pm) < 1e-9:
+            what = {"de": ("elevator", fdm.de_prop), "da": ("aileron", " and ".join(
+                fdm.da_props)), "dr": ("rudder", fdm.dr_prop)}[sname]
+            raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command: "
+                              f"the {what[0]} position ({what[1]}) stays put when "
+                              f"fcs/{what[0]}-cmd-norm moves (this FCS drives the "
+                              "aerodynamics through other properties, or has no such "
+                              "surface)")
+        d[sname] = (Cp - Cm_) / (pp - pm)
+        if abs(pp - p0[j]) > 1e-9 and abs(p0[j] - pm) > 1e-9:
+            d[sname + "+"] = (Cp - C0) / (pp - p0[j])
+            d[sname + "-"] = (C0 - Cm_) / (p0[j] - pm)
+        else:
+            d[sname + "+"] = d[sname + "-"] = d[sname]
+        if sname == "de":  # the drag with the elevator where it trims Cm = 0
+            cmd = base["de"] - C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
+            if abs(cmd) <= 1.0:
+                fdm.command(de=cmd)
+                cd_trim.append(ev()[1])
+                fdm.command(de=base["de"])
+            else:
+                cd_trim.append(math.nan)
 
 
 # -- fitting -------------------------------------------------------------------
