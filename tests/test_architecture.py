@@ -46,14 +46,8 @@ KNOWN_CYCLES: set = set()
 #: Private names used across modules, as "importer: target.name": none.
 KNOWN_PRIVATE: set = set()
 
-#: Functions over MAX_LINES lines, as "module:qualified name": the map kernel's
-#: compiled search and integrator, the batch integrator and the search it
-#: serves, the elevator-only recovery, the JSBSim probe, import and file writer.
-KNOWN_LONG = {
-    "spiralctl.jsbsim.importer:_file_text",
-    "spiralctl.jsbsim.importer:import_jsbsim",
-    "spiralctl.jsbsim.importer:probe",
-}
+#: Functions over MAX_LINES lines, as "module:qualified name": none.
+KNOWN_LONG: set = set()
 
 
 @dataclass

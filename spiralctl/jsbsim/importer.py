@@ -289,34 +289,7 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
         d["p"] = (ev(p=H_RATE * k_lat) - ev(p=-H_RATE * k_lat)) / (2 * H_RATE)
         d["q"] = (ev(q=H_RATE * k_lon) - ev(q=-H_RATE * k_lon)) / (2 * H_RATE)
         d["r"] = (ev(r=H_RATE * k_lat) - ev(r=-H_RATE * k_lat)) / (2 * H_RATE)
-        for j, (sname, kw) in enumerate((("de", "de"), ("da", "da"), ("dr", "dr"))):
-            fdm.command(**{kw: base[kw] + H_CMD})
-            Cp, pp = ev(), fdm.positions()[j]
-            fdm.command(**{kw: base[kw] - H_CMD})
-            Cm_, pm = ev(), fdm.positions()[j]
-            fdm.command(**{kw: base[kw]})
-            if abs(pp - pm) < 1e-9:
-                what = {"de": ("elevator", fdm.de_prop), "da": ("aileron", " and ".join(
-                    fdm.da_props)), "dr": ("rudder", fdm.dr_prop)}[sname]
-                raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command: "
-                                  f"the {what[0]} position ({what[1]}) stays put when "
-                                  f"fcs/{what[0]}-cmd-norm moves (this FCS drives the "
-                                  "aerodynamics through other properties, or has no such "
-                                  "surface)")
-            d[sname] = (Cp - Cm_) / (pp - pm)
-            if abs(pp - p0[j]) > 1e-9 and abs(p0[j] - pm) > 1e-9:
-                d[sname + "+"] = (Cp - C0) / (pp - p0[j])
-                d[sname + "-"] = (C0 - Cm_) / (p0[j] - pm)
-            else:
-                d[sname + "+"] = d[sname + "-"] = d[sname]
-            if sname == "de":  # the drag with the elevator where it trims Cm = 0
-                cmd = base["de"] - C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
-                if abs(cmd) <= 1.0:
-                    fdm.command(de=cmd)
-                    cd_trim.append(ev()[1])
-                    fdm.command(de=base["de"])
-                else:
-                    cd_trim.append(math.nan)
+        _surface_slopes(fdm, ev, base, C0, p0, d, cd_trim)
         # alpha-dot: hold-down off against on at one state with a pitch rate.
         qa = 0.5 * k_lon * 0.02
         on = ev(q=qa)
@@ -348,6 +321,45 @@ def probe(fdm: FDM, V: float = 35.0, alpha_deg=ALPHA_PROBE, step_deg: float = AL
                  aileron=fdm.aileron_convention,
                  state_nd=(state[0], state[1] / k_lat, state[2] / k_lon, state[3] / k_lat),
                  terms={c: {n: np.array(v) for n, v in d.items()} for c, d in terms.items()})
+
+
+def _surface_slopes(fdm, ev, base, C0, p0, d, cd_trim):
+    """The surfaces' derivatives at one probe state, into `d`; its pitch-trimmed drag onto `cd_trim`.
+
+    Each surface command is moved +-H_CMD about `base` and the coefficients
+    `ev()` gives are differenced over the positions read back (``d[s]``, and
+    the one-sided ``d[s + "+"]``, ``d[s + "-"]`` about the positions `p0` of
+    `C0`); the drag is taken with the elevator where it trims Cm = 0 (NaN
+    beyond its travel). A surface that does not move is a :class:`JSBSimError`.
+    """
+    for j, (sname, kw) in enumerate((("de", "de"), ("da", "da"), ("dr", "dr"))):
+        fdm.command(**{kw: base[kw] + H_CMD})
+        Cp, pp = ev(), fdm.positions()[j]
+        fdm.command(**{kw: base[kw] - H_CMD})
+        Cm_, pm = ev(), fdm.positions()[j]
+        fdm.command(**{kw: base[kw]})
+        if abs(pp - pm) < 1e-9:
+            what = {"de": ("elevator", fdm.de_prop), "da": ("aileron", " and ".join(
+                fdm.da_props)), "dr": ("rudder", fdm.dr_prop)}[sname]
+            raise JSBSimError(f"{fdm.name}: surface {sname} does not move with its command: "
+                              f"the {what[0]} position ({what[1]}) stays put when "
+                              f"fcs/{what[0]}-cmd-norm moves (this FCS drives the "
+                              "aerodynamics through other properties, or has no such "
+                              "surface)")
+        d[sname] = (Cp - Cm_) / (pp - pm)
+        if abs(pp - p0[j]) > 1e-9 and abs(p0[j] - pm) > 1e-9:
+            d[sname + "+"] = (Cp - C0) / (pp - p0[j])
+            d[sname + "-"] = (C0 - Cm_) / (p0[j] - pm)
+        else:
+            d[sname + "+"] = d[sname + "-"] = d[sname]
+        if sname == "de":  # the drag with the elevator where it trims Cm = 0
+            cmd = base["de"] - C0[4] / d["de"][4] / ((pp - pm) / (2 * H_CMD))
+            if abs(cmd) <= 1.0:
+                fdm.command(de=cmd)
+                cd_trim.append(ev()[1])
+                fdm.command(de=base["de"])
+            else:
+                cd_trim.append(math.nan)
 
 
 # -- fitting -------------------------------------------------------------------
@@ -695,6 +707,59 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         Warnings (also issued as :class:`JSBSimImportWarning`) name the key.
     """
     t0 = time.perf_counter()
+    V, altitude, flaps_deg, alpha_range_deg, match_alpha_deg, match_turn = _import_args(
+        aircraft, out, V, altitude, flaps_deg, alpha_range_deg, loading, new_terms, root,
+        match_alpha_deg, match_turn)
+    fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+    if match_alpha_deg is not None and not (math.isfinite(match_alpha_deg)
+                                            and ALPHA_PROBE_MIN <= match_alpha_deg
+                                            <= ALPHA_PROBE[1]):
+        raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
+                         f" deg, got {match_alpha_deg:g}")
+
+    def fresh():  # a newly loaded model: no stall hysteresis left from an earlier probe
+        return FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
+
+    low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
+    pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
+    if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
+        # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
+        pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
+    a_stall = alpha_stall(pr)
+    rng, a1g = _fit_range(pr, aircraft, V, a_stall, alpha_range_deg)
+    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
+    local = None
+    if match_turn is not None:
+        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
+        local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
+                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
+    elif match_alpha_deg is not None:
+        a0 = math.radians(match_alpha_deg)
+        local = probe(fresh(), V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
+    if local is not None:
+        pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
+                                 match_turn=match_turn is not None)
+    if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
+        raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
+                         f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
+    fits, rng, warns, text = _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms,
+                                       fdm, idle)
+    if out is not None:
+        from ..io.output import write_text
+
+        write_text(out, text, "--out")
+    for w in warns:
+        warnings.warn(w, JSBSimImportWarning, stacklevel=2)
+    return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,
+                        warnings=tuple(warns), path=None if out is None else str(out),
+                        seconds=time.perf_counter() - t0)
+
+
+def _import_args(aircraft, out, V, altitude, flaps_deg, alpha_range_deg, loading, new_terms,
+                 root, match_alpha_deg, match_turn):
+    """The arguments of :func:`import_jsbsim` checked (an :class:`InputError` names the
+    first bad one): V, altitude, flaps_deg, alpha_range_deg, match_alpha_deg, match_turn
+    as floats (and tuples of them)."""
     from ..validate import flag, positive, real, reals
 
     if not isinstance(aircraft, str):
@@ -734,23 +799,16 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         if not (ALPHA_PROBE_MIN <= lo < hi <= ALPHA_PROBE[1]):
             raise InputError(f"--alpha {lo:g}:{hi:g}: need {ALPHA_PROBE_MIN:g} <= low < high "
                              f"<= {ALPHA_PROBE[1]:g} deg (the range the probe can cover)")
-    fdm = FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
-    if match_alpha_deg is not None and not (math.isfinite(match_alpha_deg)
-                                            and ALPHA_PROBE_MIN <= match_alpha_deg
-                                            <= ALPHA_PROBE[1]):
-        raise InputError(f"--match-alpha must be within {ALPHA_PROBE_MIN:g}..{ALPHA_PROBE[1]:g}"
-                         f" deg, got {match_alpha_deg:g}")
+    return V, altitude, flaps_deg, alpha_range_deg, match_alpha_deg, match_turn
 
-    def fresh():  # a newly loaded model: no stall hysteresis left from an earlier probe
-        return FDM(aircraft, altitude=altitude, flaps_deg=flaps_deg, loading=loading, root=root)
 
-    low = ALPHA_PROBE[0] if alpha_range_deg is None else min(ALPHA_PROBE[0], alpha_range_deg[0])
-    pr = probe(fdm, V, (low, ALPHA_PROBE[1]))
-    if alpha_range_deg is None and low > ALPHA_PROBE_MIN and _below_probe(pr):
-        # A glider (or a fast probe): the 1-g lift lies below the probe's lowest alpha.
-        pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
-    a_stall = alpha_stall(pr)
-    a1g = None
+def _fit_range(pr, aircraft, V, a_stall, alpha_range_deg):
+    """(range [rad], 1-g alpha [rad] or None) of the fit.
+
+    Default: from the 1-g alpha at V (rounded down to the probe step) to the
+    stall, refused when it holds fewer than 4 probe points; a given range
+    keeps the 1-g alpha only when it lies inside it.
+    """
     if alpha_range_deg is None:
         a1g = one_g_alpha(pr)
         lo = math.floor(math.degrees(a1g) / ALPHA_STEP) * ALPHA_STEP
@@ -761,31 +819,25 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
                              f"{math.degrees(a_stall - a1g):.2f} deg of the stall "
                              f"({math.degrees(a_stall):.2f} deg): too narrow a range to fit "
                              "(import at a higher --V)")
-    else:
-        rng = tuple(math.radians(x) for x in alpha_range_deg)
-        try:
-            a1g = one_g_alpha(pr)
-        except InputError:
-            a1g = None
-        if a1g is not None and not rng[0] <= a1g <= rng[1]:
-            a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
-    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
-    text = fits = warns = None
+        return rng, a1g
+    rng = tuple(math.radians(x) for x in alpha_range_deg)
+    try:
+        a1g = one_g_alpha(pr)
+    except InputError:
+        a1g = None
+    if a1g is not None and not rng[0] <= a1g <= rng[1]:
+        a1g = None  # the 1-g flight at V is outside the chosen range: not checked there
+    return rng, a1g
+
+
+def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle):
+    """(fits, range, warnings, file text) of the first static degree caps whose file is usable.
+
+    Each cap of :data:`_STATIC_DEGREES` is tried in turn; a file unusable for
+    a reason that is not the fit's is a :class:`JSBSimError` at once, and so
+    is no usable fit at all.
+    """
     why = []
-    local = None
-    if match_turn is not None:
-        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
-        local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
-                      commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
-    elif match_alpha_deg is not None:
-        a0 = math.radians(match_alpha_deg)
-        local = probe(fresh(), V, alphas=[a0 - H_LOCAL, a0, a0 + H_LOCAL])
-    if local is not None:
-        pr = dataclasses.replace(pr, match_alpha=float(local.alpha[1]),
-                                 match_turn=match_turn is not None)
-    if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
-        raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
-                         f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
     for caps in _STATIC_DEGREES:
         fits, rng = fit_probe(pr, rng, caps, local)
         warns = _checks(pr, fits, rng, new_terms, None if local is None else local.alpha[1])
@@ -802,23 +854,13 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle)
         bad = _usable(text, pr, rng, a1g)
         if bad is None:
-            break
+            return fits, rng, warns, text
         if "aero." not in bad and "trim" not in bad:  # not the fit's doing
             raise JSBSimError(f"{aircraft}: the JSBSim data make a file that {bad}")
         why.append(bad)
-    else:
-        raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "
-                          f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
-                          f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
-    if out is not None:
-        from ..io.output import write_text
-
-        write_text(out, text, "--out")
-    for w in warns:
-        warnings.warn(w, JSBSimImportWarning, stacklevel=2)
-    return ImportResult(probe=pr, fits=fits, alpha_range=rng, alpha_stall=a_stall, text=text,
-                        warnings=tuple(warns), path=None if out is None else str(out),
-                        seconds=time.perf_counter() - t0)
+    raise JSBSimError(f"{aircraft}: no fit of the JSBSim data over alpha "
+                      f"{math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg makes a "
+                      f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
 
 
 def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg):
@@ -1027,23 +1069,40 @@ def _asym_cause(pr, coef, alpha, total):
     return ", ".join(parts)
 
 
+#: The [aero] keys in the order the file lists them (Cy0, Cl0, Cn0 only with the new terms).
+_AERO_ORDER = ("CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
+               "Cy0", "Cyb", "Cyp", "Cyr", "Cydr", "Cl0", "Clb", "Clp", "Clr", "Clda", "Cldr",
+               "Cn0", "Cnb", "Cnp", "Cnr", "Cnda", "Cndr")
+
+
 def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
-    deg = math.degrees
-    mp, geo = pr.mass, pr.geometry
-    rtxt = f"alpha {deg(rng[0]):.1f}..{deg(rng[1]):.1f} deg"
-    n_pts = int(np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)))
-    src = (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
-           f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
-           f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
-           + (f"; every fit through JSBSim's value and alpha-slope at alpha = "
-              f"{deg(pr.match_alpha):.3f} deg" + (" (at the matched turn's sideslip, rates and "
-              "surfaces, the model's terms for them taken off)" if pr.match_turn else "")
-              if pr.match_alpha is not None else "")
-           + (f"; properties nothing in the model defines probed at 0: "
-              f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
-    k = SLUG * FT**2
+    """The aircraft file: its header and data sections, then the [notes] of every key."""
+    rtxt = f"alpha {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg"
     L = []
-    w = L.append
+    _write_header(L.append, pr, rng, rtxt, warns)
+    _write_data(L.append, pr, fits, rng, a_stall, new_terms, idle)
+    _write_notes(L.append, pr, fits, new_terms, idle, rtxt)
+    return "\n".join(L) + "\n"
+
+
+def _source_text(pr, rtxt):
+    """The [aircraft] source: the JSBSim model, the probe, the fitted range and any match."""
+    deg = math.degrees
+    return (f"JSBSim {_jsbsim_version()} aircraft '{pr.aircraft}', probed by spiralctl "
+            f"import-jsbsim at V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps "
+            f"{pr.flaps_deg:g} deg, engine off; derivatives fitted over {rtxt}"
+            + (f"; every fit through JSBSim's value and alpha-slope at alpha = "
+               f"{deg(pr.match_alpha):.3f} deg" + (" (at the matched turn's sideslip, rates and "
+               "surfaces, the model's terms for them taken off)" if pr.match_turn else "")
+               if pr.match_alpha is not None else "")
+            + (f"; properties nothing in the model defines probed at 0: "
+               f"{', '.join(pr.missing_inputs)}" if pr.missing_inputs else ""))
+
+
+def _write_header(w, pr, rng, rtxt, warns):
+    """The comment lines at the top of the file (probe, range, axes, warnings) and [aircraft]."""
+    mp = pr.mass
+    n_pts = int(np.sum((pr.alpha >= rng[0] - 1e-9) & (pr.alpha <= rng[1] + 1e-9)))
     w(f"# Imported from the JSBSim aircraft '{pr.aircraft}' by spiralctl import-jsbsim.")
     w(f"# Probe: V = {pr.V:g} m/s, altitude {pr.altitude:g} m, flaps {pr.flaps_deg:g} deg, "
       f"engine off, {pr.evaluations} run_ic() evaluations in {pr.seconds:.2f} s.")
@@ -1057,8 +1116,15 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
     w("")
     w("[aircraft]")
     w(f'name = "JSBSim {pr.aircraft}"')
-    w(f'source = "{src}"')
+    w(f'source = "{_source_text(pr, rtxt)}"')
     w("")
+
+
+def _write_data(w, pr, fits, rng, a_stall, new_terms, idle):
+    """The sections [mass] to [aero] (and [propulsion]): the values, in JSBSim's units."""
+    deg = math.degrees
+    mp, geo = pr.mass, pr.geometry
+    k = SLUG * FT**2
     w("[mass]")
     w(f'm = "{_fmt(mp["m"] / SLUG)} slug"')
     for n in ("Ix", "Iy", "Iz"):
@@ -1088,10 +1154,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
         w(f'alpha_data_max = "{deg(rng[1]):.4f} deg"')
     w("")
     w("[aero]")
-    order = ["CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde", "Cmadot",
-             "Cy0", "Cyb", "Cyp", "Cyr", "Cydr", "Cl0", "Clb", "Clp", "Clr", "Clda", "Cldr",
-             "Cn0", "Cnb", "Cnp", "Cnr", "Cnda", "Cndr"]
-    for n in order:
+    for n in _AERO_ORDER:
         if n in ("Cy0", "Cl0", "Cn0") and not new_terms:
             continue
         f = fits[n]
@@ -1105,6 +1168,13 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
         w("[propulsion]")
         w(f'idle_thrust = "{idle[0]:.6g} N"')
     w("")
+
+
+def _write_notes(w, pr, fits, new_terms, idle, rtxt):
+    """The [notes] section: where each value comes from (JSBSim property, method, fit)."""
+    deg = math.degrees
+    mp = pr.mass
+    k = SLUG * FT**2
     w("[notes]")
     w('m = "inertia/mass-slugs of the loaded model (empty weight, point masses, fuel)."')
     for n in ("Ix", "Iy", "Iz"):
@@ -1139,6 +1209,35 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
                     ("delta_r_max", "rudder, the smaller of commands -1 and +1")):
         w(f'{n} = "Position read back: {what}."')
     w('surface_rate_max = "Not in the JSBSim FCS (no rate limit); 60 deg/s assumed."')
+    methods = _fit_methods()
+    for n in _AERO_ORDER:
+        if n in ("Cy0", "Cl0", "Cn0") and not new_terms:
+            continue
+        f = fits[n]
+        w(f'{n} = "{methods[n]}; fitted over {rtxt}, degree {len(f.coeffs) - 1}, fit residual '
+          f'{100 * f.residual:.2f} % (max error / max value){_kink_text(f)}."')
+    drag = new_terms and "CD" in fits
+    if drag:
+        f = fits["CD"]
+        w(f'CD = "Drag of the speed-free model: the aerodynamic force along the velocity, '
+          f'-X_stab/(qbar S) from forces/fb[xz]-aero-lbs, with the elevator at the position that '
+          f'trims Cm = 0 at each alpha (a pitch-trimmed polar: the trim elevator\'s drag is in '
+          f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
+          f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
+          f'/ max value){_kink_text(f)}."')
+    if drag and idle is not None:
+        w(f'idle_thrust = "{idle[1]}"')
+
+
+def _kink_text(f):
+    """'; table kink at alpha = ... deg' for a fit with kinks, else ''."""
+    return (f"; table kink at alpha = {', '.join(f'{math.degrees(x):.1f}' for x in f.kinks)} deg"
+            if f.kinks else "")
+
+
+def _fit_methods():
+    """[aero] key -> how its data were measured (the start of its note)."""
+    deg = math.degrees
     methods = {
         "CL0": "Static lift CL = CL0 + CLa(alpha) alpha fitted as one polynomial (degree <= 4) "
                "to -Z_stab/(qbar S) at zero rates, sideslip and surfaces, hold-down on",
@@ -1165,27 +1264,7 @@ def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
                "adot": "hold-down off minus on at one state, over the alpha-dot JSBSim used "
                        "(alphadot cbar/2V)"}[var]
         methods[n] = f"{coef} about the CG: {how}"
-    for n in order:
-        if n in ("Cy0", "Cl0", "Cn0") and not new_terms:
-            continue
-        f = fits[n]
-        kink = (f"; table kink at alpha = {', '.join(f'{deg(x):.1f}' for x in f.kinks)} deg"
-                if f.kinks else "")
-        w(f'{n} = "{methods[n]}; fitted over {rtxt}, degree {len(f.coeffs) - 1}, fit residual '
-          f'{100 * f.residual:.2f} % (max error / max value){kink}."')
-    if drag:
-        f = fits["CD"]
-        kink = (f"; table kink at alpha = {', '.join(f'{deg(x):.1f}' for x in f.kinks)} deg"
-                if f.kinks else "")
-        w(f'CD = "Drag of the speed-free model: the aerodynamic force along the velocity, '
-          f'-X_stab/(qbar S) from forces/fb[xz]-aero-lbs, with the elevator at the position that '
-          f'trims Cm = 0 at each alpha (a pitch-trimmed polar: the trim elevator\'s drag is in '
-          f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
-          f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
-          f'/ max value){kink}."')
-    if drag and idle is not None:
-        w(f'idle_thrust = "{idle[1]}"')
-    return "\n".join(L) + "\n"
+    return methods
 
 
 def _jsbsim_version():
