@@ -90,7 +90,7 @@ def profile(d, calls, t_plain, bound):
     counts = np.zeros(kj._N_PARTS)
 
     def run(name, *args):  # kernel._run, the lane search's by the profile build
-        if name != "_classify_lanes":
+        if not name.startswith("_classify_lanes"):
             return plain(name, *args)
         *rest, F, LW = args  # (its F longer by the counts)
         F2 = np.zeros(F.size + kj._N_PARTS)

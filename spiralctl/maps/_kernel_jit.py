@@ -814,10 +814,31 @@ _Q_NEED0, _Q_NEED1, _Q_D, _Q_J0, _Q_SG0 = range(5)
 _RUN_NONE, _RUN_FULL, _RUN_GRID, _RUN_BEYOND = range(4)
 
 
-@_jit()
-def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, F, LW, free):
+#: The model the per-model functions below are compiled for (True: speed free):
+#: not a value of this module (None here) but a constant of each of their two
+#: compilations (_model_variant), so that numba prunes the other model's branches
+#: before it types them and each model's lane search compiles only its own
+#: right-hand sides.
+_MODEL_FREE = None
+#: The lane search's functions written once for both models: name -> (the
+#: Python function, numba's options).
+_PER_MODEL = {}
+
+
+def _per_model(**options):
+    """Register a function of the lane search that reads the model from
+    _MODEL_FREE; it is compiled once per model (_model_variant)."""
+    def register(f):
+        _PER_MODEL[f.__name__] = (f, options)
+        return f
+    return register
+
+
+@_per_model()
+def _lane_start(l, i, d, T, alpha_stop, stop_at_rec, decide, sg0, X9, U0, V, P, F, LW):
     """Start lane l's run of cell i at step d (integrate's beginning); False
     if it ended at once (its summary is then in LW[l, 9])."""
+    free = _MODEL_FREE
     L = _LANES
     R0, R1 = LW[l, 0], LW[l, 1]
     u = LW[l, 10]
@@ -915,10 +936,11 @@ def _lane_end(l, F, LW):
     res[RES_T_LEVEL] = math.nan
 
 
-@_jit(inline="always")
-def _lane_step_end(l, V, F, LW, free):
+@_per_model(inline="always")
+def _lane_step_end(l, V, F, LW):
     """The end of lane l's step (integrate's loop after the stages: error
     norm, step control, events, commit); True if its run ended."""
+    free = _MODEL_FREE
     # (LW indexed in full, not through views such as LW[l, 0]: numba counts
     # the references of a view, atomically, on every step)
     L = _LANES
@@ -1273,9 +1295,9 @@ def _lane_write(o, LW, l, want_sus):
             o[b] = limit[c]
 
 
-@_jit()
+@_per_model()
 def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
-                 phi_level, want_sus, v_ne, n_lim, out, F, LW, free):
+                 phi_level, want_sus, v_ne, n_lim, out, F, LW):
     """The search of lane l's cell as a state machine: from the state in
     LW[l, 2, _Q_PC] (the start, or the step whose run has just ended), on to
     the next run (started: True) or the end of the cell (its row of `out`
@@ -1305,18 +1327,19 @@ def _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
             if _lane_start(l, i, d, T, a_none if kind == _RUN_BEYOND else a_s,
                            stop_t and kind != _RUN_FULL, want_sus and kind != _RUN_FULL,
                            LW[l, 3, _Q_SG0] if kind != _RUN_FULL else 0.0, X9, U0, V, P, F,
-                           LW, free):
+                           LW):
                 return True
             # (the run ended at once: its summary is in res; on to its state)
 
 
-@_jit()
+@_per_model()
 def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-               step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW, free):
+               step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW):
     """Give lane l its next cell (of its chain, else of the next chain to be
     handed out: nxt[0], which the lanes of every thread take from) and start
     its search, until a run is under way (the lane on) or no cell is left
     (the lane off)."""
+    free = _MODEL_FREE
     L = _LANES
     R1 = LW[l, 1]
     while True:
@@ -1338,14 +1361,15 @@ def _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_to
                 F[(_LP + j) * L + l] = P[i, j]
         LW[l, 2, _Q_PC] = _P_START
         if _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                        step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW, free):
+                        step_spacing, phi_level, want_sus, v_ne, n_lim, out, F, LW):
             return
 
 
-@_jit(inline="always")
-def _lane_stage_args(F, stage, free):
+@_per_model(inline="always")
+def _lane_stage_args(F, stage):
     """The stage's argument of every lane (the 9 states of every lane in one
     loop; the speed-free model's V after them)."""
+    free = _MODEL_FREE
     if stage == 1:
         for i in range(_N36):
             F[_ZX + i] = F[_LY + i] + F[_LH + i] * _A21 * F[_LK + i]
@@ -1429,12 +1453,13 @@ def _free_lanes_rhs(F, LW, P, stage):
             F[_FV_K + stage * L + l] = f[9]
 
 
-@_jit(inline="always")
-def _lane_rhs(F, LW, P, stage, free):
+@_per_model(inline="always")
+def _lane_rhs(F, LW, P, stage):
     """The right-hand side of every lane at the stage's argument: the lane
     forms' derivatives (their sines and cosines filled first) written to the
     stage's rows (the last stage's, with the outputs, to the output rows); the
     speed-free model's lane by lane."""
+    free = _MODEL_FREE
     if free:
         _free_lanes_rhs(F, LW, P, stage)
     elif stage == 1:
@@ -1451,9 +1476,10 @@ def _lane_rhs(F, LW, P, stage, free):
         _rhs_out_lanes(F)
 
 
-@_jit(inline="always")
-def _lane_norms(F, rtol, atol, free):
+@_per_model(inline="always")
+def _lane_norms(F, rtol, atol):
     """The error norms of every lane's step, and its step factor."""
+    free = _MODEL_FREE
     L = _LANES
     for i in range(_N36):  # the terms of the error norm, every lane at once
         e = F[_LH + i] * (_E1 * F[_LK + i] + _E3 * F[_LK + 2 * _N36 + i]
@@ -1483,18 +1509,17 @@ def _lane_norms(F, rtol, atol, free):
     _step_factors(F)
 
 
-@_entry_jit(nogil=True)
-def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
-                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F,
-                    LW):
+@_per_model(inline="always")
+def _lane_loop(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing, rtol, atol,
+               phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F, LW):
     """The cells of `chains` (rows [lo, hi), each a seeding chain) with
-    _LANES lanes in lockstep (without the GIL). ``nxt``: the next chain to
+    _LANES lanes in lockstep. ``nxt``: the next chain to
     hand out (one value, 0 at the start, taken atomically: the threads that
     search the same chains share it). ``F``: the lanes' flat array (of the
     length kernel.lane_layout()[5]), ``LW``: their scalars (LANE_WORK); the
-    thread's own. States of 10 values (X9) are the speed-free model's."""
+    thread's own. X9: states of 9 values, or of 10 (V last) speed free."""
     L = _LANES
-    free = X9.shape[1] == 10
+    free = _MODEL_FREE
     for j in range(F.shape[0]):
         F[j] = 0.0
     for l in range(L):
@@ -1504,7 +1529,7 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         LW[l, 1, _R_CELL] = -1.0
     for l in range(L):
         _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol,
-                   step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW, free)
+                   step_spacing, phi_level, want_sus, v_ne, n_lim, seed, out, F, LW)
     c = _cycles() if _PARTS else 0
     while True:
         on = False
@@ -1523,14 +1548,14 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
         if _PARTS:
             c = _part(F, 0, c)
         for stage in range(1, 7):
-            _lane_stage_args(F, stage, free)
+            _lane_stage_args(F, stage)
             if _PARTS:
                 c = _part(F, 1, c)
             if not free:
                 _trig_lanes(F)
             if _PARTS:
                 c = _part(F, 2, c)
-            _lane_rhs(F, LW, P, stage, free)
+            _lane_rhs(F, LW, P, stage)
             if _PARTS:
                 c = _part(F, 3, c)
             if stage == 6:
@@ -1538,26 +1563,72 @@ def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spa
                     F[_LK + 6 * _N36 + i] = F[_LOUT * L + i]
             if _PARTS:
                 c = _part(F, 4, c)
-        _lane_norms(F, rtol, atol, free)
+        _lane_norms(F, rtol, atol)
         if _PARTS:
             c = _part(F, 5, c)
         for l in range(L):
             if LW[l, 1, _R_ON] > 0:
                 LW[l, 1, _R_CALLS] += 6
                 i = int(LW[l, 1, _R_CELL])
-                ended = _lane_step_end(l, V[i], F, LW, free)
+                ended = _lane_step_end(l, V[i], F, LW)
                 if _PARTS:
                     c = _part(F, 6, c)
                 if ended:
                     _lane_end(l, F, LW)
                     if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
                                         step_tol, step_spacing, phi_level, want_sus, v_ne,
-                                        n_lim, out, F, LW, free):
+                                        n_lim, out, F, LW):
                         _lane_next(l, nxt, chains, X9, U0, V, P, gamma0, T, a_s, a_none,
                                    dT, step_tol, step_spacing, phi_level, want_sus, v_ne,
-                                   n_lim, seed, out, F, LW, free)
+                                   n_lim, seed, out, F, LW)
                     if _PARTS:
                         c = _part(F, 7, c)
+
+
+def _model_variant(free):
+    """The per-model functions (_per_model) compiled for one model (`free`):
+    each a copy of its Python function whose globals are this module's with
+    _MODEL_FREE = `free` and the other per-model names bound to their copies
+    of the same model. Returns those globals."""
+    import types
+
+    g = dict(globals())
+    g["_MODEL_FREE"] = free
+    for name, (f, options) in _PER_MODEL.items():
+        copy = types.FunctionType(f.__code__, g, name, f.__defaults__, f.__closure__)
+        # (a name of its own: numba names a function's machine code by its
+        # qualified name and a count of the process that compiled it, and two
+        # entries compiled in two processes, loaded into a third, would
+        # otherwise share one another's callees)
+        copy.__qualname__ = f"{name}_{'free' if free else 'constant'}"
+        g[name] = _jit(**options)(copy)
+    return g
+
+
+_lane_loop_constant = _model_variant(False)["_lane_loop"]
+_lane_loop_free = _model_variant(True)["_lane_loop"]
+
+
+@_entry_jit(nogil=True)
+def _classify_lanes(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                    rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F,
+                    LW):
+    """The lane search of the constant-speed model (without the GIL; see
+    _lane_loop): its machine code holds only that model's right-hand sides."""
+    _lane_loop_constant(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                        rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt,
+                        F, LW)
+
+
+@_entry_jit(nogil=True)
+def _classify_lanes_free(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
+                         rtol, atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt,
+                         F, LW):
+    """The lane search of the speed-free model (states of 10 values, V last;
+    without the GIL; see _lane_loop)."""
+    _lane_loop_free(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing, rtol,
+                    atol, phi_level, want_sus, v_ne, n_lim, seed, out, chains, nxt, F, LW)
+
 
 
 #: The one signature of each compiled entry (see :func:`compile_kernel`).
@@ -1582,6 +1653,7 @@ _ENTRIES = {
     "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 15),
     "_trim_range": (_trim_range, TRIM_SIG, (), 5),
     "_classify_lanes": (_classify_lanes, LANES_SIG, (), 30),
+    "_classify_lanes_free": (_classify_lanes_free, LANES_SIG, (), 30),
 }
 _ENTRY_LOCK = threading.RLock()
 #: Seconds a load from numba's cache may take before the compilation is announced.

@@ -106,10 +106,18 @@ def _load():
     return _LOADED[0]
 
 
-#: The entries a map runs (the trims, the lane search), of either model.
+#: The entries a map of the constant-speed model runs (the trims, its lane search).
 MAP_ENTRIES = ("_trim_range", "_classify_lanes")
-#: Every entry: the law's flights too.
-ALL_ENTRIES = MAP_ENTRIES + ("_fly_range",)
+#: The entries a map of the speed-free model runs (the trims, its lane search: each
+#: model's lane search is an entry of its own, so that a map compiles one model).
+FREE_MAP_ENTRIES = ("_trim_range", "_classify_lanes_free")
+#: Every entry: both models' lane searches, the law's flights too.
+ALL_ENTRIES = MAP_ENTRIES + ("_classify_lanes_free", "_fly_range")
+
+
+def map_entries(speed_free=False):
+    """The entries a map of the model runs (MAP_ENTRIES or FREE_MAP_ENTRIES)."""
+    return FREE_MAP_ENTRIES if speed_free else MAP_ENTRIES
 
 
 def prepare(entries=MAP_ENTRIES) -> None:
@@ -139,8 +147,8 @@ def cache_folder():
 
 
 def _run(name, *args):
-    """Run entry `name` of the kernel (``_classify_lanes``, ``_fly_range``,
-    ``_trim_range``) on `args`, compiled (or loaded from
+    """Run entry `name` of the kernel (``_classify_lanes``, ``_classify_lanes_free``,
+    ``_fly_range``, ``_trim_range``) on `args`, compiled (or loaded from
     numba's cache) on its first use in the process (:func:`prepare`)."""
     _load().entry(name)(*args)
 
@@ -272,22 +280,24 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
             float(step_spacing), float(rtol), float(atol), float(phi_level), bool(sustained),
             float(v_ne), float(n_limit), seed, out)
     out[:, 0] = np.nan
-    _run_lanes(args, seed, np.abs(x0[5]))
+    _run_lanes("_classify_lanes_free" if speed_free else "_classify_lanes", args, seed,
+               np.abs(x0[5]))
     if np.isnan(out[:, 0]).any():  # (a run of the machine code that failed, run again
         # by numba, finds the chains taken: its cells would be left unsearched)
         raise RuntimeError("the kernel's lane search left cells unsearched")
     return out
 
 
-def _run_lanes(args, seed, bank):
-    """The lane search (``_classify_lanes``) over the seeding chains, on the
+def _run_lanes(name, args, seed, bank):
+    """The lane search (entry `name`: ``_classify_lanes``, or
+    ``_classify_lanes_free`` speed free) over the seeding chains, on the
     machine's cores: every thread's lanes take the next chain from one list
     as each lane finishes its chain, the costliest first by an estimate (its
     cells times 0.1 + its bank angle [rad]: at steep banks the cells do not
     recover, and proving it flies every step), so that the lanes' last
     chains are short and the lanes and threads finish together. The order
     changes no result: a chain is searched by one lane, in its order."""
-    _load().entry("_classify_lanes")
+    _load().entry(name)
     starts = _chain_starts(seed)
     chains = np.stack([starts, np.append(starts[1:], len(seed))], 1).astype(float)
     cost = (chains[:, 1] - chains[:, 0]) * (0.1 + bank[starts])
@@ -295,7 +305,7 @@ def _run_lanes(args, seed, bank):
     threads = min(_THREADS[0], len(chains))
     nxt = np.zeros(1)
     flat = lane_layout()[5]
-    _on_threads([partial(_run, "_classify_lanes", *args, chains, nxt, np.zeros(flat),
+    _on_threads([partial(_run, name, *args, chains, nxt, np.zeros(flat),
                          np.zeros(LANE_WORK)) for _ in range(threads)])
 
 

@@ -166,7 +166,7 @@ def run_map(aircraft, V, phi_range, gamma_range, *, T: float = 20.0, criterion: 
     else:  # the kernel loads while the cells are trimmed
         from . import kernel
 
-        kernel.prefetch()
+        kernel.prefetch(kernel.map_entries(model == "speed-free"))
 
     def bar(what):
         return (lambda n: progress(what, n)) if progress is not None else None

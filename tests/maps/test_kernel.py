@@ -217,7 +217,7 @@ def test_a_lane_search_that_leaves_cells_unsearched_is_an_error(ac, monkeypatch)
     plain = kernel._run
 
     def taken(name, *args):
-        if name == "_classify_lanes":
+        if name.startswith("_classify_lanes"):
             args[20][0] = 1e9  # (the counter: every chain already handed out)
         return plain(name, *args)
 
