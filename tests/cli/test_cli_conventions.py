@@ -161,6 +161,11 @@ def test_json_failure_of_reproduce_is_one_object(tmp_path, monkeypatch, capsys):
         raise RuntimeError("kaput")
 
     monkeypatch.setattr(rp, "REGISTRY", [rp.Producer("bad", "Figure 98: bad", boom)])
+    # (the one producer flies no map: the kernel's loading, a first compilation on a
+    # fresh install, is not this test's business)
+    from spiralctl.maps import kernel
+
+    monkeypatch.setattr(kernel, "prepare", lambda *a, **k: None)
     assert main(["reproduce", "--json", "--quiet", "--out", str(tmp_path / "o")]) == 2
     cap = capsys.readouterr()
     d = json.loads(cap.out)

@@ -479,7 +479,7 @@ def test_law_vector_slots_are_the_parameters():
 
 
 @pytest.mark.parametrize("model_, changes, seen", [
-    (None, {}, {"recovered"}),
+    pytest.param(None, {}, {"recovered"}, marks=pytest.mark.slow),
     (None, {"alpha_stall_factor": 0.75}, {"recovered", "not_recovered"}),
     ("speed-free", {"V_NE": 45.0, "n_limit": 2.0}, {"recovered", "overspeed", "overstress"})])
 def test_law_map_in_the_kernel_equals_the_numpy_engine(ac, model_, changes, seen):
@@ -512,7 +512,7 @@ def test_law_map_in_the_kernel_equals_the_numpy_engine(ac, model_, changes, seen
     np.testing.assert_allclose(k.t_wings_level, n.t_wings_level, atol=2e-3, equal_nan=True)
 
 
-@pytest.mark.parametrize("recoverer", ["law", "pilot",
+@pytest.mark.parametrize("recoverer", [pytest.param("law", marks=pytest.mark.slow), "pilot",
                                        pytest.param("elevator", marks=pytest.mark.slow)])
 def test_delayed_law_in_the_kernel_equals_the_numpy_engine(ac, recoverer):
     """A recovery engaged after a reaction time (the surfaces held at the pilot's

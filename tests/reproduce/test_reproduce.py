@@ -159,6 +159,9 @@ def test_cli_reports_failure_in_one_line(tmp_path, monkeypatch, capsys):
         raise RuntimeError("kaput")
 
     monkeypatch.setattr(rp, "REGISTRY", [rp.Producer("bad", "Figure 98: bad", boom)])
+    from spiralctl.maps import kernel
+
+    monkeypatch.setattr(kernel, "prepare", lambda *a, **k: None)  # (it flies no map)
     assert cli.main(["reproduce", "--out", str(tmp_path / "o"), "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert err == ["spiralctl: error: bad failed: RuntimeError: kaput"]
