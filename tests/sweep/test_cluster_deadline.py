@@ -58,7 +58,7 @@ def test_a_listener_that_never_answers_is_one_line_within_the_timeout(command, t
     assert TIMEOUT * 0.9 < took < TIMEOUT + SLACK, took
 
 
-@pytest.mark.parametrize("command", ["map", "sweep"])
+@pytest.mark.parametrize("command", ["map", pytest.param("sweep", marks=pytest.mark.slow)])
 def test_an_endpoint_that_answers_garbage_is_one_line_at_once(command, tmp_path, capsys):
     argv = MAP if command == "map" else sweep_args(tmp_path)
     with Endpoint("garbage") as ep:
