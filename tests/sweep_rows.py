@@ -18,3 +18,15 @@ def fake_rows(spec, k):
              f(math.degrees(g)), classes[c % 4], f(-0.1 * (c % 5)), f(1.0 + c / 7) if c % 4 == 0
              else "", f(10.0 * c), f(math.degrees(g) - 1), "", ""]
             for c, v, Vc, p, g in zip(cells, vi, V, phi, gamma)]
+
+
+def fake_store(spec, out):
+    """A whole sweep of `spec` written to `out` with :func:`fake_rows` as its engine."""
+    import pytest
+
+    from spiralctl.sweep import executors
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(executors, "chunk_rows", fake_rows)
+        executors.run_sweep(spec, out)
+    return out

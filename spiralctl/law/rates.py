@@ -29,7 +29,8 @@ named here, and read by these names everywhere:
 
 References
 ----------
-.. [1] Seed paper, Eqs. (8), (21).
+.. [1] *Cross-Coupling Between Longitudinal and Lateral Aircraft Dynamics in a
+   Spiral Dive*, Eqs. (8), (21).
 """
 
 from __future__ import annotations

@@ -15,7 +15,7 @@ import signal
 import numpy as np
 import pytest
 
-from sweep_rows import fake_rows
+from sweep_rows import fake_rows, fake_store
 
 from spiralctl.errors import InputError
 from spiralctl.io.read import CAPS
@@ -35,11 +35,7 @@ def spec(ac):
 
 @pytest.fixture(scope="module")
 def fresh(spec, tmp_path_factory):
-    mp = pytest.MonkeyPatch()
-    mp.setattr(executors, "chunk_rows", fake_rows)
-    out = tmp_path_factory.mktemp("fresh") / "s"
-    run_sweep(spec, out)
-    mp.undo()
+    out = fake_store(spec, tmp_path_factory.mktemp("fresh") / "s")
     assert spec.n_chunks == 3 and not verify(out)
     return out
 
