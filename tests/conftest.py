@@ -68,8 +68,8 @@ def pytest_configure(config):
 
     if kernel.available():
         config._kernel_loader = subprocess.Popen(
-            [sys.executable, "-c", "from spiralctl.maps import kernel; kernel.prepare(); "
-             "kernel.prepare(kernel.ALL_ENTRIES)"],
+            [sys.executable, "-c",
+             "from spiralctl.maps import kernel; kernel.prepare(kernel.ALL_ENTRIES)"],
             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 

@@ -1646,14 +1646,15 @@ TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int
             f"{_A2})")
 #: The entries, their one signature, the uncached functions they call that must
 #: be compiled first with their own one signature, and about how long the first
-#: compilation takes on two idle cores [s]. (integrate: not an entry of its own,
-#: but the kernel's tests call it directly.)
+#: compilation of each takes on one core of an idle machine [s] (measured: 5.7,
+#: 24, 18 and 16 s). (integrate: not an entry of its own, but the kernel's tests
+#: call it directly.)
 _ENTRIES = {
     "integrate": (integrate, _INTEGRATE_SIG, (), 15),
-    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 15),
-    "_trim_range": (_trim_range, TRIM_SIG, (), 5),
-    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 30),
-    "_classify_lanes_free": (_classify_lanes_free, LANES_SIG, (), 30),
+    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 16),
+    "_trim_range": (_trim_range, TRIM_SIG, (), 6),
+    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 25),
+    "_classify_lanes_free": (_classify_lanes_free, LANES_SIG, (), 20),
 }
 _ENTRY_LOCK = threading.RLock()
 #: Seconds a load from numba's cache may take before the compilation is announced.
@@ -1702,16 +1703,12 @@ def _compile(name):
             open(marker, "a").close()
 
 
-#: Entries compiled in a process of their own on a first compilation, beside the
-#: others' (numba compiles on one core; the trims share no code with the searches).
-_HELPER_ENTRIES = ("_trim_range",)
-
-
 def _compilers(todo):
     """On a first compilation of entries of `todo` (a cache folder, no marker):
-    the processes that compile them into the cache, the trims in one of their
-    own; [] otherwise. This process then loads every entry from the cache, so
-    that a first run runs the same machine code as every later one (code
+    the processes that compile them into the cache, each entry in a process
+    of its own (numba compiles on one core; the entries share no compiled
+    code); [] otherwise. This process then loads every entry from the cache,
+    so that a first run runs the same machine code as every later one (code
     numba runs as it compiles it can differ from the same code loaded from
     its cache in the last bits of a few results)."""
     import subprocess
@@ -1719,18 +1716,24 @@ def _compilers(todo):
 
     if CACHE_FOLDER is None:
         return []
-    new = [n for n in todo if not os.path.exists(_marker(n))]
-    groups = [[n for n in new if n not in _HELPER_ENTRIES],
-              [n for n in new if n in _HELPER_ENTRIES]]
     procs = []
-    for g in (g for g in groups if g):
-        code = f"from spiralctl.maps import _kernel_jit as k; k.compile_entries({g!r}, here=True)"
+    for n in (n for n in todo if not os.path.exists(_marker(n))):
+        code = f"from spiralctl.maps import _kernel_jit as k; k.compile_entries([{n!r}], here=True)"
         try:
             procs.append(subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,
                                           stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         except OSError:  # (no process to be had: this one compiles them)
             break
     return procs
+
+
+def _seconds(todo):
+    """About how long the first compilation of the entries `todo` takes on
+    this machine's cores (each entry on one core; the longest, or their sum
+    shared by the cores)."""
+    secs = [_ENTRIES[n][3] for n in todo]
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return max(max(secs), -(-sum(secs) // max(1, min(len(secs), cores or 1))))
 
 
 def compile_entries(names, here=False):
@@ -1747,8 +1750,7 @@ def compile_entries(names, here=False):
         todo = [n for n in dict.fromkeys(names) if not _ENTRIES[n][0].signatures]
         if not todo:
             return
-        secs = sum(_ENTRIES[n][3] for n in todo if n not in _HELPER_ENTRIES) or \
-            sum(_ENTRIES[n][3] for n in todo)
+        secs = _seconds(todo)
         where = (f"kept in {CACHE_FOLDER}" if CACHE_FOLDER
                  else "not cached: compiled again in each process")
         said = []
