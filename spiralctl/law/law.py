@@ -533,11 +533,10 @@ class LawMap:
                          for k in ("t_wings_level", "alpha_max", "load_factor_max")})
 
 
-def _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max, criterion, engine):
+def _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max, criterion):
     """The arguments of the law's batch flights (:func:`law_cells`, :func:`delayed_cells`)
     checked (InputError naming the first that is wrong); the cells as flat arrays."""
     from ..analysis.criteria import CRITERIA
-    from ..maps.recovery import check_engine
     from ..validate import cells, choice, instance, positive, tolerance
 
     instance(law, "law", RecoveryLaw, "a RecoveryLaw (from design())")
@@ -546,14 +545,13 @@ def _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max, criteri
     positive(T, "horizon T", unit="s")
     tolerance(rtol, "rtol"), tolerance(atol, "atol"), positive(h_max, "h_max", unit="s")
     choice(criterion, "criterion", CRITERIA)
-    check_engine(engine)
     return cells(V, phi, gamma)
 
 
 def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: float = 20.0,
               rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
               criterion: str = "eq21", model=None, thrust: str = LAW_THRUST,
-              engine: str = "auto", flights=None) -> LawMap:
+              flights=None) -> LawMap:
     """Fly the law from n cells at once on the compiled kernel.
 
     Each cell is trimmed (:func:`spiralctl.maps.recovery.trim_cells`, the trims of
@@ -593,8 +591,6 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
     thrust : str
         Speed free: the thrust of the flights, one of :data:`LAW_THRUSTS`
         (default :data:`LAW_THRUST`).
-    engine : {"auto", "kernel", "numpy"}
-        Who solves the trims (:func:`spiralctl.maps.recovery.trim_cells`).
     flights : callable, optional
         The integrator of the flights, called as :func:`kernel_flights` (the
         default). The tests pass the numpy batch engine's
@@ -612,7 +608,7 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
     .. math:: \\operatorname{sign}\\dot\\gamma(t^*) = \\operatorname{sign}\\gamma(t^*) = +1
     """
     V, phi, gamma = _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max,
-                                     criterion, engine)
+                                     criterion)
     if not isinstance(thrust, str) or thrust not in LAW_THRUSTS:
         raise InputError(f"unknown thrust of the law's flights {thrust!r} (one of "
                          f"{', '.join(LAW_THRUSTS)})")
@@ -622,7 +618,7 @@ def law_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, *, T: 
         return law_vectors(law, x0, u0, v), np.concatenate([u0, np.zeros((1, v.size))])
 
     return _controller_cells(make, ac, V, phi, gamma, T=T, rtol=rtol, atol=atol, h_max=h_max,
-                             criterion=criterion, model=model, thrust=thrust, engine=engine,
+                             criterion=criterion, model=model, thrust=thrust,
                              flights=flights)
 
 
@@ -698,7 +694,7 @@ def kernel_flights(y0, V, P, C, *, T, alpha_stop, rtol, atol, h_max, phi_level):
 
 def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_max,
                       criterion="eq21", tau=0.0, model=None, thrust="trim",
-                      engine="auto", flights=None) -> LawMap:
+                      flights=None) -> LawMap:
     """Trim n cells and fly from each the controller of ``make_controller(x0, u0, V,
     ok)`` (its law vectors and initial states; ``ok``: the indices of the cells that
     trim) by `flights` (:func:`kernel_flights`): the body of :func:`law_cells`,
@@ -708,7 +704,6 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
     from ..model.flight import get_model
 
     mdl = get_model(model)
-    rec.check_engine(engine)
     from ..validate import check_horizon
 
     check_horizon(T)
@@ -716,7 +711,7 @@ def _controller_cells(make_controller, ac, V, phi, gamma, *, T, rtol, atol, h_ma
         *(np.atleast_1d(np.asarray(a, float)) for a in (V, phi, gamma))))
     n = V.size
     check_condition(V, phi, gamma)
-    z, cls, reason = rec.trim_cells(ac, V, phi, gamma, engine=engine)
+    z, cls, reason = rec.trim_cells(ac, V, phi, gamma)
     ok = np.flatnonzero(cls < 0)
     nan = lambda: np.full(n, np.nan)  # noqa: E731
     t_rec, g_min, h_lost, h_tot, t_lvl, a_max, n_max, v_max = (nan() for _ in range(8))
@@ -1220,7 +1215,7 @@ def fly_delayed(law: RecoveryLaw, turn: GlidingTurn, tau: float, d_delta_e: floa
 def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: float,
                   d_delta_e: float, *, recoverer: str = "law", pilot=None, T: float = 20.0,
                   rtol: float = 1e-8, atol: float = 1e-10, h_max: float = 0.5,
-                  criterion: str = "eq21", engine: str = "auto", flights=None) -> LawMap:
+                  criterion: str = "eq21", flights=None) -> LawMap:
     """:func:`fly_delayed` from n cells at once on the compiled kernel.
 
     As :func:`law_cells` (same trims, same verdict: Eq. (21) at some t* in
@@ -1245,7 +1240,7 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
         Horizon [s] and batch integrator settings (as :func:`law_cells`).
     criterion : {"eq21", "sustained"}
         The verdict reported as the class (both are kept, as :func:`law_cells`).
-    engine, flights
+    flights
         As :func:`law_cells`.
 
     Returns
@@ -1255,7 +1250,7 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
     from ..validate import choice, instance
 
     V, phi, gamma = _checked_flights(law, aircraft, V, phi, gamma, T, rtol, atol, h_max,
-                                     criterion, engine)
+                                     criterion)
     choice(recoverer, "recoverer", DELAY_RECOVERERS)
     if pilot is not None:
         from .pilot import SequencedPilot
@@ -1290,7 +1285,7 @@ def delayed_cells(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, ta
                                   np.zeros((more + 1, v.size))])
 
     return _controller_cells(make, ac, V, phi, gamma, T=T, rtol=rtol, atol=atol, h_max=h_max,
-                             criterion=criterion, tau=tau_all, engine=engine, flights=flights)
+                             criterion=criterion, tau=tau_all, flights=flights)
 
 
 def delay_map(law: RecoveryLaw, aircraft: Aircraft | None, V, phi, gamma, tau: float,

@@ -249,6 +249,13 @@ def test_the_map_has_one_engine(ac, monkeypatch):
     assert len(calls) == 2
     with pytest.raises(TypeError):
         classify_cells(ac, 35.0, 0.5, -0.2, engine="numpy")
+    from spiralctl.law.law import delayed_cells, design, law_cells
+
+    law = design(ac)
+    with pytest.raises(TypeError):
+        law_cells(law, None, 35.0, 0.5, -0.2, engine="numpy")
+    with pytest.raises(TypeError):
+        delayed_cells(law, None, 35.0, 0.5, -0.2, 1.0, -0.1, engine="numpy")
 
 
 # -- the speed-free model through the kernel ----------------------------------------
