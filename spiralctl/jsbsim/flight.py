@@ -83,6 +83,72 @@ def held_speed_copy(aircraft: str, cg_in, root=None):
     return dst.parent, tmp
 
 
+#: Sideslip properties a drag function may read (:func:`edited_root`).
+BETA_PROPS = ("aero/beta-rad", "aero/mag-beta-rad", "aero/beta-deg", "aero/mag-beta-deg")
+#: The property that stands in for the Reynolds number when it is frozen (:func:`edited_root`).
+RE_FROZEN = "spiralctl/reynolds-frozen"
+
+
+def edited_root(aircraft: str, *, drop_sideslip_drag: bool = False,
+                reynolds: float | None = None, root=None):
+    """A temporary JSBSim root whose copy of `aircraft` lacks a feature the model does not have.
+
+    For experiments on JSBSim itself (the bundled files are not touched):
+    with `drop_sideslip_drag` every function of the DRAG axis that reads the
+    sideslip (:data:`BETA_PROPS`, e.g. the c172p's ``CD_beta |beta|``) is
+    removed; with `reynolds` every lookup of ``aero/Re`` reads that constant
+    instead (a property of its own, declared in ``<aerodynamics>``), so that
+    the coefficients no longer change with the speed through the Reynolds
+    number.
+
+    Returns
+    -------
+    (root, keeper, edits)
+        The root folder to load from (``root=`` of :class:`JSBSimModel`,
+        :func:`spiralctl.jsbsim.importer.import_jsbsim`), an object that
+        deletes it when dropped, and the number of elements edited.
+    """
+    jsbsim = require_jsbsim()
+    src_root = Path(root or jsbsim.get_default_root_dir())
+    tmp = _Tmp()
+    for sub in ("engine", "systems"):
+        if (src_root / sub).exists():
+            (tmp.path / sub).symlink_to(src_root / sub)
+    src = src_root / "aircraft" / aircraft
+    dst = tmp.path / "aircraft" / aircraft
+    dst.mkdir(parents=True)
+    for f in src.iterdir():
+        if f.name != f"{aircraft}.xml":
+            (dst / f.name).symlink_to(f)
+    top = read_xml(src / f"{aircraft}.xml")
+    edits = 0
+    if drop_sideslip_drag:
+        for axis in top.iter("axis"):
+            if axis.get("name") != "DRAG":
+                continue
+            for fn in list(axis.findall("function")):
+                if any((e.text or "").strip() in BETA_PROPS for e in fn.iter()):
+                    axis.remove(fn)
+                    edits += 1
+    if reynolds is not None:
+        for e in top.iter():
+            if (e.text or "").strip() == "aero/Re":
+                e.text = RE_FROZEN
+                edits += 1
+        aero = top.find("aerodynamics")
+        if aero is None:
+            raise JSBSimError(f"{aircraft}: no <aerodynamics> section to declare "
+                              f"{RE_FROZEN} in")
+        prop = ET.Element("property", value=f"{float(reynolds):.9g}")
+        prop.text = RE_FROZEN
+        aero.insert(0, prop)
+    from ..io.output import atomic_file
+
+    with atomic_file(dst / f"{aircraft}.xml", "--out") as fh:
+        ET.ElementTree(top).write(fh)
+    return tmp.path, tmp, edits
+
+
 @dataclass(frozen=True)
 class JSBSimTrim:
     """A gliding turn of the JSBSim model (SI, radians).
@@ -129,15 +195,19 @@ class JSBSimTrim:
 
 
 class JSBSimModel:
-    """A loaded JSBSim model with the speed-holding force, evaluated at trim states."""
+    """A loaded JSBSim model with the speed-holding force, evaluated at trim states.
 
-    def __init__(self, aircraft, altitude, loading=None, flaps_deg=0.0):
-        plain = FDM(aircraft, altitude=altitude, loading=loading, flaps_deg=flaps_deg)
+    `root` is the JSBSim root folder the aircraft is read from (default: the
+    package's own), e.g. one holding an edited copy of a bundled aircraft.
+    """
+
+    def __init__(self, aircraft, altitude, loading=None, flaps_deg=0.0, root=None):
+        plain = FDM(aircraft, altitude=altitude, loading=loading, flaps_deg=flaps_deg, root=root)
         plain.state(0.1, 0.0, V=35.0, hold=True)
         cg = plain.mass_properties()["cg_in"]
-        folder, self._keep = held_speed_copy(aircraft, cg)
+        folder, self._keep = held_speed_copy(aircraft, cg, root)
         self.fdm = FDM(aircraft, altitude=altitude, loading=loading, flaps_deg=flaps_deg,
-                       aircraft_path=folder / aircraft)
+                       root=root, aircraft_path=folder / aircraft)
         f = self.fdm
         f.check_open_loop()  # an FCS in the loop: the model cannot fly its manoeuvre
         self.mass = f.get("inertia/mass-slugs")  # slug

@@ -727,10 +727,10 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
         pr = probe(fresh(), V, (ALPHA_PROBE_MIN, ALPHA_PROBE[1]))
     a_stall = alpha_stall(pr)
     rng, a1g = _fit_range(pr, aircraft, V, a_stall, alpha_range_deg)
-    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg) if new_terms else None
+    idle = _idle_thrust(aircraft, V, altitude, loading, flaps_deg, root) if new_terms else None
     local = None
     if match_turn is not None:
-        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg)
+        jt = _jsbsim_turn(pr, match_turn, altitude, loading, flaps_deg, root)
         local = probe(fresh(), V, alphas=[jt.alpha - H_LOCAL, jt.alpha, jt.alpha + H_LOCAL],
                       commands=jt.cmd, state=(jt.beta, jt.p, jt.q, jt.r))
     elif match_alpha_deg is not None:
@@ -863,7 +863,7 @@ def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle):
                       f"usable aircraft file: {why[0]} (choose another --alpha range or --V)")
 
 
-def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg):
+def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg, root=None):
     """JSBSim's trim (:func:`spiralctl.jsbsim.flight.jsbsim_trim`) of the turn (phi, gamma) at pr.V.
 
     The first guess is the probe's: the alpha of the turn's load factor on
@@ -885,13 +885,14 @@ def _jsbsim_turn(pr, turn, altitude, loading, flaps_deg):
              "psi_dot": pr.g * math.tan(phi) * math.cos(g0) / V, "delta_e": de,
              "delta_a": 0.0, "delta_r": 0.0}
     try:
-        model = cc.JSBSimModel(pr.aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+        model = cc.JSBSimModel(pr.aircraft, altitude, loading=loading, flaps_deg=flaps_deg,
+                               root=root)
         return cc.jsbsim_trim(model, V, phi, gamma, guess)
     except TrimError as e:
         raise JSBSimError(f"{pr.aircraft}: cannot match the fits at the turn: {e}") from None
 
 
-def _idle_thrust(aircraft, V, altitude, loading, flaps_deg):
+def _idle_thrust(aircraft, V, altitude, loading, flaps_deg, root=None):
     """(N, note) of the engine-off propulsive force at V, or None if JSBSim cannot glide there.
 
     JSBSim is trimmed in its wings-level free glide at V and flown 6 s with
@@ -902,7 +903,8 @@ def _idle_thrust(aircraft, V, altitude, loading, flaps_deg):
     from ..errors import TrimError
 
     try:
-        model = cc.JSBSimModel(aircraft, altitude, loading=loading, flaps_deg=flaps_deg)
+        model = cc.JSBSimModel(aircraft, altitude, loading=loading, flaps_deg=flaps_deg,
+                               root=root)
         tr = cc.jsbsim_trim(model, V, 0.0, None)
         F = cc.windmill_force(model, tr)
     except (TrimError, JSBSimError):
