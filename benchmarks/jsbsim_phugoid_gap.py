@@ -1,4 +1,4 @@
-"""Why the speed-free phugoid (and the J3Cub's spiral) differ from JSBSim's: two terms the model lacks.
+"""Why the speed-free phugoid (and the J3Cub's spiral) differ from JSBSim's: terms the model lacks.
 
 The speed-free cross-check (``spiralctl crosscheck --model speed-free``) compares
 spiralctl's eight-state linear model about the free glide with JSBSim's own
@@ -10,16 +10,17 @@ edited copy of the JSBSim aircraft (a temporary JSBSim root; the bundled files
 are not touched) without one feature the speed-free model has no term for:
 
 ``no sideslip drag``
-    the drag axis's functions of the sideslip removed (the c172x, c182, pa28,
-    c310, J3Cub and sgs126 carry a drag ``CD_beta |beta|``; at a trim sideslip
+    the drag axis's functions of the sideslip removed (the c172p, c172r, c182,
+    pa28, c310, J3Cub and sgs126 carry a drag ``CD_beta |beta|``; at a trim sideslip
     of a degree its one-sided slope is in JSBSim's dV'/dbeta, while the
     model's drag ``qbar S CD(alpha)`` does not see beta);
-``Re frozen``
-    every table lookup on the Reynolds number (``aero/Re``) reads a constant
-    instead, the Reynolds number of the trim (the J3Cub's lift, drag, pitching
-    moment, roll and yaw derivatives are tables in Re: at fixed alpha, beta
-    and non-dimensional rates its coefficients change with V; the model's
-    do not).
+``Re and Mach frozen``
+    every lookup of the Reynolds number (``aero/Re``) and of the Mach number
+    (``velocities/mach``) reads a constant instead, its value at the trim
+    (the J3Cub's lift, drag, pitching moment, roll and yaw derivatives are
+    tables in Re, some of the sgs126's in Mach: at fixed alpha, beta and
+    non-dimensional rates their coefficients change with V; the model's do
+    not).
 
 Each edited aircraft is imported and linearised again (both sides from the
 same edited JSBSim). A gap that closes when a feature is removed from JSBSim
@@ -27,7 +28,8 @@ is that feature's. It also prints the measured elements behind it: JSBSim's
 and spiralctl's dV'/dbeta and dp'/dV, and JSBSim's engine-off propulsive force
 at V - 5, V, V + 5 m/s (the thrust law's dT/dV = 0 against JSBSim's).
 
-Usage (from the repository root; about 10 s per aircraft and variant)::
+It writes ``docs/validation_phugoid_gap.csv`` (and its ``.txt`` stamp), which
+the validation page includes. Usage (from the repository root; about 10 s in all)::
 
     python benchmarks/jsbsim_phugoid_gap.py                 # the validation table's cases
     python benchmarks/jsbsim_phugoid_gap.py --only c172p,J3Cub
@@ -89,7 +91,9 @@ def propulsive_force(jm, jt, V):
 
 #: The variants of the experiment: (label, drop the sideslip drag, freeze the Reynolds number).
 VARIANTS = (("as bundled", False, False), ("no sideslip drag", True, False),
-            ("Re frozen", False, True), ("both", True, True))
+            ("Re and Mach frozen", False, True), ("both", True, True))
+#: The properties through which JSBSim's coefficients change with the speed at a fixed state.
+SPEED_PROPS = ("aero/Re", "velocities/mach")
 COLUMNS = ("aircraft", "V [m/s]", "phi0 [deg]", "JSBSim trim beta [deg]",
            "dV'/dbeta [m/s^2/rad] JSBSim, spiralctl", "dV'/dV [1/s] JSBSim, spiralctl",
            "dp'/dV [rad/s^2/(m/s)] JSBSim, spiralctl",
@@ -114,8 +118,8 @@ def one(name, V, phi_deg):
     phi = math.radians(phi_deg)
     As, Aj, ms, mj, jm, jt = linear_pair(name, V, phi)
     jm.set_trim_state(V, jt.phi, jt.alpha, jt.beta, jt.theta, jt.psi_dot, jt.cmd, 0.0)
-    has_re = "aero/Re" in jm.fdm.xml.read_text()
-    re_trim = jm.fdm.get("aero/Re") if has_re else None
+    xml = jm.fdm.xml.read_text()
+    frozen = {k: jm.fdm.get(k) for k in SPEED_PROPS if f">{k}<" in xml.replace(" ", "")}
     T = [propulsive_force(jm, jt, v) for v in (V - 5, V, V + 5)]
     row = dict.fromkeys(COLUMNS, "n/a")
     row.update({"aircraft": name, "V [m/s]": f"{V:g}", "phi0 [deg]": f"{phi_deg:g}",
@@ -127,13 +131,14 @@ def one(name, V, phi_deg):
     print(f"{name} V = {V:g} m/s, phi = {phi_deg:g} deg: " + "; ".join(
         f"{k} {row[k]}" for k in COLUMNS[3:8]))
     for (label, nb, fr), col in zip(VARIANTS, COLUMNS[8:]):
-        if fr and not has_re:
+        if fr and not frozen:
+            row[col] = "(no Reynolds- or Mach-number tables)"
             continue
         if label == "as bundled":
             g = gaps(mj, ms)
         else:
             root, keep, n_edit = edited_root(name, drop_sideslip_drag=nb,
-                                             reynolds=re_trim if fr else None)
+                                             frozen=frozen if fr else None)
             if not n_edit:
                 continue
             try:
@@ -142,7 +147,7 @@ def one(name, V, phi_deg):
                 del keep
             g = gaps(mj2, ms2)
         row[col] = _gap_text(g)
-        print(f"  {label:<17} {row[col]}   ({_eig_text(g)})")
+        print(f"  {label:<19} {row[col]}   ({_eig_text(g)})")
     sys.stdout.flush()
     return row
 

@@ -85,21 +85,24 @@ def held_speed_copy(aircraft: str, cg_in, root=None):
 
 #: Sideslip properties a drag function may read (:func:`edited_root`).
 BETA_PROPS = ("aero/beta-rad", "aero/mag-beta-rad", "aero/beta-deg", "aero/mag-beta-deg")
-#: The property that stands in for the Reynolds number when it is frozen (:func:`edited_root`).
-RE_FROZEN = "spiralctl/reynolds-frozen"
+def frozen_name(prop: str) -> str:
+    """The property that stands in for `prop` when :func:`edited_root` freezes it."""
+    return "spiralctl/frozen-" + prop.replace("/", "-")
 
 
 def edited_root(aircraft: str, *, drop_sideslip_drag: bool = False,
-                reynolds: float | None = None, root=None):
+                frozen: dict | None = None, root=None):
     """A temporary JSBSim root whose copy of `aircraft` lacks a feature the model does not have.
 
     For experiments on JSBSim itself (the bundled files are not touched):
     with `drop_sideslip_drag` every function of the DRAG axis that reads the
     sideslip (:data:`BETA_PROPS`, e.g. the c172p's ``CD_beta |beta|``) is
-    removed; with `reynolds` every lookup of ``aero/Re`` reads that constant
-    instead (a property of its own, declared in ``<aerodynamics>``), so that
-    the coefficients no longer change with the speed through the Reynolds
-    number.
+    removed; with `frozen` ({property: value}, e.g. ``{"aero/Re": 3e6}`` or
+    ``{"velocities/mach": 0.07}``) every element of the aircraft that reads
+    one of those properties reads a constant instead (a property of its own,
+    :func:`frozen_name`, declared in ``<aerodynamics>``), so that its
+    coefficients no longer change with the speed through the Reynolds or
+    Mach number.
 
     Returns
     -------
@@ -130,17 +133,18 @@ def edited_root(aircraft: str, *, drop_sideslip_drag: bool = False,
                 if any((e.text or "").strip() in BETA_PROPS for e in fn.iter()):
                     axis.remove(fn)
                     edits += 1
-    if reynolds is not None:
-        for e in top.iter():
-            if (e.text or "").strip() == "aero/Re":
-                e.text = RE_FROZEN
-                edits += 1
-        aero = top.find("aerodynamics")
-        if aero is None:
-            raise JSBSimError(f"{aircraft}: no <aerodynamics> section to declare "
-                              f"{RE_FROZEN} in")
-        prop = ET.Element("property", value=f"{float(reynolds):.9g}")
-        prop.text = RE_FROZEN
+    frozen = dict(frozen or {})
+    for e in top.iter():
+        if (e.text or "").strip() in frozen:
+            e.text = frozen_name(e.text.strip())
+            edits += 1
+    aero = top.find("aerodynamics")
+    if frozen and aero is None:
+        raise JSBSimError(f"{aircraft}: no <aerodynamics> section to declare the frozen "
+                          "properties in")
+    for name, value in frozen.items():
+        prop = ET.Element("property", value=f"{float(value):.9g}")
+        prop.text = frozen_name(name)
         aero.insert(0, prop)
     from ..io.output import atomic_file
 

@@ -78,6 +78,7 @@ __all__ = [
     "import_jsbsim",
     "NEW_TERMS",
     "loader_knows_new_terms",
+    "speed_free_limits",
 ]
 
 #: Keys the model gained for real aircraft; omitted with ``new_terms=False``
@@ -169,6 +170,13 @@ _UNMODELLED = {"Cyda": ("Cy", "da"), "Clde": ("Cl", "de"), "Cnde": ("Cn", "de"),
                "Cmb": ("Cm", "beta")}
 #: An unmodelled derivative at a matched turn larger than this (absolute, per rad) warns.
 UNMODELLED_WARN = 0.01
+#: A coefficient changing with the speed at a fixed state by more than this per unit of
+#: ln V (|dC/d ln V|: JSBSim's tables in Reynolds or Mach number) warns.
+SPEED_WARN = 1e-4
+#: Relative speed step of that measurement, and the sideslip step [rad] of the drag's
+#: one-sided slopes in beta.
+H_SPEED = 0.05
+H_BETA_DRAG = math.radians(0.1)
 
 
 @dataclass(frozen=True)
@@ -742,8 +750,13 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
     if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
         raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
                          f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
+    extra = ()
+    if local is not None and new_terms:
+        cmd, st = ((jt.cmd, (jt.beta, jt.p, jt.q, jt.r)) if match_turn is not None
+                   else ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)))
+        extra = speed_free_limits(fresh(), V, float(local.alpha[1]), cmd, st)
     fits, rng, warns, text = _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms,
-                                       fdm, idle)
+                                       fdm, idle, extra)
     if out is not None:
         from ..io.output import write_text
 
@@ -830,7 +843,55 @@ def _fit_range(pr, aircraft, V, a_stall, alpha_range_deg):
     return rng, a1g
 
 
-def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle):
+def speed_free_limits(fdm: FDM, V: float, alpha: float, commands, state) -> list:
+    """Warnings for what JSBSim's aerodynamics do at a state that the speed-free model cannot.
+
+    At `alpha` [rad], the surface `commands` and `state` (sideslip [rad], body
+    rates p, q, r [rad/s]), hold-down on:
+
+    * the drag's one-sided slopes in sideslip (steps of :data:`H_BETA_DRAG`
+      either side): the model's drag ``qbar S CD(alpha)`` has none (JSBSim's
+      light aircraft carry a drag ``CD_beta |beta|``), warned above
+      :data:`UNMODELLED_WARN`;
+    * each coefficient's change with the speed at a fixed alpha, sideslip and
+      non-dimensional rates, dC/d ln V (V +- :data:`H_SPEED` V, the rates
+      scaled with it): the model's coefficients do not change (JSBSim's
+      tables in Reynolds or Mach number do), warned above :data:`SPEED_WARN`.
+
+    Both reach only the speed-free model (its phugoid and, through the
+    rolling moment, its spiral); at constant speed neither V nor the drag
+    enter.
+    """
+    beta, p, q, r = (float(v) for v in state)
+    fdm.command(*commands)
+
+    def coef(V_, b_=beta):
+        k = V_ / V
+        fdm.state(alpha, b_, V=V_, p=p * k, q=q * k, r=r * k, hold=True)
+        return fdm.coefficients()
+    c0 = coef(V)
+    up = (coef(V, beta + H_BETA_DRAG)[1] - c0[1]) / H_BETA_DRAG
+    down = (c0[1] - coef(V, beta - H_BETA_DRAG)[1]) / H_BETA_DRAG
+    dlnv = (coef(V * (1 + H_SPEED)) - coef(V * (1 - H_SPEED))) / (2 * H_SPEED)
+    fdm.command(0.0, 0.0, 0.0)
+    out = []
+    at = (f"at alpha {math.degrees(alpha):.2f} deg, sideslip {math.degrees(beta):+.3f} deg, "
+          f"V = {V:g} m/s")
+    if max(abs(up), abs(down)) > UNMODELLED_WARN:
+        out.append(f"aero.CD: JSBSim's drag changes with sideslip {at} (dCD/dbeta {down:+.4g} "
+                   f"/rad below, {up:+.4g} /rad above), a term the model's drag CD(alpha) "
+                   "does not have: the speed-free model's phugoid can differ from JSBSim's")
+    big = [(n, v) for n, v in zip(_COEF, dlnv) if abs(v) > SPEED_WARN]
+    if big:
+        out.append("aero: JSBSim's coefficients change with the speed at a fixed alpha, "
+                   f"sideslip and non-dimensional rates {at} (tables in Reynolds or Mach "
+                   "number): dC/dlnV " + ", ".join(f"{n} {v:+.3g}" for n, v in big)
+                   + "; the model's do not: the speed-free model's slow modes can differ "
+                   "from JSBSim's")
+    return out
+
+
+def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle, extra=()):
     """(fits, range, warnings, file text) of the first static degree caps whose file is usable.
 
     Each cap of :data:`_STATIC_DEGREES` is tried in turn; a file unusable for
@@ -848,6 +909,7 @@ def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle):
                                  f"alpha {math.degrees(local.alpha[1]):.2f} deg (sideslip "
                                  f"{math.degrees(local.state_nd[0]):+.2f} deg), a term the model "
                                  "does not have: its modes there can differ from JSBSim's")
+        warns.extend(extra)
         if new_terms and idle is None:
             warns.append("propulsion.idle_thrust: not measured (JSBSim does not trim a wings-"
                          f"level free glide at V = {V:g} m/s): the speed-free model takes 0 N")

@@ -13,6 +13,7 @@ file's thrust law). The numbers are measured by
 """
 
 import math
+import re
 import warnings
 
 import numpy as np
@@ -80,7 +81,7 @@ def test_edited_root_freezes_the_reynolds_number():
         f.state(0.05, 0.0, V=V, hold=True)
         return f.coefficients()[[1, 4]]
     assert np.all(np.abs(coefs(None, 25.0) / coefs(None, 35.0) - 1) > [0.003, 0.05])
-    root, keep, n = flight.edited_root("J3Cub", reynolds=3.0e6)
+    root, keep, n = flight.edited_root("J3Cub", frozen={"aero/Re": 3.0e6})
     assert n == 8
     assert coefs(root, 25.0) == pytest.approx(coefs(root, 35.0), rel=1e-9)
 
@@ -119,9 +120,54 @@ def test_j3cub_slow_mode_gaps_are_reynolds_number_and_sideslip_drag():
     assert Aj[2, 7] < 2 * As[2, 7] < 0
     jm.set_trim_state(30.0, jt.phi, jt.alpha, jt.beta, jt.theta, jt.psi_dot, jt.cmd, 0.0)
     root, keep, n = flight.edited_root("J3Cub", drop_sideslip_drag=True,
-                                       reynolds=jm.fdm.get("aero/Re"))
+                                       frozen={"aero/Re": jm.fdm.get("aero/Re")})
     As2, Aj2, _jm, _jt = pair("J3Cub", 30.0, 30.0, root)
     g2 = slow_modes(As2, Aj2)
     assert g2["spiral"][2] < 0.05
     assert abs(g2["phugoid"][0].real - g2["phugoid"][1].real) < 0.002
     assert Aj2[2, 7] == pytest.approx(As2[2, 7], rel=0.1)
+
+
+def _limit_warnings(name, V, phi_deg, root=None):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = import_jsbsim(name, None, V=V, new_terms=True,
+                          match_turn=(math.radians(phi_deg), None), root=root)
+    side = [w for w in r.warnings if w.startswith("aero.CD: JSBSim's drag changes with sideslip")]
+    speed = [w for w in r.warnings if "coefficients change with the speed" in w]
+    return side, speed, r
+
+
+def test_import_warns_of_the_sideslip_drag_and_the_speed_dependence_it_cannot_write():
+    """The c172p's drag 0.17 |beta| is warned with its one-sided slopes (-0.16 /rad either
+    side of the trim's -1.12 deg: the slope along the velocity); its coefficients do not
+    change with V, and nothing says they do. The J3Cub's Reynolds-number tables are
+    warned, and the warnings go with the features: not for a JSBSim copy without them."""
+    side, speed, r = _limit_warnings("c172p", 35.0, 40.0)
+    assert len(side) == 1 and not speed
+    slopes = [float(x) for x in re.findall(r"dCD/dbeta ([-+.\d]+) /rad below, "
+                                           r"([-+.\d]+) /rad above", side[0])[0]]
+    assert slopes == pytest.approx([-0.17, -0.17], rel=0.1)
+    assert f"# WARNING: {side[0]}" in r.text
+    side, speed, _r = _limit_warnings("J3Cub", 30.0, 30.0)
+    assert len(side) == 1 and len(speed) == 1 and " Cl -0.00" in speed[0]
+    m = flight.JSBSimModel("J3Cub", 1000.0)
+    m.fdm.state(0.0, 0.0, V=30.0)
+    root, keep, n = flight.edited_root("J3Cub", drop_sideslip_drag=True,
+                                       frozen={"aero/Re": m.fdm.get("aero/Re")})
+    side, speed, _r = _limit_warnings("J3Cub", 30.0, 30.0, root)
+    assert not side and not speed
+
+
+@pytest.mark.slow  # (two imports and trims of the sgs126, about 3 s)
+def test_sgs126_phugoid_gap_is_its_mach_number_tables():
+    """The sgs126's phugoid is 5.3 % off as bundled (its drag, aileron and elevator terms are
+    tables in Mach number); with the Mach number frozen at the trim's, 0.3 %."""
+    As, Aj, jm, jt = pair("sgs126", 25.0, 30.0)
+    assert slow_modes(As, Aj)["phugoid"][2] > 0.03
+    jm.set_trim_state(25.0, jt.phi, jt.alpha, jt.beta, jt.theta, jt.psi_dot, jt.cmd, 0.0)
+    root, keep, n = flight.edited_root("sgs126", frozen={"velocities/mach":
+                                                         jm.fdm.get("velocities/mach")})
+    assert n == 3
+    As2, Aj2, _jm, _jt = pair("sgs126", 25.0, 30.0, root)
+    assert slow_modes(As2, Aj2)["phugoid"][2] < 0.01
