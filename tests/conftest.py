@@ -9,6 +9,15 @@ from hypothesis import settings
 
 sys.path.insert(0, os.path.dirname(__file__))
 
+# The test run keeps Python's bytecode cache (__pycache__, ignored by git) even
+# where the environment turns it off (PYTHONDONTWRITEBYTECODE, set in many
+# container images): without it each of the run's processes (its workers, and
+# the command-line runs the tests start) compiles the package's sources, and
+# pytest rewrites every test module, again (about 2.5 s of each worker's
+# collection and 0.2 s of each command). This process and those it starts.
+sys.dont_write_bytecode = False
+os.environ.pop("PYTHONDONTWRITEBYTECODE", None)
+
 from spiralctl.aircraft.aircraft_file import default_aircraft  # noqa: E402
 
 
