@@ -88,7 +88,7 @@ def test_map_under_an_address_space_limit_says_so(mb):
     assert "out of memory" in p.stderr and "address-space limit" in p.stderr, p.stderr
 
 
-@pytest.mark.parametrize("mb", [600, 800])
+@pytest.mark.parametrize("mb", [600, pytest.param(800, marks=pytest.mark.slow)])
 def test_a_map_under_an_address_space_limit_that_fits_it_runs(mb):
     """Under ulimit -v of 600 MB OpenBLAS's start-up threads aborted the process
     ("pthread_create failed", rc 134) before any Python code ran; spiralctl then

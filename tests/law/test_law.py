@@ -324,6 +324,7 @@ def test_batch_law_matches_fly_when_the_law_fails(ac):
     assert "alpha reached alpha_stall" in m.cells.reason[0]
 
 
+@pytest.mark.slow  # (the tests' numpy integrator itself)
 def test_integrate_batch_with_a_hold_controller_is_the_fixed_control_run(fig4, ac):
     """A controller that outputs the fixed controls (and carries a clock) reproduces the
     controller-free batch run; without a controller nothing new is reported."""

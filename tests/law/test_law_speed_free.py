@@ -21,6 +21,7 @@ def law(ac):
     return lawmod.design(ac)
 
 
+@pytest.mark.slow  # (the tests' numpy integrator itself, against scipy)
 def test_batch_engine_speed_free_equals_simulate(ac, fig4):
     """Fixed controls: the batch engine's speed-free runs are simulate()'s
     (t*, height lost over the run, peak speed and load factor)."""

@@ -640,6 +640,7 @@ def test_map_trims_with_and_without_the_kernel_give_the_same_cells(ac, monkeypat
     np.testing.assert_allclose(zk[:, ck < 0], zn[:, cn < 0], rtol=0, atol=1e-12)
 
 
+@pytest.mark.slow  # (the tests' numpy search itself: its cross-checks of the kernel stay quick)
 def test_the_numpy_batch_search_trims_with_numpy(ac, monkeypatch):
     """The tests' numpy batch search needs nothing of the kernel: its trims are
     numpy's (so it cross-checks them), the kernel's search and trims are not called."""
@@ -726,8 +727,11 @@ def _chain_by_chain(x0, u0, V, P, G, kw):
     return np.concatenate(rows)
 
 
-@pytest.mark.parametrize("model", ["constant-speed", "speed-free"])
-@pytest.mark.parametrize("sustained", [False, True])
+# (the speed-free model by the sustained criterion with the slow tests: each model
+# and each criterion stay quick)
+@pytest.mark.parametrize("sustained,model", [
+    (False, "constant-speed"), (True, "constant-speed"), (False, "speed-free"),
+    pytest.param(True, "speed-free", marks=pytest.mark.slow)])
 def test_a_cell_does_not_depend_on_its_lane_companions(ac, sustained, model):
     """Four cells at once in lockstep: each lane's search is its own. The chunk
     searched at once, on one thread and chain by chain (each chain alone in

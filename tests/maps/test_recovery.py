@@ -112,6 +112,7 @@ def test_kernel_at_every_class_boundary_matches_tight_reference(ac):
                                                                                   gam[j])
 
 
+@pytest.mark.slow  # (the tests' numpy integrator itself, against scipy)
 def test_integrate_batch_matches_simulate(fig5, ac):
     des = np.radians([-2.0, -5.0, -8.0])
     x0 = np.repeat(fig5.x[:, None], 3, 1)
