@@ -65,8 +65,23 @@ KERNEL_FILES = {
 }
 
 
+#: The files whose tests take longest [s, warm, one core] (measured): a parallel run
+#: hands out whole files, so these start first in their group and the run does
+#: not end with one long file on one worker while the others have nothing left.
+LONG_FILES = {
+    "test_kernel.py": 19, "test_catalogue.py": 10, "test_speed_free.py": 8, "test_law.py": 8,
+    "test_kernel_cache.py": 7, "test_fuzz.py": 6, "test_recovery.py": 6,
+    "test_cluster_deadline.py": 6, "test_atomic.py": 5, "test_verdicts.py": 5,
+    "test_sweep.py": 4, "test_linear.py": 4, "test_jsbsim.py": 4,
+}
+
+
 def pytest_collection_modifyitems(config, items):
-    items.sort(key=lambda item: Path(str(item.fspath)).name in KERNEL_FILES)  # stable
+    def order(item):
+        name = Path(str(item.fspath)).name
+        return name in KERNEL_FILES, -LONG_FILES.get(name, 0)
+
+    items.sort(key=order)  # (stable: the tests of a file keep their order)
 
 
 def pytest_configure(config):
