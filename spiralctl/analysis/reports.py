@@ -1,5 +1,8 @@
-"""What ``simulate``, ``eig`` and ``hq`` compute, as result objects the command line renders.
+"""What ``trim``, ``simulate``, ``eig`` and ``hq`` compute, as result objects the command
+line renders.
 
+- :func:`trim_report` -> :class:`TrimReport`: the trim of a gliding turn and, after
+  an elevator step, its post-pull equilibrium;
 - :func:`elevator_step` -> :class:`ElevatorStep`: the nonlinear response to an
   elevator step from a gliding turn, its verdicts, the post-pull equilibrium,
   and on the speed-free model the same step at constant speed beside it;
@@ -20,8 +23,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ElevatorStep", "HQReport", "ModeReport", "elevator_step", "hq_report",
-           "mode_report", "table_text"]
+__all__ = ["ElevatorStep", "HQReport", "ModeReport", "TrimReport", "eigenvalue_text",
+           "elevator_step", "hq_report", "mode_report", "table_text", "trim_report"]
 
 
 def table_text(rows, title=None) -> str:
@@ -44,6 +47,165 @@ def thrust_law_text(law, digits) -> str:
 def _bank(phi):
     """A bank angle [rad] in [-pi, pi] (unchanged when it is already)."""
     return phi if abs(phi) <= math.pi else math.remainder(phi, 2 * math.pi)
+
+
+# ---------------------------------------------------------------------------
+# trim
+# ---------------------------------------------------------------------------
+
+def eigenvalue_text(z) -> str:
+    """An eigenvalue as short text: ``-8.221`` (real) or ``-2.847+4.383j``."""
+    if abs(z.imag) < 1e-9:
+        return f"{z.real:.4g}"
+    return f"{z.real:.4g}{z.imag:+.4g}j"
+
+
+#: The rows of the trim's table: (key of :meth:`GlidingTurn.as_dict`, unit).
+_TRIM_ROWS = (
+    ("alpha", "deg"), ("beta", "deg"), ("theta", "deg"), ("psi_dot", "deg/s"),
+    ("p", "deg/s"), ("q", "deg/s"), ("r", "deg/s"), ("delta_e", "deg"), ("delta_a", "deg"),
+    ("delta_r", "deg"), ("load_factor", "-"), ("turn_radius", "m"), ("Cs", "- (Eq. 17)"),
+    ("Cl_alpha", "1/rad (Eq. 13)"), ("residual", "-"), ("iterations", "-"),
+)
+
+
+@dataclass
+class TrimReport:
+    """A gliding turn's trim and, after an elevator step, its post-pull equilibrium
+    (``spiralctl trim``).
+
+    Attributes
+    ----------
+    start : GlidingTurn or SpeedFreeTurn
+        The trim.
+    d_delta_e : float or None
+        The elevator step [rad] of the post-pull equilibrium, None for none asked.
+    steady : SteadyState or None
+        The post-pull equilibrium (Sec. III.C of the paper), None where none was
+        asked or found.
+    steady_error : str or None
+        Why no post-pull equilibrium was found (the message of its TrimError).
+    """
+
+    start: object
+    d_delta_e: object = None
+    steady: object = None
+    steady_error: object = None
+
+    @property
+    def turn(self):
+        """The GlidingTurn of the start."""
+        return getattr(self.start, "turn", self.start)
+
+    @property
+    def speed_free(self) -> bool:
+        """The start is a trim of the speed-free model (a SpeedFreeTurn)."""
+        return hasattr(self.start, "thrust_law")
+
+    def to_dict(self) -> dict:
+        """The trim (:meth:`GlidingTurn.as_dict` or :meth:`SpeedFreeTurn.as_dict`, degrees),
+        the aircraft and the post-pull equilibrium (or why there is none): the JSON of
+        ``trim``."""
+        d = self.start.as_dict(degrees=True)
+        d["aircraft"] = self.turn.aircraft.name
+        if self.d_delta_e is not None:
+            de = math.degrees(self.d_delta_e)
+            d["post_pull"] = (dict(self.steady.as_dict(degrees=True), d_delta_e_deg=de)
+                              if self.steady is not None else
+                              {"d_delta_e_deg": de, "error": self.steady_error})
+        return d
+
+    def to_text(self) -> str:
+        """The trim's table (with thrust and drag on the speed-free model) and the
+        post-pull equilibrium's: the text of ``trim``."""
+        from ..io.output import escape
+
+        d = self.start.as_dict(degrees=True)
+        rows = [(k, d.get(k + "_deg", d.get(k + "_deg_s", d.get(k))), unit)
+                for k, unit in _TRIM_ROWS]
+        if self.speed_free:
+            rows += self._free_rows()
+        lines = [table_text(rows, f"Equilibrium gliding turn of {escape(self.turn.aircraft.name)}: "
+                                  f"V = {self.turn.V:g} m/s, phi0 = {d['phi_deg']:g} deg, "
+                                  f"gamma0 = {d['gamma_deg']:g} deg")]
+        if self.d_delta_e is not None:
+            de = math.degrees(self.d_delta_e)
+            if self.steady is None:
+                lines.append(f"Post-pull equilibrium (elevator {de:+g} deg, aileron and rudder "
+                             f"held): none found: {self.steady_error}")
+            else:
+                lines.append(table_text(self._steady_rows(),
+                                        f"Post-pull equilibrium (Sec. III.C): elevator {de:+g} "
+                                        "deg, aileron and rudder held at trim"))
+        return "\n".join(lines)
+
+    def _free_rows(self):
+        """Table rows of a speed-free trim: thrust, drag and the drag-device flag."""
+        t = self.start
+        rows = [("model", "speed-free", ""),
+                ("thrust", t.thrust, "N (trim unknown: V' = 0)"), ("drag", t.drag, "N"),
+                ("thrust law", t.thrust_law.kind,
+                 f"T = {thrust_law_text(t.thrust_law, 6)}")]
+        if t.power_off:
+            rows.append(("power-off glide", "yes", "gamma solved for with the idle thrust"))
+        if t.needs_drag_device:
+            rows.append(("NEEDS A DRAG DEVICE", f"{t.thrust:.0f}", "N of thrust < 0: steeper "
+                         "than the natural glide at this speed and bank"))
+        return rows
+
+    def _steady_rows(self):
+        ss = self.steady
+        d = ss.as_dict(degrees=True)
+        zeta, wn = ss.slow_mode()
+        return [("alpha", d["alpha_deg"], "deg"), ("beta", d["beta_deg"], "deg"),
+                ("phi", d["phi_deg"], "deg"), ("theta", d["theta_deg"], "deg"),
+                ("gamma", d["gamma_deg"], "deg"), ("psi_dot", d["psi_dot_deg_s"], "deg/s"),
+                ("delta_e", d["delta_e_deg"], "deg"), ("load_factor", d["load_factor"], "-"),
+                ("stable", "yes" if ss.stable else "NO", ""),
+                ("slowest mode", f"zeta {zeta:.3f}", f"wn {wn:.4g} rad/s"),
+                ("eigenvalues", ", ".join(eigenvalue_text(z) for z in sorted(
+                    ss.eigenvalues, key=lambda z: (z.real, z.imag))), "1/s")]
+
+
+def trim_report(start, d_delta_e=None) -> TrimReport:
+    """The trim `start` and, for an elevator step, its post-pull equilibrium.
+
+    Parameters
+    ----------
+    start : GlidingTurn or SpeedFreeTurn
+        The trim (:func:`spiralctl.model.trim.trim` or, speed free,
+        :func:`spiralctl.model.trim.trim_speed_free`).
+    d_delta_e : float, optional
+        Elevator step [rad]: also the steady turn with the elevator stepped and aileron,
+        rudder held (:func:`spiralctl.model.trim.steady_state`), on the constant-speed
+        model only.
+
+    Returns
+    -------
+    TrimReport
+        Its ``steady`` is None and ``steady_error`` says why where no such steady turn
+        is found.
+
+    Raises
+    ------
+    InputError
+        A step from a speed-free trim (not yet supported).
+    """
+    from ..errors import InputError, TrimError
+
+    rep = TrimReport(start, d_delta_e)
+    if d_delta_e is None:
+        return rep
+    if rep.speed_free:
+        raise InputError("the post-pull equilibrium is not yet supported on the speed-free "
+                         "model")
+    from ..model.trim import steady_state
+
+    try:
+        rep.steady = steady_state(start, d_delta_e)
+    except TrimError as e:
+        rep.steady_error = str(e)
+    return rep
 
 
 # ---------------------------------------------------------------------------

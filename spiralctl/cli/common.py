@@ -284,16 +284,6 @@ def print_table(rows, title=None):
     print(table_text(rows, title))
 
 
-def steady_from(t, de_deg):
-    from ..errors import TrimError
-    from ..model.trim import steady_state
-
-    try:
-        return steady_state(t, math.radians(de_deg)), None
-    except TrimError as e:
-        return None, str(e)
-
-
 def check_writable(path, flag, figure=False):
     """The path a write will really produce (``FILE`` -> ``FILE.png`` for a figure),
     checked before any work (:func:`spiralctl.io.output.target`)."""
@@ -450,9 +440,10 @@ def quiet_dask():
 
 
 def fmt_eig(z):
-    if abs(z.imag) < 1e-9:
-        return f"{z.real:.4g}"
-    return f"{z.real:.4g}{z.imag:+.4g}j"
+    """An eigenvalue as short text (:func:`spiralctl.analysis.reports.eigenvalue_text`)."""
+    from ..analysis.reports import eigenvalue_text
+
+    return eigenvalue_text(z)
 
 
 def load_arg(text: str):

@@ -19,7 +19,7 @@ CLI = Path(cli_pkg.__file__).parent
 THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_step",
         "eig": "analysis.reports:mode_report", "hq": "analysis.reports:hq_report",
         "crosscheck": "jsbsim.crosscheck_run:crosscheck_run",
-        "recover": "law.case:recovery_case"}
+        "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report"}
 
 
 def _imports(path):
@@ -42,11 +42,64 @@ def test_the_command_module_only_parses_and_renders(command):
     # modes or searches are imported by the command module
     banned = ("numpy", "..analysis.simulate", "..analysis.modes", "..analysis.compare_models",
               "..maps.recovery:recovery_map", "..law.law", "..jsbsim.crosscheck",
-              "..jsbsim.importer")
+              "..jsbsim.importer", "..model.trim:steady_state", "..analysis.linear")
     for m, names in found:
         for b in banned:
             bm, _, bn = b.partition(":")
             assert not (m == bm and (not bn or bn in names)), (command, m, names)
+
+
+def _same(got, want, where="json"):
+    """The JSON `got` is `want` (floats to rounding: an input echoed as given may differ
+    from its degrees turned into radians and back in the last digit)."""
+    if isinstance(want, dict):
+        assert isinstance(got, dict) and list(got) == list(want), where
+        for k in want:
+            _same(got[k], want[k], f"{where}.{k}")
+    elif isinstance(want, list):
+        assert isinstance(got, list) and len(got) == len(want), where
+        for i, (g, w) in enumerate(zip(got, want)):
+            _same(g, w, f"{where}[{i}]")
+    elif isinstance(want, float):
+        assert got == pytest.approx(want, rel=1e-12, abs=1e-12), where
+    else:
+        assert got == want, where
+
+
+def _payload(text):
+    """The result keys of one --json object (without command, version, files)."""
+    return {k: v for k, v in json.loads(text).items()
+            if k not in ("command", "version", "files")}
+
+
+def _want(result):
+    from spiralctl.cli.common import jsonable
+
+    return json.loads(json.dumps(jsonable(result)))
+
+
+@pytest.mark.parametrize("argv", [[], ["--de", "-5"], ["--de", "30"],
+                                  ["--model", "speed-free", "--power-off"]])
+def test_trim_json_and_text_are_the_result_object(argv, capsys):
+    from spiralctl.analysis.reports import trim_report
+    from spiralctl.model.trim import trim_power_off
+
+    ac = default_aircraft()
+    if "--power-off" in argv:
+        start = trim_power_off(ac, 35.0, math.radians(40))
+    else:
+        start = trim(ac, 35.0, math.radians(40), math.radians(-11.5))
+    de = float(argv[1]) if "--de" in argv else None
+    rep = trim_report(start, None if de is None else math.radians(de))
+    # the step of 30 deg finds no post-pull equilibrium: the report says why
+    assert (rep.steady is None) == (de in (None, 30.0))
+    assert (rep.steady_error is not None) == (de == 30.0)
+    assert main(["trim", *argv]) == 0
+    assert capsys.readouterr().out == rep.to_text() + "\n"
+    assert main(["trim", "--json", *argv]) == 0
+    d = _payload(capsys.readouterr().out)
+    _same(d, _want(rep.to_dict()))
+    assert ("post_pull" in d) == (de is not None)
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):
