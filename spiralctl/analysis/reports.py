@@ -1,11 +1,13 @@
-"""What ``trim``, ``simulate``, ``eig`` and ``hq`` compute, as result objects the command
-line renders.
+"""What ``trim``, ``simulate``, ``compare-linear``, ``eig`` and ``hq`` compute, as result
+objects the command line renders.
 
 - :func:`trim_report` -> :class:`TrimReport`: the trim of a gliding turn and, after
   an elevator step, its post-pull equilibrium;
 - :func:`elevator_step` -> :class:`ElevatorStep`: the nonlinear response to an
   elevator step from a gliding turn, its verdicts, the post-pull equilibrium,
   and on the speed-free model the same step at constant speed beside it;
+- :func:`linear_report` -> :class:`LinearReport`: the same step on the nonlinear
+  model and on the two linear models (:func:`spiralctl.analysis.linear.compare_linear`);
 - :func:`mode_report` -> :class:`ModeReport`: the named modes about a gliding
   turn (:func:`spiralctl.analysis.modes.mode_table`) with the turn they are of;
 - :func:`hq_report` -> :class:`HQReport`: the handling-qualities levels at one
@@ -23,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["ElevatorStep", "HQReport", "ModeReport", "TrimReport", "eigenvalue_text",
-           "elevator_step", "hq_report", "mode_report", "table_text", "trim_report"]
+__all__ = ["ElevatorStep", "HQReport", "LinearReport", "ModeReport", "TrimReport",
+           "eigenvalue_text", "elevator_step", "hq_report", "linear_report", "mode_report",
+           "table_text", "trim_report"]
 
 
 def table_text(rows, title=None) -> str:
@@ -386,6 +389,109 @@ def elevator_step(start, d_delta_e: float, T: float, *,
         except TrimError:
             ss = None
     return ElevatorStep(start, d_delta_e, T, r, ss)
+
+
+# ---------------------------------------------------------------------------
+# compare-linear
+# ---------------------------------------------------------------------------
+
+@dataclass
+class LinearReport:
+    """The nonlinear response against the two linear models (``spiralctl compare-linear``,
+    paper Figs. 8-9).
+
+    Attributes
+    ----------
+    start : GlidingTurn or SpeedFreeTurn
+        The trim flown from.
+    model : str
+        The flight model of the three responses.
+    comparison : LinearComparison
+        :func:`spiralctl.analysis.linear.compare_linear`.
+    """
+
+    start: object
+    model: str
+    comparison: object
+
+    @property
+    def turn(self):
+        """The GlidingTurn of the start."""
+        return getattr(self.start, "turn", self.start)
+
+    def to_dict(self) -> dict:
+        """The metrics (:meth:`LinearComparison.as_dict`, degrees), the model when speed
+        free, and the aircraft: the JSON of ``compare-linear``."""
+        d = self.comparison.as_dict(degrees=True)
+        if self.model == "speed-free":
+            d["model"] = "speed-free"
+        d["aircraft"] = self.turn.aircraft.name
+        return d
+
+    def to_text(self) -> str:
+        """The RMS errors, the lowest gamma and the departure times: the text of
+        ``compare-linear``."""
+        c, t = self.comparison, self.turn
+        deg = math.degrees
+        lines = [f"Elevator step {deg(c.nonlinear.d_delta_e):+g} deg from V = {t.V:g} m/s, "
+                 f"phi0 = {deg(t.phi):g} deg, gamma0 = {deg(t.gamma):g} deg: nonlinear vs "
+                 "linear models (paper Figs. 8-9)"
+                 + (", speed-free model" if self.model == "speed-free" else "")]
+        if c.nonlinear.status != "completed":
+            lines.append(f"  note: nonlinear response {c.nonlinear.message}; compared up to "
+                         f"t = {c.t[-1]:.2f} s")
+        w = c.rms_window
+        lines.append(f"  RMS error over 0-{w:g} s      {'about turn':>12} {'about quasi-eq':>15} "
+                     f"{'ratio':>7}")
+        for s, unit in (("phi", "deg"), ("gamma", "deg"), ("p", "deg/s")):
+            a, b = deg(c.rms["turn"][s]), deg(c.rms["qe"][s])
+            lines.append(f"    {s:<6} [{unit}] {'':<13} {a:12.4g} {b:15.4g} "
+                         f"{c.rms_ratio(s):7.3g}")
+        if c.rms_by_window:
+            lines.append("  gamma RMS error [deg] by window  " + "  ".join(
+                f"{f'0-{wv:g} s':>9}" for wv in c.rms_by_window))
+            for key, label in (("turn", "about turn"), ("qe", "about quasi-eq")):
+                lines.append(f"    {label:<30}" + "  ".join(
+                    f"{deg(c.rms_by_window[wv][key]['gamma']):9.3g}" for wv in c.rms_by_window))
+        lines.append("  gamma min [deg]: " + ", ".join(
+            f"{lab} {deg(c.gamma_min[k]):.1f}" for k, lab in
+            (("nonlinear", "nonlinear"), ("turn", "about turn"), ("qe", "about quasi-eq"))))
+        tol = ", ".join(f"{s} {deg(v):g} {'deg/s' if s == 'p' else 'deg'}"
+                        for s, v in c.tolerances.items())
+        lines.append(f"  leaves the tolerance ({tol}) at:")
+        for key, label in (("turn", "about the gliding turn"),
+                           ("qe", "about the quasi-equilibrium")):
+            td = c.t_depart[key]
+            when = (f"t = {td:.2f} s (first in {c.t_depart_signal[key]})" if td is not None
+                    else f"never within {c.t[-1]:.2f} s")
+            lines.append(f"    linear {label:<28} {when}")
+        return "\n".join(lines)
+
+
+def linear_report(start, d_delta_e: float, T: float, *,
+                  model: str = "constant-speed") -> LinearReport:
+    """The elevator step `d_delta_e` [rad] from the trim `start`, for `T` s, on the
+    nonlinear model and on both linear models of `model`.
+
+    Parameters
+    ----------
+    start : GlidingTurn or SpeedFreeTurn
+        The trim (a SpeedFreeTurn with ``model="speed-free"``).
+    d_delta_e : float
+        Elevator step [rad].
+    T : float
+        Horizon [s].
+    model : str
+        ``"constant-speed"`` (default) or ``"speed-free"``.
+
+    Returns
+    -------
+    LinearReport
+        With the :func:`spiralctl.analysis.linear.compare_linear` comparison.
+    """
+    from .linear import compare_linear
+
+    return LinearReport(start, model, compare_linear(start, d_delta_e, T, model=model))
 
 
 # ---------------------------------------------------------------------------

@@ -1,4 +1,8 @@
-"""``spiralctl compare-linear``: its parser (:func:`add_parser`) and its run (:func:`run`)."""
+"""``spiralctl compare-linear``: its parser (:func:`add_parser`) and its run (:func:`run`).
+
+It only parses, calls :func:`spiralctl.analysis.reports.linear_report` and renders its
+:class:`spiralctl.analysis.reports.LinearReport` (``--json`` is its ``to_dict``).
+"""
 
 from __future__ import annotations
 
@@ -30,54 +34,20 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..analysis.linear import compare_linear
+    from ..analysis.reports import linear_report
 
     check_horizon_arg(args)
     if args.plot:
         check_writable(args.plot, "--plot", figure=True)
-    t = trim_from(args)
-    c = compare_linear(t, math.radians(args.de), args.T, model=args.model)
-    d = c.as_dict(degrees=True)
-    if args.model == "speed-free":
-        d["model"] = "speed-free"
+    rep = linear_report(trim_from(args), math.radians(args.de), args.T, model=args.model)
     written = []
     if args.plot:
         from ..plotting.plotting import plot_linear_comparison
 
-        written.append(plot_linear_comparison(c, args.plot))
+        written.append(plot_linear_comparison(rep.comparison, args.plot))
     if args.json:
-        d["aircraft"] = t.aircraft.name
-        print_json("compare-linear", d, {"plot": args.plot})
+        print_json("compare-linear", rep.to_dict(), {"plot": args.plot})
         return 0
-    print(f"Elevator step {args.de:+g} deg from V = {args.V:g} m/s, phi0 = {args.phi:g} deg, "
-          f"gamma0 = {args.gamma:g} deg: nonlinear vs linear models (paper Figs. 8-9)"
-          + (", speed-free model" if args.model == "speed-free" else ""))
-    if c.nonlinear.status != "completed":
-        print(f"  note: nonlinear response {c.nonlinear.message}; compared up to "
-              f"t = {c.t[-1]:.2f} s")
-    w = c.rms_window
-    print(f"  RMS error over 0-{w:g} s      {'about turn':>12} {'about quasi-eq':>15} "
-          f"{'ratio':>7}")
-    for s, unit in (("phi", "deg"), ("gamma", "deg"), ("p", "deg/s")):
-        a, b = math.degrees(c.rms["turn"][s]), math.degrees(c.rms["qe"][s])
-        print(f"    {s:<6} [{unit}] {'':<13} {a:12.4g} {b:15.4g} {c.rms_ratio(s):7.3g}")
-    if c.rms_by_window:
-        print("  gamma RMS error [deg] by window  " + "  ".join(
-            f"{f'0-{wv:g} s':>9}" for wv in c.rms_by_window))
-        for key, label in (("turn", "about turn"), ("qe", "about quasi-eq")):
-            print(f"    {label:<30}" + "  ".join(
-                f"{math.degrees(c.rms_by_window[wv][key]['gamma']):9.3g}"
-                for wv in c.rms_by_window))
-    print("  gamma min [deg]: " + ", ".join(
-        f"{lab} {math.degrees(c.gamma_min[k]):.1f}" for k, lab in
-        (("nonlinear", "nonlinear"), ("turn", "about turn"), ("qe", "about quasi-eq"))))
-    tol = ", ".join(f"{s} {math.degrees(v):g} {'deg/s' if s == 'p' else 'deg'}"
-                    for s, v in c.tolerances.items())
-    print(f"  leaves the tolerance ({tol}) at:")
-    for key, label in (("turn", "about the gliding turn"), ("qe", "about the quasi-equilibrium")):
-        td = c.t_depart[key]
-        when = (f"t = {td:.2f} s (first in {c.t_depart_signal[key]})" if td is not None
-                else f"never within {c.t[-1]:.2f} s")
-        print(f"    linear {label:<28} {when}")
+    print(rep.to_text())
     print_written(written)
     return 0

@@ -19,7 +19,8 @@ CLI = Path(cli_pkg.__file__).parent
 THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_step",
         "eig": "analysis.reports:mode_report", "hq": "analysis.reports:hq_report",
         "crosscheck": "jsbsim.crosscheck_run:crosscheck_run",
-        "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report"}
+        "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report",
+        "compare_linear": "analysis.reports:linear_report"}
 
 
 def _imports(path):
@@ -100,6 +101,24 @@ def test_trim_json_and_text_are_the_result_object(argv, capsys):
     d = _payload(capsys.readouterr().out)
     _same(d, _want(rep.to_dict()))
     assert ("post_pull" in d) == (de is not None)
+
+
+@pytest.mark.parametrize("model", ["constant-speed", "speed-free"])
+def test_compare_linear_json_and_text_are_the_result_object(model, capsys):
+    from spiralctl.analysis.reports import linear_report
+    from spiralctl.model.trim import trim_speed_free
+
+    ac = default_aircraft()
+    args = (ac, 35.0, math.radians(40), math.radians(-11.5))
+    start = trim(*args) if model == "constant-speed" else trim_speed_free(*args)
+    rep = linear_report(start, math.radians(-5), 4.0, model=model)
+    argv = ["compare-linear", "--T", "4", "--model", model]
+    assert main(argv) == 0
+    assert capsys.readouterr().out == rep.to_text() + "\n"
+    assert main(argv + ["--json"]) == 0
+    d = _payload(capsys.readouterr().out)
+    _same(d, _want(rep.to_dict()))
+    assert d["rms_error"]["turn"]["gamma_deg"] > 0 and d["aircraft"] == ac.name
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):
