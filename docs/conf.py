@@ -59,7 +59,7 @@ API_MODULES = {
                       "spiralctl.law.pilot"],
     "spiralctl.sweep": ["spiralctl.sweep.variants", "spiralctl.sweep.store",
                         "spiralctl.sweep.executors", "spiralctl.sweep.cluster",
-                        "spiralctl.sweep.summary"],
+                        "spiralctl.sweep.summary", "spiralctl.sweep.sweep_run"],
     "spiralctl.jsbsim": ["spiralctl.jsbsim.fdm", "spiralctl.jsbsim.flight",
                          "spiralctl.jsbsim.importer", "spiralctl.jsbsim.crosscheck",
                          "spiralctl.jsbsim.crosscheck_run", "spiralctl.jsbsim.fleet"],

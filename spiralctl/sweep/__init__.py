@@ -69,4 +69,5 @@ The modules:
 - :mod:`.executors` :func:`~spiralctl.sweep.executors.run_sweep` in-process, on a pool, on Dask
 - :mod:`.cluster`   the Dask cluster: connect, close, lost-cluster errors
 - :mod:`.summary`   what a sweep found: boundaries, sensitivities, fractions recovered
+- :mod:`.sweep_run` a sweep from its ranges to its report (``spiralctl sweep``)
 """

@@ -4,6 +4,7 @@ object it returns (its to_dict() is the --json, its to_text() the text)."""
 import ast
 import json
 import math
+import re
 from pathlib import Path
 
 import pytest
@@ -20,7 +21,8 @@ THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_st
         "eig": "analysis.reports:mode_report", "hq": "analysis.reports:hq_report",
         "crosscheck": "jsbsim.crosscheck_run:crosscheck_run",
         "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report",
-        "compare_linear": "analysis.reports:linear_report"}
+        "compare_linear": "analysis.reports:linear_report",
+        "sweep": "sweep.sweep_run:sweep_run"}
 
 
 def _imports(path):
@@ -43,7 +45,8 @@ def test_the_command_module_only_parses_and_renders(command):
     # modes or searches are imported by the command module
     banned = ("numpy", "..analysis.simulate", "..analysis.modes", "..analysis.compare_models",
               "..maps.recovery:recovery_map", "..law.law", "..jsbsim.crosscheck",
-              "..jsbsim.importer", "..model.trim:steady_state", "..analysis.linear")
+              "..jsbsim.importer", "..model.trim:steady_state", "..analysis.linear",
+              "..sweep.executors", "..sweep.summary", "..sweep.store", "..sweep.variants")
     for m, names in found:
         for b in banned:
             bm, _, bn = b.partition(":")
@@ -119,6 +122,29 @@ def test_compare_linear_json_and_text_are_the_result_object(model, capsys):
     d = _payload(capsys.readouterr().out)
     _same(d, _want(rep.to_dict()))
     assert d["rms_error"]["turn"]["gamma_deg"] > 0 and d["aircraft"] == ac.name
+
+
+def test_sweep_json_and_text_are_the_result_object(tmp_path, capsys):
+    from spiralctl.sweep.sweep_run import sweep_run
+
+    argv = ["--phi", "0:60:30", "--gamma", "-20:0:10", "--T", "3", "--vary",
+            "Cnb=0.05:0.08:0.03", "--vary", "Clp=-0.5", "--no-progress"]
+    rep = sweep_run(default_aircraft(), [35.0], (0.0, 60.0, 30.0), (-20.0, 0.0, 10.0),
+                    tmp_path / "lib", T=3.0,
+                    vary=[("Cnb", (0.05, 0.08, 0.03)), ("Clp", (-0.5, -0.5, 1.0))])
+
+    def same_text(text, out):  # but for the wall time and the folder
+        return re.sub(r" in [0-9.]+ s,", " in - s,", text).replace(str(out), "OUT")
+
+    assert main(["sweep", *argv, "--out", str(tmp_path / "cli")]) == 0
+    assert (same_text(capsys.readouterr().out, tmp_path / "cli")
+            == same_text(rep.to_text(), tmp_path / "lib") + "\n")
+    assert main(["sweep", "--json", *argv, "--out", str(tmp_path / "cli2")]) == 0
+    d, want = _payload(capsys.readouterr().out), _want(rep.to_dict())
+    assert d.pop("time_s") >= 0 and want.pop("time_s") >= 0
+    _same(d, want)
+    assert d["variants"] == 4 and d["cells"] == 4 * 9 and d["chunks_run"] == 1
+    assert sum(d["counts"].values()) == d["cells"]
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from spiralctl import cli
-from spiralctl.cli import sweep as cli_sweep
 from spiralctl.errors import InputError
 from spiralctl.maps.recovery import recovery_map
 from spiralctl.sweep.executors import run_sweep
 from spiralctl.sweep.store import load
+from spiralctl.sweep.sweep_run import sweep_spec
 from spiralctl.sweep.variants import SweepSpec, variants_monte_carlo, variants_vary
 
 # Two Monte Carlo variants x 30 cells, T = 5 s, chunks of 7: 9 chunks; chunk 4
@@ -31,8 +31,14 @@ ARGV = ["sweep", "--phi", "10:60:10", "--gamma", "-20:0:5", "--T", "5", "--monte
 
 
 def spec_from_cli(extra=()):
-    args = cli.build_parser().parse_args(ARGV + ["--out", "unused", *extra])
-    return cli_sweep._sweep_spec(args)
+    """The definition ``spiralctl sweep`` runs for ARGV (and `extra`): its options, parsed
+    by the command's parser, given to the library's sweep_spec."""
+    from spiralctl.aircraft.aircraft_file import load_aircraft
+
+    a = cli.build_parser().parse_args(ARGV + ["--out", "unused", *extra])
+    return sweep_spec(load_aircraft(a.aircraft), a.V or [35.0], a.phi, a.gamma, T=a.T,
+                      criterion=a.criterion, monte_carlo=a.monte_carlo, perturb=a.perturb,
+                      seed=a.seed, chunk_size=a.chunk_size)
 
 
 def parts(out):
