@@ -1,12 +1,12 @@
 """``spiralctl fleet``: its parser (:func:`add_parser`) and its run (:func:`run`).
 
 It only parses, calls :func:`spiralctl.jsbsim.fleet.fleet` and renders its
-:class:`spiralctl.jsbsim.fleet.FleetResult` (``--json`` is its ``to_dict``).
+:class:`spiralctl.jsbsim.fleet.FleetResult` (``--json`` is its ``to_dict``, the text its
+``to_text``, ``--csv`` its ``columns``).
 """
 
 from __future__ import annotations
 
-import math
 import sys
 
 from .common import (check_writable, finite_float, path_arg, print_json, positive_float,
@@ -64,126 +64,6 @@ def add_parser(sub):
     return p
 
 
-def _lvl(hq, key):
-    if not isinstance(hq, dict) or key not in hq:
-        return "-"
-    return str(hq[key])
-
-
-def _deg(f, tag, g):
-    """The boundary [deg], or '>R' (none up to the largest bank flown, R), or '-'."""
-    b, r = f[f"{tag}_boundary_{g}_deg"], f[f"{tag}_reach_{g}_deg"]
-    if b is not None:
-        return f"{b:.0f}"
-    return "-" if r is None else f">{r:.0f}"
-
-
-def _flat(r):
-    """One row of the table and the CSV (degrees, metres; None where not computed)."""
-    out = {"aircraft": r["aircraft"], "refused": r["refused"] or ""}
-    cs = (r.get("models") or {}).get("constant-speed", {})
-    sf = (r.get("models") or {}).get("speed-free", {})
-    hq = r.get("hq") or {}
-    out.update({"speed_factor": r.get("speed_factor"), "V_m_s": r.get("V_m_s"),
-                "V_stall_m_s": r.get("V_stall_m_s"),
-                "hq_roll_level": hq.get("roll_level"), "hq_spiral_level": hq.get("spiral_level"),
-                "hq_dutch_roll_level": hq.get("dutch_roll_level"),
-                "hq_error": hq.get("error") or ""})
-    for tag, m in (("cs", cs), ("sf", sf)):
-        bd, rd = m.get("boundary_deg", {}), m.get("reach_deg", {})
-        for g in ("-5", "-10", "-20"):
-            out[f"{tag}_boundary_{g}_deg"] = bd.get(g)
-        for g in ("-5", "-10", "-20"):
-            out[f"{tag}_reach_{g}_deg"] = rd.get(g)
-        law = m.get("law", {}) if isinstance(m.get("law"), dict) else {}
-        out[f"{tag}_law_recovers_all"] = law.get("recovers_all")
-        out[f"{tag}_law_worst_height_lost_m"] = law.get("worst_height_lost_m")
-        out[f"{tag}_run"] = bool(m) and "not_run" not in m
-        out[f"{tag}_note"] = m.get("not_run") or law.get("error") or ""
-    dl = cs.get("delay", {})
-    out["cs_delay_height_lost_m"] = dl.get("height_lost_m")
-    out["cs_delay_class"] = dl.get("class") or dl.get("not_run") or dl.get("error") or ""
-    xc = r.get("crosscheck") or {}
-    out["crosscheck_worst_gap_pct"] = (None if xc.get("worst_gap") is None
-                                       else 100 * xc["worst_gap"])
-    out["crosscheck_worst_mode"] = xc.get("worst_mode") or ""
-    out["crosscheck_error"] = xc.get("error") or xc.get("not_run") or ""
-    return out
-
-
-def _csv(path, flat):
-    import numpy as np
-
-    cols = {}
-    for k in flat[0]:
-        vals = [f[k] for f in flat]
-        if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
-               for v in vals):
-            cols[k] = np.array([math.nan if v is None else float(v) for v in vals])
-        else:
-            cols[k] = ["" if v is None else str(v) for v in vals]
-    return write_csv(path, cols, "--csv")
-
-
-def _yn(v):
-    return "-" if v is None else ("yes" if v else "NO")
-
-
-def _m(v, fmt=".0f"):
-    return "-" if v is None else format(v, fmt)
-
-
-def _print_table(res, flat):
-    s = res.settings
-    print(f"JSBSim aircraft ranked by the spiral dive: boundary bank of non-recovery by "
-          f"elevator only at gamma0 = -10 deg, smallest first ({len(flat)} rows, "
-          f"{res.seconds:.0f} s" + (f", {len(res.reused)} aircraft reused" if res.reused else "")
-          + ")")
-    print(f"  maps: phi0 {math.degrees(s['phi_grid'][0]):g}..{math.degrees(s['phi_grid'][-1]):g}"
-          f" deg, gamma0 " + ", ".join(f"{math.degrees(g):g}" for g in s["gammas"])
-          + f" deg; HQ at phi0 {math.degrees(s['hq_phi']):g} deg, gamma0 "
-          f"{math.degrees(s['hq_gamma']):g} deg; delay {s['tau']:g} s")
-    head = (f"  {'#':>2} {'aircraft':<10} {'V/Vs':>4} {'V':>5}  {'HQ R/S/D':<8} "
-            f"{'bound -5/-10/-20':>16} {'law all':>7} {'law dh':>6} {'delay dh':>8}  "
-            f"{'SF -5/-10/-20':>13} {'SF law':>6} {'SF dh':>5}  {'xcheck gap':<22}")
-    print(head)
-    print("  " + "-" * (len(head) - 2))
-    for i, f in enumerate(flat, 1):
-        if f["refused"]:
-            print(f"  {i:>2} {f['aircraft']:<10} refused: {f['refused']}")
-            continue
-        hq = f"{_m(f['hq_roll_level'], 'd')}/{_m(f['hq_spiral_level'], 'd')}/" \
-             f"{_m(f['hq_dutch_roll_level'], 'd')}"
-        b = "/".join(_deg(f, "cs", g) for g in ("-5", "-10", "-20"))
-        if not f["sf_run"]:
-            sfb, sfl, sfh = "not run", "-", "-"
-        else:
-            sfb = "/".join(_deg(f, "sf", g) for g in ("-5", "-10", "-20"))
-            sfl, sfh = _yn(f["sf_law_recovers_all"]), _m(f["sf_law_worst_height_lost_m"])
-        xg = f["crosscheck_worst_gap_pct"]
-        xc = (f"{xg:.1f} % ({f['crosscheck_worst_mode']})" if xg is not None
-              else "not run" if f["crosscheck_error"] == "crosscheck off" else "failed (note)")
-        print(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V_m_s']:5.1f}  {hq:<8} "
-              f"{b:>16} {_yn(f['cs_law_recovers_all']):>7} "
-              f"{_m(f['cs_law_worst_height_lost_m']):>6} {_m(f['cs_delay_height_lost_m']):>8}  "
-              f"{sfb:>13} {sfl:>6} {sfh:>5}  {xc}")
-    print("  HQ R/S/D: MIL-F-8785C levels of the roll mode, spiral and Dutch roll (Class I, "
-          "category B); bound: bank [deg] of the first non-recovery cell, '>R': none up to "
-          "R, the largest bank that trims and flies; law all: the law recovers every trimmable cell; dh: its worst height "
-          "lost [m]; delay dh: height lost [m] with the delay from that cell; SF: speed-free "
-          "model; xcheck gap: largest relative mode gap against JSBSim (constant speed)")
-    for f in flat:
-        if f["refused"]:
-            continue
-        seen = []
-        xc_err = "" if f["crosscheck_error"] == "crosscheck off" else f["crosscheck_error"]
-        for what, n in (("HQ", f["hq_error"]), ("law", f["cs_note"]),
-                        ("speed-free", f["sf_note"]), ("xcheck", xc_err)):
-            if n and n not in seen:
-                seen.append(n)
-                print(f"  note {f['aircraft']} {f['speed_factor']:g} V_s, {what}: {n}")
-
-
 def run(args):
     from ..errors import InputError
     from ..jsbsim.fleet import fleet
@@ -193,7 +73,7 @@ def run(args):
     for flag, path in (("--csv", args.csv), ("--plot", args.plot)):
         if path:
             check_writable(path, flag, figure=flag == "--plot")
-    if args.jsbsim is not None:
+    if args.jsbsim is not None:  # (the names checked before any work, as the flag's)
         from ..jsbsim.importer import bundled_aircraft
 
         known = bundled_aircraft()
@@ -219,11 +99,9 @@ def run(args):
                     scheduler=args.scheduler, connect_timeout=timeout)
     except InputError as e:
         raise UsageError(f"fleet: {e}") from None
-    d = res.to_dict()
-    flat = [_flat(r) for r in d["rows"]]
     files = {}
     if args.csv:
-        files["csv"] = _csv(args.csv, flat)
+        files["csv"] = write_csv(args.csv, res.columns(), "--csv")
     if args.plot:
         from ..plotting.plotting import plot_fleet
 
@@ -231,9 +109,9 @@ def run(args):
     if args.out:
         files["out"] = args.out
     if args.json:
-        print_json("fleet", d, files)
+        print_json("fleet", res.to_dict(), files)
         return 0
-    _print_table(res, flat)
+    print(res.to_text())
     for k in ("csv", "plot"):
         if k in files:
             print(f"wrote {files[k]}")

@@ -49,7 +49,9 @@ aircraft's rows are written to ``<out_dir>/<name>.json`` atomically
 (temporary file and rename) as soon as they are computed; with ``resume``
 a file that parses, names the aircraft, holds the expected keys and was
 computed with the same settings is reused instead of recomputed.
-SI and radians inside; :meth:`FleetResult.to_dict` is in degrees and metres.
+SI and radians inside; :meth:`FleetResult.to_dict` is in degrees and metres, and
+:meth:`FleetResult.to_text` and :meth:`FleetResult.columns` are the table and the CSV
+of ``spiralctl fleet``.
 """
 
 from __future__ import annotations
@@ -128,6 +130,29 @@ class FleetResult:
         return {"settings": _settings_deg(self.settings), "time_s": self.seconds,
                 "reused": list(self.reused),
                 "rows": [row_to_deg(r) for r in self.rows]}
+
+    def flat_rows(self) -> list:
+        """One flat dict per row, in rank order (degrees, metres; None where not
+        computed, '' where no note): the rows of :meth:`to_text` and :meth:`columns`."""
+        return [_flat(r) for r in self.to_dict()["rows"]]
+
+    def columns(self) -> dict:
+        """The flat rows as named columns for a CSV: numbers (NaN where None) where every
+        value is a number or None, else text ('' where None)."""
+        flat = self.flat_rows()
+        cols = {}
+        for k in flat[0]:
+            vals = [f[k] for f in flat]
+            if all(v is None or (isinstance(v, (int, float)) and not isinstance(v, bool))
+                   for v in vals):
+                cols[k] = np.array([math.nan if v is None else float(v) for v in vals])
+            else:
+                cols[k] = ["" if v is None else str(v) for v in vals]
+        return cols
+
+    def to_text(self) -> str:
+        """The ranked table, its legend and the notes: the text of ``spiralctl fleet``."""
+        return _table_text(self, self.flat_rows())
 
 
 def _deg(x):
@@ -664,3 +689,109 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
     rows.sort(key=rank_key)
     return FleetResult(rows=rows, settings=settings, seconds=time.perf_counter() - t0,
                        reused=reused)
+
+
+# -- the table of ``spiralctl fleet`` ---------------------------------------------
+
+def _flat(r):
+    """One row of the table and the CSV (a row of :meth:`FleetResult.to_dict`: degrees,
+    metres; None where not computed)."""
+    out = {"aircraft": r["aircraft"], "refused": r["refused"] or ""}
+    cs = (r.get("models") or {}).get("constant-speed", {})
+    sf = (r.get("models") or {}).get("speed-free", {})
+    hq = r.get("hq") or {}
+    out.update({"speed_factor": r.get("speed_factor"), "V_m_s": r.get("V_m_s"),
+                "V_stall_m_s": r.get("V_stall_m_s"),
+                "hq_roll_level": hq.get("roll_level"), "hq_spiral_level": hq.get("spiral_level"),
+                "hq_dutch_roll_level": hq.get("dutch_roll_level"),
+                "hq_error": hq.get("error") or ""})
+    for tag, m in (("cs", cs), ("sf", sf)):
+        bd, rd = m.get("boundary_deg", {}), m.get("reach_deg", {})
+        for g in ("-5", "-10", "-20"):
+            out[f"{tag}_boundary_{g}_deg"] = bd.get(g)
+        for g in ("-5", "-10", "-20"):
+            out[f"{tag}_reach_{g}_deg"] = rd.get(g)
+        law = m.get("law", {}) if isinstance(m.get("law"), dict) else {}
+        out[f"{tag}_law_recovers_all"] = law.get("recovers_all")
+        out[f"{tag}_law_worst_height_lost_m"] = law.get("worst_height_lost_m")
+        out[f"{tag}_run"] = bool(m) and "not_run" not in m
+        out[f"{tag}_note"] = m.get("not_run") or law.get("error") or ""
+    dl = cs.get("delay", {})
+    out["cs_delay_height_lost_m"] = dl.get("height_lost_m")
+    out["cs_delay_class"] = dl.get("class") or dl.get("not_run") or dl.get("error") or ""
+    xc = r.get("crosscheck") or {}
+    out["crosscheck_worst_gap_pct"] = (None if xc.get("worst_gap") is None
+                                       else 100 * xc["worst_gap"])
+    out["crosscheck_worst_mode"] = xc.get("worst_mode") or ""
+    out["crosscheck_error"] = xc.get("error") or xc.get("not_run") or ""
+    return out
+
+
+def _bound_text(f, tag, g):
+    """The boundary [deg], or '>R' (none up to the largest bank flown, R), or '-'."""
+    b, r = f[f"{tag}_boundary_{g}_deg"], f[f"{tag}_reach_{g}_deg"]
+    if b is not None:
+        return f"{b:.0f}"
+    return "-" if r is None else f">{r:.0f}"
+
+
+def _yn(v):
+    return "-" if v is None else ("yes" if v else "NO")
+
+
+def _m(v, fmt=".0f"):
+    return "-" if v is None else format(v, fmt)
+
+
+def _table_text(res, flat):
+    """The text of :meth:`FleetResult.to_text` from its flat rows."""
+    s = res.settings
+    lines = [f"JSBSim aircraft ranked by the spiral dive: boundary bank of non-recovery by "
+             f"elevator only at gamma0 = -10 deg, smallest first ({len(flat)} rows, "
+             f"{res.seconds:.0f} s"
+             + (f", {len(res.reused)} aircraft reused" if res.reused else "") + ")",
+             f"  maps: phi0 {math.degrees(s['phi_grid'][0]):g}.."
+             f"{math.degrees(s['phi_grid'][-1]):g} deg, gamma0 "
+             + ", ".join(f"{math.degrees(g):g}" for g in s["gammas"])
+             + f" deg; HQ at phi0 {math.degrees(s['hq_phi']):g} deg, gamma0 "
+             f"{math.degrees(s['hq_gamma']):g} deg; delay {s['tau']:g} s"]
+    head = (f"  {'#':>2} {'aircraft':<10} {'V/Vs':>4} {'V':>5}  {'HQ R/S/D':<8} "
+            f"{'bound -5/-10/-20':>16} {'law all':>7} {'law dh':>6} {'delay dh':>8}  "
+            f"{'SF -5/-10/-20':>13} {'SF law':>6} {'SF dh':>5}  {'xcheck gap':<22}")
+    lines += [head, "  " + "-" * (len(head) - 2)]
+    for i, f in enumerate(flat, 1):
+        if f["refused"]:
+            lines.append(f"  {i:>2} {f['aircraft']:<10} refused: {f['refused']}")
+            continue
+        hq = f"{_m(f['hq_roll_level'], 'd')}/{_m(f['hq_spiral_level'], 'd')}/" \
+             f"{_m(f['hq_dutch_roll_level'], 'd')}"
+        b = "/".join(_bound_text(f, "cs", g) for g in ("-5", "-10", "-20"))
+        if not f["sf_run"]:
+            sfb, sfl, sfh = "not run", "-", "-"
+        else:
+            sfb = "/".join(_bound_text(f, "sf", g) for g in ("-5", "-10", "-20"))
+            sfl, sfh = _yn(f["sf_law_recovers_all"]), _m(f["sf_law_worst_height_lost_m"])
+        xg = f["crosscheck_worst_gap_pct"]
+        xc = (f"{xg:.1f} % ({f['crosscheck_worst_mode']})" if xg is not None
+              else "not run" if f["crosscheck_error"] == "crosscheck off" else "failed (note)")
+        lines.append(f"  {i:>2} {f['aircraft']:<10} {f['speed_factor']:>4g} {f['V_m_s']:5.1f}  "
+                     f"{hq:<8} {b:>16} {_yn(f['cs_law_recovers_all']):>7} "
+                     f"{_m(f['cs_law_worst_height_lost_m']):>6} "
+                     f"{_m(f['cs_delay_height_lost_m']):>8}  {sfb:>13} {sfl:>6} {sfh:>5}  {xc}")
+    lines.append("  HQ R/S/D: MIL-F-8785C levels of the roll mode, spiral and Dutch roll (Class "
+                 "I, category B); bound: bank [deg] of the first non-recovery cell, '>R': none "
+                 "up to R, the largest bank that trims and flies; law all: the law recovers "
+                 "every trimmable cell; dh: its worst height lost [m]; delay dh: height lost "
+                 "[m] with the delay from that cell; SF: speed-free model; xcheck gap: largest "
+                 "relative mode gap against JSBSim (constant speed)")
+    for f in flat:
+        if f["refused"]:
+            continue
+        seen = []
+        xc_err = "" if f["crosscheck_error"] == "crosscheck off" else f["crosscheck_error"]
+        for what, n in (("HQ", f["hq_error"]), ("law", f["cs_note"]),
+                        ("speed-free", f["sf_note"]), ("xcheck", xc_err)):
+            if n and n not in seen:
+                seen.append(n)
+                lines.append(f"  note {f['aircraft']} {f['speed_factor']:g} V_s, {what}: {n}")
+    return "\n".join(lines)

@@ -22,7 +22,11 @@ THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_st
         "crosscheck": "jsbsim.crosscheck_run:crosscheck_run",
         "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report",
         "compare_linear": "analysis.reports:linear_report",
-        "sweep": "sweep.sweep_run:sweep_run"}
+        "sweep": "sweep.sweep_run:sweep_run", "fleet": "jsbsim.fleet:fleet"}
+
+#: What a command module may import of a banned module: the names of what is installed,
+#: to check a flag's values before any work.
+ALLOWED = {("..jsbsim.importer", "bundled_aircraft")}
 
 
 def _imports(path):
@@ -48,9 +52,11 @@ def test_the_command_module_only_parses_and_renders(command):
               "..jsbsim.importer", "..model.trim:steady_state", "..analysis.linear",
               "..sweep.executors", "..sweep.summary", "..sweep.store", "..sweep.variants")
     for m, names in found:
+        names = [n for n in names if (m, n) not in ALLOWED]
         for b in banned:
             bm, _, bn = b.partition(":")
-            assert not (m == bm and (not bn or bn in names)), (command, m, names)
+            assert not (m == bm and (not bn and (names or m == "numpy") or bn in names)), \
+                (command, m, names)
 
 
 def _same(got, want, where="json"):
@@ -145,6 +151,27 @@ def test_sweep_json_and_text_are_the_result_object(tmp_path, capsys):
     _same(d, want)
     assert d["variants"] == 4 and d["cells"] == 4 * 9 and d["chunks_run"] == 1
     assert sum(d["counts"].values()) == d["cells"]
+
+
+def test_fleet_json_text_and_csv_are_the_result_object(tmp_path, capsys):
+    pytest.importorskip("jsbsim")
+    from spiralctl.jsbsim.fleet import fleet
+
+    res = fleet(["blank"])  # refused (JSBSim cannot load it): no map, one row
+
+    def same_text(text):  # but for the wall time
+        return re.sub(r"rows, [0-9]+ s", "rows, - s", text)
+
+    assert main(["fleet", "--jsbsim", "blank", "--no-progress"]) == 0
+    assert same_text(capsys.readouterr().out) == same_text(res.to_text()) + "\n"
+    csv = tmp_path / "f.csv"
+    assert main(["fleet", "--jsbsim", "blank", "--no-progress", "--json", "--csv", str(csv)]) == 0
+    d, want = _payload(capsys.readouterr().out), _want(res.to_dict())
+    assert d.pop("time_s") >= 0 and want.pop("time_s") >= 0
+    _same(d, want)
+    assert [r["aircraft"] for r in d["rows"]] == ["blank"] and d["rows"][0]["refused"]
+    lines = csv.read_text().splitlines()
+    assert lines[0].split(",") == list(res.columns()) and len(lines) == 2
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):
