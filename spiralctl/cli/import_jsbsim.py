@@ -1,4 +1,8 @@
-"""``spiralctl import-jsbsim``: its parser (:func:`add_parser`) and its run (:func:`run`)."""
+"""``spiralctl import-jsbsim``: its parser (:func:`add_parser`) and its run (:func:`run`).
+
+It only parses, calls :func:`spiralctl.jsbsim.import_run.import_run` and renders its
+:class:`spiralctl.jsbsim.import_run.ImportRun` (``--json`` is its ``to_dict``).
+"""
 
 from __future__ import annotations
 
@@ -57,28 +61,17 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..jsbsim.importer import import_jsbsim
+    from ..jsbsim.import_run import import_run
 
     check_writable(args.out, "--out")
-    r = import_jsbsim(args.aircraft, args.out, V=args.V, altitude=args.altitude,
-                      flaps_deg=args.flaps, alpha_range_deg=args.alpha, loading=loading(args),
-                      new_terms=not args.no_new_terms, match_alpha_deg=args.match_alpha,
-                      match_turn=None if args.match_bank is None
-                      else (math.radians(args.match_bank), None))
-    lo, hi = (math.degrees(a) for a in r.alpha_range)
+    rep = import_run(args.aircraft, args.out, V=args.V, altitude=args.altitude,
+                     flaps_deg=args.flaps, alpha_range_deg=args.alpha, loading=loading(args),
+                     new_terms=not args.no_new_terms, match_alpha_deg=args.match_alpha,
+                     match_turn=None if args.match_bank is None
+                     else (math.radians(args.match_bank), None))
     if args.json:
-        print_json("import-jsbsim", {
-            "aircraft": args.aircraft, "evaluations": r.probe.evaluations,
-            "probe_time_s": r.probe.seconds, "time_s": r.seconds, "alpha_range_deg": [lo, hi],
-            "alpha_stall_deg": math.degrees(r.alpha_stall),
-            "match_alpha_deg": None if r.probe.match_alpha is None
-            else math.degrees(r.probe.match_alpha),
-            "warnings": [str(w) for w in r.warnings]}, {"out": args.out})
+        print_json("import-jsbsim", rep.to_dict(), {"out": args.out})
         return 0
-    # (the probe's time, as the file's header gives it; the whole import took longer)
-    print(f"JSBSim {args.aircraft}: {r.probe.evaluations} evaluations in "
-          f"{r.probe.seconds:.2f} s (import {r.seconds:.2f} s); "
-          f"derivatives fitted over alpha {lo:.1f}..{hi:.1f} deg, alpha_stall "
-          f"{math.degrees(r.alpha_stall):.2f} deg, {len(r.warnings)} warning(s)")
+    print(rep.to_text())
     print(f"wrote {args.out}")
     return 0

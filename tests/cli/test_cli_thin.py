@@ -5,6 +5,7 @@ import ast
 import json
 import math
 import re
+import warnings
 from pathlib import Path
 
 import pytest
@@ -22,7 +23,8 @@ THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_st
         "crosscheck": "jsbsim.crosscheck_run:crosscheck_run",
         "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report",
         "compare_linear": "analysis.reports:linear_report",
-        "sweep": "sweep.sweep_run:sweep_run", "fleet": "jsbsim.fleet:fleet"}
+        "sweep": "sweep.sweep_run:sweep_run", "fleet": "jsbsim.fleet:fleet",
+        "import_jsbsim": "jsbsim.import_run:import_run"}
 
 #: What a command module may import of a banned module: the names of what is installed,
 #: to check a flag's values before any work.
@@ -172,6 +174,29 @@ def test_fleet_json_text_and_csv_are_the_result_object(tmp_path, capsys):
     assert [r["aircraft"] for r in d["rows"]] == ["blank"] and d["rows"][0]["refused"]
     lines = csv.read_text().splitlines()
     assert lines[0].split(",") == list(res.columns()) and len(lines) == 2
+
+
+def test_import_jsbsim_json_and_text_are_the_result_object(tmp_path, capsys):
+    pytest.importorskip("jsbsim")
+    from spiralctl.jsbsim.import_run import import_run
+
+    with warnings.catch_warnings():  # (the fits' warnings: in the report too)
+        warnings.simplefilter("ignore")
+        rep = import_run("c172p", tmp_path / "lib.toml", V=40.0)
+    assert rep.result.warnings
+
+    def same_text(text):  # but for the times
+        return re.sub(r"[0-9]+\.[0-9]+ s", "- s", text)
+
+    out = tmp_path / "cli.toml"
+    assert main(["import-jsbsim", "c172p", "--V", "40", "--out", str(out)]) == 0
+    assert same_text(capsys.readouterr().out) == same_text(rep.to_text()) + f"\nwrote {out}\n"
+    assert main(["import-jsbsim", "c172p", "--V", "40", "--out", str(out), "--json"]) == 0
+    d, want = _payload(capsys.readouterr().out), _want(rep.to_dict())
+    for k in ("time_s", "probe_time_s"):
+        assert d.pop(k) > 0 and want.pop(k) > 0
+    _same(d, want)
+    assert d["aircraft"] == "c172p" and d["alpha_range_deg"][0] < d["alpha_stall_deg"]
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):
