@@ -1,4 +1,9 @@
-"""``spiralctl reproduce``: its parser (:func:`add_parser`) and its run (:func:`run`)."""
+"""``spiralctl reproduce``: its parser (:func:`add_parser`) and its run (:func:`run`).
+
+It only parses, calls :func:`spiralctl.reproduce.reproduce.reproduce` and renders its
+:class:`spiralctl.reproduce.reproduce.Report` (``--json`` is its ``to_dict``); a producer
+that failed ends the command with the report's error.
+"""
 
 from __future__ import annotations
 
@@ -22,27 +27,14 @@ def add_parser(sub):
 
 
 def run(args):
-    from ..reproduce.reproduce import ReproduceError, reproduce
+    from ..reproduce.reproduce import reproduce
 
     rep = reproduce(args.out, aircraft=aircraft_from(args) if args.aircraft else None,
                     progress=not progress_disabled(args.no_progress))
-    done = [o for o in rep.outcomes if o.files]
-    skipped = [o for o in rep.outcomes if o.skipped]
-    failed = ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
-                                      for o in rep.failed)) if rep.failed else None
     if args.json:  # (a failure is in the one JSON object; the error line follows on stderr)
-        print_json("reproduce", {
-            "time_s": rep.seconds, "outdir": str(rep.outdir),
-            "producers": [{"name": o.producer.name, "title": o.producer.title,
-                           "files": [str(f) for f in o.files], "skipped": o.skipped,
-                           "error": o.error, "time_s": o.seconds} for o in rep.outcomes],
-            **({"error": {"type": type(failed).__name__, "message": str(failed)}}
-               if failed else {})},
-            {"index": rep.index})
+        print_json("reproduce", rep.to_dict(), {"index": rep.index})
     else:
-        print(f"wrote {len(rep.files)} files for {len(done)} figures/tables in "
-              f"{rep.seconds:.1f} s; {len(skipped)} skipped (see the index)")
-        print(f"wrote {rep.index}")
-    if failed:
-        raise failed
+        print(rep.to_text())
+    if rep.error is not None:
+        raise rep.error
     return 0

@@ -129,6 +129,34 @@ class Report:
     def files(self) -> list[Path]:
         return [f for o in self.outcomes for f in o.files]
 
+    @property
+    def error(self) -> ReproduceError | None:
+        """The producers that failed, as one error naming each and why (None if none did)."""
+        if not self.failed:
+            return None
+        return ReproduceError("; ".join(f"{o.producer.name} failed: {o.error}"
+                                        for o in self.failed))
+
+    def to_dict(self) -> dict:
+        """Time, folder, and per producer its files, skip, error and time; the error of
+        the run if a producer failed: the JSON of ``spiralctl reproduce``."""
+        err = self.error
+        return {"time_s": self.seconds, "outdir": str(self.outdir),
+                "producers": [{"name": o.producer.name, "title": o.producer.title,
+                               "files": [str(f) for f in o.files], "skipped": o.skipped,
+                               "error": o.error, "time_s": o.seconds} for o in self.outcomes],
+                **({"error": {"type": type(err).__name__, "message": str(err)}}
+                   if err else {})}
+
+    def to_text(self) -> str:
+        """How many files and figures were written and skipped, and the index: the text of
+        ``spiralctl reproduce``."""
+        done = [o for o in self.outcomes if o.files]
+        skipped = [o for o in self.outcomes if o.skipped]
+        return (f"wrote {len(self.files)} files for {len(done)} figures/tables in "
+                f"{self.seconds:.1f} s; {len(skipped)} skipped (see the index)\n"
+                f"wrote {self.index}")
+
 
 # -- analyses that no other module owns ---------------------------------------
 

@@ -24,7 +24,8 @@ THIN = {"map": "maps.map_run:run_map", "simulate": "analysis.reports:elevator_st
         "recover": "law.case:recovery_case", "trim": "analysis.reports:trim_report",
         "compare_linear": "analysis.reports:linear_report",
         "sweep": "sweep.sweep_run:sweep_run", "fleet": "jsbsim.fleet:fleet",
-        "import_jsbsim": "jsbsim.import_run:import_run"}
+        "import_jsbsim": "jsbsim.import_run:import_run",
+        "reproduce": "reproduce.reproduce:reproduce"}
 
 #: What a command module may import of a banned module: the names of what is installed,
 #: to check a flag's values before any work.
@@ -197,6 +198,41 @@ def test_import_jsbsim_json_and_text_are_the_result_object(tmp_path, capsys):
         assert d.pop(k) > 0 and want.pop(k) > 0
     _same(d, want)
     assert d["aircraft"] == "c172p" and d["alpha_range_deg"][0] < d["alpha_stall_deg"]
+
+
+@pytest.mark.parametrize("json_out", [False, True])
+def test_reproduce_json_and_text_are_the_result_object(json_out, tmp_path, monkeypatch,
+                                                       capsys):
+    from spiralctl.reproduce import reproduce as rp
+
+    def boom(outdir, aircraft):
+        raise RuntimeError("kaput")
+
+    def table(outdir, aircraft):
+        path = outdir / "t.csv"
+        path.write_text("a\n1\n")
+        return [path]
+
+    monkeypatch.setattr(rp, "REGISTRY", [rp.Producer("t", "Table 1: t", table),
+                                         rp.Producer("bad", "Figure 98: bad", boom)])
+    rep = rp.reproduce(tmp_path / "lib", progress=False)
+    assert str(rep.error) == "bad failed: RuntimeError: kaput"
+    argv = ["reproduce", "--quiet", "--out", str(tmp_path / "cli")] + (["--json"] if json_out
+                                                                      else [])
+    assert main(argv) == 2  # (the failure ends it, after the report)
+    got = capsys.readouterr()
+    assert got.err.strip() == f"spiralctl: error: {rep.error}"
+    cli, lib = str(tmp_path / "cli"), str(tmp_path / "lib")
+    if not json_out:
+        assert (re.sub(r"[0-9.]+ s;", "- s;", got.out.replace(cli, lib))
+                == re.sub(r"[0-9.]+ s;", "- s;", rep.to_text()) + "\n")
+        return
+    d, want = _payload(got.out.replace(cli, lib)), _want(rep.to_dict())
+    assert d.pop("time_s") >= 0 and want.pop("time_s") >= 0
+    for a, b in zip(d["producers"], want["producers"]):
+        assert a.pop("time_s") >= 0 and b.pop("time_s") >= 0
+    _same(d, want)
+    assert d["error"]["message"] == str(rep.error)
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):
