@@ -1,5 +1,5 @@
 """What the commands share: argument types and groups, the aircraft and the trim
-of a command, tables, JSON, files written, progress bars' switch.
+of a command, JSON, files written, progress bars' switch.
 """
 
 from __future__ import annotations
@@ -167,13 +167,6 @@ def trim_from(args):
                            thrust=thrust)
 
 
-def thrust_law_text(law, digits):
-    """'T0 + T1 V N' of a thrust law (:func:`spiralctl.analysis.reports.thrust_law_text`)."""
-    from ..analysis.reports import thrust_law_text as text
-
-    return text(law, digits)
-
-
 #: Help text of every command's --json flag (the shape is the same for all).
 JSON_HELP = ("print one JSON object on stdout instead of the text: 'command', "
              "'version', the command's results (angles in degrees, keys ending in "
@@ -269,19 +262,6 @@ def print_json(command: str, result: dict, files=None) -> None:
 
 #: Commands whose one JSON object is on stdout already in this run (reset by main).
 JSON_PRINTED: list = []
-
-
-def esc(text):
-    from ..io.output import escape
-
-    return escape(text)
-
-
-def print_table(rows, title=None):
-    """Rows (name, value, unit) aligned (:func:`spiralctl.analysis.reports.table_text`)."""
-    from ..analysis.reports import table_text
-
-    print(table_text(rows, title))
 
 
 def check_writable(path, flag, figure=False):
