@@ -124,7 +124,7 @@ class TrimReport:
         from ..io.output import escape
 
         d = self.start.as_dict(degrees=True)
-        rows = [(k, d.get(k + "_deg", d.get(k + "_deg_s", d.get(k))), unit)
+        rows = [(k, d.get(k + "_deg", d.get(k + "_deg_s", d.get(k + "_m", d.get(k)))), unit)
                 for k, unit in _TRIM_ROWS]
         if self.speed_free:
             rows += self._free_rows()

@@ -115,6 +115,18 @@ def test_trim_json_and_text_are_the_result_object(argv, capsys):
     assert ("post_pull" in d) == (de is not None)
 
 
+@pytest.mark.parametrize("phi", [40.0, 0.0])
+def test_trim_text_gives_the_turn_radius(phi, capsys):
+    """The radius of the turn's ground track, V cos(gamma) / psi_dot (inf wings level)."""
+    t = trim(default_aircraft(), 35.0, math.radians(phi), math.radians(-11.5))
+    assert main(["trim", "--phi", str(phi)]) == 0
+    row = [ln.split() for ln in capsys.readouterr().out.splitlines()
+           if ln.split()[:1] == ["turn_radius"]]
+    assert len(row) == 1 and row[0][2] == "m"
+    want = 35.0 * math.cos(t.gamma) / t.psi_dot if t.psi_dot else math.inf
+    assert float(row[0][1]) == pytest.approx(want, rel=1e-5)
+
+
 @pytest.mark.parametrize("model", ["constant-speed", "speed-free"])
 def test_compare_linear_json_and_text_are_the_result_object(model, capsys):
     from spiralctl.analysis.reports import linear_report
