@@ -419,13 +419,6 @@ def quiet_dask():
         pass
 
 
-def fmt_eig(z):
-    """An eigenvalue as short text (:func:`spiralctl.analysis.reports.eigenvalue_text`)."""
-    from ..analysis.reports import eigenvalue_text
-
-    return eigenvalue_text(z)
-
-
 def load_arg(text: str):
     """argparse type: ``NAME=KG`` (a JSBSim point mass by name or index, weight in kg)."""
     name, eq, kg = text.partition("=")

@@ -8,7 +8,7 @@ the elevator-only step and the law flown from the same gliding turn, the
 closed loop's eigenvalues at the design turn and wings level, and, with a
 reaction time, each recoverer flown with and without it. The command line
 only renders the :class:`RecoveryCase` it returns (:meth:`RecoveryCase.to_dict`
-is its ``--json``).
+is its ``--json``, :meth:`RecoveryCase.to_text` its text).
 """
 
 from __future__ import annotations
@@ -40,6 +40,11 @@ def design_for(aircraft, turn):
 #: :meth:`RecoveryCase.to_dict` names with their unit.
 SUMMARY_UNITS = {"t_recovery": "t_recovery_s", "t_wings_level": "t_wings_level_s",
                  "V_min": "V_min_m_s", "V_max": "V_max_m_s"}
+
+
+#: The names of the recoverers (:data:`spiralctl.law.law.DELAY_RECOVERERS`) in the text.
+DELAY_LABELS = {"law": "recovery law", "elevator": "alpha-command pull",
+                "pilot": "sequenced pilot"}
 
 
 def with_units(summary: dict) -> dict:
@@ -130,7 +135,106 @@ class RecoveryCase:
             out["delay"] = {"tau_s": self.tau, "d_delta_e_deg": math.degrees(self.d_delta_e),
                             **{rec: {"no_delay": with_units(a), "delayed": with_units(b)}
                                for rec, (a, b) in self.delayed.items()}}
+        out["aircraft"] = ac.name
         return out
+
+    def to_text(self) -> str:
+        """The two recoveries side by side, the notes, the closed-loop eigenvalues and,
+        with a reaction time, the delayed flights: the text of ``spiralctl recover``."""
+        lines = self._recovery_lines()
+        if self.delayed is not None:
+            lines += self._delay_lines()
+        return "\n".join(lines)
+
+    def _recovery_lines(self):
+        from ..analysis.reports import eigenvalue_text
+
+        out, turn, ac, law = self.to_dict(), self.turn, self.turn.aircraft, self.law
+        mkw = self.model != "constant-speed"
+        de = math.degrees(self.d_delta_e)
+
+        def fmt(v, spec="{:.2f}"):
+            return "never" if v is None else (spec.format(v) if isinstance(v, float) else str(v))
+
+        def yes(v, no="NO"):
+            return "yes" if v else no
+
+        e, w = out["elevator_only"], out["law"]
+        lines = [f"Recovery from V = {turn.V:g} m/s, phi0 = {math.degrees(turn.phi):g} deg, "
+                 f"gamma0 = {math.degrees(turn.gamma):g} deg, T = {self.T:g} s (alpha_stall = "
+                 f"{out['alpha_stall_deg']:g} deg)"]
+        rows = [("", f"elevator {de:+g} deg", "law", ""),
+                ("status", e["status"], w["status"], ""),
+                ("recovered (Eq. 21)", yes(e["recovered"]), yes(w["recovered"]), ""),
+                ("sustained", yes(e["sustained"]), yes(w["sustained"]),
+                 "(gamma >= gamma0 after t*, ends level/climbing)"),
+                ("time to wings level", fmt(e["t_wings_level_s"]), fmt(w["t_wings_level_s"]),
+                 "s (|phi| < 5 deg)"),
+                ("time to gamma > 0", fmt(e["t_recovery_s"]), fmt(w["t_recovery_s"]),
+                 "s (and rising)"),
+                ("height lost to t*", fmt(e["height_lost_m"], "{:.1f}"),
+                 fmt(w["height_lost_m"], "{:.1f}"), "m (to the end if no t*)"),
+                ("height lost, whole run", fmt(e["height_lost_total_m"], "{:.1f}"),
+                 fmt(w["height_lost_total_m"], "{:.1f}"), "m"),
+                ("peak load factor", fmt(e["load_factor_max"]), fmt(w["load_factor_max"]), "-"),
+                ("peak alpha", fmt(e["alpha_max_deg"]), fmt(w["alpha_max_deg"]), "deg")]
+        if mkw:
+            rows += [("V min / max", f"{e['V_min_m_s']:.1f} / {e['V_max_m_s']:.1f}",
+                      f"{w['V_min_m_s']:.1f} / {w['V_max_m_s']:.1f}",
+                      f"m/s (speed-free; thrust {self.start.thrust_law.kind} elevator only, "
+                      f"{lawmod.LAW_THRUST} with the law)"),
+                     ("overspeed / overstress",
+                      f"{'YES' if e['overspeed'] else 'no'} / {'YES' if e['overstress'] else 'no'}",
+                      f"{'YES' if w['overspeed'] else 'no'} / {'YES' if w['overstress'] else 'no'}",
+                      f"(V_NE {ac.V_NE:.4g} m/s, n_limit {ac.n_limit:g})")]
+        wd = max(len(r[0]) for r in rows)
+        for name, a, b, unit in rows:
+            lines.append(f"  {name:<{wd}}  {a:>16}  {b:>10}  {unit}")
+        for label, r in (("elevator only", self.elevator_only), ("law", self.flown)):
+            if r.status != "completed":
+                lines.append(f"  note ({label}): {r.message}")
+        if self.note:
+            lines.append(f"  note: {self.note}")
+        dp = out["design_point"]
+        lines.append(f"Closed-loop eigenvalues [1/s] (law designed at V = {dp['V_m_s']:g} m/s, "
+                     f"phi = {dp['phi_deg']:g} deg, gamma = {dp['gamma_deg']:g} deg):")
+        for key, what in (("lateral", "lateral design model, A - B K"),
+                          ("short_period", "elevator design model (alpha, q, integral)"),
+                          ("full", "full linear airframe + servos + integrator, at the design "
+                                   "turn")):
+            lines.append(f"  {what}:")
+            lines.append("    " + ", ".join(eigenvalue_text(z) for z in self.eigenvalues[key]))
+        lines.append(f"  full loop wings level at gamma = {math.degrees(law.params.gamma_ref):g} "
+                     "deg (where the recovery ends):")
+        lines.append("    " + ", ".join(eigenvalue_text(z)
+                                        for z in self.eigenvalues_wings_level["full"]))
+        return lines
+
+    def _delay_lines(self):
+        def f(v, spec="{:.1f}"):
+            return "never" if v is None else spec.format(v)
+
+        de, tau = math.degrees(self.d_delta_e), self.tau
+        lines = [f"Reaction time: the controls as flown (elevator {de:+g} deg step at t = 0, "
+                 f"aileron and rudder at trim) until t = {tau:g} s, then the recovery; "
+                 "heights from t = 0 to t* (Eq. 21), or to the end if never",
+                 f"  {'':<20} {'height lost [m]':>16} {'':>10} {'t* [s]':>8} {'':>8} "
+                 f"{'extra':>8}  {'sustained':>9} {'':>5}",
+                 f"  {'':<20} {'no delay':>16} {f'{tau:g} s':>10} {'no delay':>8} "
+                 f"{f'{tau:g} s':>8} {'[m]':>8}  {'no delay':>9} {f'{tau:g} s':>5}"]
+        for rec, (a, b) in self.delayed.items():
+            extra = (b["height_lost_m"] - a["height_lost_m"]) \
+                if a["recovered"] and b["recovered"] else None
+            ha = f(a["height_lost_m"]) + ("" if a["recovered"] else "*")
+            hb = f(b["height_lost_m"]) + ("" if b["recovered"] else "*")
+            lines.append(f"  {DELAY_LABELS[rec]:<20} {ha:>16} {hb:>10} "
+                         f"{f(a['t_recovery'], '{:.2f}'):>8} {f(b['t_recovery'], '{:.2f}'):>8} "
+                         f"{'-' if extra is None else f(extra):>8}  "
+                         f"{'yes' if a['sustained'] else 'no':>9} "
+                         f"{'yes' if b['sustained'] else 'no':>5}")
+        if any(not (a["recovered"] and b["recovered"]) for a, b in self.delayed.values()):
+            lines.append("  * not recovered within T: height lost to the end of the flight")
+        return lines
 
 
 def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-speed",

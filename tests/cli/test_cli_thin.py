@@ -247,6 +247,22 @@ def test_reproduce_json_and_text_are_the_result_object(json_out, tmp_path, monke
     assert d["error"]["message"] == str(rep.error)
 
 
+def test_recover_json_and_text_are_the_result_object(capsys):
+    from spiralctl.law.case import recovery_case
+
+    t = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
+    case = recovery_case(t, math.radians(-5), 5.0, tau=1.0)
+    argv = ["recover", "--T", "5", "--delay", "1"]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert text == case.to_text() + "\n"
+    assert "Reaction time" in text and "Closed-loop eigenvalues" in text
+    assert main(argv + ["--json"]) == 0
+    d = _payload(capsys.readouterr().out)
+    _same(d, _want(case.to_dict()))
+    assert d["aircraft"] == t.aircraft.name and d["delay"]["tau_s"] == 1.0
+
+
 def test_map_json_and_text_are_the_result_objects(capsys):
     from spiralctl.maps.map_run import run_map
 
