@@ -682,6 +682,12 @@ def fleet(names=None, *, speed_factors=SPEED_FACTORS, phi=None, gammas=GAMMAS, t
             progress(name, got, False)
 
     if scheduler is None:
+        if todo:
+            # (on a fresh installation every entry of the kernel then compiles at
+            # once while the first aircraft is probed, not one by one as needed)
+            from ..maps import kernel
+
+            kernel.prefetch(kernel.ALL_ENTRIES)
         for name in todo:
             finish(name, aircraft_rows(name, settings))
     elif todo:
