@@ -54,6 +54,8 @@ __all__ = [
     "default_aircraft",
     "default_aircraft_path",
     "DRAG_KEYS",
+    "DRAG_BETA_KEY",
+    "DRAG_BETA_MAX",
     "PROPULSION_KEYS",
     "THRUST_MODELS",
     "N_LIMIT_DEFAULT",
@@ -85,6 +87,13 @@ PARAM_NAMES = PHYSICAL_NAMES + tuple(
 #: polynomial ``CD`` in alpha, or ``CD0`` with ``span_efficiency`` (Oswald e)
 #: or ``induced_drag_factor`` (k in CD = CD0 + k CL^2).
 DRAG_KEYS = ("CD", "CD0", "span_efficiency", "induced_drag_factor")
+#: Optional [aero] key of the drag due to sideslip (the speed-free model only): the
+#: term ``CD_beta |beta|`` added to the drag coefficient [1/rad, >= 0]; 0 if absent.
+DRAG_BETA_KEY = "CD_beta"
+#: Largest plausible drag due to sideslip [1/rad]: a whole fuselage side on to the flow
+#: has a drag coefficient of order 1 on the wing area of a light aircraft, reached at
+#: beta = 90 deg (JSBSim's Cessnas carry 0.17; a value of tens is a unit error).
+DRAG_BETA_MAX = 5.0
 #: Keys of [aero] that say in which axes the lateral-directional derivatives are
 #: given: ``axes = "body"`` (default) or ``"stability"`` at ``axes_alpha``.
 AXES_KEYS = ("axes", "axes_alpha")
@@ -232,6 +241,9 @@ class Aircraft:
     #: Drag coefficient as polynomial coefficients in alpha [rad] (None: no drag
     #: model; the speed-free model needs one).
     drag: tuple | None = None
+    #: Drag due to sideslip: the term ``CD_beta |beta|`` of the drag coefficient [1/rad]
+    #: (speed-free model; 0: none).
+    drag_beta: float = 0.0
     #: Thrust model of the speed-free model: "trim", "idle" or "max" (THRUST_MODELS).
     thrust_model: str = "trim"
     idle_thrust: float = 0.0  #: Thrust at idle [N].
@@ -788,7 +800,7 @@ def _body_axes(given, aero, fail):
 
 def _speed_free_known(known):
     """Add the speed-free model's optional keys to the known keys of each table."""
-    known["aero"] |= set(DRAG_KEYS) | set(AXES_KEYS)
+    known["aero"] |= set(DRAG_KEYS) | set(AXES_KEYS) | {DRAG_BETA_KEY}
     known["propulsion"] = set(PROPULSION_KEYS)
     for (t, k) in _SPEED_FREE_KEYS:
         known[t].add(k)
@@ -801,7 +813,8 @@ def _speed_free_data(doc, values, aero, fail):
     CD = CD0 + k CL^2 on the linear lift curve CL = CL0 + CLa alpha (the
     alpha = 0 coefficients), expanded as a quadratic in alpha; k is
     ``induced_drag_factor`` or 1 / (pi e AR) from ``span_efficiency`` e and
-    the aspect ratio AR = b^2 / S.
+    the aspect ratio AR = b^2 / S. ``aero.CD_beta`` adds the drag due to
+    sideslip ``CD_beta |beta|`` (per rad, in [0, DRAG_BETA_MAX]) to either.
     """
     out = {}
     for (t, k), (dim, check, why) in _SPEED_FREE_KEYS.items():
@@ -862,12 +875,34 @@ def _speed_free_data(doc, values, aero, fail):
     if "drag" in out and any(c != 0 for c in out["drag"]) and np.polynomial.polynomial.polyval(
             0.0, out["drag"]) < 0:
         fail("aero.CD", "drag coefficient at alpha = 0 is negative")
+    if DRAG_BETA_KEY in a:
+        out["drag_beta"] = _drag_beta(a[DRAG_BETA_KEY], "drag" in out, fail)
     return out
+
+
+def _drag_beta(v, has_drag, fail):
+    """The value of ``aero.CD_beta`` [1/rad], checked (a plain number, per rad)."""
+    key = f"aero.{DRAG_BETA_KEY}"
+    if not has_drag:
+        fail(key, "needs a drag model (aero.CD, or aero.CD0 with its induced drag)")
+    if not _finite_number(v):
+        fail(key, f"must be a number (per rad), not {v!r}")
+    v = float(v)
+    if v < 0:
+        fail(key, f"must be >= 0 (drag grows with sideslip either way), got {v:.6g}")
+    if v > DRAG_BETA_MAX:
+        fail(key, f"{v:.6g} per rad is implausible (at most {DRAG_BETA_MAX:g}; is it per "
+                  "degree?)")
+    return v
 
 
 def _suggest(word, choices):
     same_but_case = [c for c in choices if c.lower() == word.lower()]
-    close = same_but_case or difflib.get_close_matches(word, sorted(choices), n=1)
+    # A close key of the same coefficient first (its first two letters: Cnbeta is Cnb,
+    # not CD_beta), then any close key.
+    same_coef = sorted(c for c in choices if c[:2] == word[:2])
+    close = (same_but_case or difflib.get_close_matches(word, same_coef, n=1)
+             or difflib.get_close_matches(word, sorted(choices), n=1))
     return f" (did you mean {escape(repr(close[0]))}?)" if close else ""
 
 

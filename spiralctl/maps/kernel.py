@@ -244,7 +244,7 @@ def classify_chunk(x0, u0, V, P, gamma0, *, T, alpha_stall, alpha_none, dT, step
         runs below the stall limit stop at t*).
     speed_free : bool
         Fly the speed-free model (:data:`spiralctl.models.SPEED_FREE`): `P`
-        is then its per-cell parameter vectors, shape (P + 6, n)
+        is then its per-cell parameter vectors, shape (P + 7, n)
         (:func:`spiralctl.models.batch_params`), and a step that meets
         Eq. (21) only by exceeding `v_ne` [m/s] or the load factor `n_limit`
         before t* is refused (classes ``overspeed``, ``overstress``).

@@ -34,7 +34,7 @@ V at index 9), right-hand side ``spiralctl.model.generated_free.rhs_q(x, u, P)``
 (numpy, broadcasting) or ``spiralctl.model.generated_scalar_free.rhs_q(x, u, P)``
 (scalar, for numba), outputs ``outputs_q(x, u, P)`` (sin gamma, its rate, load
 factor, ...), height rate ``ned_q(x)[2]`` (= V sin gamma with V from the
-state); per-cell parameters ``P`` of shape (P + 6, n) from
+state); per-cell parameters ``P`` of shape (P + 7, n) from
 :func:`batch_params` (the aircraft's parameters, the drag polynomial, and the
 thrust law ``T = T_0 + T_1 V`` whose ``T_0`` is each cell's trim thrust when
 the thrust is held at trim). The initial state of a cell is its constant-speed
@@ -73,7 +73,8 @@ __all__ = [
     "FREE_PARAM_NAMES",
 ]
 
-#: Parameter vector of the speed-free model: ``PARAM_NAMES``, then CD_0..CD_3, T_0, T_1.
+#: Parameter vector of the speed-free model: ``PARAM_NAMES``, then CD_0..CD_3, CD_beta,
+#: T_0, T_1.
 FREE_PARAM_NAMES = _gf.PARAM_NAMES
 _N_BASE = len(_gc.PARAM_NAMES)
 
@@ -107,7 +108,7 @@ class ThrustLaw:
 
 
 def free_params(aircraft: Aircraft, law: ThrustLaw | tuple = (0.0, 0.0)) -> np.ndarray:
-    """Parameter vector of the speed-free model (:data:`FREE_PARAM_NAMES`), shape (P + 6,).
+    """Parameter vector of the speed-free model (:data:`FREE_PARAM_NAMES`), shape (P + 7,).
 
     Parameters
     ----------
@@ -134,7 +135,8 @@ def free_params(aircraft: Aircraft, law: ThrustLaw | tuple = (0.0, 0.0)) -> np.n
                          "span_efficiency or induced_drag_factor)")
     T0, T1 = (law.T_0, law.T_1) if isinstance(law, ThrustLaw) else law
     cd = list(aircraft.drag) + [0.0] * (MAX_POLY_TERMS - len(aircraft.drag))
-    return np.concatenate([aircraft.param_vector(), cd, [float(T0), float(T1)]])
+    return np.concatenate([aircraft.param_vector(), cd, [float(aircraft.drag_beta)],
+                           [float(T0), float(T1)]])
 
 
 def trim_thrust(x, u, V, P):
@@ -143,7 +145,7 @@ def trim_thrust(x, u, V, P):
     ``V'`` is linear in T with slope ``cos(beta) / m``, so the thrust is
     ``-m V'(T = 0) / cos(beta)``. Broadcasts over a batch: x (7, n), u
     (3, n), V (n,), P a speed-free parameter vector (its thrust terms are
-    ignored) of shape (P + 6,) or (P + 6, n).
+    ignored) of shape (P + 7,) or (P + 7, n).
     """
     x = np.asarray(x, float)
     V = np.asarray(V, float)
@@ -157,7 +159,7 @@ def trim_thrust(x, u, V, P):
 
 
 def batch_params(aircraft: Aircraft, x, u, V, kind: str | None = None) -> np.ndarray:
-    """Per-case speed-free parameter vectors for n trims at once, shape (P + 6, n).
+    """Per-case speed-free parameter vectors for n trims at once, shape (P + 7, n).
 
     For the batch engine: each column is :func:`free_params` with the
     thrust law of `kind` (default ``aircraft.thrust_model``); for ``"trim"``

@@ -10,7 +10,7 @@ tests/model/test_speed_free.py checks that this file is what the model gives.
 # flake8: noqa
 from math import sin, cos, tan, asin, sqrt
 
-N_PARAMS = 124
+N_PARAMS = 125
 
 
 def rhs_q(x, u, P):
@@ -150,8 +150,9 @@ def rhs_q(x, u, P):
     CD_1 = P[119]
     CD_2 = P[120]
     CD_3 = P[121]
-    T_0 = P[122]
-    T_1 = P[123]
+    CD_beta = P[122]
+    T_0 = P[123]
+    T_1 = P[124]
     _c0 = cos(beta)
     _c1 = 1/_c0
     _c2 = (1/4)*_c1
@@ -186,7 +187,7 @@ def rhs_q(x, u, P):
     _c31 = 2*_c0
     _c32 = _c14*(_c0*_c17*_c7 + _c16*_c31*_c9 + 2*_c24*_c8)
     _c33 = V**2*_c4
-    _c34 = _c3*(_c30*_c33*_c8 + _c31*(2*T_0 + 2*T_1*V - _c33*(CD_0 + alpha*(CD_1 + alpha*(CD_2 + CD_3*alpha)))))
+    _c34 = _c3*(_c30*_c33*_c8 + _c31*(2*T_0 + 2*T_1*V - _c33*(CD_0 + CD_beta*abs(beta) + alpha*(CD_1 + alpha*(CD_2 + CD_3*alpha)))))
     _c35 = 4*q
     _c36 = Ixz*_c35
     _c37 = 2*delta_a
@@ -273,8 +274,9 @@ def outputs_q(x, u, P):
     CD_1 = P[119]
     CD_2 = P[120]
     CD_3 = P[121]
-    T_0 = P[122]
-    T_1 = P[123]
+    CD_beta = P[122]
+    T_0 = P[123]
+    T_1 = P[124]
     _c0 = e1**2
     _c1 = e2**2
     _c2 = e0**2 + e3**2
@@ -325,7 +327,7 @@ def outputs_q(x, u, P):
     _c47 = 2*Cy0_0 + _c46*p*(Cyp_0 + alpha*(Cyp_1 + alpha*(Cyp_2 + Cyp_3*alpha))) + _c46*r*(Cyr_0 + alpha*(Cyr_1 + alpha*(Cyr_2 + Cyr_3*alpha))) + 2*alpha*(Cy0_1 + alpha*(Cy0_2 + Cy0_3*alpha)) + 2*beta*(Cyb_0 + alpha*(Cyb_1 + alpha*(Cyb_2 + Cyb_3*alpha))) + 2*delta_r*(Cydr_0 + alpha*(Cydr_1 + alpha*(Cydr_2 + Cydr_3*alpha)))
     _c48 = T_1*V
     _c49 = V**2*_c31
-    _c50 = _c49*(CD_0 + alpha*(CD_1 + alpha*(CD_2 + CD_3*alpha)))
+    _c50 = _c49*(CD_0 + CD_beta*abs(beta) + alpha*(CD_1 + alpha*(CD_2 + CD_3*alpha)))
     return (
         _c3*(-_c14 + 2*_c4*_c5*_c6),
         _c3*(-_c45*_c5*(_c10*_c4 + _c11*_c21) - (e0*p + e2*r - e3*q)*(-_c12*e1 + _c17*_c22 - _c19*_c24 + _c20 - _c23*e1 + _c26) + (e0*q - e1*r + e3*p)*(_c12*e2 + _c15*_c19 - _c18 - _c22*_c25 + _c23*e2 + _c27) - (e0*r + e1*q - e2*p)*(_c12*e3 + _c15 + _c17 - _c18*_c19 + _c20*_c22 - _c23*e3) - (e1*p + e2*q + e3*r)*(-_c12*e0 + _c19*_c26 - _c22*_c27 + _c23*e0 - _c24 + _c25) - 1/4*(-_c10*_c11*_c7 + _c21*_c4*_c7 + _c5*_c9)*(_c28*(8*_c36*_c8 + _c44*_c47) - _c34*(_c30*(_c47*_c49*_c7 + 2*_c5*(2*T_0 + 2*_c48 - _c50)) + 4*_c35*(_c14 + _c16*_c33))*tan(beta) + _c37*p - _c38*r)),
@@ -472,8 +474,9 @@ def rhs_outputs_q(x, u, P):
     CD_1 = P[119]
     CD_2 = P[120]
     CD_3 = P[121]
-    T_0 = P[122]
-    T_1 = P[123]
+    CD_beta = P[122]
+    T_0 = P[123]
+    T_1 = P[124]
     _c0 = cos(beta)
     _c1 = 1/_c0
     _c2 = CLadot_0 + alpha*(CLadot_1 + alpha*(CLadot_2 + CLadot_3*alpha))
@@ -521,7 +524,7 @@ def rhs_outputs_q(x, u, P):
     _c44 = _c30*_c41 + _c43
     _c45 = _c16*(_c10*_c40 + _c44)
     _c46 = V**2*_c4
-    _c47 = _c3*(_c37*_c46*_c8 + _c39*(2*T_0 + 2*T_1*V - _c46*(CD_0 + alpha*(CD_1 + alpha*(CD_2 + CD_3*alpha)))))
+    _c47 = _c3*(_c37*_c46*_c8 + _c39*(2*T_0 + 2*T_1*V - _c46*(CD_0 + CD_beta*abs(beta) + alpha*(CD_1 + alpha*(CD_2 + CD_3*alpha)))))
     _c48 = _c11*(4*_c45 + _c47)*tan(beta)
     _c49 = 4*q
     _c50 = Ixz*_c49

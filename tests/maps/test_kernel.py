@@ -784,7 +784,9 @@ def test_speed_free_chunk_checks_its_parameters(ac):
     the constant-speed model's): the constant-speed model's are refused."""
     from spiralctl.errors import InputError
 
-    with pytest.raises(InputError, match="124 parameters"):
+    from spiralctl.model import generated_scalar_free as gsf
+
+    with pytest.raises(InputError, match=f"{gsf.N_PARAMS} parameters"):
         kernel.classify_chunk(np.zeros((7, 1)), np.zeros((3, 1)), np.array([35.0]),
                               ac.param_vector(), np.zeros(1), T=1.0, alpha_stall=0.3,
                               alpha_none=1.0, dT=np.array([-0.1]), step_tol=1e-3,
