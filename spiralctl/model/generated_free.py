@@ -9,7 +9,16 @@ Every function is plain numpy and broadcasts like those of generated.py.
 """
 # fmt: off
 # flake8: noqa
-from numpy import sin, cos, tan, arcsin, sqrt, sign
+from numpy import sin, cos, tan, arcsin, sqrt, sign, where
+
+#: |beta| [rad] within which d|beta|/dbeta is 0, as at beta = 0 (the round-off of a
+#: symmetric trim's sideslip; spiralctl/model/symbolic.py, BETA_CORNER).
+BETA_CORNER = 1e-09
+
+
+def corner_sign(x):
+    """d|x|/dx: the sign of x, 0 within BETA_CORNER of x = 0 (the mean of the sides)."""
+    return where(abs(x) > BETA_CORNER, sign(x), 0.0)
 
 STATE_NAMES = ('alpha', 'beta', 'p', 'q', 'r', 'phi', 'theta', 'V')
 QSTATE_NAMES = ('alpha', 'beta', 'p', 'q', 'r', 'e0', 'e1', 'e2', 'e3', 'V')
@@ -196,7 +205,7 @@ def jac_x(x, u, P):
     _c112 = _c0*_c7
     _c113 = g*(_c0*_c104 - _c112*_c64 + _c32*_c62)
     _c114 = 2*_c0
-    _c115 = CD_beta*_c109*_c93*sign(beta) + _c108*_c114 - _c109*_c114*_c97 - _c110*_c32
+    _c115 = CD_beta*_c109*_c93*corner_sign(beta) + _c108*_c114 - _c109*_c114*_c97 - _c110*_c32
     _c116 = (1/4)*b
     _c117 = _c0*_c99
     _c118 = _c116*_c28*_c95

@@ -266,11 +266,20 @@ from numpy import sin, cos, tan, arcsin, sqrt
 
 
 class _NumpyPrinter(PythonCodePrinter):
-    """The printer of the numpy modules: ``sign(x)`` as numpy's (it broadcasts, and is 0
-    at x = 0 as sympy's is), not the scalar conditional of PythonCodePrinter."""
+    """The printer of the numpy modules: ``sign(x)`` (the derivative of ``|x|``) as the
+    speed-free module's ``corner_sign`` (broadcasting; 0 at x = 0 as sympy's, and
+    within :data:`BETA_CORNER` of it), not the scalar conditional of PythonCodePrinter."""
 
     def _print_sign(self, e):
-        return f"sign({self._print(e.args[0])})"
+        return f"corner_sign({self._print(e.args[0])})"
+
+
+#: |beta| [rad] within which the speed-free Jacobians take d|beta|/dbeta = 0, as at
+#: beta = 0: the trim of a symmetric aircraft has beta = 0 only to round-off (1e-16 ..
+#: 1e-14 rad measured), and a sign taken from round-off would give the linear model
+#: one side's slope of the corner instead of their mean; any sideslip a real trim has
+#: is orders of magnitude larger (0.02 deg = 3.5e-4 rad is the smallest measured).
+BETA_CORNER = 1e-9
 
 
 def _function(name, args, exprs, doc):
@@ -610,15 +619,17 @@ class FreeModel:
     * the drag due to sideslip ``CD_beta |beta|`` (light aircraft carry one:
       JSBSim's Cessnas 0.17 per rad). It is not differentiable at beta = 0.
       The exact Jacobians take ``d|beta|/dbeta = sign(beta)``, which is 0 at
-      beta = 0 (sympy's derivative of ``Abs``, printed as numpy's ``sign``,
-      which is 0 there as well): the mean of the two one-sided slopes, which
-      is what a central difference gives (JSBSim's linearisation, the
-      importer's probes), and the only value that keeps the linear model of
-      a symmetric trim (wings level, beta = 0) mirror-symmetric, its
-      lateral and longitudinal motions uncoupled, as without the term. Off
-      beta = 0 (every turn) the Jacobian is the exact derivative. The
-      compiled kernel integrates the nonlinear equations only, with
-      ``abs(beta)``.
+      beta = 0 (sympy's derivative of ``Abs``; the generated module's
+      ``corner_sign``, numpy's ``sign`` but 0 within :data:`BETA_CORNER` of
+      beta = 0 too, where a symmetric aircraft's trim puts its sideslip to
+      round-off): the mean of the two one-sided slopes, which is what a
+      central difference gives (JSBSim's linearisation, the importer's
+      probes), and the only value that keeps the linear model of a symmetric
+      trim (beta = 0) mirror-symmetric, wings level its lateral and
+      longitudinal motions uncoupled, as without the term. Off beta = 0
+      (every asymmetric aircraft's turn) the Jacobian is the exact
+      derivative. The compiled kernel integrates the nonlinear equations
+      only, with ``abs(beta)``.
 
     Attributes
     ----------
@@ -732,9 +743,18 @@ Every function is plain numpy and broadcasts like those of generated.py.
 """
 # fmt: off
 # flake8: noqa
-from numpy import sin, cos, tan, arcsin, sqrt, sign
+from numpy import sin, cos, tan, arcsin, sqrt, sign, where
 
-'''
+#: |beta| [rad] within which d|beta|/dbeta is 0, as at beta = 0 (the round-off of a
+#: symmetric trim's sideslip; spiralctl/model/symbolic.py, BETA_CORNER).
+BETA_CORNER = %r
+
+
+def corner_sign(x):
+    """d|x|/dx: the sign of x, 0 within BETA_CORNER of x = 0 (the mean of the sides)."""
+    return where(abs(x) > BETA_CORNER, sign(x), 0.0)
+
+''' % BETA_CORNER
 
 
 def generate_free() -> str:

@@ -121,6 +121,32 @@ def test_jacobian_at_zero_sideslip_is_the_central_difference(ac, acb):
     assert np.all(A[7, [1, 2, 4, 5]] == 0.0)
 
 
+def test_jacobian_within_round_off_of_zero_sideslip_is_the_one_at_zero(ac, acb):
+    """A symmetric aircraft trims at beta = 0 only to round-off (1e-16 rad): there, as
+    within BETA_CORNER, the Jacobian is that of beta = 0, not one side's; beyond it
+    (1e-6 rad, far below any real trim's sideslip) it is the exact one-sided slope."""
+    from spiralctl.model import generated_free as gf
+
+    assert gf.BETA_CORNER == symbolic.BETA_CORNER
+    sft = speed_free_turn(trim(ac, 35.0, 0.0, math.radians(-6.0)))
+    x, u = sft.x.copy(), sft.u
+    Pb = F.params(acb, sft.thrust_law)
+    x[1] = 0.0
+    A0, _ = F.jacobians(x, u, None, Pb)
+    kink = 0.5 * ac.rho * x[7] ** 2 * ac.S * CD_BETA / ac.m
+    P0 = F.params(ac, sft.thrust_law)
+    # (the corner adds nothing; the term itself, CD_beta |beta|, moves dV'/dV by 1e-9)
+    for b in (1e-16, -1e-16, 0.5 * symbolic.BETA_CORNER):
+        x[1] = b
+        np.testing.assert_allclose(F.jacobians(x, u, None, Pb)[0],
+                                   F.jacobians(x, u, None, P0)[0], rtol=1e-8, atol=1e-15)
+    for b in (1e-6, -1e-6):
+        x[1] = b
+        A, _ = F.jacobians(x, u, None, Pb)
+        assert A[7, 1] - A0[7, 1] == pytest.approx(-math.copysign(kink, b), rel=1e-5)
+    assert list(gf.corner_sign(np.array([-1.0, -1e-12, 0.0, 1e-12, 1.0]))) == [-1, 0, 0, 0, 1]
+
+
 def test_control_linearize_agrees_with_the_exact_jacobian(acb):
     """python-control's forward-difference linearisation of the speed-free nlsys (eps 1e-6,
     far from the corner: beta -0.56 deg) agrees with about_turn's exact A, B."""
