@@ -12,8 +12,10 @@ are not touched) without one feature the speed-free model has no term for:
 ``no sideslip drag``
     the drag axis's functions of the sideslip removed (the c172p, c172r, c182,
     pa28, c310, J3Cub and sgs126 carry a drag ``CD_beta |beta|``; at a trim sideslip
-    of a degree its one-sided slope is in JSBSim's dV'/dbeta, while the
-    model's drag ``qbar S CD(alpha)`` does not see beta);
+    of a degree its one-sided slope is in JSBSim's dV'/dbeta; the model's drag
+    ``qbar S (CD(alpha) + CD_beta |beta|)`` has it too, imported as
+    ``aero.CD_beta``, so this row now checks that the import follows JSBSim's
+    sideslip drag: with it and without it the phugoid is JSBSim's);
 ``Re and Mach frozen``
     every lookup of the Reynolds number (``aero/Re``) and of the Mach number
     (``velocities/mach``) reads a constant instead, its value at the trim

@@ -79,6 +79,8 @@ __all__ = [
     "NEW_TERMS",
     "loader_knows_new_terms",
     "speed_free_limits",
+    "sideslip_drag",
+    "SideslipDrag",
 ]
 
 #: Keys the model gained for real aircraft; omitted with ``new_terms=False``
@@ -174,9 +176,36 @@ UNMODELLED_WARN = 0.01
 #: ln V (|dC/d ln V|: JSBSim's tables in Reynolds or Mach number) warns.
 SPEED_WARN = 1e-4
 #: Relative speed step of that measurement, and the sideslip step [rad] of the drag's
-#: one-sided slopes in beta.
+#: one-sided slopes in beta either side of beta = 0 (:func:`sideslip_drag`).
 H_SPEED = 0.05
 H_BETA_DRAG = math.radians(0.1)
+#: A drag due to sideslip below this [1/rad] in magnitude is written as 0 (JSBSim's
+#: aircraft without one measure 0 to round-off).
+CD_BETA_ZERO = 1e-6
+
+
+@dataclass(frozen=True)
+class SideslipDrag:
+    """JSBSim's drag due to sideslip as :func:`sideslip_drag` measured it.
+
+    Attributes
+    ----------
+    value : float
+        CD_beta [1/rad] of the model's term ``CD_beta |beta|`` (>= 0), the file's
+        ``aero.CD_beta``.
+    down, up : float
+        The one-sided slopes dCD/dbeta [1/rad] below and above beta = 0.
+    alpha : float
+        alpha [rad] it was measured at.
+    where : str
+        At which state (for the file's note).
+    """
+
+    value: float
+    down: float
+    up: float
+    alpha: float
+    where: str
 
 
 @dataclass(frozen=True)
@@ -496,7 +525,8 @@ def _kinks(a, y, lo, hi):
     return tuple(out)
 
 
-def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4), local=None) -> tuple[dict, tuple]:
+def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4), local=None,
+              cd_beta: float = 0.0) -> tuple[dict, tuple]:
     """Fit every derivative of the model over `alpha_range` [rad].
 
     CL0 + CLa(alpha) alpha and Cm0 + Cma(alpha) alpha together fit the
@@ -508,7 +538,9 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4), local=None) -> tup
     `local`, a :class:`Probe` of three alphas a0 - h, a0, a0 + h, makes
     every fit pass through JSBSim's value and local slope in alpha (the
     secant over +-h) at a0, so that the linearisation at a0 is JSBSim's.
-    Every coefficient is at most :data:`COEFF_MAX`, and CLa(alpha) stays
+    The drag's match is JSBSim's drag less the model's drag due to sideslip
+    ``cd_beta |beta|`` at the local probe's sideslip (the polar itself is at
+    zero sideslip). Every coefficient is at most :data:`COEFF_MAX`, and CLa(alpha) stays
     positive from alpha = 0 (or the range's low end, if lower) to its high
     end, as the loader requires.
 
@@ -542,7 +574,7 @@ def fit_probe(pr: Probe, alpha_range=None, static_deg=(4, 4), local=None) -> tup
                "Cl": ls["Cl"] - ld["Clda"] * da - ld["Cldr"] * dr - ld["Clb"] * be
                - ld["Clp"] * ph - ld["Clr"] * rh,
                "Cn": ls["Cn"] - ld["Cnda"] * da - ld["Cndr"] * dr - ld["Cnb"] * be
-               - ld["Cnp"] * ph - ld["Cnr"] * rh, "CD": ls["CD"]}
+               - ld["Cnp"] * ph - ld["Cnr"] * rh, "CD": ls["CD"] - cd_beta * abs(be)}
 
     def at(series, slope=False):  # the match of one series at a0, or None
         if local is None:
@@ -750,13 +782,15 @@ def import_jsbsim(aircraft: str, out=None, *, V: float = 35.0, altitude: float =
     if local is not None and not rng[0] - 1e-9 <= local.alpha[1] <= rng[1] + 1e-9:
         raise InputError(f"--match-alpha {match_alpha_deg:g} deg lies outside the fitted "
                          f"range {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg")
-    extra = ()
-    if local is not None and new_terms:
+    extra, side = (), None
+    if new_terms:
         cmd, st = ((jt.cmd, (jt.beta, jt.p, jt.q, jt.r)) if match_turn is not None
                    else ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 0.0)))
-        extra = speed_free_limits(fresh(), V, float(local.alpha[1]), cmd, st)
+        if local is not None:
+            extra = speed_free_limits(fresh(), V, float(local.alpha[1]), cmd, st)
+        side = _sideslip_drag_of(fresh(), V, local, cmd, st, a1g, rng, match_turn is not None)
     fits, rng, warns, text = _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms,
-                                       fdm, idle, extra)
+                                       fdm, idle, extra, side)
     if out is not None:
         from ..io.output import write_text
 
@@ -843,24 +877,48 @@ def _fit_range(pr, aircraft, V, a_stall, alpha_range_deg):
     return rng, a1g
 
 
+def sideslip_drag(fdm: FDM, V: float, alpha: float, commands=(0.0, 0.0, 0.0),
+                  rates=(0.0, 0.0, 0.0), where: str = "") -> SideslipDrag:
+    """JSBSim's drag due to sideslip: the corner of its drag coefficient at beta = 0.
+
+    At `alpha` [rad], the surface `commands` and the body `rates` p, q, r
+    [rad/s], hold-down on, JSBSim's CD (:meth:`FDM.coefficients`: the force
+    along the stability x-axis, as the model's drag) at beta = -h, 0, +h
+    (h = :data:`H_BETA_DRAG`) gives the one-sided slopes ``down``, ``up``;
+    the model's ``CD_beta |beta|`` is their half difference, ``(up - down) /
+    2``: a term in ``|beta|`` (JSBSim's Cessnas: 0.17 ``aero/mag-beta-rad``,
+    or a table in beta with a corner at 0) has slopes -CD_beta and +CD_beta,
+    and a smooth term in beta adds the same to both and drops out. Below
+    :data:`CD_BETA_ZERO` in magnitude, and below 0 (a drag that falls with
+    sideslip either way, which the model's term, >= 0, cannot be), the value
+    is 0.
+    """
+    p, q, r = (float(v) for v in rates)
+    fdm.command(*commands)
+
+    def cd(b_):
+        fdm.state(alpha, b_, V=V, p=p, q=q, r=r, hold=True)
+        return float(fdm.coefficients()[1])
+    c0 = cd(0.0)
+    up = (cd(H_BETA_DRAG) - c0) / H_BETA_DRAG
+    down = (c0 - cd(-H_BETA_DRAG)) / H_BETA_DRAG
+    fdm.command(0.0, 0.0, 0.0)
+    kink = (up - down) / 2
+    return SideslipDrag(kink if kink > CD_BETA_ZERO else 0.0, down, up, float(alpha), where)
+
+
 def speed_free_limits(fdm: FDM, V: float, alpha: float, commands, state) -> list:
     """Warnings for what JSBSim's aerodynamics do at a state that the speed-free model cannot.
 
     At `alpha` [rad], the surface `commands` and `state` (sideslip [rad], body
-    rates p, q, r [rad/s]), hold-down on:
-
-    * the drag's one-sided slopes in sideslip (steps of :data:`H_BETA_DRAG`
-      either side): the model's drag ``qbar S CD(alpha)`` has none (JSBSim's
-      light aircraft carry a drag ``CD_beta |beta|``), warned above
-      :data:`UNMODELLED_WARN`;
-    * each coefficient's change with the speed at a fixed alpha, sideslip and
-      non-dimensional rates, dC/d ln V (V +- :data:`H_SPEED` V, the rates
-      scaled with it): the model's coefficients do not change (JSBSim's
-      tables in Reynolds or Mach number do), warned above :data:`SPEED_WARN`.
-
-    Both reach only the speed-free model (its phugoid and, through the
-    rolling moment, its spiral); at constant speed neither V nor the drag
-    enter.
+    rates p, q, r [rad/s]), hold-down on: each coefficient's change with the
+    speed at a fixed alpha, sideslip and non-dimensional rates, dC/d ln V
+    (V +- :data:`H_SPEED` V, the rates scaled with it): the model's
+    coefficients do not change (JSBSim's tables in Reynolds or Mach number
+    do), warned above :data:`SPEED_WARN`. It reaches only the speed-free
+    model (its phugoid and, through the rolling moment, its spiral); at
+    constant speed V does not enter. (JSBSim's drag due to sideslip, which
+    the model has, is imported: :func:`sideslip_drag`.)
     """
     beta, p, q, r = (float(v) for v in state)
     fdm.command(*commands)
@@ -869,18 +927,11 @@ def speed_free_limits(fdm: FDM, V: float, alpha: float, commands, state) -> list
         k = V_ / V
         fdm.state(alpha, b_, V=V_, p=p * k, q=q * k, r=r * k, hold=True)
         return fdm.coefficients()
-    c0 = coef(V)
-    up = (coef(V, beta + H_BETA_DRAG)[1] - c0[1]) / H_BETA_DRAG
-    down = (c0[1] - coef(V, beta - H_BETA_DRAG)[1]) / H_BETA_DRAG
     dlnv = (coef(V * (1 + H_SPEED)) - coef(V * (1 - H_SPEED))) / (2 * H_SPEED)
     fdm.command(0.0, 0.0, 0.0)
     out = []
     at = (f"at alpha {math.degrees(alpha):.2f} deg, sideslip {math.degrees(beta):+.3f} deg, "
           f"V = {V:g} m/s")
-    if max(abs(up), abs(down)) > UNMODELLED_WARN:
-        out.append(f"aero.CD: JSBSim's drag changes with sideslip {at} (dCD/dbeta {down:+.4g} "
-                   f"/rad below, {up:+.4g} /rad above), a term the model's drag CD(alpha) "
-                   "does not have: the speed-free model's phugoid can differ from JSBSim's")
     big = [(n, v) for n, v in zip(_COEF, dlnv) if abs(v) > SPEED_WARN]
     if big:
         out.append("aero: JSBSim's coefficients change with the speed at a fixed alpha, "
@@ -891,7 +942,25 @@ def speed_free_limits(fdm: FDM, V: float, alpha: float, commands, state) -> list
     return out
 
 
-def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle, extra=()):
+def _sideslip_drag_of(fdm, V, local, cmd, st, a1g, rng, at_turn):
+    """:func:`sideslip_drag` where the import matches (the matched alpha, and at a turn its
+    surfaces and rates), else at the 1-g alpha at V (the low end of the fitted range if
+    that lies outside it), surfaces and rates zero."""
+    deg = math.degrees
+    if local is not None:
+        a0 = float(local.alpha[1])
+        where = (f"at the matched turn's alpha {deg(a0):.2f} deg, surfaces and body rates"
+                 if at_turn else f"at the matched alpha {deg(a0):.2f} deg, surfaces and rates "
+                                 "zero")
+        return sideslip_drag(fdm, V, a0, cmd, st[1:], where)
+    a0 = a1g if a1g is not None else rng[0]
+    return sideslip_drag(fdm, V, a0, where=f"at alpha {deg(a0):.2f} deg ("
+                         + ("the 1-g alpha" if a1g is not None else "the fitted range's low "
+                            "end") + "), surfaces and rates zero")
+
+
+def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle, extra=(),
+              side=None):
     """(fits, range, warnings, file text) of the first static degree caps whose file is usable.
 
     Each cap of :data:`_STATIC_DEGREES` is tried in turn; a file unusable for
@@ -900,7 +969,7 @@ def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle, e
     """
     why = []
     for caps in _STATIC_DEGREES:
-        fits, rng = fit_probe(pr, rng, caps, local)
+        fits, rng = fit_probe(pr, rng, caps, local, 0.0 if side is None else side.value)
         warns = _checks(pr, fits, rng, new_terms, None if local is None else local.alpha[1])
         if local is not None:
             for n, v in local.unmodelled.items():
@@ -913,7 +982,7 @@ def _fit_file(aircraft, V, pr, rng, local, a_stall, a1g, new_terms, fdm, idle, e
         if new_terms and idle is None:
             warns.append("propulsion.idle_thrust: not measured (JSBSim does not trim a wings-"
                          f"level free glide at V = {V:g} m/s): the speed-free model takes 0 N")
-        text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle)
+        text = _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle, side)
         bad = _usable(text, pr, rng, a1g)
         if bad is None:
             return fits, rng, warns, text
@@ -1139,13 +1208,13 @@ _AERO_ORDER = ("CL0", "CLa", "CLq", "CLde", "CLadot", "Cm0", "Cma", "Cmq", "Cmde
                "Cn0", "Cnb", "Cnp", "Cnr", "Cnda", "Cndr")
 
 
-def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None):
+def _file_text(pr, fits, rng, a_stall, new_terms, fdm, warns, idle=None, side=None):
     """The aircraft file: its header and data sections, then the [notes] of every key."""
     rtxt = f"alpha {math.degrees(rng[0]):.1f}..{math.degrees(rng[1]):.1f} deg"
     L = []
     _write_header(L.append, pr, rng, rtxt, warns)
-    _write_data(L.append, pr, fits, rng, a_stall, new_terms, idle)
-    _write_notes(L.append, pr, fits, new_terms, idle, rtxt)
+    _write_data(L.append, pr, fits, rng, a_stall, new_terms, idle, side)
+    _write_notes(L.append, pr, fits, new_terms, idle, rtxt, side)
     return "\n".join(L) + "\n"
 
 
@@ -1184,7 +1253,7 @@ def _write_header(w, pr, rng, rtxt, warns):
     w("")
 
 
-def _write_data(w, pr, fits, rng, a_stall, new_terms, idle):
+def _write_data(w, pr, fits, rng, a_stall, new_terms, idle, side=None):
     """The sections [mass] to [aero] (and [propulsion]): the values, in JSBSim's units."""
     deg = math.degrees
     mp, geo = pr.mass, pr.geometry
@@ -1227,6 +1296,8 @@ def _write_data(w, pr, fits, rng, a_stall, new_terms, idle):
     if drag:
         f = fits["CD"]
         w(f"CD = {_poly_text(f.coeffs)}  # fit residual {100 * f.residual:.2f} %")
+    if drag and side is not None:
+        w(f"CD_beta = {_fmt(side.value)}  # per rad, drag due to sideslip CD_beta |beta|")
     if drag and idle is not None:
         w("")
         w("[propulsion]")
@@ -1234,7 +1305,7 @@ def _write_data(w, pr, fits, rng, a_stall, new_terms, idle):
     w("")
 
 
-def _write_notes(w, pr, fits, new_terms, idle, rtxt):
+def _write_notes(w, pr, fits, new_terms, idle, rtxt, side=None):
     """The [notes] section: where each value comes from (JSBSim property, method, fit)."""
     deg = math.degrees
     mp = pr.mass
@@ -1289,6 +1360,14 @@ def _write_notes(w, pr, fits, new_terms, idle, rtxt):
           f'it), zero sideslip, rates, aileron and rudder, engine off, hold-down on; fitted over '
           f'{rtxt}, degree {len(f.coeffs) - 1}, fit residual {100 * f.residual:.2f} % (max error '
           f'/ max value){_kink_text(f)}."')
+    if drag and side is not None:
+        w(f'CD_beta = "Drag due to sideslip of the speed-free model, the term CD_beta |beta| of '
+          f'its drag coefficient: half the difference of JSBSim\'s one-sided slopes dCD/dbeta '
+          f'at beta = 0 (steps of {deg(H_BETA_DRAG):g} deg: {side.down:+.4g} /rad below, '
+          f'{side.up:+.4g} /rad above; the corner of a term in |beta|), {side.where}, V = '
+          f'{pr.V:g} m/s, hold-down on'
+          + ("; JSBSim\'s drag does not rise with sideslip there: 0" if side.value == 0.0
+             else "") + '."')
     if drag and idle is not None:
         w(f'idle_thrust = "{idle[1]}"')
 

@@ -40,6 +40,26 @@ def test_file_has_a_drag_polar_and_the_idle_thrust(c172p):
     models.free_params(ac)  # a drag model: the speed-free model accepts it
 
 
+def test_file_has_jsbsim_sideslip_drag(c172p):
+    """The c172p's drag 0.17 qbar S |beta| (aero/coefficient/CDbeta) is imported as
+    aero.CD_beta: 0.1692 measured, the corner of JSBSim's force along the stability
+    x-axis (the model's drag axis), 0.45 % below the drag axis's 0.17; within 1 %. A
+    JSBSim copy without that function imports 0."""
+    r, ac = c172p
+    assert ac.drag_beta == pytest.approx(0.17, rel=0.01)
+    assert "one-sided slopes" in ac.notes["CD_beta"] and "at beta = 0" in ac.notes["CD_beta"]
+    assert not any("sideslip" in w and w.startswith("aero.CD:") for w in r.warnings)
+    from spiralctl.jsbsim import flight
+
+    root, keep, n = flight.edited_root("c172p", drop_sideslip_drag=True)
+    assert n == 1
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r0 = import_jsbsim("c172p", None, V=35.0, root=root)
+    assert parse_aircraft(r0.text, "c172p.toml").drag_beta == 0.0
+    assert "does not rise with sideslip" in r0.text
+
+
 @pytest.mark.parametrize("V, phi", [(35.0, 0.0), (35.0, 30.0), (40.0, 20.0)])
 def test_power_off_glide_within_half_a_degree_of_jsbsim(c172p, V, phi):
     _r, ac = c172p
@@ -70,3 +90,4 @@ def test_no_new_terms_writes_no_drag():
         warnings.simplefilter("ignore")
         r = import_jsbsim("c172p", None, new_terms=False)
     assert "\nCD = " not in r.text and "[propulsion]" not in r.text
+    assert "CD_beta" not in r.text

@@ -1,14 +1,15 @@
 """Where the speed-free phugoid differs from JSBSim's, by experiment on JSBSim (skipped without it).
 
-spiralctl's speed-free model has no drag due to sideslip and no coefficient
-that changes with the speed (its drag is qbar S CD(alpha), its derivatives
-are constants). JSBSim's c172p has a drag 0.17 |beta| and the J3Cub's
-coefficients are tables in the Reynolds number. Removing each from a copy of
-the JSBSim aircraft (:func:`spiralctl.jsbsim.flight.edited_root`), importing
-and linearising again, must close the gap it causes; and the imported drag
-and thrust terms must be JSBSim's where the model has them (dV'/dalpha,
-dV'/dV, JSBSim's engine-off propulsive force zero at every speed, as the
-file's thrust law). The numbers are measured by
+spiralctl's speed-free model has a drag due to sideslip, qbar S CD_beta |beta|,
+imported from JSBSim, and no coefficient that changes with the speed (its
+derivatives are constants). JSBSim's c172p has a drag 0.17 |beta|: imported, its
+phugoid is JSBSim's, as it is with that drag removed from a copy of the JSBSim
+aircraft (:func:`spiralctl.jsbsim.flight.edited_root`). The J3Cub's
+coefficients are tables in the Reynolds number: removing them and its sideslip
+drag from a copy, importing and linearising again, must close the gap they
+cause; and the imported drag and thrust terms must be JSBSim's where the model
+has them (dV'/dalpha, dV'/dbeta, dV'/dV, JSBSim's engine-off propulsive force zero
+at every speed, as the file's thrust law). The numbers are measured by
 ``benchmarks/jsbsim_phugoid_gap.py`` (docs/validation_phugoid_gap.csv).
 """
 
@@ -86,24 +87,28 @@ def test_edited_root_freezes_the_reynolds_number():
     assert coefs(root, 25.0) == pytest.approx(coefs(root, 35.0), rel=1e-9)
 
 
-def test_c172p_phugoid_gap_is_jsbsim_sideslip_drag():
-    """As bundled the c172p's speed-free phugoid is 6.3 % off in its real part; JSBSim
-    without its drag 0.17 |beta| (trim sideslip -1.1 deg) is 0.8 % off. Every other
-    element of the V' row is JSBSim's within 0.5 % (measured 0.05 %): the imported
-    drag's slope in alpha and in V are JSBSim's, and JSBSim's engine-off propulsive
-    force is 0 at V - 5, V and V + 5 m/s, as the file's thrust law (T_1 = 0)."""
+def test_c172p_phugoid_matches_jsbsim_with_its_sideslip_drag():
+    """With JSBSim's drag 0.17 |beta| imported (aero.CD_beta) the c172p's speed-free
+    phugoid is 0.3 % off in its real part (6.3 % without the term); dV'/dbeta at the
+    trim sideslip of -1.1 deg is JSBSim's within 2 % (8.62 against 8.53 m/s^2/rad,
+    6.44 without the term). Every other element of the V' row is JSBSim's within 0.5 %
+    (measured 0.05 %): the imported drag's slope in alpha and in V are JSBSim's, and
+    JSBSim's engine-off propulsive force is 0 at V - 5, V and V + 5 m/s, as the file's
+    thrust law (T_1 = 0). JSBSim without that drag imports CD_beta = 0 and stays within
+    2 % (0.8 % measured)."""
     As, Aj, jm, jt = pair("c172p", 35.0, 40.0)
     assert math.degrees(jt.beta) < -1.0
     for j in (0, 5, 6, 7):  # alpha, phi, theta, V
         assert As[7, j] == pytest.approx(Aj[7, j], rel=5e-3), j
-    assert Aj[7, 1] - As[7, 1] > 1.5  # JSBSim's drag falls as beta rises towards 0
+    assert As[7, 1] == pytest.approx(Aj[7, 1], rel=0.02)
     for V in (30.0, 35.0, 40.0):
         jm.set_trim_state(V, jt.phi, jt.alpha, jt.beta, jt.theta, jt.psi_dot, jt.cmd, 0.0)
         assert jm.fdm.get("forces/fbx-prop-lbs") == 0.0
-    assert slow_modes(As, Aj)["phugoid"][2] > 0.04
+    assert slow_modes(As, Aj)["phugoid"][2] < 0.01
     root, keep, n = flight.edited_root("c172p", drop_sideslip_drag=True)
     As2, Aj2, _jm, _jt = pair("c172p", 35.0, 40.0, root)
     assert Aj2[7, 1] == pytest.approx(As2[7, 1], rel=0.02)
+    assert Aj[7, 1] - Aj2[7, 1] > 1.5  # JSBSim's drag falls as beta rises towards 0
     assert slow_modes(As2, Aj2)["phugoid"][2] < 0.02
 
 
@@ -128,35 +133,44 @@ def test_j3cub_slow_mode_gaps_are_reynolds_number_and_sideslip_drag():
     assert Aj2[2, 7] == pytest.approx(As2[2, 7], rel=0.1)
 
 
-def _limit_warnings(name, V, phi_deg, root=None):
+def _imported(name, V, phi_deg, root=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         r = import_jsbsim(name, None, V=V, new_terms=True,
                           match_turn=(math.radians(phi_deg), None), root=root)
-    side = [w for w in r.warnings if w.startswith("aero.CD: JSBSim's drag changes with sideslip")]
     speed = [w for w in r.warnings if "coefficients change with the speed" in w]
-    return side, speed, r
+    return parse_aircraft(r.text, f"<{name}>"), speed, r
 
 
-def test_import_warns_of_the_sideslip_drag_and_the_speed_dependence_it_cannot_write():
-    """The c172p's drag 0.17 |beta| is warned with its one-sided slopes (-0.16 /rad either
-    side of the trim's -1.12 deg: the slope along the velocity); its coefficients do not
-    change with V, and nothing says they do. The J3Cub's Reynolds-number tables are
-    warned, and the warnings go with the features: not for a JSBSim copy without them."""
-    side, speed, r = _limit_warnings("c172p", 35.0, 40.0)
-    assert len(side) == 1 and not speed
-    slopes = [float(x) for x in re.findall(r"dCD/dbeta ([-+.\d]+) /rad below, "
-                                           r"([-+.\d]+) /rad above", side[0])[0]]
-    assert slopes == pytest.approx([-0.17, -0.17], rel=0.1)
-    assert f"# WARNING: {side[0]}" in r.text
-    side, speed, _r = _limit_warnings("J3Cub", 30.0, 30.0)
-    assert len(side) == 1 and len(speed) == 1 and " Cl -0.00" in speed[0]
+def _note_slopes(ac):
+    return [float(x) for x in re.findall(r"([-+.\d]+) /rad below, ([-+.\d]+) /rad above",
+                                         ac.notes["CD_beta"])[0]]
+
+
+def test_import_writes_the_sideslip_drag_and_warns_of_the_speed_dependence():
+    """The c172p's drag 0.17 |beta| is imported as CD_beta (0.1692 measured at the matched
+    turn), its note giving JSBSim's one-sided slopes at beta = 0 (-0.1796, +0.1588: the
+    corner, and a smooth slope -0.0104 of the turn's rates and surfaces on both sides)
+    and no warning of it; its coefficients do not change with V, and
+    nothing says they do. The J3Cub's table in beta is imported (0.192 near zero) and
+    its Reynolds-number tables are warned; a JSBSim copy without either has CD_beta 0
+    and no warning."""
+    ac, speed, r = _imported("c172p", 35.0, 40.0)
+    assert ac.drag_beta == pytest.approx(0.17, rel=0.01) and not speed
+    down, up = _note_slopes(ac)
+    assert (up - down) / 2 == pytest.approx(ac.drag_beta, rel=1e-3)
+    assert abs(up + down) / 2 < 0.1 * ac.drag_beta
+    assert "matched turn's alpha" in ac.notes["CD_beta"]
+    assert not any("sideslip" in w and w.startswith("aero.CD:") for w in r.warnings)
+    ac, speed, _r = _imported("J3Cub", 30.0, 30.0)
+    assert ac.drag_beta == pytest.approx(0.19, rel=0.03)
+    assert len(speed) == 1 and " Cl -0.00" in speed[0]
     m = flight.JSBSimModel("J3Cub", 1000.0)
     m.fdm.state(0.0, 0.0, V=30.0)
     root, keep, n = flight.edited_root("J3Cub", drop_sideslip_drag=True,
                                        frozen={"aero/Re": m.fdm.get("aero/Re")})
-    side, speed, _r = _limit_warnings("J3Cub", 30.0, 30.0, root)
-    assert not side and not speed
+    ac, speed, _r = _imported("J3Cub", 30.0, 30.0, root)
+    assert ac.drag_beta == 0.0 and not speed
 
 
 @pytest.mark.slow  # (two imports and trims of the sgs126, about 3 s)
