@@ -112,20 +112,27 @@ def test_c172p_phugoid_matches_jsbsim_with_its_sideslip_drag():
     assert slow_modes(As2, Aj2)["phugoid"][2] < 0.02
 
 
-@pytest.mark.slow  # (two imports and trims of the J3Cub, about 5 s)
-def test_j3cub_slow_mode_gaps_are_reynolds_number_and_sideslip_drag():
-    """As bundled the J3Cub's speed-free spiral is 43 % off and its phugoid's real part
-    0.019 1/s (JSBSim +0.0083, slightly unstable); JSBSim's dp'/dV is -0.035 against
-    spiralctl's -0.009. With JSBSim's Reynolds number frozen at the trim's and its
-    sideslip drag removed: spiral 2.7 %, phugoid 0.0008 1/s apart."""
+@pytest.mark.slow  # (three imports and trims of the J3Cub, about 8 s)
+def test_j3cub_slow_mode_gaps_are_reynolds_number():
+    """As bundled the J3Cub's speed-free spiral is 41.5 % off and its phugoid's real part
+    0.0136 1/s (JSBSim +0.0083, slightly unstable); JSBSim's dp'/dV is -0.035 against
+    spiralctl's -0.009. With JSBSim's Reynolds number frozen at the trim's (its sideslip
+    drag imported): spiral 1.9 %, phugoid 0.00002 1/s apart; with that drag removed from
+    JSBSim as well: spiral 2.7 %, phugoid 0.0008 1/s apart."""
     As, Aj, jm, jt = pair("J3Cub", 30.0, 30.0)
     g = slow_modes(As, Aj)
     assert g["spiral"][2] > 0.3
     assert abs(g["phugoid"][0].real - g["phugoid"][1].real) > 0.01
     assert Aj[2, 7] < 2 * As[2, 7] < 0
     jm.set_trim_state(30.0, jt.phi, jt.alpha, jt.beta, jt.theta, jt.psi_dot, jt.cmd, 0.0)
+    re = jm.fdm.get("aero/Re")
+    root, keep, n = flight.edited_root("J3Cub", frozen={"aero/Re": re})
+    As1, Aj1, _jm, _jt = pair("J3Cub", 30.0, 30.0, root)
+    g1 = slow_modes(As1, Aj1)
+    assert g1["spiral"][2] < 0.03
+    assert abs(g1["phugoid"][0].real - g1["phugoid"][1].real) < 2e-4
     root, keep, n = flight.edited_root("J3Cub", drop_sideslip_drag=True,
-                                       frozen={"aero/Re": jm.fdm.get("aero/Re")})
+                                       frozen={"aero/Re": re})
     As2, Aj2, _jm, _jt = pair("J3Cub", 30.0, 30.0, root)
     g2 = slow_modes(As2, Aj2)
     assert g2["spiral"][2] < 0.05
