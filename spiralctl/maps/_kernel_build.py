@@ -146,6 +146,6 @@ def lane_layout():
     if L != LANE_WORK[0]:  # pragma: no cover - a regenerated model of other lanes
         raise RuntimeError("spiralctl.maps._kernel_build.LANE_WORK does not match the generated lanes")
     y = gs.LANE_ROWS * L
-    if gs.LANE_K * L != y + 9 * L:  # pragma: no cover - (rhs_lanes_k<s> write the stages)
+    if gs.LANE_K * L != y + 9 * L:  # pragma: no cover - (the stages' rows)
         raise RuntimeError("spiralctl.maps._kernel_build.lane_layout does not match the generated lanes")
     return y, y + 9 * L, y + 72 * L, y + 81 * L, y + 90 * L, y + 103 * L

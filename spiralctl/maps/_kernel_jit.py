@@ -78,13 +78,8 @@ _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
 # sines and cosines they read: four lanes a call of the C library's vector
 # mathematics where the process has it (kernel.vector_math; numba's target
 # must then be this host, whose registers carry the four), else one by one.
-_rhs_lanes = _jit()(_gs.rhs_lanes)  # (benchmarks/bench_lanes.py's)
+_rhs_lanes = _jit()(_gs.rhs_lanes)
 _rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
-# (rhs_lanes, its derivatives to the rows of the integrator's stages 1-5: the
-# lane search's, which copies none)
-_rhs_k1, _rhs_k2, _rhs_k3, _rhs_k4, _rhs_k5 = (
-    _jit()(f) for f in (_gs.rhs_lanes_k1, _gs.rhs_lanes_k2, _gs.rhs_lanes_k3,
-                        _gs.rhs_lanes_k4, _gs.rhs_lanes_k5))
 _VECTOR_TRIG = bool(vector_math()) and numba.config.CPU_NAME in (None, "host")
 
 
@@ -1456,24 +1451,19 @@ def _free_lanes_rhs(F, LW, P, stage):
 @_per_model(inline="always")
 def _lane_rhs(F, LW, P, stage):
     """The right-hand side of every lane at the stage's argument: the lane
-    forms' derivatives (their sines and cosines filled first) written to the
-    stage's rows (the last stage's, with the outputs, to the output rows); the
+    form's derivatives (their sines and cosines filled first; rhs_lanes, one
+    function for the stages 1-5) copied from the output rows to the stage's
+    rows (the last stage's, with the outputs, stay in the output rows); the
     speed-free model's lane by lane."""
     free = _MODEL_FREE
     if free:
         _free_lanes_rhs(F, LW, P, stage)
-    elif stage == 1:
-        _rhs_k1(F)
-    elif stage == 2:
-        _rhs_k2(F)
-    elif stage == 3:
-        _rhs_k3(F)
-    elif stage == 4:
-        _rhs_k4(F)
-    elif stage == 5:
-        _rhs_k5(F)
-    else:
+    elif stage == 6:
         _rhs_out_lanes(F)
+    else:
+        _rhs_lanes(F)
+        for i in range(_N36):
+            F[_LK + stage * _N36 + i] = F[_LOUT * _LANES + i]
 
 
 @_per_model(inline="always")

@@ -440,7 +440,7 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
         f"LANE_ROWS = {lane_rows}\n",
         "#: The first row of the integrator's stage derivatives, after the lane form's\n"
         "#: rows and the state at the step's start (spiralctl.maps.kernel.lane_layout):\n"
-        "#: rhs_lanes_k<s> writes stage s's derivatives to rows LANE_K + 9 s...\n",
+        "#: stage s's derivatives in rows LANE_K + 9 s...\n",
         f"LANE_K = {lane_k}\n",
         "#: (input row, output row) of each sine and cosine that the lane forms read.\n",
         f"LANE_SIN = {pairs['sin']!r}\n",
@@ -456,14 +456,6 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
                         "rhs_outputs_q over the LANES trajectories of Z (12 rows from "
                         "LANE_OUT), its sines and cosines filled first.", rows, trig, out_row),
     ]
-    # rhs_lanes again for each of the Dormand-Prince stages 1-5 of the integrator
-    # (stage 6 is rhs_outputs_lanes's, with the outputs), its derivatives written
-    # to that stage's rows, so that the stage needs no copy (each offset a
-    # constant: with a run-time offset LLVM does not vectorise the lanes)
-    for st in range(1, 6):
-        parts += ["\n\n", _lanes_function(
-            f"rhs_lanes_k{st}", args, fq, f"rhs_lanes with the derivatives to rows LANE_K + "
-            f"{9 * st}... (the integrator's stage {st}).", rows, trig, lane_k + 9 * st)]
     return "".join(parts)
 
 

@@ -824,32 +824,6 @@ def test_the_lanes_sines_and_cosines_are_the_c_librarys_to_a_few_ulp():
     assert worst <= 4.0
 
 
-def test_the_stage_forms_write_rhs_lanes_derivatives_to_their_stage_rows():
-    """rhs_lanes_k<s> (the lane search's right-hand side of stage s, which
-    writes its derivatives to the stage's rows instead of LANE_OUT's) give
-    rhs_lanes's numbers, in the rows spiralctl.maps.kernel.lane_layout gives stage
-    s, and write nothing else. Run as plain Python: the generated text itself."""
-    from spiralctl.model import generated_scalar as gs
-
-    L = gs.LANES
-    _ly, lk, *_, n = kernel.lane_layout()
-    rng = np.random.default_rng(5)
-    Z0 = rng.uniform(0.5, 1.5, n)  # (every row positive: the divisions are defined)
-    Z0[:9 * L] = rng.uniform(-0.3, 0.3, 9 * L)  # the states
-    ref = Z0.copy()
-    gs.rhs_lanes(ref)
-    out = ref[gs.LANE_OUT * L:(gs.LANE_OUT + 9) * L]
-    assert np.all(np.isfinite(out)) and np.any(out != Z0[gs.LANE_OUT * L:(gs.LANE_OUT + 9) * L])
-    for s in range(1, 6):
-        Z = Z0.copy()
-        getattr(gs, f"rhs_lanes_k{s}")(Z)
-        rows = slice(lk + 9 * L * s, lk + 9 * L * (s + 1))
-        np.testing.assert_array_equal(Z[rows], out)
-        rest = np.ones(n, bool)
-        rest[rows] = False
-        np.testing.assert_array_equal(Z[rest], Z0[rest])
-
-
 def test_threads_share_a_chunk(ac):
     """Two threads (numba's code releases the GIL) give one thread's table."""
     V, P, G = np.meshgrid([35.0], np.radians([20.0, 45.0, 60.0]),
