@@ -28,12 +28,20 @@ import time
 import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from bench_map import bound_flops, machine_peak, map_search, same_search  # noqa: E402
+from bench_map import bound_flops, machine_peak, map_search  # noqa: E402
 
 from spiralctl.aircraft.aircraft_file import default_aircraft  # noqa: E402
 from spiralctl.maps import kernel  # noqa: E402
 from spiralctl.maps.recovery import grid  # noqa: E402
 
+
+
+def same_search(a, b):
+    """Two searches' rows (bench_map.map_search) compared: the same classes,
+    stall-limit steps, faults, calls and reported steps on every cell; the
+    largest difference of the other numbers (relative, absolute below 1)."""
+    same = all(np.array_equal(a[:, c], b[:, c], equal_nan=True) for c in (0, 1, 2, 3, 4, 5, 13))
+    return same, float(np.nanmax(np.abs(a - b) / np.maximum(np.abs(b), 1)))
 
 def _cells():
     phi, gam = np.radians(grid(0, 70, 1)), np.radians(grid(-25, 0, 0.5))

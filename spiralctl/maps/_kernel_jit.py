@@ -166,12 +166,7 @@ else:
         for l in range(_LANES):
             F[_LN + 4 + l] = max(F[_LN + l], 1e-10) ** F[_LN + 8 + l]
 
-# A profile build (benchmarks/bench_parts.py runs this module anew with
-# _PROFILE_PARTS set): the lane search adds the processor's cycle counts of
-# its parts to F[_LANE_FLAT + k] (an F longer by _N_PARTS); off (every other
-# use), its branches are constant and compiled away.
-_PARTS = globals().get("_PROFILE_PARTS", False)
-#: The parts, in the order of F[_LANE_FLAT + k].
+#: The parts of a profile build (_PARTS), in the order of F[_LANE_FLAT + k].
 PARTS = ("step sizes", "stage arguments", "sines and cosines", "right-hand side",
          "stage copies", "error norms and step factors", "step ends", "run ends and search")
 _N_PARTS = len(PARTS)
