@@ -383,7 +383,7 @@ def cases(fx: dict) -> list[Case]:
               dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
               {"law": "obj", "aircraft": "obj?", "V": "arr", "phi": "arr", "gamma": "arr",
                "T": "num", "rtol": "num", "atol": "num", "h_max": "num", "criterion": "str",
-               "model": "str?", "thrust": "str", "engine": "str"},
+               "model": "str?", "thrust": "str"},
               skip={"phi": ang0 | {"[]"}, "gamma": ang0 | {"[]"}, "V": {"[]"}}),
             C("law_map", law.law_map,
               dict(law=fx["law"], aircraft=ac, V=[35.0], phi=[p40], gamma=[gm5], T=5.0),
