@@ -247,11 +247,23 @@ def test_reproduce_json_and_text_are_the_result_object(json_out, tmp_path, monke
     assert d["error"]["message"] == str(rep.error)
 
 
-def test_recover_json_and_text_are_the_result_object(capsys):
-    from spiralctl.law.case import recovery_case
+def test_recover_json_and_text_are_the_result_object(capsys, monkeypatch):
+    """The command renders what recovery_case returns for its arguments (computed
+    once here: the command's own calls are handed the same object, after their
+    arguments are checked to be the same)."""
+    from spiralctl.law import case as case_module
 
     t = trim(default_aircraft(), 35.0, math.radians(40), math.radians(-11.5))
-    case = recovery_case(t, math.radians(-5), 5.0, tau=1.0)
+    case = case_module.recovery_case(t, math.radians(-5), 5.0, tau=1.0)
+    calls = []
+
+    def same_case(start, de, T, **kw):
+        calls.append(1)
+        assert (start.V, start.phi, start.gamma, de, T, kw.get("tau")) == \
+            (t.V, t.phi, t.gamma, math.radians(-5), 5.0, 1.0)
+        return case
+
+    monkeypatch.setattr(case_module, "recovery_case", same_case)
     argv = ["recover", "--T", "5", "--delay", "1"]
     assert main(argv) == 0
     text = capsys.readouterr().out
@@ -261,6 +273,7 @@ def test_recover_json_and_text_are_the_result_object(capsys):
     d = _payload(capsys.readouterr().out)
     _same(d, _want(case.to_dict()))
     assert d["aircraft"] == t.aircraft.name and d["delay"]["tau_s"] == 1.0
+    assert len(calls) == 2
 
 
 def test_map_json_and_text_are_the_result_objects(capsys):
