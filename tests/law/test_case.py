@@ -19,9 +19,16 @@ def fig4():
     return trim(ac, 35.0, math.radians(40.0), math.radians(-11.5))
 
 
-def test_the_command_line_renders_the_case(fig4):
+@pytest.fixture(scope="module")
+def case(fig4):
+    """The Fig. 4 case with a -5 deg pull, over 20 s."""
+    return recovery_case(fig4, math.radians(-5.0), 20.0)
+
+
+# (a process of its own; tests/cli/test_cli_thin.py checks the same rendering in this one)
+@pytest.mark.slow
+def test_the_command_line_renders_the_case(case):
     """``recover --json`` is the case's to_dict (the inputs echoed as given)."""
-    case = recovery_case(fig4, math.radians(-5.0), 20.0)
     r = subprocess.run([sys.executable, "-m", "spiralctl", "recover", "--V", "35", "--phi", "40",
                         "--gamma", "-11.5", "--de", "-5", "--json"],
                        capture_output=True, text=True, timeout=300)
@@ -35,10 +42,9 @@ def test_the_command_line_renders_the_case(fig4):
     assert "delay" not in got and "delay" not in want
 
 
-def test_the_pull_alone_dives_and_the_law_recovers(fig4):
+def test_the_pull_alone_dives_and_the_law_recovers(case):
     """The Fig. 4 case: the elevator step does not recover by Eq. (21), the law does,
     with its closed loop stable at the design turn and wings level."""
-    case = recovery_case(fig4, math.radians(-5.0), 20.0)
     d = case.to_dict()
     assert not d["elevator_only"]["recovered"] and d["law"]["recovered"]
     for eig in (case.eigenvalues["full"], case.eigenvalues_wings_level["full"]):
