@@ -1632,13 +1632,13 @@ TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int
 #: The entries, their one signature, the uncached functions they call that must
 #: be compiled first with their own one signature, and about how long the first
 #: compilation of each takes on one core of an idle machine [s] (measured: 5.7,
-#: 24, 18 and 16 s). (integrate: not an entry of its own, but the kernel's tests
+#: 19.5, 18 and 16 s). (integrate: not an entry of its own, but the kernel's tests
 #: call it directly.)
 _ENTRIES = {
     "integrate": (integrate, _INTEGRATE_SIG, (), 15),
     "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 16),
     "_trim_range": (_trim_range, TRIM_SIG, (), 6),
-    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 25),
+    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 20),
     "_classify_lanes_free": (_classify_lanes_free, LANES_SIG, (), 20),
 }
 _ENTRY_LOCK = threading.RLock()
