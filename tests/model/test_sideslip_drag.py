@@ -16,6 +16,8 @@ from spiralctl.analysis.simulate import simulate
 from spiralctl.model import flight as models, numeric as model, symbolic
 from spiralctl.model.trim import speed_free_turn, trim
 
+from jacobian_checks import assert_jacobians_are_central_differences
+
 F = models.SPEED_FREE
 CD_BETA = 0.17  # JSBSim's Cessnas
 
@@ -82,18 +84,7 @@ def test_jacobians_match_central_differences_off_zero_sideslip(acb):
     cases.append((sft.x, sft.u, F.params(acb, sft.thrust_law)))
     assert abs(sft.x[1]) > math.radians(0.5)
     for x, u, Pc in cases:
-        A, B = F.jacobians(x, u, None, Pc)
-        for j in range(8):
-            h = 1e-6 * max(1.0, abs(x[j]))
-            e = np.zeros(8)
-            e[j] = h
-            fd = (F.rhs(x + e, u, None, Pc) - F.rhs(x - e, u, None, Pc)) / (2 * h)
-            np.testing.assert_allclose(A[:, j], fd, rtol=1e-6, atol=1e-7)
-        for j in range(3):
-            e = np.zeros(3)
-            e[j] = 1e-6
-            fd = (F.rhs(x, u + e, None, Pc) - F.rhs(x, u - e, None, Pc)) / 2e-6
-            np.testing.assert_allclose(B[:, j], fd, rtol=1e-6, atol=1e-7)
+        assert_jacobians_are_central_differences(F, x, u, None, Pc)
 
 
 def test_jacobian_at_zero_sideslip_is_the_central_difference(ac, acb):

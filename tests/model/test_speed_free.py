@@ -13,6 +13,8 @@ from spiralctl.errors import AircraftFileError, InputError
 from spiralctl.model import numeric as model, flight as models, symbolic
 from spiralctl.model.trim import speed_free_turn, trim, trim_power_off, trim_speed_free
 
+from jacobian_checks import assert_jacobians_are_central_differences
+
 F = models.SPEED_FREE
 DE = math.radians(-5.0)
 
@@ -104,14 +106,7 @@ def test_quaternion_form_equals_euler_form(ac):
 def test_jacobians_match_central_differences(fig4, ac):
     sft = speed_free_turn(fig4)
     P = F.params(ac, sft.thrust_law)
-    x, u = sft.x, fig4.u
-    A, B = F.jacobians(x, u, None, P)
-    for j in range(8):
-        h = 1e-6 * max(1.0, abs(x[j]))
-        e = np.zeros(8)
-        e[j] = h
-        fd = (F.rhs(x + e, u, None, P) - F.rhs(x - e, u, None, P)) / (2 * h)
-        np.testing.assert_allclose(A[:, j], fd, rtol=1e-6, atol=1e-7)
+    assert_jacobians_are_central_differences(F, sft.x, fig4.u, None, P, inputs=False)
 
 
 @pytest.mark.parametrize("case", [(35, 40, -11.5), (35, 40, -0.5), (30, 20, -6.0), (45, -30, -3)])
