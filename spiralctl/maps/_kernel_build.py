@@ -82,6 +82,28 @@ def compile_lock(cache, name="kernel", on_wait=None, wait_notice=2.0):
             _HELD.discard(name)
 
 
+def compiling_elsewhere(cache, name) -> bool:
+    """Whether another process holds entry `name`'s lock file in `cache` now (it
+    compiles or loads the entry; :func:`compile_lock`)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not on POSIX: no lock
+        return False
+    path = os.path.join(cache, f"spiralctl-compile-{name}.lock")
+    if name in _HELD or not os.path.exists(path):
+        return False
+    try:
+        with open(path, "a") as f:
+            try:
+                fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                return True
+            fcntl.flock(f, fcntl.LOCK_UN)
+    except OSError:
+        return False
+    return False
+
+
 #: A lock of this process's threads, and the entries whose file lock this process holds.
 _LOCK_HELD = threading.RLock()
 _HELD = set()

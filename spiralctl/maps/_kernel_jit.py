@@ -29,7 +29,8 @@ from ..codes import (COMPLETED, DECIDED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT,
 from ..law import rates as _rates
 from ..law.rates import (CLOCK as _CLOCK, CONTROLLER as _CONTROLLER, N_STATES as _N_STATES,
                          PHI0 as _PHI0, PILOT as _PILOT, T_ENGAGE as _T_ENGAGE)
-from ._kernel_build import compile_lock, lane_layout, sources_digest, vector_math
+from ._kernel_build import (compile_lock, compiling_elsewhere, lane_layout, sources_digest,
+                            vector_math)
 
 # A profile build (benchmarks/bench_parts.py sets SPIRALCTL_KERNEL_PROFILE=1 in
 # a process of its own): the lane search adds the processor's cycle counts of
@@ -1689,10 +1690,11 @@ def _compile(name):
 
 
 def _compilers(todo):
-    """On a first compilation of entries of `todo` (a cache folder, no marker):
-    the processes that compile them into the cache, each entry in a process
-    of its own (numba compiles on one core; the entries share no compiled
-    code); [] otherwise. This process then loads every entry from the cache,
+    """On a first compilation of entries of `todo` (a cache folder, no marker,
+    and no other process compiling it already: this one then waits for that
+    one's lock): the processes that compile them into the cache, each entry
+    in a process of its own (numba compiles on one core; the entries share no
+    compiled code); [] otherwise. This process then loads every entry from the cache,
     so that a first run runs the same machine code as every later one (code
     numba runs as it compiles it can differ from the same code loaded from
     its cache in the last bits of a few results)."""
@@ -1702,7 +1704,8 @@ def _compilers(todo):
     if CACHE_FOLDER is None:
         return []
     procs = []
-    for n in (n for n in todo if not os.path.exists(_marker(n))):
+    for n in (n for n in todo if not os.path.exists(_marker(n))
+              and not compiling_elsewhere(CACHE_FOLDER, n)):
         code = f"from spiralctl.maps import _kernel_jit as k; k.compile_entries([{n!r}], here=True)"
         try:
             procs.append(subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.DEVNULL,

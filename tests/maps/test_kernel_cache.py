@@ -240,3 +240,25 @@ def test_a_first_run_writes_what_every_later_run_writes(tmp_path):
         assert ("compiling the map kernel once" in r.stderr) == (k == 0), r.stderr
         outs.append(out.read_bytes())
     assert outs[0] == outs[1]
+
+
+def test_an_entry_another_process_compiles_is_not_compiled_twice(tmp_path, monkeypatch):
+    """A first compilation starts no process for an entry whose lock another holds
+    (it waits for that one's lock, then loads the entry): compiling_elsewhere says
+    so while the lock is held, and not before or after."""
+    import fcntl
+
+    from spiralctl.maps._kernel_build import compiling_elsewhere
+
+    assert not compiling_elsewhere(str(tmp_path), "_trim_range")  # (no lock file yet)
+    lock = tmp_path / "spiralctl-compile-_trim_range.lock"
+    with open(lock, "a") as f:
+        assert not compiling_elsewhere(str(tmp_path), "_trim_range")
+        fcntl.flock(f, fcntl.LOCK_EX)  # (another open file: as another process's lock)
+        assert compiling_elsewhere(str(tmp_path), "_trim_range")
+        assert not compiling_elsewhere(str(tmp_path), "_classify_lanes")
+        kj = kernel._load()
+        monkeypatch.setattr(kj, "CACHE_FOLDER", str(tmp_path))
+        assert kj._compilers(["_trim_range"]) == []  # (no process of its own)
+        fcntl.flock(f, fcntl.LOCK_UN)
+        assert not compiling_elsewhere(str(tmp_path), "_trim_range")
