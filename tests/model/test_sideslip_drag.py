@@ -16,7 +16,7 @@ from spiralctl.analysis.simulate import simulate
 from spiralctl.model import flight as models, numeric as model, symbolic
 from spiralctl.model.trim import speed_free_turn, trim
 
-from jacobian_checks import assert_jacobians_are_central_differences
+from model_checks import assert_jacobians_are_central_differences, mirrored_speed_free_responses
 
 F = models.SPEED_FREE
 CD_BETA = 0.17  # JSBSim's Cessnas
@@ -162,16 +162,8 @@ def test_control_linearize_agrees_with_the_exact_jacobian(acb):
 def test_mirror_bank_mirrors_the_response_with_sideslip_drag(acb):
     """Symmetric aircraft with CD_beta != 0: the response from -phi mirrors that from +phi
     (beta changes sign, |beta| and the drag do not); the speed history is the same."""
-    a = acb.with_derivatives(Cy0=0.0, Cl0=0.0, Cn0=0.0)
     de = math.radians(-5.0)
-    rp = simulate(trim(a, 35.0, math.radians(40), math.radians(-11.5)), de, 10.0,
-                  model="speed-free")
-    rm = simulate(trim(a, 35.0, math.radians(-40), math.radians(-11.5)), de, 10.0,
-                  model="speed-free")
-    np.testing.assert_allclose(rm.V, rp.V, rtol=1e-6)
-    np.testing.assert_allclose(rm.phi, -rp.phi, atol=1e-6)
-    np.testing.assert_allclose(rm.beta, -rp.beta, atol=1e-7)
-    np.testing.assert_allclose(rm.gamma, rp.gamma, atol=1e-7)
+    a, rp, _rm = mirrored_speed_free_responses(acb, de)
     # ... and the term acts: the speed history differs from the one without it.
     r0 = simulate(trim(dataclasses.replace(a, drag_beta=0.0), 35.0, math.radians(40),
                        math.radians(-11.5)), de, 10.0, model="speed-free")

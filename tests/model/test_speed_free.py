@@ -13,7 +13,7 @@ from spiralctl.errors import AircraftFileError, InputError
 from spiralctl.model import numeric as model, flight as models, symbolic
 from spiralctl.model.trim import speed_free_turn, trim, trim_power_off, trim_speed_free
 
-from jacobian_checks import assert_jacobians_are_central_differences
+from model_checks import assert_jacobians_are_central_differences, mirrored_speed_free_responses
 
 F = models.SPEED_FREE
 DE = math.radians(-5.0)
@@ -208,15 +208,7 @@ def test_mode_tables_of_both_models(fig4):
 def test_mirror_bank_mirrors_the_speed_free_response(ac):
     """Symmetric aircraft: the response from -phi is the mirror of that from +phi;
     the speed history is the same."""
-    a = ac.with_derivatives(Cy0=0.0, Cl0=0.0, Cn0=0.0)
-    rp = simulate(trim(a, 35.0, math.radians(40), math.radians(-11.5)), DE, 10.0,
-                  model="speed-free")
-    rm = simulate(trim(a, 35.0, math.radians(-40), math.radians(-11.5)), DE, 10.0,
-                  model="speed-free")
-    np.testing.assert_allclose(rm.V, rp.V, rtol=1e-6)
-    np.testing.assert_allclose(rm.phi, -rp.phi, atol=1e-6)
-    np.testing.assert_allclose(rm.gamma, rp.gamma, atol=1e-7)
-    np.testing.assert_allclose(rm.load_factor, rp.load_factor, rtol=1e-6)
+    mirrored_speed_free_responses(ac, DE)
 
 
 def test_fig4_on_both_models(fig4):
