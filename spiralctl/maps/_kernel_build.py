@@ -61,7 +61,7 @@ def compile_lock(cache, name="kernel", on_wait=None, wait_notice=2.0):
         except ImportError:  # pragma: no cover - not on POSIX: no lock
             fcntl = None
         try:
-            with open(os.path.join(cache, f"spiralctl-compile-{name}.lock"), "a") as f:
+            with open(_lock_path(cache, name), "a") as f:
                 if fcntl is not None:
                     try:
                         fcntl.flock(f, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -82,6 +82,11 @@ def compile_lock(cache, name="kernel", on_wait=None, wait_notice=2.0):
             _HELD.discard(name)
 
 
+def _lock_path(cache, name):
+    """The lock file of entry `name` in the cache folder `cache`."""
+    return os.path.join(cache, f"spiralctl-compile-{name}.lock")
+
+
 def compiling_elsewhere(cache, name) -> bool:
     """Whether another process holds entry `name`'s lock file in `cache` now (it
     compiles or loads the entry; :func:`compile_lock`)."""
@@ -89,7 +94,7 @@ def compiling_elsewhere(cache, name) -> bool:
         import fcntl
     except ImportError:  # pragma: no cover - not on POSIX: no lock
         return False
-    path = os.path.join(cache, f"spiralctl-compile-{name}.lock")
+    path = _lock_path(cache, name)
     if name in _HELD or not os.path.exists(path):
         return False
     try:

@@ -1448,9 +1448,9 @@ def _free_lanes_rhs(F, LW, P, stage):
 def _lane_rhs(F, LW, P, stage):
     """The right-hand side of every lane at the stage's argument: the lane
     form's derivatives (their sines and cosines filled first; rhs_lanes, one
-    function for the stages 1-5) copied from the output rows to the stage's
-    rows (the last stage's, with the outputs, stay in the output rows); the
-    speed-free model's lane by lane."""
+    function for the stages 1-5) to the output rows (the last stage's with the
+    outputs; _lane_loop copies them to the stage's rows); the speed-free
+    model's lane by lane, its stages 1-5 to the stage's rows."""
     free = _MODEL_FREE
     if free:
         _free_lanes_rhs(F, LW, P, stage)
@@ -1458,8 +1458,6 @@ def _lane_rhs(F, LW, P, stage):
         _rhs_out_lanes(F)
     else:
         _rhs_lanes(F)
-        for i in range(_N36):
-            F[_LK + stage * _N36 + i] = F[_LOUT * _LANES + i]
 
 
 @_per_model(inline="always")
@@ -1544,9 +1542,9 @@ def _lane_loop(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
             _lane_rhs(F, LW, P, stage)
             if _PARTS:
                 c = _part(F, 3, c)
-            if stage == 6:
+            if stage == 6 or not free:  # (the derivatives in the output rows)
                 for i in range(_N36):
-                    F[_LK + 6 * _N36 + i] = F[_LOUT * L + i]
+                    F[_LK + stage * _N36 + i] = F[_LOUT * L + i]
             if _PARTS:
                 c = _part(F, 4, c)
         _lane_norms(F, rtol, atol)
