@@ -18,6 +18,14 @@ SOURCES = ("maps/kernel.py", "maps/_kernel_jit.py", "maps/_kernel_build.py", "co
            "model/generated_scalar.py", "model/generated_scalar_free.py", "law/rates.py")
 
 
+def cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # pragma: no cover - not on Linux
+        return os.cpu_count() or 1
+
+
 def sources_digest() -> str:
     """A digest of the kernel's sources: its numba cache folder's name
     (numba checks only the file of each function it loads, not the

@@ -29,7 +29,7 @@ from ..codes import (COMPLETED, DECIDED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT,
 from ..law import rates as _rates
 from ..law.rates import (CLOCK as _CLOCK, CONTROLLER as _CONTROLLER, N_STATES as _N_STATES,
                          PHI0 as _PHI0, PILOT as _PILOT, T_ENGAGE as _T_ENGAGE)
-from ._kernel_build import (compile_lock, compiling_elsewhere, lane_layout, sources_digest,
+from ._kernel_build import (compile_lock, compiling_elsewhere, cores, lane_layout, sources_digest,
                             vector_math)
 
 # A profile build (benchmarks/bench_parts.py sets SPIRALCTL_KERNEL_PROFILE=1 in
@@ -1718,8 +1718,7 @@ def _seconds(todo):
     this machine's cores (each entry on one core; the longest, or their sum
     shared by the cores)."""
     secs = [_ENTRIES[n][3] for n in todo]
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return max(max(secs), -(-sum(secs) // max(1, min(len(secs), cores or 1))))
+    return max(max(secs), -(-sum(secs) // max(1, min(len(secs), cores()))))
 
 
 def compile_entries(names, here=False):

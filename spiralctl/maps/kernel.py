@@ -54,7 +54,7 @@ __all__ = ["available", "cache_folder", "classify_chunk", "fly_chunk", "set_thre
 
 
 from ..codes import N_OUT, N_RES  # noqa: E402 - (the columns of the rows returned)
-from ._kernel_build import (LANE_WORK, WORK, compile_lock, lane_layout,  # noqa: E402, F401
+from ._kernel_build import (LANE_WORK, WORK, compile_lock, cores, lane_layout,  # noqa: E402, F401
                             sources_digest, vector_math)
 
 #: Numbers of the law vector per cell (see :func:`fly_chunk`; the slots are
@@ -71,14 +71,6 @@ def available() -> bool:
 
     return (os.environ.get("SPIRALCTL_NO_KERNEL", "") == ""
             and importlib.util.find_spec("numba") is not None)
-
-
-def cores() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # pragma: no cover - not on Linux
-        return os.cpu_count() or 1
 
 
 _THREADS = [cores()]
