@@ -27,7 +27,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..model.flight import CONSTANT_SPEED, SPEED_FREE
-from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, speed_free_turn
+from ..model.trim import (GlidingTurn, SpeedFreeTurn, check_elevator_step, speed_free_turn,
+                          turn_of)
 from .simulate import Response, simulate
 
 __all__ = ["ModelComparison", "compare_models", "derivatives_at_trim", "GAMMA_TOL"]
@@ -148,7 +149,7 @@ def compare_models(turn: GlidingTurn | SpeedFreeTurn, d_delta_e: float, T: float
     if isinstance(turn, SpeedFreeTurn) and thrust is None:
         sft = turn
     else:
-        sft = speed_free_turn(getattr(turn, "turn", turn), thrust)
+        sft = speed_free_turn(turn_of(turn), thrust)
     r0 = constant if constant is not None else simulate(sft.turn, d_delta_e, T, dt=dt)
     r1 = simulate(sft, d_delta_e, T, dt=dt, model=SPEED_FREE)
     fc, ff = derivatives_at_trim(sft)

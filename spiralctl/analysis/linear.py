@@ -53,7 +53,7 @@ from ..aircraft.aircraft_file import Aircraft
 from ..errors import InputError
 from ..model import numeric as _cs  # the module, where a `model=` argument shadows it
 from ..model import numeric as model
-from ..model.trim import V_MAX, GlidingTurn, longitudinal_quasi_equilibrium
+from ..model.trim import V_MAX, GlidingTurn, longitudinal_quasi_equilibrium, turn_of
 from .simulate import Response, simulate
 
 __all__ = [
@@ -423,7 +423,7 @@ def about_turn(turn: GlidingTurn, model=None) -> LinearModel:
     mdl = get_model(model)
     law = getattr(turn, "thrust_law", None) if mdl.speed_free else None
     trim_point = turn
-    turn = getattr(turn, "turn", turn)
+    turn = turn_of(turn)
     lm = linearize(turn.aircraft, mdl.state(turn), turn.u, turn.V, kind="gliding turn",
                    model=mdl, thrust_law=law)
     return LinearModel(lm, x0=lm.x0, u0=lm.u0, f0=np.zeros(mdl.n_states),
@@ -465,7 +465,7 @@ def about_quasi_equilibrium(turn: GlidingTurn, d_delta_e: float, model=None) -> 
     mdl = get_model(model)
     law = getattr(turn, "thrust_law", None) if mdl.speed_free else None
     trim_point = turn
-    turn = getattr(turn, "turn", turn)
+    turn = turn_of(turn)
     from ..validate import check_angle
 
     ac = turn.aircraft
@@ -732,7 +732,7 @@ def compare_linear(turn: GlidingTurn, d_delta_e: float, T: float = 20.0, *, dt: 
     m0 = about_turn(turn, mdl)
     m1 = about_quasi_equilibrium(turn, d_delta_e, mdl)
     u = nl.u[:, 0]
-    x_init = mdl.state(getattr(turn, "turn", turn))
+    x_init = mdl.state(turn_of(turn))
     l0 = m0.response(x_init, u, T, dt)
     l1 = m1.response(x_init, u, T, dt)
     # Common grid: the regular samples up to where the nonlinear response ends.

@@ -474,20 +474,20 @@ def mode_table(turn, model=None) -> ModeTable:
     ['Dutch roll', 'roll subsidence', 'short period', 'spiral-path']
     """
     from ..model import flight as _models
-    from ..model.trim import GlidingTurn, SpeedFreeTurn
+    from ..model.trim import GlidingTurn, SpeedFreeTurn, turn_of
     from ..validate import instance
 
     instance(turn, "turn", (GlidingTurn, SpeedFreeTurn))
     mdl = _models.get_model(model)
     ac = turn.aircraft
     if mdl.speed_free:
-        from ..model.trim import SpeedFreeTurn, speed_free_turn
+        from ..model.trim import speed_free_turn
 
         sft = turn if isinstance(turn, SpeedFreeTurn) else speed_free_turn(turn)
         turn = sft.turn
         A, _B = mdl.jacobians(sft.x, turn.u, None, mdl.params(ac, sft.thrust_law))
     else:
-        turn = getattr(turn, "turn", turn)
+        turn = turn_of(turn)
         A, _B = model_jac(turn)
     ms = modes(A)
     return ModeTable(modes=ms, eigenvalues=np.linalg.eigvals(A), separation=separation_ratio(ms),

@@ -32,7 +32,7 @@ import numpy as np
 from ..codes import BATCH_STATUS, COMPLETED, STALLED
 from ..errors import InputError, NumericalError
 from ..model import numeric as model
-from ..model.trim import GlidingTurn
+from ..model.trim import GlidingTurn, turn_of
 from . import criteria
 
 __all__ = [
@@ -332,10 +332,10 @@ def _flight(turn, model, thrust):
     law = None
     if mdl.speed_free:
         sft = turn if isinstance(turn, SpeedFreeTurn) and thrust is None else \
-            speed_free_turn(getattr(turn, "turn", turn), thrust)
+            speed_free_turn(turn_of(turn), thrust)
         turn, law = sft.turn, sft.thrust_law
     else:
-        turn = getattr(turn, "turn", turn)  # a SpeedFreeTurn's states and controls
+        turn = turn_of(turn)  # a SpeedFreeTurn's states and controls
     return mdl, turn, law
 
 

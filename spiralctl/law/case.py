@@ -246,7 +246,7 @@ def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-s
     recoverer engaged after that reaction time (constant speed only)."""
     from ..analysis.simulate import simulate
     from ..errors import InputError
-    from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, trim
+    from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, trim, turn_of
     from ..validate import choice, instance, positive, real
 
     choice(model, "model", ("constant-speed", "speed-free"))
@@ -254,7 +254,7 @@ def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-s
         instance(start, "start", SpeedFreeTurn, "a SpeedFreeTurn (the speed-free model)")
     else:
         instance(start, "start", (GlidingTurn, SpeedFreeTurn))
-    check_elevator_step(getattr(start, "turn", start), d_delta_e)
+    check_elevator_step(turn_of(start), d_delta_e)
     T = positive(T, "horizon T", unit="s")
     if tau is not None:
         real(tau, "reaction time tau", lo=0.0, unit="s")
@@ -263,7 +263,7 @@ def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-s
     if tau is not None and tau >= T:
         raise InputError(f"the reaction time {tau:g} s must be shorter than the horizon "
                          f"{T:g} s")
-    turn = getattr(start, "turn", start)
+    turn = turn_of(start)
     ac = turn.aircraft
     law, note = design_for(ac, turn)
     mkw = {"model": model, "thrust": start.thrust_law.kind} if model != "constant-speed" else {}

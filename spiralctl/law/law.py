@@ -59,7 +59,7 @@ from ..codes import (COMPLETED, FAILED, NOT_RECOVERED, NUMERICAL_FAULT, RECOVERE
                      STALLED)
 from ..errors import InputError
 from ..model import numeric as model
-from ..model.trim import GlidingTurn, check_condition, trim
+from ..model.trim import GlidingTurn, check_condition, trim, turn_of
 from . import rates
 from .design_point import DESIGN_POINT
 
@@ -1025,7 +1025,7 @@ def fly(law: RecoveryLaw, turn: GlidingTurn, T: float = 20.0, **kw):
 
         if not get_model(kw.get("model")).speed_free:
             raise InputError("thrust 'clean' is a thrust of the speed-free model")
-        turn = getattr(turn, "turn", turn)
+        turn = turn_of(turn)
         sft = speed_free_turn(turn, "trim")
         sft = dataclasses.replace(sft, thrust_law=ThrustLaw(
             "clean", float(law_thrust(turn.aircraft, sft.thrust, "clean")), 0.0))

@@ -796,6 +796,12 @@ def steady_state(turn: GlidingTurn, d_delta_e: float, *, tol: float = 1e-11,
                        load_factor=nz, eigenvalues=np.linalg.eigvals(A), residual=res)
 
 
+def turn_of(start) -> GlidingTurn:
+    """The :class:`GlidingTurn` of `start`: itself, or the states and controls
+    (:attr:`SpeedFreeTurn.turn`) of a speed-free trim."""
+    return getattr(start, "turn", start)
+
+
 # -- the gliding turn with speed free ---------------------------------------------
 
 @dataclass(frozen=True)
