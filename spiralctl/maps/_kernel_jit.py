@@ -79,8 +79,13 @@ _rhs_out_f = _jit()(_gsf.rhs_outputs_q)
 # sines and cosines they read: four lanes a call of the C library's vector
 # mathematics where the process has it (kernel.vector_math; numba's target
 # must then be this host, whose registers carry the four), else one by one.
-_rhs_lanes = _jit()(_gs.rhs_lanes)
+_rhs_lanes = _jit()(_gs.rhs_lanes)  # (benchmarks/bench_lanes.py's)
 _rhs_out_lanes = _jit()(_gs.rhs_outputs_lanes)
+# (rhs_lanes, its derivatives to the rows of the integrator's stages 1-5: the
+# lane search's, which copies none)
+_rhs_k1, _rhs_k2, _rhs_k3, _rhs_k4, _rhs_k5 = (
+    _jit()(f) for f in (_gs.rhs_lanes_k1, _gs.rhs_lanes_k2, _gs.rhs_lanes_k3,
+                        _gs.rhs_lanes_k4, _gs.rhs_lanes_k5))
 _VECTOR_TRIG = bool(vector_math()) and numba.config.CPU_NAME in (None, "host")
 
 
@@ -169,7 +174,7 @@ else:
 
 #: The parts of a profile build (_PARTS), in the order of F[_LANE_FLAT + k].
 PARTS = ("step sizes", "stage arguments", "sines and cosines", "right-hand side",
-         "stage copies", "error norms and step factors", "step ends", "run ends and search")
+         "error norms and step factors", "step ends", "run ends and search")
 _N_PARTS = len(PARTS)
 
 
@@ -1419,8 +1424,8 @@ def _lane_stage_args(F, stage):
 def _free_lanes_rhs(F, LW, P, stage):
     """The speed-free model's right-hand side at every lane's stage argument, lane
     by lane (rhs_q; at the last stage rhs_outputs_q): its derivatives to the
-    stage's rows (the last stage's to the lane form's output rows, with the
-    outputs, as rhs_outputs_lanes)."""
+    stage's rows (at the last stage the outputs to the lane form's output
+    rows, as rhs_outputs_lanes)."""
     L = _LANES
     for l in range(L):
         if LW[l, 1, _R_ON] <= 0:
@@ -1433,7 +1438,7 @@ def _free_lanes_rhs(F, LW, P, stage):
         if stage == 6:
             g = _rhs_out_f(x, LW[l, 10], P[i])
             for j in range(9):
-                F[(_LOUT + j) * L + l] = g[j]
+                F[_LK + (54 + j) * L + l] = g[j]
             F[_FV_K + 6 * L + l] = g[9]
             for j in range(3):
                 F[(_LOUT + 9 + j) * L + l] = g[10 + j]
@@ -1447,17 +1452,25 @@ def _free_lanes_rhs(F, LW, P, stage):
 @_per_model(inline="always")
 def _lane_rhs(F, LW, P, stage):
     """The right-hand side of every lane at the stage's argument: the lane
-    form's derivatives (their sines and cosines filled first; rhs_lanes, one
-    function for the stages 1-5) to the output rows (the last stage's with the
-    outputs; _lane_loop copies them to the stage's rows); the speed-free
-    model's lane by lane, its stages 1-5 to the stage's rows."""
+    forms' derivatives (their sines and cosines filled first) written to the
+    stage's rows, a form per stage (the last, rhs_outputs_lanes, with the
+    outputs to the output rows); the speed-free model's lane by lane,
+    likewise."""
     free = _MODEL_FREE
     if free:
         _free_lanes_rhs(F, LW, P, stage)
-    elif stage == 6:
-        _rhs_out_lanes(F)
+    elif stage == 1:
+        _rhs_k1(F)
+    elif stage == 2:
+        _rhs_k2(F)
+    elif stage == 3:
+        _rhs_k3(F)
+    elif stage == 4:
+        _rhs_k4(F)
+    elif stage == 5:
+        _rhs_k5(F)
     else:
-        _rhs_lanes(F)
+        _rhs_out_lanes(F)
 
 
 @_per_model(inline="always")
@@ -1542,21 +1555,16 @@ def _lane_loop(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
             _lane_rhs(F, LW, P, stage)
             if _PARTS:
                 c = _part(F, 3, c)
-            if stage == 6 or not free:  # (the derivatives in the output rows)
-                for i in range(_N36):
-                    F[_LK + stage * _N36 + i] = F[_LOUT * L + i]
-            if _PARTS:
-                c = _part(F, 4, c)
         _lane_norms(F, rtol, atol)
         if _PARTS:
-            c = _part(F, 5, c)
+            c = _part(F, 4, c)
         for l in range(L):
             if LW[l, 1, _R_ON] > 0:
                 LW[l, 1, _R_CALLS] += 6
                 i = int(LW[l, 1, _R_CELL])
                 ended = _lane_step_end(l, V[i], F, LW)
                 if _PARTS:
-                    c = _part(F, 6, c)
+                    c = _part(F, 5, c)
                 if ended:
                     _lane_end(l, F, LW)
                     if not _lane_search(l, X9, U0, V, P, gamma0, T, a_s, a_none, dT,
@@ -1566,7 +1574,7 @@ def _lane_loop(X9, U0, V, P, gamma0, T, a_s, a_none, dT, step_tol, step_spacing,
                                    dT, step_tol, step_spacing, phi_level, want_sus, v_ne,
                                    n_lim, seed, out, F, LW)
                     if _PARTS:
-                        c = _part(F, 7, c)
+                        c = _part(F, 6, c)
 
 
 def _model_variant(free):
@@ -1630,15 +1638,16 @@ TRIM_SIG = (f"void({_A2}, {_A1}, {_A1}, {_A1}, {_A2}, float64, int64, {_A1}, int
             f"{_A2})")
 #: The entries, their one signature, the uncached functions they call that must
 #: be compiled first with their own one signature, and about how long the first
-#: compilation of each takes on one core of an idle machine [s] (measured: 5.7,
-#: 19.5, 18 and 16 s). (integrate: not an entry of its own, but the kernel's tests
-#: call it directly.)
+#: compilation of each takes on one core of an idle machine [s] (measured on a
+#: 2-core one: 2.4, 11.6, 8.3 and 7.2 s, integrate 6.5 s; a slower 2-core
+#: machine took about twice as long). (integrate: not an entry of its own, but
+#: the kernel's tests call it directly.)
 _ENTRIES = {
-    "integrate": (integrate, _INTEGRATE_SIG, (), 15),
-    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 16),
-    "_trim_range": (_trim_range, TRIM_SIG, (), 6),
-    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 20),
-    "_classify_lanes_free": (_classify_lanes_free, LANES_SIG, (), 20),
+    "integrate": (integrate, _INTEGRATE_SIG, (), 7),
+    "_fly_range": (_fly_range, FLY_SIG, ("integrate",), 8),
+    "_trim_range": (_trim_range, TRIM_SIG, (), 3),
+    "_classify_lanes": (_classify_lanes, LANES_SIG, (), 12),
+    "_classify_lanes_free": (_classify_lanes_free, LANES_SIG, (), 9),
 }
 _ENTRY_LOCK = threading.RLock()
 #: Seconds a load from numba's cache may take before the compilation is announced.

@@ -387,8 +387,10 @@ def _lanes_function(name, args, exprs, doc, rows, trig, out_row):
     array Z. The sines and cosines are read from the rows `trig`
     ({"sin(alpha)": row, ...}), which the caller fills first (``trig_lanes``,
     or a vector library: a call to the C library's sine stops a loop from
-    being vectorised)."""
+    being vectorised). `out_row`: the row of the first output, the others
+    after it; or a row for each output."""
     loads, body, rets = _scalar_parts(args, exprs)
+    out = [out_row + j for j in range(len(rets))] if isinstance(out_row, int) else out_row
     fn = _TRIG_CALL
 
     def sub(text):
@@ -404,7 +406,7 @@ def _lanes_function(name, args, exprs, doc, rows, trig, out_row):
     lines += [f"        _{f_}_{arg} = Z[{trig[f'{f_}({arg})'] * LANES} + l]"
               for f_, arg in sorted(fn.fullmatch(c).groups() for c in seen)]
     lines += [f"        {s_} = {sub(e)}" for s_, e in body]
-    lines += [f"        Z[{(out_row + j) * LANES} + l] = {sub(r)}" for j, r in enumerate(rets)]
+    lines += [f"        Z[{out[j] * LANES} + l] = {sub(r)}" for j, r in enumerate(rets)]
     return "\n".join(lines) + "\n"
 
 
@@ -440,7 +442,8 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
         f"LANE_ROWS = {lane_rows}\n",
         "#: The first row of the integrator's stage derivatives, after the lane form's\n"
         "#: rows and the state at the step's start (spiralctl.maps.kernel.lane_layout):\n"
-        "#: stage s's derivatives in rows LANE_K + 9 s...\n",
+        "#: rhs_lanes_k<s> (rhs_outputs_lanes: s = 6) writes stage s's derivatives\n"
+        "#: to rows LANE_K + 9 s...\n",
         f"LANE_K = {lane_k}\n",
         "#: (input row, output row) of each sine and cosine that the lane forms read.\n",
         f"LANE_SIN = {pairs['sin']!r}\n",
@@ -453,9 +456,20 @@ def _lanes_module(M, XQ, U, Pp, fq, outs) -> str:
                         out_row),
         "\n\n",
         _lanes_function("rhs_outputs_lanes", args, fq + outs,
-                        "rhs_outputs_q over the LANES trajectories of Z (12 rows from "
-                        "LANE_OUT), its sines and cosines filled first.", rows, trig, out_row),
+                        "rhs_outputs_q over the LANES trajectories of Z: the derivatives "
+                        "to rows LANE_K + 54... (the integrator's last stage, 6), the outputs "
+                        "to rows LANE_OUT + 9..., its sines and cosines filled first.", rows,
+                        trig, [lane_k + 54 + j for j in range(len(fq))]
+                        + [out_row + len(fq) + j for j in range(len(outs))]),
     ]
+    # rhs_lanes again for each of the Dormand-Prince stages 1-5 of the integrator
+    # (stage 6 is rhs_outputs_lanes's, with the outputs), its derivatives written
+    # to that stage's rows, so that no stage needs a copy (each offset a
+    # constant: with a run-time offset LLVM does not vectorise the lanes)
+    for st in range(1, 6):
+        parts += ["\n\n", _lanes_function(
+            f"rhs_lanes_k{st}", args, fq, f"rhs_lanes with the derivatives to rows LANE_K + "
+            f"{9 * st}... (the integrator's stage {st}).", rows, trig, lane_k + 9 * st)]
     return "".join(parts)
 
 
