@@ -520,10 +520,10 @@ def phugoid_periods(turn) -> tuple:
     (float, float)
         Lanchester's period and the pitch-rate-corrected one [s].
     """
-    from ..model.trim import GlidingTurn, SpeedFreeTurn
+    from ..model.trim import GlidingTurn, SpeedFreeTurn, turn_of
     from ..validate import instance
 
-    turn = getattr(instance(turn, "turn", (GlidingTurn, SpeedFreeTurn)), "turn", turn)
+    turn = turn_of(instance(turn, "turn", (GlidingTurn, SpeedFreeTurn)))
     ac, V = turn.aircraft, turn.V
     d = lambda n: float(ac.deriv(n, turn.alpha))  # noqa: E731
     CL = turn.load_factor * ac.m * ac.g / (0.5 * ac.rho * V**2 * ac.S)

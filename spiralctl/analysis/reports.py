@@ -25,6 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..model.trim import turn_of
+
 __all__ = ["ElevatorStep", "HQReport", "LinearReport", "ModeReport", "TrimReport",
            "eigenvalue_text", "elevator_step", "hq_report", "linear_report", "mode_report",
            "table_text", "trim_report"]
@@ -98,7 +100,7 @@ class TrimReport:
     @property
     def turn(self):
         """The GlidingTurn of the start."""
-        return getattr(self.start, "turn", self.start)
+        return turn_of(self.start)
 
     @property
     def speed_free(self) -> bool:
@@ -243,7 +245,7 @@ class ElevatorStep:
     @property
     def turn(self):
         """The GlidingTurn of the start."""
-        return getattr(self.start, "turn", self.start)
+        return turn_of(self.start)
 
     def to_dict(self) -> dict:
         """The summary (degrees and SI, each key with its unit): the JSON of ``simulate``."""
@@ -417,7 +419,7 @@ class LinearReport:
     @property
     def turn(self):
         """The GlidingTurn of the start."""
-        return getattr(self.start, "turn", self.start)
+        return turn_of(self.start)
 
     def to_dict(self) -> dict:
         """The metrics (:meth:`LinearComparison.as_dict`, degrees), the model when speed
@@ -527,7 +529,7 @@ class ModeReport:
 
     @property
     def turn(self):
-        return getattr(self.start, "turn", self.start)
+        return turn_of(self.start)
 
     def to_dict(self) -> dict:
         """The modes and coefficients (:meth:`ModeTable.as_dict`), the aircraft, the note on

@@ -17,6 +17,7 @@ import math
 from dataclasses import dataclass
 
 from ..errors import TrimError
+from ..model.trim import turn_of
 from . import law as lawmod
 
 __all__ = ["RecoveryCase", "design_for", "recovery_case"]
@@ -96,7 +97,7 @@ class RecoveryCase:
     @property
     def turn(self):
         """The GlidingTurn of the start (the law's view of it)."""
-        return getattr(self.start, "turn", self.start)
+        return turn_of(self.start)
 
     def to_dict(self) -> dict:
         """The case as plain numbers, every dimensional key with its unit (``_deg``,
@@ -246,7 +247,7 @@ def recovery_case(start, d_delta_e: float, T: float, *, model: str = "constant-s
     recoverer engaged after that reaction time (constant speed only)."""
     from ..analysis.simulate import simulate
     from ..errors import InputError
-    from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, trim, turn_of
+    from ..model.trim import GlidingTurn, SpeedFreeTurn, check_elevator_step, trim
     from ..validate import choice, instance, positive, real
 
     choice(model, "model", ("constant-speed", "speed-free"))
