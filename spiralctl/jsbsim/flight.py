@@ -56,35 +56,48 @@ def held_speed_copy(aircraft: str, cg_in, root=None):
         ``external_reactions/spiralctl_speed_hold/magnitude`` [lbf].
     """
     jsbsim = require_jsbsim()
-    root = Path(root or jsbsim.get_default_root_dir())
-    src = root / "aircraft" / aircraft
     tmp = _Tmp()
-    dst = tmp.path / aircraft
-    dst.mkdir()
+
+    def add_force(top):
+        ext = top.find("external_reactions")
+        if ext is None:
+            ext = ET.SubElement(top, "external_reactions")
+        force = ET.SubElement(ext, "force", name=HOLD_FORCE, frame="WIND")
+        loc = ET.SubElement(force, "location", unit="IN")
+        for ax, v in zip("xyz", cg_in):
+            ET.SubElement(loc, ax).text = f"{v:.9g}"
+        d = ET.SubElement(force, "direction")
+        for ax, v in zip("xyz", (1, 0, 0)):
+            ET.SubElement(d, ax).text = str(v)
+
+    _edited_copy(Path(root or jsbsim.get_default_root_dir()), tmp.path / aircraft, aircraft,
+                 add_force)
+    return tmp.path, tmp
+
+
+def _edited_copy(src_root: Path, dst: Path, aircraft: str, edit):
+    """The folder `dst` (made here) as a copy of JSBSim aircraft `aircraft` of the root
+    `src_root`: every file a link to its original but the aircraft's XML, which is read,
+    edited in place by ``edit(top)`` (its root element) and written (atomically).
+    Returns what `edit` returns."""
+    from ..io.output import atomic_file
+
+    src = src_root / "aircraft" / aircraft
+    dst.mkdir(parents=True)
     for f in src.iterdir():
         if f.name != f"{aircraft}.xml":
             (dst / f.name).symlink_to(f)
     top = read_xml(src / f"{aircraft}.xml")
-    tree = ET.ElementTree(top)
-    ext = top.find("external_reactions")
-    if ext is None:
-        ext = ET.SubElement(top, "external_reactions")
-    force = ET.SubElement(ext, "force", name=HOLD_FORCE, frame="WIND")
-    loc = ET.SubElement(force, "location", unit="IN")
-    for ax, v in zip("xyz", cg_in):
-        ET.SubElement(loc, ax).text = f"{v:.9g}"
-    d = ET.SubElement(force, "direction")
-    for ax, v in zip("xyz", (1, 0, 0)):
-        ET.SubElement(d, ax).text = str(v)
-    from ..io.output import atomic_file
-
+    out = edit(top)
     with atomic_file(dst / f"{aircraft}.xml", "--out") as fh:
-        tree.write(fh)
-    return dst.parent, tmp
+        ET.ElementTree(top).write(fh)
+    return out
 
 
 #: Sideslip properties a drag function may read (:func:`edited_root`).
 BETA_PROPS = ("aero/beta-rad", "aero/mag-beta-rad", "aero/beta-deg", "aero/mag-beta-deg")
+
+
 def frozen_name(prop: str) -> str:
     """The property that stands in for `prop` when :func:`edited_root` freezes it."""
     return "spiralctl/frozen-" + prop.replace("/", "-")
@@ -117,39 +130,33 @@ def edited_root(aircraft: str, *, drop_sideslip_drag: bool = False,
     for sub in ("engine", "systems"):
         if (src_root / sub).exists():
             (tmp.path / sub).symlink_to(src_root / sub)
-    src = src_root / "aircraft" / aircraft
-    dst = tmp.path / "aircraft" / aircraft
-    dst.mkdir(parents=True)
-    for f in src.iterdir():
-        if f.name != f"{aircraft}.xml":
-            (dst / f.name).symlink_to(f)
-    top = read_xml(src / f"{aircraft}.xml")
-    edits = 0
-    if drop_sideslip_drag:
-        for axis in top.iter("axis"):
-            if axis.get("name") != "DRAG":
-                continue
-            for fn in list(axis.findall("function")):
-                if any((e.text or "").strip() in BETA_PROPS for e in fn.iter()):
-                    axis.remove(fn)
-                    edits += 1
     frozen = dict(frozen or {})
-    for e in top.iter():
-        if (e.text or "").strip() in frozen:
-            e.text = frozen_name(e.text.strip())
-            edits += 1
-    aero = top.find("aerodynamics")
-    if frozen and aero is None:
-        raise JSBSimError(f"{aircraft}: no <aerodynamics> section to declare the frozen "
-                          "properties in")
-    for name, value in frozen.items():
-        prop = ET.Element("property", value=f"{float(value):.9g}")
-        prop.text = frozen_name(name)
-        aero.insert(0, prop)
-    from ..io.output import atomic_file
 
-    with atomic_file(dst / f"{aircraft}.xml", "--out") as fh:
-        ET.ElementTree(top).write(fh)
+    def edit(top):
+        edits = 0
+        if drop_sideslip_drag:
+            for axis in top.iter("axis"):
+                if axis.get("name") != "DRAG":
+                    continue
+                for fn in list(axis.findall("function")):
+                    if any((e.text or "").strip() in BETA_PROPS for e in fn.iter()):
+                        axis.remove(fn)
+                        edits += 1
+        for e in top.iter():
+            if (e.text or "").strip() in frozen:
+                e.text = frozen_name(e.text.strip())
+                edits += 1
+        aero = top.find("aerodynamics")
+        if frozen and aero is None:
+            raise JSBSimError(f"{aircraft}: no <aerodynamics> section to declare the frozen "
+                              "properties in")
+        for name, value in frozen.items():
+            prop = ET.Element("property", value=f"{float(value):.9g}")
+            prop.text = frozen_name(name)
+            aero.insert(0, prop)
+        return edits
+
+    edits = _edited_copy(src_root, tmp.path / "aircraft" / aircraft, aircraft, edit)
     return tmp.path, tmp, edits
 
 
