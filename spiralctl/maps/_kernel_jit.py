@@ -1438,7 +1438,7 @@ def _free_lanes_rhs(F, LW, P, stage):
         if stage == 6:
             g = _rhs_out_f(x, LW[l, 10], P[i])
             for j in range(9):
-                F[_LK + (54 + j) * L + l] = g[j]
+                F[_LK + (9 * stage + j) * L + l] = g[j]
             F[_FV_K + 6 * L + l] = g[9]
             for j in range(3):
                 F[(_LOUT + 9 + j) * L + l] = g[10 + j]
